@@ -1,0 +1,2 @@
+//! Benchmarks of pmcts-core.
+fn main() {}

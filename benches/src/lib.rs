@@ -1,0 +1,5 @@
+//! Shared fixtures for the criterion benchmarks in `benches/benches/`.
+//!
+//! Kept in a library so that benchmark problems can also be checked by unit tests.
+
+#![deny(missing_docs)]

@@ -1,0 +1,4 @@
+//! Pareto Monte Carlo tree search.
+#![no_std]
+#![deny(missing_docs)]
+extern crate alloc;
