@@ -1,2 +1,90 @@
-//! Benchmarks of pmcts-core.
-fn main() {}
+//! Benchmarks of pmcts-core: non-dominated sets, one Pareto UCB selection, and search
+//! iterations per second on the fixed-map hotspot problem.
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use pmcts_benches::hotspot::{FixedMapHotspot, Pose, StraightRollout};
+use pmcts_core::bandit::ParetoUcb;
+use pmcts_core::chooser::Uniform;
+use pmcts_core::pareto::{non_dominated, non_dominated_pairwise, non_dominated_sweep_2d};
+use pmcts_core::random::unit_f64;
+use pmcts_core::search::{Budget, NoClock, Search, SearchConfig};
+use rand_chacha::ChaCha8Rng;
+use rand_core::SeedableRng;
+use std::hint::black_box;
+
+fn random_points(n_points: usize, n_objectives: usize, seed: u64) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n_points * n_objectives)
+        .map(|_| unit_f64(&mut rng))
+        .collect()
+}
+
+fn pareto(c: &mut Criterion) {
+    let mut group = c.benchmark_group("non_dominated");
+    for n_objectives in [2, 3] {
+        let points = random_points(15, n_objectives, 1);
+        group.bench_with_input(
+            BenchmarkId::new("15_points", format!("D={n_objectives}")),
+            &points,
+            |b, p| b.iter(|| non_dominated(black_box(p), n_objectives)),
+        );
+    }
+    // Where the O(n log n) sweep overtakes the pairwise test (sets the dispatch threshold).
+    for n_points in [15, 32, 64, 256] {
+        let points = random_points(n_points, 2, 2);
+        group.bench_with_input(
+            BenchmarkId::new("pairwise_2d", n_points),
+            &points,
+            |b, p| b.iter(|| non_dominated_pairwise(black_box(p), 2)),
+        );
+        group.bench_with_input(BenchmarkId::new("sweep_2d", n_points), &points, |b, p| {
+            b.iter(|| non_dominated_sweep_2d(black_box(p)))
+        });
+    }
+    group.finish();
+}
+
+fn bandit(c: &mut Criterion) {
+    let mut bandit = ParetoUcb::new(15, 2).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..1000 {
+        let arm = bandit.select(&mut rng);
+        let reward = [unit_f64(&mut rng), unit_f64(&mut rng)];
+        bandit.update(arm, &reward).unwrap();
+    }
+    c.bench_function("pareto_ucb_select_15_arms", |b| {
+        b.iter(|| bandit.select(black_box(&mut rng)))
+    });
+}
+
+fn search(c: &mut Criterion) {
+    let mut group = c.benchmark_group("search_fixed_map_hotspot");
+    let iterations = 1000;
+    group.throughput(Throughput::Elements(iterations));
+    let config = SearchConfig {
+        budget: Budget::iterations(iterations),
+        rollout_depth: 5,
+        ..SearchConfig::default()
+    };
+    let mut problem = FixedMapHotspot::new(7, 6);
+    let root = Pose::new(50.0, 50.0, 0.0);
+    let mut search = Search::new(config, 2).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    group.bench_function("1000_iterations", |b| {
+        b.iter(|| {
+            search.reset();
+            search.run_with(
+                &mut problem,
+                &root,
+                &mut Uniform,
+                &mut StraightRollout,
+                &NoClock,
+                &mut rng,
+            )
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, pareto, bandit, search);
+criterion_main!(benches);

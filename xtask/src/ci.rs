@@ -7,9 +7,22 @@ use std::process::Command;
 /// Every step of `.ci/run` after its installs, in the same order.
 pub(crate) const STEPS: &[(&str, &[&str])] = &[
     ("format", &["fmt", "--all", "--", "--check"]),
-    ("clippy", &["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]),
+    (
+        "clippy",
+        &[
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ],
+    ),
     ("tests", &["test", "--workspace"]),
-    ("no_std core", &["build", "-p", "pmcts-core", "--no-default-features"]),
+    (
+        "no_std core",
+        &["build", "-p", "pmcts-core", "--no-default-features"],
+    ),
     ("docs", &["doc", "--workspace", "--no-deps"]),
     ("benches compile", &["bench", "--workspace", "--no-run"]),
 ];
@@ -23,7 +36,9 @@ pub(crate) fn run(root: &Path) -> Result<()> {
         if *name == "docs" {
             command.env("RUSTDOCFLAGS", "-D warnings");
         }
-        let status = command.status().with_context(|| format!("could not start cargo for {name}"))?;
+        let status = command
+            .status()
+            .with_context(|| format!("could not start cargo for {name}"))?;
         if !status.success() {
             bail!("CI step `{name}` failed ({status})");
         }
@@ -34,7 +49,9 @@ pub(crate) fn run(root: &Path) -> Result<()> {
 /// Runs the criterion benchmarks, optionally filtered.
 pub(crate) fn bench(root: &Path, filter: Option<&str>) -> Result<()> {
     let mut command = Command::new(cargo());
-    command.args(["bench", "-p", "pmcts-benches"]).current_dir(root);
+    command
+        .args(["bench", "-p", "pmcts-benches"])
+        .current_dir(root);
     if let Some(filter) = filter {
         command.args(["--", filter]);
     }

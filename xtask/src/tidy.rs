@@ -14,7 +14,11 @@ pub(crate) fn run(root: &Path) -> Result<()> {
     let architecture = fs::read_to_string(root.join("docs/architecture.md"))
         .context("docs/architecture.md is missing")?;
     for crate_dir in crate_dirs(root)? {
-        let name = crate_dir.file_name().unwrap_or_default().to_string_lossy().into_owned();
+        let name = crate_dir
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
         if !architecture.contains(&format!("`{name}`")) {
             problems.push(format!("crate {name} is not named in docs/architecture.md"));
         }
@@ -30,7 +34,10 @@ pub(crate) fn run(root: &Path) -> Result<()> {
         for file in rust_files(&root.join(dir))? {
             let text = fs::read_to_string(&file)?;
             if !text.trim_start().starts_with("//!") {
-                problems.push(format!("{} does not open with a `//!` line", file.display()));
+                problems.push(format!(
+                    "{} does not open with a `//!` line",
+                    file.display()
+                ));
             }
         }
     }

@@ -1,0 +1,468 @@
+//! Dominance relations, non-dominated sets and exact hypervolume, for maximisation.
+//!
+//! Points are stored row-major in one slice: point `i` is `points[i * D..(i + 1) * D]` where `D` is
+//! the number of objectives. Every objective is maximised.
+//!
+//! - [`dominates`]: `a ≻ b` iff `a_d >= b_d` for every `d` and `a_d > b_d` for at least one `d`.
+//! - [`weakly_dominates`]: `a ⪰ b` iff `a_d >= b_d` for every `d`.
+//! - [`incomparable`]: `a || b` iff `a` is better in one objective and worse in another.
+//! - [`non_dominated`]: the indices of the points no other point dominates. Exact duplicates are
+//!   all kept (a point does not dominate its copy).
+//! - [`hypervolume`]: the exact volume dominated by a set and bounded below by a reference point,
+//!   for one, two or three objectives.
+//!
+//! A comparison involving NaN is false, so a point with a NaN coordinate never dominates and is
+//! never dominated; callers that can produce NaN should filter first.
+
+use alloc::vec::Vec;
+use core::cmp::Ordering;
+use core::fmt;
+
+/// Why a Pareto computation could not be carried out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ParetoError {
+    /// The number of objectives was zero.
+    ZeroObjectives,
+    /// `points.len()` is not a multiple of the number of objectives.
+    RaggedPoints {
+        /// Length of the point slice.
+        len: usize,
+        /// The number of objectives given.
+        n_objectives: usize,
+    },
+    /// The reference point has the wrong number of coordinates.
+    ReferenceDimension {
+        /// The number of objectives of the points.
+        expected: usize,
+        /// The number of coordinates of the reference point.
+        found: usize,
+    },
+    /// The operation is not implemented for this many objectives.
+    UnsupportedDimension {
+        /// The number of objectives given.
+        n_objectives: usize,
+    },
+    /// A coordinate (of a point, or of the reference point if `point` is `None`) is NaN or infinite.
+    NonFinite {
+        /// Index of the offending point, or `None` for the reference point.
+        point: Option<usize>,
+    },
+}
+
+impl fmt::Display for ParetoError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::ZeroObjectives => write!(f, "the number of objectives must be at least 1"),
+            Self::RaggedPoints { len, n_objectives } => write!(
+                f,
+                "{len} coordinates do not split into points of {n_objectives} objectives"
+            ),
+            Self::ReferenceDimension { expected, found } => write!(
+                f,
+                "the reference point has {found} coordinates, expected {expected}"
+            ),
+            Self::UnsupportedDimension { n_objectives } => write!(
+                f,
+                "exact hypervolume is implemented for 1, 2 and 3 objectives, not {n_objectives}"
+            ),
+            Self::NonFinite { point: Some(index) } => {
+                write!(f, "point {index} has a NaN or infinite coordinate")
+            }
+            Self::NonFinite { point: None } => {
+                write!(f, "the reference point has a NaN or infinite coordinate")
+            }
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ParetoError {}
+
+/// `a ≻ b`: `a` is at least as good as `b` in every objective and strictly better in one.
+///
+/// Both slices must have the same length (the number of objectives); extra coordinates of the
+/// longer one are ignored.
+///
+/// ```
+/// use pmcts_core::pareto::dominates;
+/// assert!(dominates(&[2.0, 1.0], &[1.0, 1.0]));
+/// assert!(!dominates(&[1.0, 1.0], &[1.0, 1.0]));
+/// assert!(!dominates(&[2.0, 0.0], &[1.0, 1.0]));
+/// ```
+#[inline]
+pub fn dominates(a: &[f64], b: &[f64]) -> bool {
+    let mut strictly_better = false;
+    for (&a_d, &b_d) in a.iter().zip(b) {
+        match a_d.partial_cmp(&b_d) {
+            Some(Ordering::Greater) => strictly_better = true,
+            Some(Ordering::Equal) => {}
+            Some(Ordering::Less) | None => return false,
+        }
+    }
+    strictly_better
+}
+
+/// `a ⪰ b`: `a` is at least as good as `b` in every objective.
+///
+/// ```
+/// use pmcts_core::pareto::weakly_dominates;
+/// assert!(weakly_dominates(&[1.0, 1.0], &[1.0, 1.0]));
+/// assert!(!weakly_dominates(&[1.0, 0.5], &[1.0, 1.0]));
+/// ```
+#[inline]
+pub fn weakly_dominates(a: &[f64], b: &[f64]) -> bool {
+    a.iter().zip(b).all(|(&a_d, &b_d)| a_d >= b_d)
+}
+
+/// `a || b`: `a` is strictly better than `b` in one objective and strictly worse in another.
+///
+/// ```
+/// use pmcts_core::pareto::incomparable;
+/// assert!(incomparable(&[2.0, 0.0], &[1.0, 1.0]));
+/// assert!(!incomparable(&[2.0, 1.0], &[1.0, 1.0]));
+/// ```
+#[inline]
+pub fn incomparable(a: &[f64], b: &[f64]) -> bool {
+    let mut better = false;
+    let mut worse = false;
+    for (&a_d, &b_d) in a.iter().zip(b) {
+        better |= a_d > b_d;
+        worse |= a_d < b_d;
+    }
+    better && worse
+}
+
+/// The ascending indices of the points that no other point dominates.
+///
+/// `points` is row-major, `n_objectives` values per point. Exact duplicates are all kept.
+/// For two objectives and more than a handful of points this uses an `O(n log n)` sweep; otherwise
+/// the `O(n^2 D)` pairwise test ([`non_dominated_pairwise`]). Both give identical results.
+///
+/// # Panics
+///
+/// If `n_objectives` is zero or `points.len()` is not a multiple of it (a programming error, like
+/// indexing out of bounds); [`try_non_dominated`] returns an error instead.
+///
+/// ```
+/// use pmcts_core::pareto::non_dominated;
+/// let points = [1.0, 5.0, /**/ 2.0, 2.0, /**/ 1.0, 1.0, /**/ 3.0, 1.0];
+/// assert_eq!(non_dominated(&points, 2), vec![0, 1, 3]);
+/// ```
+pub fn non_dominated(points: &[f64], n_objectives: usize) -> Vec<usize> {
+    match try_non_dominated(points, n_objectives) {
+        Ok(indices) => indices,
+        Err(error) => panic!("non_dominated: {error}"),
+    }
+}
+
+/// [`non_dominated`] that reports malformed input as an error instead of panicking.
+pub fn try_non_dominated(points: &[f64], n_objectives: usize) -> Result<Vec<usize>, ParetoError> {
+    check_shape(points, n_objectives)?;
+    let mut out = Vec::new();
+    non_dominated_into(points, n_objectives, &mut out);
+    Ok(out)
+}
+
+/// Writes the ascending non-dominated indices into `out` (cleared first), allocating only if `out`
+/// must grow. Used on the search's hot path.
+///
+/// # Panics
+///
+/// As [`non_dominated`].
+pub fn non_dominated_into(points: &[f64], n_objectives: usize, out: &mut Vec<usize>) {
+    assert!(
+        n_objectives > 0 && points.len().is_multiple_of(n_objectives),
+        "non_dominated: {} coordinates do not split into points of {} objectives",
+        points.len(),
+        n_objectives
+    );
+    let n_points = points.len() / n_objectives;
+    if n_objectives == 2 && n_points > SWEEP_THRESHOLD && points.iter().all(|v| !v.is_nan()) {
+        non_dominated_sweep_2d_into(points, out);
+    } else {
+        non_dominated_pairwise_into(points, n_objectives, out);
+    }
+}
+
+/// Below this many points the pairwise test beats sorting (measured in `benches/`).
+const SWEEP_THRESHOLD: usize = 64;
+
+/// The `O(n^2 D)` reference implementation of [`non_dominated`], for any number of objectives.
+///
+/// # Panics
+///
+/// As [`non_dominated`].
+pub fn non_dominated_pairwise(points: &[f64], n_objectives: usize) -> Vec<usize> {
+    assert!(n_objectives > 0 && points.len().is_multiple_of(n_objectives));
+    let mut out = Vec::new();
+    non_dominated_pairwise_into(points, n_objectives, &mut out);
+    out
+}
+
+fn non_dominated_pairwise_into(points: &[f64], n_objectives: usize, out: &mut Vec<usize>) {
+    out.clear();
+    let n_points = points.len() / n_objectives;
+    let point = |i: usize| &points[i * n_objectives..(i + 1) * n_objectives];
+    'candidates: for i in 0..n_points {
+        let candidate = point(i);
+        for j in 0..n_points {
+            if j != i && dominates(point(j), candidate) {
+                continue 'candidates;
+            }
+        }
+        out.push(i);
+    }
+}
+
+/// The `O(n log n)` sweep for two objectives and NaN-free points: sort by the first objective
+/// descending (ties by the second descending), then a point survives iff it is the best of its
+/// group of equal first objective and strictly beats every point with a larger first objective in
+/// the second.
+///
+/// # Panics
+///
+/// If `points.len()` is odd.
+pub fn non_dominated_sweep_2d(points: &[f64]) -> Vec<usize> {
+    assert!(points.len().is_multiple_of(2));
+    let mut out = Vec::new();
+    non_dominated_sweep_2d_into(points, &mut out);
+    out
+}
+
+fn non_dominated_sweep_2d_into(points: &[f64], out: &mut Vec<usize>) {
+    out.clear();
+    let n_points = points.len() / 2;
+    let mut order: Vec<usize> = (0..n_points).collect();
+    order.sort_unstable_by(|&a, &b| {
+        descending(points[2 * a], points[2 * b])
+            .then_with(|| descending(points[2 * a + 1], points[2 * b + 1]))
+    });
+    // The best second objective among points with a strictly larger first objective.
+    let mut best_second_so_far: Option<f64> = None;
+    let mut group_start = 0;
+    while group_start < n_points {
+        let first = points[2 * order[group_start]];
+        let mut group_end = group_start + 1;
+        while group_end < n_points && points[2 * order[group_end]] == first {
+            group_end += 1;
+        }
+        // Sorted by the second objective descending within the group: the first is the maximum.
+        let group_best = points[2 * order[group_start] + 1];
+        if best_second_so_far.is_none_or(|best| group_best > best) {
+            for &index in &order[group_start..group_end] {
+                if points[2 * index + 1] == group_best {
+                    out.push(index);
+                }
+            }
+            best_second_so_far = Some(group_best);
+        }
+        group_start = group_end;
+    }
+    out.sort_unstable();
+}
+
+fn descending(a: f64, b: f64) -> Ordering {
+    b.partial_cmp(&a).unwrap_or(Ordering::Equal)
+}
+
+fn check_shape(points: &[f64], n_objectives: usize) -> Result<(), ParetoError> {
+    if n_objectives == 0 {
+        return Err(ParetoError::ZeroObjectives);
+    }
+    if !points.len().is_multiple_of(n_objectives) {
+        return Err(ParetoError::RaggedPoints {
+            len: points.len(),
+            n_objectives,
+        });
+    }
+    Ok(())
+}
+
+/// The exact hypervolume of `points` with respect to `reference`, for maximisation: the volume
+/// (length, area) of the region that some point weakly dominates and that weakly dominates
+/// `reference`.
+///
+/// Points that do not strictly beat the reference in every objective contribute nothing.
+/// Implemented for 1, 2 (sorted sweep, `O(n log n)`) and 3 objectives (slicing, `O(n^2 log n)`).
+///
+/// ```
+/// use pmcts_core::pareto::hypervolume;
+/// // Two boxes of area 2 x 1 and 1 x 2 that overlap in a 1 x 1 square.
+/// let area = hypervolume(&[2.0, 1.0, 1.0, 2.0], 2, &[0.0, 0.0]).unwrap();
+/// assert_eq!(area, 3.0);
+/// ```
+pub fn hypervolume(
+    points: &[f64],
+    n_objectives: usize,
+    reference: &[f64],
+) -> Result<f64, ParetoError> {
+    check_shape(points, n_objectives)?;
+    if reference.len() != n_objectives {
+        return Err(ParetoError::ReferenceDimension {
+            expected: n_objectives,
+            found: reference.len(),
+        });
+    }
+    if reference.iter().any(|v| !v.is_finite()) {
+        return Err(ParetoError::NonFinite { point: None });
+    }
+    if let Some(index) = points
+        .chunks_exact(n_objectives)
+        .position(|point| point.iter().any(|v| !v.is_finite()))
+    {
+        return Err(ParetoError::NonFinite { point: Some(index) });
+    }
+    // Keep only the points that strictly beat the reference in every objective.
+    let mut kept: Vec<f64> = Vec::with_capacity(points.len());
+    for point in points.chunks_exact(n_objectives) {
+        if point.iter().zip(reference).all(|(&p, &r)| p > r) {
+            kept.extend_from_slice(point);
+        }
+    }
+    match n_objectives {
+        1 => Ok(kept
+            .iter()
+            .fold(0.0_f64, |best, &v| best.max(v - reference[0]))),
+        2 => Ok(area_2d(&mut pairs(&kept), reference[0], reference[1])),
+        3 => Ok(volume_3d(&kept, reference)),
+        _ => Err(ParetoError::UnsupportedDimension { n_objectives }),
+    }
+}
+
+fn pairs(points: &[f64]) -> Vec<(f64, f64)> {
+    points.chunks_exact(2).map(|p| (p[0], p[1])).collect()
+}
+
+/// Area dominated by `points` above `(reference_x, reference_y)`; every point beats the reference.
+fn area_2d(points: &mut [(f64, f64)], reference_x: f64, reference_y: f64) -> f64 {
+    // Sweep by x descending: each point adds the strip between the best y so far and its own y.
+    points.sort_unstable_by(|a, b| descending(a.0, b.0).then_with(|| descending(a.1, b.1)));
+    let mut area = 0.0;
+    let mut best_y = reference_y;
+    for &(x, y) in points.iter() {
+        if y > best_y {
+            area += (x - reference_x) * (y - best_y);
+            best_y = y;
+        }
+    }
+    area
+}
+
+fn volume_3d(points: &[f64], reference: &[f64]) -> f64 {
+    let mut by_z: Vec<[f64; 3]> = points.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+    by_z.sort_unstable_by(|a, b| descending(a[2], b[2]));
+    // Slice between consecutive z levels: the slab's cross-section is the 2-D area of every
+    // point at least that high.
+    let mut volume = 0.0;
+    let mut slab: Vec<(f64, f64)> = Vec::with_capacity(by_z.len());
+    for (index, point) in by_z.iter().enumerate() {
+        slab.push((point[0], point[1]));
+        let next_z = by_z.get(index + 1).map_or(reference[2], |next| next[2]);
+        let height = point[2] - next_z;
+        if height > 0.0 {
+            volume += height * area_2d(&mut slab, reference[0], reference[1]);
+        }
+    }
+    volume
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec;
+
+    #[test]
+    fn dominance_table() {
+        // (a, b, a dominates b, a weakly dominates b, incomparable)
+        type Case<'a> = (&'a [f64], &'a [f64], bool, bool, bool);
+        let cases: &[Case<'_>] = &[
+            (&[1.0, 1.0], &[1.0, 1.0], false, true, false),
+            (&[2.0, 1.0], &[1.0, 1.0], true, true, false),
+            (&[1.0, 2.0], &[1.0, 1.0], true, true, false),
+            (&[0.0, 2.0], &[1.0, 1.0], false, false, true),
+            (&[0.0, 0.0], &[1.0, 1.0], false, false, false),
+            (&[3.0, 3.0, 3.0], &[3.0, 3.0, 2.0], true, true, false),
+            (&[f64::NAN, 3.0], &[1.0, 1.0], false, false, false),
+            (&[5.0], &[4.0], true, true, false),
+        ];
+        for &(a, b, strict, weak, incomp) in cases {
+            assert_eq!(dominates(a, b), strict, "dominates({a:?}, {b:?})");
+            assert_eq!(
+                weakly_dominates(a, b),
+                weak,
+                "weakly_dominates({a:?}, {b:?})"
+            );
+            assert_eq!(incomparable(a, b), incomp, "incomparable({a:?}, {b:?})");
+        }
+    }
+
+    #[test]
+    fn duplicates_are_all_kept() {
+        let points = [1.0, 1.0, 1.0, 1.0, 0.5, 0.5];
+        assert_eq!(non_dominated(&points, 2), vec![0, 1]);
+        assert_eq!(non_dominated_sweep_2d(&points), vec![0, 1]);
+    }
+
+    #[test]
+    fn sweep_handles_ties_in_either_objective() {
+        // Equal first objective: only the larger second survives; equal second with larger first
+        // dominates.
+        let points = [1.0, 3.0, 1.0, 2.0, 2.0, 3.0, 0.0, 4.0, 2.0, 3.0];
+        assert_eq!(non_dominated_pairwise(&points, 2), vec![2, 3, 4]);
+        assert_eq!(non_dominated_sweep_2d(&points), vec![2, 3, 4]);
+    }
+
+    #[test]
+    fn malformed_input_is_an_error() {
+        assert_eq!(
+            try_non_dominated(&[1.0], 0),
+            Err(ParetoError::ZeroObjectives)
+        );
+        assert_eq!(
+            try_non_dominated(&[1.0, 2.0, 3.0], 2),
+            Err(ParetoError::RaggedPoints {
+                len: 3,
+                n_objectives: 2
+            })
+        );
+        assert_eq!(
+            hypervolume(&[1.0, 2.0], 2, &[0.0]),
+            Err(ParetoError::ReferenceDimension {
+                expected: 2,
+                found: 1
+            })
+        );
+        assert_eq!(
+            hypervolume(&[1.0; 4], 4, &[0.0; 4]),
+            Err(ParetoError::UnsupportedDimension { n_objectives: 4 })
+        );
+        assert_eq!(
+            hypervolume(&[1.0, 2.0, f64::NAN, 1.0], 2, &[0.0, 0.0]),
+            Err(ParetoError::NonFinite { point: Some(1) })
+        );
+        assert_eq!(
+            hypervolume(&[1.0, 2.0], 2, &[f64::INFINITY, 0.0]),
+            Err(ParetoError::NonFinite { point: None })
+        );
+    }
+
+    #[test]
+    fn hypervolume_by_hand() {
+        // One point: a box.
+        assert_eq!(hypervolume(&[3.0, 2.0], 2, &[1.0, 0.0]).unwrap(), 4.0);
+        // A dominated point adds nothing.
+        assert_eq!(
+            hypervolume(&[3.0, 2.0, 2.0, 1.0], 2, &[1.0, 0.0]).unwrap(),
+            4.0
+        );
+        // Points not beating the reference add nothing.
+        assert_eq!(hypervolume(&[0.5, 9.0], 2, &[1.0, 0.0]).unwrap(), 0.0);
+        assert_eq!(hypervolume(&[], 2, &[1.0, 0.0]).unwrap(), 0.0);
+        // 3-D: two unit-overlapping boxes 2x1x1 and 1x1x2 from the origin: 2 + 2 - 1.
+        let volume = hypervolume(&[2.0, 1.0, 1.0, 1.0, 1.0, 2.0], 3, &[0.0; 3]).unwrap();
+        assert_eq!(volume, 3.0);
+        // 1-D: the best point's distance from the reference.
+        assert_eq!(hypervolume(&[2.0, 5.0, 3.0], 1, &[1.0]).unwrap(), 4.0);
+    }
+}
