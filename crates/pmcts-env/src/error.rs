@@ -1,0 +1,282 @@
+//! The crate's error type: what went wrong, and which file it came from.
+
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+/// The error returned by [`load_grid`](crate::load_grid).
+///
+/// It is the crate's single error type ([`Error`]); a loader error always carries the path of
+/// the file it came from ([`Error::path`] is `Some`).
+pub type LoadError = Error;
+
+/// An error of this crate: an optional file path and the [`ErrorKind`] that says what went wrong.
+///
+/// Errors of the loaders name the file; errors of in-memory operations (a bad crop window, an
+/// invalid configuration) have no path. `Display` prints `"<path>: <problem>"`.
+#[derive(Debug)]
+pub struct Error {
+    path: Option<PathBuf>,
+    kind: ErrorKind,
+}
+
+impl Error {
+    /// An error with no file attached.
+    pub fn new(kind: ErrorKind) -> Self {
+        Self { path: None, kind }
+    }
+
+    /// An error about the file at `path`.
+    pub fn with_path(path: impl Into<PathBuf>, kind: ErrorKind) -> Self {
+        Self {
+            path: Some(path.into()),
+            kind,
+        }
+    }
+
+    /// The file the error is about, if it came from a loader.
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
+    }
+
+    /// What went wrong.
+    pub fn kind(&self) -> &ErrorKind {
+        &self.kind
+    }
+
+    /// Consumes the error and returns what went wrong.
+    pub fn into_kind(self) -> ErrorKind {
+        self.kind
+    }
+}
+
+impl From<ErrorKind> for Error {
+    fn from(kind: ErrorKind) -> Self {
+        Self::new(kind)
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.path {
+            Some(path) => write!(f, "{}: {}", path.display(), self.kind),
+            None => write!(f, "{}", self.kind),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// What went wrong; every variant carries the offending value.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ErrorKind {
+    /// The file does not exist.
+    #[error("file not found")]
+    NotFound,
+    /// The file exists but could not be read.
+    #[error("cannot read the file: {error}")]
+    Io {
+        /// The operating system's error.
+        error: std::io::Error,
+    },
+    /// The extension does not name a supported format.
+    #[error(
+        "unknown file extension {extension:?}; expected .npy, .npz, .csv (.tsv, .txt) or .nc (.nc4, .netcdf)"
+    )]
+    UnknownExtension {
+        /// The extension found (empty when the file name has none).
+        extension: String,
+    },
+    /// The file is not a valid file of its format (corrupt, truncated, or another format).
+    #[error("not a valid {format} file: {message}")]
+    Format {
+        /// The format the extension promised.
+        format: &'static str,
+        /// What the parser reported.
+        message: String,
+    },
+    /// An array (npz) or variable (NetCDF) name was given for a format that holds a single grid.
+    #[error("an array name ({name:?}) was given, but a {format} file holds a single grid")]
+    UnexpectedArrayName {
+        /// The name given.
+        name: String,
+        /// The format of the file.
+        format: &'static str,
+    },
+    /// No array or variable has the requested name.
+    #[error("no array or variable named {name:?}; available: {}", list(available))]
+    UnknownArray {
+        /// The name requested.
+        name: String,
+        /// The names the file holds.
+        available: Vec<String>,
+    },
+    /// No name was given and the file holds several 2-D arrays or data variables.
+    #[error("several 2-D grids, choose one by name: {}", list(candidates))]
+    AmbiguousArray {
+        /// The 2-D arrays or data variables found.
+        candidates: Vec<String>,
+    },
+    /// No name was given and the file holds no 2-D array or data variable.
+    #[error("no 2-D array or data variable; available: {}", list(available))]
+    NoGridArray {
+        /// The names the file holds.
+        available: Vec<String>,
+    },
+    /// The array is not 2-D.
+    #[error("array {name:?} has shape {shape:?} ({} dimensions); a grid must be 2-D", shape.len())]
+    Rank {
+        /// The array or variable name (the file stem for `.npy`).
+        name: String,
+        /// Its shape.
+        shape: Vec<usize>,
+    },
+    /// The element type cannot be read as numbers.
+    #[error("array {name:?} has unsupported element type {dtype}")]
+    UnsupportedDtype {
+        /// The array or variable name.
+        name: String,
+        /// The type as the format spells it (e.g. `<U5`, `string`).
+        dtype: String,
+    },
+    /// The grid has no cells.
+    #[error("the grid is empty ({rows} x {cols})")]
+    EmptyGrid {
+        /// Number of rows.
+        rows: usize,
+        /// Number of columns.
+        cols: usize,
+    },
+    /// Every cell of the grid is masked (fill value, NaN or infinite).
+    #[error("every cell of the {rows} x {cols} grid is masked")]
+    AllMasked {
+        /// Number of rows.
+        rows: usize,
+        /// Number of columns.
+        cols: usize,
+    },
+    /// A coordinate value is NaN or infinite.
+    #[error("coordinate {name:?} has the non-finite value {value} at index {index}")]
+    NonFiniteCoordinates {
+        /// The coordinate array or variable.
+        name: String,
+        /// Position of the bad value.
+        index: usize,
+        /// The bad value.
+        value: f64,
+    },
+    /// A coordinate does not run strictly one way (or a longitude runs backwards).
+    #[error("coordinate {name:?} is not strictly {expected} at index {index}")]
+    NonMonotonicCoordinates {
+        /// The coordinate array or variable.
+        name: String,
+        /// Position where the order breaks.
+        index: usize,
+        /// The order required: `"increasing"` or `"monotonic"`.
+        expected: &'static str,
+    },
+    /// An extent has a non-finite bound or an empty span.
+    #[error(
+        "invalid extent x {x_min}..{x_max}, y {y_min}..{y_max}: bounds must be finite with min < max"
+    )]
+    InvalidExtent {
+        /// Lower x bound.
+        x_min: f64,
+        /// Upper x bound.
+        x_max: f64,
+        /// Lower y bound.
+        y_min: f64,
+        /// Upper y bound.
+        y_max: f64,
+    },
+    /// A CSV field is neither a number nor a masked-cell marker.
+    #[error("line {line}, column {column}: {text:?} is not a number")]
+    InvalidNumber {
+        /// 1-based line in the file.
+        line: u64,
+        /// 1-based column.
+        column: usize,
+        /// The field's text.
+        text: String,
+    },
+    /// A CSV row has a different number of fields than the first data row.
+    #[error("line {line} has {found} fields, expected {expected} like the first data row")]
+    RaggedRow {
+        /// 1-based line in the file.
+        line: u64,
+        /// Number of fields of the first data row.
+        expected: usize,
+        /// Number of fields on this line.
+        found: usize,
+    },
+    /// The file is NetCDF but the crate was built without the `netcdf` feature.
+    #[error("NetCDF support is not compiled in; enable the `netcdf` feature of pmcts-env")]
+    NetcdfDisabled,
+    /// The number of values does not match `rows * cols`.
+    #[error("{len} values cannot fill a {rows} x {cols} grid")]
+    ShapeMismatch {
+        /// Number of rows.
+        rows: usize,
+        /// Number of columns.
+        cols: usize,
+        /// Number of values given.
+        len: usize,
+    },
+    /// An index window is empty or reaches outside the grid.
+    #[error(
+        "window rows {row_range:?}, cols {col_range:?} is empty or outside the {rows} x {cols} grid"
+    )]
+    InvalidWindow {
+        /// Rows requested.
+        row_range: Range<usize>,
+        /// Columns requested.
+        col_range: Range<usize>,
+        /// Rows of the grid.
+        rows: usize,
+        /// Columns of the grid.
+        cols: usize,
+    },
+    /// A coordinate window contains no cell centre of the grid.
+    #[error("window x {x_min}..{x_max}, y {y_min}..{y_max} contains no cell centre of the grid")]
+    EmptyWindow {
+        /// Lower x bound of the window.
+        x_min: f64,
+        /// Upper x bound of the window.
+        x_max: f64,
+        /// Lower y bound of the window.
+        y_min: f64,
+        /// Upper y bound of the window.
+        y_max: f64,
+    },
+    /// A down-sampling block is zero or larger than the grid.
+    #[error("block {block_rows} x {block_cols} does not fit the {rows} x {cols} grid")]
+    InvalidBlock {
+        /// Rows per block.
+        block_rows: usize,
+        /// Columns per block.
+        block_cols: usize,
+        /// Rows of the grid.
+        rows: usize,
+        /// Columns of the grid.
+        cols: usize,
+    },
+    /// A configuration value is out of its domain.
+    #[error("invalid {name} = {value}: expected {expected}")]
+    InvalidParameter {
+        /// The parameter.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The domain it must lie in.
+        expected: &'static str,
+    },
+}
+
+fn list(names: &[String]) -> String {
+    if names.is_empty() {
+        "(none)".to_owned()
+    } else {
+        names.join(", ")
+    }
+}
