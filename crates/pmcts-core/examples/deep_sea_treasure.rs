@@ -24,12 +24,8 @@ const WEIGHT_STEPS: u32 = 20;
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let seeds: u64 = args
-        .next()
-        .map_or(20, |s| s.parse().expect("SEEDS must be a whole number"));
-    let iterations: u64 = args.next().map_or(3000, |s| {
-        s.parse().expect("ITERATIONS must be a whole number")
-    });
+    let seeds = parse_arg(args.next(), "SEEDS", 20);
+    let iterations = parse_arg(args.next(), "ITERATIONS", 5000);
     let config = SearchConfig {
         budget: Budget::iterations(iterations),
         rollout_depth: 30,
@@ -118,6 +114,22 @@ enum Decision {
     /// A preference applied after the search: the member of the root's Pareto set (by mean
     /// return) that is best in this objective.
     FrontBestIn(usize),
+}
+
+/// A whole-number command-line argument, or `default` when absent; exits with a message when
+/// it is not a whole number.
+fn parse_arg(arg: Option<String>, name: &str, default: u64) -> u64 {
+    match arg.map(|text| text.parse::<u64>().map_err(|_| text)) {
+        None => default,
+        Some(Ok(value)) if value > 0 => value,
+        Some(Ok(_)) => exit_usage(&format!("{name} must be at least 1")),
+        Some(Err(text)) => exit_usage(&format!("{name} must be a whole number, got {text:?}")),
+    }
+}
+
+fn exit_usage(message: &str) -> ! {
+    eprintln!("deep_sea_treasure: {message}\nusage: deep_sea_treasure [SEEDS] [ITERATIONS]");
+    std::process::exit(2)
 }
 
 /// Runs one episode and returns (treasure value, -moves).
