@@ -239,7 +239,8 @@ impl ParetoUcb {
 /// UCB1 (Auer et al. 2002) for scalar rewards in `[0, 1]`: play every arm once, then the arm
 /// maximising `mean_k + sqrt(2 ln n / n_k)`, ties broken uniformly at random.
 ///
-/// Identical to [`ParetoUcb`] with one objective, kept as its own type for scalar baselines.
+/// This is [`ParetoUcb`] with one objective (its bonus is then exactly UCB1's, and the
+/// non-dominated set of scalars is the set of maximisers), with a scalar interface for baselines.
 ///
 /// ```
 /// use pmcts_core::bandit::Ucb1;
@@ -257,86 +258,43 @@ impl ParetoUcb {
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct Ucb1 {
-    n_pulls: Vec<u64>,
-    reward_sums: Vec<f64>,
-    exploration: f64,
-}
+pub struct Ucb1(ParetoUcb);
 
 impl Ucb1 {
     /// A bandit with `n_arms` arms, no pulls yet.
     pub fn new(n_arms: usize) -> Result<Self, BanditError> {
-        if n_arms == 0 {
-            return Err(BanditError::ZeroArms);
-        }
-        Ok(Self {
-            n_pulls: vec![0; n_arms],
-            reward_sums: vec![0.0; n_arms],
-            exploration: 1.0,
-        })
+        ParetoUcb::new(n_arms, 1).map(Self)
     }
 
     /// Scales the exploration bonus (1.0 is UCB1); negative or non-finite values become 0.
     #[must_use]
-    pub fn with_exploration(mut self, exploration: f64) -> Self {
-        self.exploration = if exploration.is_finite() && exploration > 0.0 {
-            exploration
-        } else {
-            0.0
-        };
-        self
+    pub fn with_exploration(self, exploration: f64) -> Self {
+        Self(self.0.with_exploration(exploration))
     }
 
     /// The number of arms.
     pub fn n_arms(&self) -> usize {
-        self.n_pulls.len()
+        self.0.n_arms()
     }
 
     /// How often `arm` was pulled (0 for an arm out of range).
     pub fn pulls(&self, arm: usize) -> u64 {
-        self.n_pulls.get(arm).copied().unwrap_or(0)
+        self.0.pulls(arm)
     }
 
     /// The mean reward of `arm`, or `None` if it was never pulled or is out of range.
     pub fn mean(&self, arm: usize) -> Option<f64> {
-        let pulls = *self.n_pulls.get(arm)?;
-        (pulls > 0).then(|| self.reward_sums[arm] / pulls as f64)
+        self.0.mean(arm).map(|mean| mean[0])
     }
 
     /// The arm to pull next.
     pub fn select<R: RngCore>(&self, rng: &mut R) -> usize {
-        if let Some(untried) = self.n_pulls.iter().position(|&pulls| pulls == 0) {
-            return untried;
-        }
-        let n_total: u64 = self.n_pulls.iter().sum();
-        let mut best_value = f64::NEG_INFINITY;
-        let mut best_arms: Vec<usize> = Vec::new();
-        for (arm, &pulls) in self.n_pulls.iter().enumerate() {
-            let value = self.reward_sums[arm] / pulls as f64
-                + self.exploration * pareto_ucb_bonus(n_total, pulls, 1);
-            if value > best_value {
-                best_value = value;
-                best_arms.clear();
-                best_arms.push(arm);
-            } else if value == best_value {
-                best_arms.push(arm);
-            }
-        }
-        best_arms[uniform_index(rng, best_arms.len())]
+        self.0.select(rng)
     }
 
     /// Records a pull of `arm` with reward `reward` (in `[0, 1]` for the bound to hold).
     pub fn update(&mut self, arm: usize, reward: f64) -> Result<(), BanditError> {
-        let n_arms = self.n_arms();
-        if arm >= n_arms {
-            return Err(BanditError::ArmOutOfRange { arm, n_arms });
-        }
-        if !reward.is_finite() {
-            return Err(BanditError::NonFiniteReward { objective: 0 });
-        }
-        self.n_pulls[arm] += 1;
-        self.reward_sums[arm] += reward;
-        Ok(())
+        self.0.update(arm, &[reward])
     }
 }
 
@@ -415,25 +373,21 @@ mod tests {
     }
 
     #[test]
-    fn ucb1_matches_single_objective_pareto_ucb() {
-        // Same rewards, same rng: the two bandits must make the same choices.
-        let means = [0.3, 0.5, 0.45];
-        let mut scalar = Ucb1::new(3).unwrap();
-        let mut vector = ParetoUcb::new(3, 1).unwrap();
-        let mut rng_a = ChaCha8Rng::seed_from_u64(5);
-        let mut rng_b = ChaCha8Rng::seed_from_u64(5);
-        let mut reward_rng = ChaCha8Rng::seed_from_u64(6);
-        for _ in 0..300 {
-            let a = scalar.select(&mut rng_a);
-            let b = vector.select(&mut rng_b);
-            assert_eq!(a, b);
-            let reward = if crate::random::unit_f64(&mut reward_rng) < means[a] {
-                1.0
-            } else {
-                0.0
-            };
-            scalar.update(a, reward).unwrap();
-            vector.update(b, &[reward]).unwrap();
+    fn ucb1_picks_the_largest_index_by_hand() {
+        // Arm 0: 3 pulls, mean 2/3; arm 1: 1 pull, mean 0. n = 4:
+        // U0 = 0.667 + sqrt(2 ln 4 / 3) = 1.628, U1 = 0 + sqrt(2 ln 4) = 1.665, so arm 1.
+        let mut bandit = Ucb1::new(2).unwrap();
+        for reward in [1.0, 1.0, 0.0] {
+            bandit.update(0, reward).unwrap();
         }
+        bandit.update(1, 0.0).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        assert_eq!(bandit.select(&mut rng), 1);
+        // One more success on arm 0 (mean 3/4, n = 5): U0 = 0.75 + sqrt(2 ln 5 / 4) = 1.647,
+        // U1 = sqrt(2 ln 5) = 1.794: still arm 1. Greedy (no exploration) prefers arm 0.
+        bandit.update(0, 1.0).unwrap();
+        assert_eq!(bandit.select(&mut rng), 1);
+        assert_eq!(bandit.clone().with_exploration(0.0).select(&mut rng), 0);
+        assert_eq!(bandit.mean(0), Some(0.75));
     }
 }
