@@ -4,44 +4,16 @@ use anyhow::{Context, Result, bail};
 use std::path::Path;
 use std::process::Command;
 
-/// Every step of `.ci/run` after its installs, in the same order.
-pub(crate) const STEPS: &[(&str, &[&str])] = &[
-    ("format", &["fmt", "--all", "--", "--check"]),
-    (
-        "clippy",
-        &[
-            "clippy",
-            "--workspace",
-            "--all-targets",
-            "--",
-            "-D",
-            "warnings",
-        ],
-    ),
-    ("tests", &["test", "--workspace"]),
-    (
-        "no_std core",
-        &["build", "-p", "pmcts-core", "--no-default-features"],
-    ),
-    ("docs", &["doc", "--workspace", "--no-deps"]),
-    ("benches compile", &["bench", "--workspace", "--no-run"]),
-];
-
-/// Runs all CI steps, stopping at the first failure.
+/// Runs `.ci/run`, the one definition of what CI checks (it installs missing system packages
+/// first, so it may ask for root on a fresh machine), then the tidy checks.
 pub(crate) fn run(root: &Path) -> Result<()> {
-    for (name, args) in STEPS {
-        eprintln!("==> {name}: cargo {}", args.join(" "));
-        let mut command = Command::new(cargo());
-        command.args(*args).current_dir(root);
-        if *name == "docs" {
-            command.env("RUSTDOCFLAGS", "-D warnings");
-        }
-        let status = command
-            .status()
-            .with_context(|| format!("could not start cargo for {name}"))?;
-        if !status.success() {
-            bail!("CI step `{name}` failed ({status})");
-        }
+    let status = Command::new("bash")
+        .arg(root.join(".ci/run"))
+        .current_dir(root)
+        .status()
+        .context("could not start bash to run .ci/run")?;
+    if !status.success() {
+        bail!(".ci/run failed ({status})");
     }
     crate::tidy::run(root)
 }
@@ -49,9 +21,7 @@ pub(crate) fn run(root: &Path) -> Result<()> {
 /// Runs the criterion benchmarks, optionally filtered.
 pub(crate) fn bench(root: &Path, filter: Option<&str>) -> Result<()> {
     let mut command = Command::new(cargo());
-    command
-        .args(["bench", "-p", "pmcts-benches"])
-        .current_dir(root);
+    command.args(["bench", "-p", "pmcts-benches"]).current_dir(root);
     if let Some(filter) = filter {
         command.args(["--", filter]);
     }
