@@ -21,7 +21,9 @@ pub(crate) fn run(root: &Path) -> Result<()> {
 /// Runs the criterion benchmarks, optionally filtered.
 pub(crate) fn bench(root: &Path, filter: Option<&str>) -> Result<()> {
     let mut command = Command::new(cargo());
-    command.args(["bench", "-p", "pmcts-benches"]).current_dir(root);
+    command
+        .args(["bench", "-p", "pmcts-benches"])
+        .current_dir(root);
     if let Some(filter) = filter {
         command.args(["--", filter]);
     }
