@@ -1,0 +1,281 @@
+//! Benchmarks of pmcts-gp: exact fit + predict (peer: `benches/gp_sklearn.py`), adding one
+//! sample versus a refit, variance-reduction queries on a 30 x 30 grid, and the sparse GP at
+//! n = 20,000.
+//!
+//! Data come from a deterministic formula shared with the Python peer script (see its
+//! docstring): R2 low-discrepancy inputs on [0, 10)^2, a smooth field plus a deterministic
+//! "noise" term, and the 30 x 30 grid of cell centres as test points.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
+use pmcts_gp::{
+    ExactGp, FitOptions, GridPosterior, InducingSelection, Kernel, KernelKind, PredictiveVariance,
+    SequentialConditioner, SparseConfig, SparseGp,
+};
+use rand_chacha::ChaCha8Rng;
+use rand_core::SeedableRng;
+
+const PLASTIC: f64 = 1.324_717_957_244_746;
+const SIGNAL_VARIANCE: f64 = 1.0;
+const LENGTH_SCALE: f64 = 1.5;
+const NOISE_VARIANCE: f64 = 0.01;
+const GRID_SIDE: usize = 30;
+
+/// Training inputs (row-major) and targets, identical to `training_data` in the peer script.
+fn training_data(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let a1 = 1.0 / PLASTIC;
+    let a2 = 1.0 / (PLASTIC * PLASTIC);
+    let mut x = Vec::with_capacity(2 * n);
+    let mut y = Vec::with_capacity(n);
+    for i in 0..n {
+        let k = (i + 1) as f64;
+        let px = 10.0 * ((0.5 + a1 * k) % 1.0);
+        let py = 10.0 * ((0.5 + a2 * k) % 1.0);
+        x.extend_from_slice(&[px, py]);
+        y.push(
+            (0.7 * px).sin() * (0.5 * py).cos()
+                + 0.5 * (-((px - 6.0).powi(2) + (py - 4.0).powi(2)) / 4.0).exp()
+                + 0.05 * (97.0 * k).sin(),
+        );
+    }
+    (x, y)
+}
+
+/// The 30 x 30 grid of cell centres over [0, 10)^2, row-major points.
+fn grid_points() -> Vec<f64> {
+    (0..GRID_SIDE * GRID_SIDE)
+        .flat_map(|i| {
+            [
+                ((i % GRID_SIDE) as f64 + 0.5) / 3.0,
+                ((i / GRID_SIDE) as f64 + 0.5) / 3.0,
+            ]
+        })
+        .collect()
+}
+
+fn kernel() -> Kernel {
+    Kernel::isotropic(KernelKind::Rbf, SIGNAL_VARIANCE, LENGTH_SCALE).expect("valid kernel")
+}
+
+fn fit(x: &[f64], y: &[f64]) -> ExactGp {
+    ExactGp::fit(kernel(), NOISE_VARIANCE, x, 2, y, FitOptions::default()).expect("fit")
+}
+
+/// With `PMCTS_SKLEARN_PEER=1` (or the path of a Python interpreter), runs the scikit-learn
+/// peer script on the same sizes first, so both figures come from the same run.
+fn run_sklearn_peer() {
+    let Ok(setting) = std::env::var("PMCTS_SKLEARN_PEER") else {
+        return;
+    };
+    let python = if setting == "1" {
+        "python3".to_string()
+    } else {
+        setting
+    };
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/gp_sklearn.py");
+    match std::process::Command::new(&python)
+        .arg(script)
+        .env("OMP_NUM_THREADS", "1")
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .env("MKL_NUM_THREADS", "1")
+        .status()
+    {
+        Ok(status) if status.success() => {}
+        Ok(status) => eprintln!("scikit-learn peer exited with {status}"),
+        Err(error) => eprintln!("could not run {python} {script}: {error}"),
+    }
+}
+
+fn fit_predict(c: &mut Criterion) {
+    run_sklearn_peer();
+    let test = grid_points();
+    let m = test.len() / 2;
+    let mut group = c.benchmark_group("gp_fit_predict");
+    group.sample_size(10);
+    for n in [500usize, 1000, 2000, 5000] {
+        let (x, y) = training_data(n);
+        group.measurement_time(Duration::from_secs(if n >= 5000 { 30 } else { 8 }));
+        group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            let (mut mean, mut variance) = (vec![0.0; m], vec![0.0; m]);
+            b.iter(|| {
+                let gp = fit(black_box(&x), black_box(&y));
+                gp.predict(
+                    &test,
+                    &mut mean,
+                    &mut variance,
+                    PredictiveVariance::Observation,
+                )
+                .expect("predict");
+                black_box((&mean, &variance));
+            });
+        });
+    }
+    group.finish();
+    // The two halves at n = 2000, to see where the time goes.
+    let (x, y) = training_data(2000);
+    let mut group = c.benchmark_group("gp_parts");
+    group.sample_size(10);
+    group.bench_function("fit_2000", |b| b.iter(|| fit(black_box(&x), black_box(&y))));
+    let gp = fit(&x, &y);
+    group.bench_function("predict_900_at_2000", |b| {
+        let (mut mean, mut variance) = (vec![0.0; m], vec![0.0; m]);
+        b.iter(|| {
+            gp.predict(
+                &test,
+                &mut mean,
+                &mut variance,
+                PredictiveVariance::Observation,
+            )
+            .expect("predict");
+            black_box((&mean, &variance));
+        });
+    });
+    group.bench_function("predict_mean_900_at_2000", |b| {
+        let mut mean = vec![0.0; m];
+        b.iter(|| {
+            gp.predict_mean(&test, &mut mean).expect("predict");
+            black_box(&mean);
+        });
+    });
+    group.finish();
+}
+
+fn add_sample(c: &mut Criterion) {
+    let n = 2000;
+    let (x, y) = training_data(n + 1);
+    let mut group = c.benchmark_group("gp_add_sample");
+    group.sample_size(20);
+    let mut base = fit(&x[..2 * n], &y[..n]);
+    // Capacity for the new row, as a model kept for a mission would have.
+    base.reserve(64);
+    group.bench_function("add_one_at_2000", |b| {
+        b.iter_batched(
+            || base.clone(),
+            |mut gp| {
+                gp.add_samples(&x[2 * n..], &y[n..]).expect("add");
+                gp
+            },
+            BatchSize::LargeInput,
+        );
+    });
+    group.bench_function("refit_at_2001", |b| {
+        b.iter(|| fit(black_box(&x), black_box(&y)));
+    });
+    group.finish();
+}
+
+fn variance_reduction(c: &mut Criterion) {
+    let n = 1000;
+    let (x, y) = training_data(n);
+    let gp = fit(&x, &y);
+    let grid = grid_points();
+    let mut group = c.benchmark_group("gp_variance_reduction");
+    group.bench_function("grid_posterior_build_n1000_m900", |b| {
+        b.iter(|| GridPosterior::new(black_box(&gp), &grid).expect("posterior"));
+    });
+    let posterior = GridPosterior::new(&gp, &grid).expect("posterior");
+    // A trajectory of 10 grid cells: a diagonal-ish path through the grid.
+    let path: Vec<usize> = (0..10).map(|j| (3 + j) * GRID_SIDE + 5 + 2 * j).collect();
+    let mut scratch = SequentialConditioner::with_capacity(&posterior, 64);
+    group.bench_function("k10_grid_points_m900_n1000", |b| {
+        b.iter(|| {
+            scratch
+                .reduction_of_grid_points(black_box(&path))
+                .expect("query")
+        });
+    });
+    let off_grid: Vec<[f64; 2]> = (0..10)
+        .map(|j| [1.1 + 0.7 * j as f64, 2.3 + 0.45 * j as f64])
+        .collect();
+    group.bench_function("k10_arbitrary_points_m900_n1000", |b| {
+        b.iter(|| {
+            scratch.reset();
+            let mut total = 0.0;
+            for p in &off_grid {
+                total += scratch.add_point(black_box(p)).expect("query");
+            }
+            total
+        });
+    });
+    // One real sample snapped to a grid cell: a rank-one downdate of the 900 x 900 covariance.
+    group.bench_function("observe_grid_m900", |b| {
+        b.iter_batched(
+            || posterior.clone(),
+            |mut observed| {
+                observed.observe_grid(black_box(455), 0.1).expect("observe");
+                observed
+            },
+            BatchSize::LargeInput,
+        );
+    });
+    group.finish();
+}
+
+fn sparse(c: &mut Criterion) {
+    let n = 20_000;
+    let (x, y) = training_data(n);
+    let test = grid_points();
+    let m = test.len() / 2;
+    let config = SparseConfig {
+        n_inducing: 500,
+        selection: InducingSelection::KMeansPlusPlus {
+            lloyd_iterations: 0,
+        },
+    };
+    let mut group = c.benchmark_group("gp_sparse");
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(20));
+    group.bench_function("fit_predict_n20000_m500", |b| {
+        let (mut mean, mut variance) = (vec![0.0; m], vec![0.0; m]);
+        b.iter(|| {
+            let mut rng = ChaCha8Rng::seed_from_u64(0);
+            let gp = SparseGp::fit(
+                kernel(),
+                NOISE_VARIANCE,
+                &x,
+                2,
+                &y,
+                &config,
+                FitOptions::default(),
+                &mut rng,
+            )
+            .expect("sparse fit");
+            gp.predict(
+                &test,
+                &mut mean,
+                &mut variance,
+                PredictiveVariance::Observation,
+            )
+            .expect("predict");
+            black_box((&mean, &variance));
+        });
+    });
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let base = SparseGp::fit(
+        kernel(),
+        NOISE_VARIANCE,
+        &x,
+        2,
+        &y,
+        &config,
+        FitOptions::default(),
+        &mut rng,
+    )
+    .expect("sparse fit");
+    group.bench_function("stream_one_sample_m500", |b| {
+        b.iter_batched(
+            || base.clone(),
+            |mut gp| {
+                gp.add_samples(&[4.2, 6.1], &[0.3]).expect("add");
+                gp
+            },
+            BatchSize::LargeInput,
+        );
+    });
+    group.finish();
+}
+
+criterion_group!(benches, fit_predict, add_sample, variance_reduction, sparse);
+criterion_main!(benches);

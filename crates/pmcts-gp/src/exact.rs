@@ -1,0 +1,760 @@
+//! The exact Gaussian process: fit, predict into caller buffers, growable Cholesky for new
+//! samples, sliding-window removal, log marginal likelihood, its gradient, and hyperparameter
+//! fitting.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::{Mat, MatMut, MatRef, Par};
+use rand_core::RngCore;
+
+use crate::error::{GpError, Hyperparameter};
+use crate::kernel::Kernel;
+use crate::linalg::{
+    GrowableLower, cholesky_lower_in_place, solve_lower_transpose_vector, solve_lower_vector,
+};
+use crate::math;
+use crate::optimize::{HyperparameterFit, HyperparameterSearch, minimize_with_restarts};
+
+/// How faer's dense kernels run. The default is sequential; `Threads(n)` uses the rayon thread
+/// pool when the crate feature `rayon` is on and is sequential otherwise.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Parallelism {
+    /// One thread (`faer::Par::Seq`).
+    #[default]
+    Sequential,
+    /// Up to this many threads (0 = rayon's default), with the `rayon` feature.
+    Threads(usize),
+}
+
+impl Parallelism {
+    /// The faer setting for this choice.
+    pub fn to_par(self) -> Par {
+        match self {
+            Parallelism::Sequential => Par::Seq,
+            #[cfg(feature = "rayon")]
+            Parallelism::Threads(n) => Par::rayon(n),
+            #[cfg(not(feature = "rayon"))]
+            Parallelism::Threads(_) => Par::Seq,
+        }
+    }
+}
+
+/// Numerical options of an exact (or sparse) fit.
+///
+/// Jitter: the factorisation is first tried without jitter; on a non-positive pivot the
+/// diagonal gets `initial_jitter * mean diagonal`, then ten times more per attempt up to
+/// `max_jitter * mean diagonal`, after which the fit fails with
+/// [`GpError::NotPositiveDefinite`]. The jitter used is reported by [`ExactGp::jitter`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+pub struct FitOptions {
+    /// Standardise the targets (subtract the mean, divide by the standard deviation) before
+    /// fitting, and undo it on prediction. Hyperparameters then refer to standardised
+    /// targets, as in scikit-learn's `normalize_y`.
+    pub normalize_output: bool,
+    /// First jitter tried, relative to the mean diagonal of the noisy kernel matrix.
+    pub initial_jitter: f64,
+    /// Largest jitter tried, relative to the mean diagonal.
+    pub max_jitter: f64,
+    /// Threads for faer's dense kernels.
+    pub parallelism: Parallelism,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            normalize_output: false,
+            initial_jitter: 1e-10,
+            max_jitter: 1e-2,
+            parallelism: Parallelism::Sequential,
+        }
+    }
+}
+
+impl FitOptions {
+    fn validate(&self) -> Result<(), GpError> {
+        if !(self.initial_jitter.is_finite() && self.initial_jitter > 0.0) {
+            return Err(GpError::InvalidConfig {
+                setting: "initial_jitter",
+                value: self.initial_jitter,
+            });
+        }
+        if !(self.max_jitter.is_finite() && self.max_jitter >= self.initial_jitter) {
+            return Err(GpError::InvalidConfig {
+                setting: "max_jitter",
+                value: self.max_jitter,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Which predictive variance to return.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum PredictiveVariance {
+    /// Variance of the latent function `f(x)`.
+    Latent,
+    /// Variance of a new noisy observation `y = f(x) + noise` (latent plus noise variance;
+    /// what scikit-learn's `predict(return_std=True)` returns with a `WhiteKernel`).
+    Observation,
+}
+
+/// Checks a row-major point list and returns the number of points.
+pub(crate) fn check_points(x: &[f64], dim: usize) -> Result<usize, GpError> {
+    if dim == 0 {
+        return Err(GpError::DimensionMismatch {
+            expected: 1,
+            found: 0,
+        });
+    }
+    if !x.len().is_multiple_of(dim) {
+        return Err(GpError::DimensionMismatch {
+            expected: x.len().div_ceil(dim) * dim,
+            found: x.len(),
+        });
+    }
+    if let Some(position) = x.iter().position(|v| !v.is_finite()) {
+        return Err(GpError::NonFiniteInput {
+            index: position / dim,
+        });
+    }
+    Ok(x.len() / dim)
+}
+
+/// Checks targets against the number of points.
+pub(crate) fn check_targets(y: &[f64], n: usize) -> Result<(), GpError> {
+    if y.len() != n {
+        return Err(GpError::DimensionMismatch {
+            expected: n,
+            found: y.len(),
+        });
+    }
+    if let Some(index) = y.iter().position(|v| !v.is_finite()) {
+        return Err(GpError::NonFiniteTarget { index });
+    }
+    Ok(())
+}
+
+pub(crate) fn check_noise(noise_variance: f64) -> Result<(), GpError> {
+    if noise_variance.is_finite() && noise_variance >= 0.0 {
+        Ok(())
+    } else {
+        Err(GpError::InvalidHyperparameter {
+            which: Hyperparameter::NoiseVariance,
+            value: noise_variance,
+        })
+    }
+}
+
+/// Mean and standard deviation used to standardise targets (1 when the spread is zero).
+pub(crate) fn normalization(y: &[f64], enabled: bool) -> (f64, f64) {
+    if !enabled || y.is_empty() {
+        return (0.0, 1.0);
+    }
+    let n = y.len() as f64;
+    let mean = y.iter().sum::<f64>() / n;
+    let variance = y.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
+    let std = math::sqrt(variance);
+    (mean, if std > 0.0 { std } else { 1.0 })
+}
+
+/// An exact Gaussian-process regressor with zero prior mean (on standardised targets when
+/// [`FitOptions::normalize_output`] is set), kernel `k` and Gaussian noise:
+/// `y = f(x) + e`, `f ~ GP(0, k)`, `e ~ N(0, noise_variance)`.
+///
+/// The Cholesky factor of `K + (noise_variance + jitter) I` is stored with spare capacity, so
+/// [`ExactGp::add_samples`] appends `k` rows in `O(n^2 k + k^3)` and
+/// [`ExactGp::remove_oldest`] drops the oldest samples by a rank-`k` update of the trailing
+/// factor; both give the same model as a refit (to rounding).
+///
+/// ```
+/// use pmcts_gp::{ExactGp, FitOptions, Kernel, KernelKind, PredictiveVariance};
+/// let kernel = Kernel::isotropic(KernelKind::Rbf, 1.0, 0.5).unwrap();
+/// // Four samples of a 2-D field, row-major (x0, y0, x1, y1, ...).
+/// let x = [0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0];
+/// let y = [0.0, 1.0, 1.0, 2.0];
+/// let mut gp = ExactGp::fit(kernel, 1e-4, &x, 2, &y, FitOptions::default()).unwrap();
+/// let (mut mean, mut variance) = ([0.0; 1], [0.0; 1]);
+/// gp.predict(&[1.0, 1.0], &mut mean, &mut variance, PredictiveVariance::Latent).unwrap();
+/// assert!((mean[0] - 2.0).abs() < 1e-2 && variance[0] < 1e-3);
+/// // A new sample extends the Cholesky factor instead of refitting.
+/// gp.add_samples(&[0.5, 0.5], &[1.0]).unwrap();
+/// assert_eq!(gp.n_samples(), 5);
+/// ```
+#[derive(Clone, Debug)]
+pub struct ExactGp {
+    kernel: Kernel,
+    noise_variance: f64,
+    dim: usize,
+    options: FitOptions,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    factor: GrowableLower,
+    jitter: f64,
+    y_offset: f64,
+    y_scale: f64,
+    /// `L^-1 y` (raw targets, whitened).
+    whitened_raw: Vec<f64>,
+    /// `L^-1 1`, so that `L^-1 y~ = (L^-1 y - offset L^-1 1) / scale` for any standardisation
+    /// (kept only when outputs are normalised; empty otherwise).
+    whitened_ones: Vec<f64>,
+    /// `L^-1 y~` (standardised targets, whitened).
+    whitened: Vec<f64>,
+    /// `K_y^-1 y~`.
+    alpha: Vec<f64>,
+}
+
+impl ExactGp {
+    /// A model with no samples: predictions are the prior.
+    pub fn prior(
+        kernel: Kernel,
+        noise_variance: f64,
+        dim: usize,
+        options: FitOptions,
+    ) -> Result<Self, GpError> {
+        Self::fit(kernel, noise_variance, &[], dim, &[], options)
+    }
+
+    /// Fits the model to `n` samples: `x` row-major (`n * dim` values), `y` (`n` values).
+    ///
+    /// Errors: invalid hyperparameters or options, [`GpError::NonFiniteInput`] /
+    /// [`GpError::NonFiniteTarget`] naming the first bad sample, mismatched lengths, or
+    /// [`GpError::NotPositiveDefinite`] if even the largest jitter does not help.
+    pub fn fit(
+        kernel: Kernel,
+        noise_variance: f64,
+        x: &[f64],
+        dim: usize,
+        y: &[f64],
+        options: FitOptions,
+    ) -> Result<Self, GpError> {
+        kernel.validate()?;
+        kernel.check_dim(dim)?;
+        check_noise(noise_variance)?;
+        options.validate()?;
+        let n = check_points(x, dim)?;
+        check_targets(y, n)?;
+        let mut gp = ExactGp {
+            kernel,
+            noise_variance,
+            dim,
+            options,
+            x: x.to_vec(),
+            y: y.to_vec(),
+            factor: GrowableLower::with_capacity(n),
+            jitter: 0.0,
+            y_offset: 0.0,
+            y_scale: 1.0,
+            whitened_raw: Vec::new(),
+            whitened_ones: Vec::new(),
+            whitened: Vec::new(),
+            alpha: Vec::new(),
+        };
+        gp.factorize(0.0)?;
+        gp.update_targets();
+        Ok(gp)
+    }
+
+    fn par(&self) -> Par {
+        self.options.parallelism.to_par()
+    }
+
+    /// Mean diagonal of the noisy kernel matrix (the jitter's reference scale).
+    fn diagonal_scale(&self) -> f64 {
+        self.kernel.signal_variance() + self.noise_variance
+    }
+
+    fn next_jitter(&self, jitter: f64, pivot: usize) -> Result<f64, GpError> {
+        let scale = self.diagonal_scale();
+        let next = if jitter <= 0.0 {
+            self.options.initial_jitter * scale
+        } else {
+            jitter * 10.0
+        };
+        if next > self.options.max_jitter * scale * (1.0 + 1e-12) {
+            Err(GpError::NotPositiveDefinite { pivot })
+        } else {
+            Ok(next)
+        }
+    }
+
+    /// Factorises `K + (noise + jitter) I` from scratch, escalating the jitter from `jitter`.
+    fn factorize(&mut self, mut jitter: f64) -> Result<(), GpError> {
+        let n = self.n_samples();
+        let dim = self.dim;
+        let scaled = self.kernel.scaled_columns(&self.x, dim);
+        let par = self.par();
+        self.factor.reset(n);
+        loop {
+            let (data, stride) = self.factor.raw_mut();
+            self.kernel
+                .fill_matrix_scaled(&scaled, n, &scaled, n, dim, data, stride, true);
+            for i in 0..n {
+                data[i + i * stride] += self.noise_variance + jitter;
+            }
+            match cholesky_lower_in_place(self.factor.block_mut(0, 0, n, n), par) {
+                Ok(()) => {
+                    self.jitter = jitter;
+                    return Ok(());
+                }
+                Err(pivot) => jitter = self.next_jitter(jitter, pivot)?,
+            }
+        }
+    }
+
+    /// Recomputes `L^-1 y` and `L^-1 1` by forward solves, then the rest of the targets'
+    /// state (`O(n^2)`).
+    fn update_targets(&mut self) {
+        let par = self.par();
+        self.whitened_raw.clear();
+        self.whitened_raw.extend_from_slice(&self.y);
+        solve_lower_vector(self.factor.view(), &mut self.whitened_raw, par);
+        self.whitened_ones.clear();
+        if self.options.normalize_output {
+            self.whitened_ones.resize(self.y.len(), 1.0);
+            solve_lower_vector(self.factor.view(), &mut self.whitened_ones, par);
+        }
+        self.finish_targets();
+    }
+
+    /// From `L^-1 y` and `L^-1 1`: the standardisation, `L^-1 y~` (`O(n)`) and
+    /// `K_y^-1 y~` (one backward solve, `O(n^2)`).
+    fn finish_targets(&mut self) {
+        let (offset, scale) = normalization(&self.y, self.options.normalize_output);
+        self.y_offset = offset;
+        self.y_scale = scale;
+        let par = self.par();
+        self.whitened.clear();
+        if self.options.normalize_output {
+            self.whitened.extend(
+                self.whitened_raw
+                    .iter()
+                    .zip(&self.whitened_ones)
+                    .map(|(r, o)| (r - offset * o) / scale),
+            );
+        } else {
+            self.whitened.extend_from_slice(&self.whitened_raw);
+        }
+        self.alpha.clear();
+        self.alpha.extend_from_slice(&self.whitened);
+        solve_lower_transpose_vector(self.factor.view(), &mut self.alpha, par);
+    }
+
+    /// Number of training samples.
+    pub fn n_samples(&self) -> usize {
+        self.y.len()
+    }
+
+    /// Input dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The kernel.
+    pub fn kernel(&self) -> &Kernel {
+        &self.kernel
+    }
+
+    /// The noise variance (in standardised units when outputs are normalised).
+    pub fn noise_variance(&self) -> f64 {
+        self.noise_variance
+    }
+
+    /// The jitter added to the diagonal (beyond the noise) by the last factorisation; 0 when
+    /// none was needed.
+    pub fn jitter(&self) -> f64 {
+        self.jitter
+    }
+
+    /// The fit options.
+    pub fn options(&self) -> &FitOptions {
+        &self.options
+    }
+
+    /// Training inputs, row-major.
+    pub fn inputs(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// Training targets, as given.
+    pub fn targets(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// `(offset, scale)` of the target standardisation: predictions are
+    /// `offset + scale * latent mean`, variances are multiplied by `scale^2`.
+    pub fn output_transform(&self) -> (f64, f64) {
+        (self.y_offset, self.y_scale)
+    }
+
+    /// Reserves room for `additional` more samples, so that the next additions do not move
+    /// the Cholesky factor.
+    pub fn reserve(&mut self, additional: usize) {
+        self.factor.reserve(self.n_samples() + additional);
+        self.x.reserve(additional * self.dim);
+        self.y.reserve(additional);
+    }
+
+    pub(crate) fn factor(&self) -> &GrowableLower {
+        &self.factor
+    }
+
+    pub(crate) fn whitened_targets(&self) -> &[f64] {
+        &self.whitened
+    }
+
+    /// Replaces the hyperparameters and refits (`O(n^3)`).
+    pub fn set_hyperparameters(
+        &mut self,
+        kernel: Kernel,
+        noise_variance: f64,
+    ) -> Result<(), GpError> {
+        kernel.validate()?;
+        kernel.check_dim(self.dim)?;
+        check_noise(noise_variance)?;
+        let previous = (self.kernel.clone(), self.noise_variance);
+        self.kernel = kernel;
+        self.noise_variance = noise_variance;
+        if let Err(error) = self.factorize(0.0) {
+            self.kernel = previous.0;
+            self.noise_variance = previous.1;
+            self.factorize(0.0)?;
+            self.update_targets();
+            return Err(error);
+        }
+        self.update_targets();
+        Ok(())
+    }
+
+    /// Predictive mean and variance at `x_test` (row-major, `t * dim` values), written into
+    /// `mean_out` and `variance_out` (`t` values each), in the units of the targets.
+    ///
+    /// Cost: `O(n t)` for the mean and `O(n^2 t)` for the variance, processed in blocks of
+    /// test points so the scratch memory stays bounded. With no training samples this is the
+    /// prior.
+    pub fn predict(
+        &self,
+        x_test: &[f64],
+        mean_out: &mut [f64],
+        variance_out: &mut [f64],
+        variance: PredictiveVariance,
+    ) -> Result<(), GpError> {
+        let t = check_points(x_test, self.dim)?;
+        for out in [mean_out.len(), variance_out.len()] {
+            if out != t {
+                return Err(GpError::DimensionMismatch {
+                    expected: t,
+                    found: out,
+                });
+            }
+        }
+        self.predict_unchecked(x_test, t, Some(mean_out), Some(variance_out), variance);
+        Ok(())
+    }
+
+    /// Predictive mean only (`O(n t)`), into `mean_out`.
+    pub fn predict_mean(&self, x_test: &[f64], mean_out: &mut [f64]) -> Result<(), GpError> {
+        let t = check_points(x_test, self.dim)?;
+        if mean_out.len() != t {
+            return Err(GpError::DimensionMismatch {
+                expected: t,
+                found: mean_out.len(),
+            });
+        }
+        self.predict_unchecked(x_test, t, Some(mean_out), None, PredictiveVariance::Latent);
+        Ok(())
+    }
+
+    fn predict_unchecked(
+        &self,
+        x_test: &[f64],
+        t: usize,
+        mut mean_out: Option<&mut [f64]>,
+        mut variance_out: Option<&mut [f64]>,
+        variance: PredictiveVariance,
+    ) {
+        const BLOCK: usize = 1024;
+        let n = self.n_samples();
+        let dim = self.dim;
+        let par = self.par();
+        let prior = self.kernel.signal_variance();
+        let noise = match variance {
+            PredictiveVariance::Latent => 0.0,
+            PredictiveVariance::Observation => self.noise_variance,
+        };
+        let scale2 = self.y_scale * self.y_scale;
+        let scaled_train = self.kernel.scaled_columns(&self.x, dim);
+        let block = t.clamp(1, BLOCK);
+        let mut cross = vec![0.0; n * block];
+        let mut start = 0;
+        while start < t {
+            let count = block.min(t - start);
+            let scaled_test = self
+                .kernel
+                .scaled_columns(&x_test[start * dim..(start + count) * dim], dim);
+            let cross = &mut cross[..n * count];
+            self.kernel.fill_matrix_scaled(
+                &scaled_train,
+                n,
+                &scaled_test,
+                count,
+                dim,
+                cross,
+                n,
+                false,
+            );
+            if let Some(mean_out) = mean_out.as_deref_mut() {
+                for (j, out) in mean_out[start..start + count].iter_mut().enumerate() {
+                    let column = &cross[j * n..(j + 1) * n];
+                    let dot: f64 = column.iter().zip(&self.alpha).map(|(a, b)| a * b).sum();
+                    *out = self.y_offset + self.y_scale * dot;
+                }
+            }
+            if let Some(variance_out) = variance_out.as_deref_mut() {
+                if n > 0 {
+                    faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                        self.factor.view(),
+                        MatMut::from_column_major_slice_mut(cross, n, count),
+                        par,
+                    );
+                }
+                for (j, out) in variance_out[start..start + count].iter_mut().enumerate() {
+                    let column = &cross[j * n..(j + 1) * n];
+                    let explained: f64 = column.iter().map(|v| v * v).sum();
+                    *out = ((prior - explained).max(0.0) + noise) * scale2;
+                }
+            }
+            start += count;
+        }
+    }
+
+    /// Appends `k` samples (`x` row-major, `k * dim` values; `y`, `k` values), extending the
+    /// Cholesky factor in `O(n^2 k + k^3)`; the targets' standardisation and `K^-1 y` are
+    /// recomputed in `O(n^2)`. If the new block is not positive definite at the current
+    /// jitter, the model is refactorised with escalated jitter (reported by
+    /// [`ExactGp::jitter`]). On error the model is unchanged.
+    pub fn add_samples(&mut self, x: &[f64], y: &[f64]) -> Result<(), GpError> {
+        let k = check_points(x, self.dim)?;
+        check_targets(y, k)?;
+        if k == 0 {
+            return Ok(());
+        }
+        let n = self.n_samples();
+        let dim = self.dim;
+        let par = self.par();
+        self.factor.reserve(n + k);
+        // B = L^-1 K(X, X_new), written into rows n..n+k (transposed) of the factor.
+        let scaled_old = self.kernel.scaled_columns(&self.x, dim);
+        let scaled_new = self.kernel.scaled_columns(x, dim);
+        let mut cross = vec![0.0; n * k];
+        self.kernel
+            .fill_matrix_scaled(&scaled_old, n, &scaled_new, k, dim, &mut cross, n, false);
+        if n > 0 {
+            faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                self.factor.view(),
+                MatMut::from_column_major_slice_mut(&mut cross, n, k),
+                par,
+            );
+        }
+        let cross = MatRef::from_column_major_slice(&cross, n, k);
+        // S = K(X_new, X_new) + (noise + jitter) I - B^T B.
+        let mut schur = vec![0.0; k * k];
+        self.kernel
+            .fill_matrix_scaled(&scaled_new, k, &scaled_new, k, dim, &mut schur, k, true);
+        let mut schur = Mat::from_fn(k, k, |i, j| if i >= j { schur[i + j * k] } else { 0.0 });
+        for i in 0..k {
+            schur[(i, i)] += self.noise_variance + self.jitter;
+        }
+        if n > 0 {
+            faer::linalg::matmul::triangular::matmul(
+                schur.as_mut(),
+                faer::linalg::matmul::triangular::BlockStructure::TriangularLower,
+                faer::Accum::Add,
+                cross.transpose(),
+                faer::linalg::matmul::triangular::BlockStructure::Rectangular,
+                cross,
+                faer::linalg::matmul::triangular::BlockStructure::Rectangular,
+                -1.0,
+                par,
+            );
+        }
+        let x_len = self.x.len();
+        self.x.extend_from_slice(x);
+        self.y.extend_from_slice(y);
+        if cholesky_lower_in_place(schur.as_mut(), par).is_err() {
+            let jitter = self.jitter;
+            let escalated = self.next_jitter(jitter, n).and_then(|j| self.factorize(j));
+            if let Err(error) = escalated {
+                self.x.truncate(x_len);
+                self.y.truncate(n);
+                self.factorize(jitter)?;
+                self.update_targets();
+                return Err(error);
+            }
+            self.update_targets();
+            return Ok(());
+        }
+        self.factor
+            .block_mut(n, 0, k, n)
+            .copy_from(cross.transpose());
+        self.factor.block_mut(n, n, k, k).copy_from(schur.as_ref());
+        self.factor.block_mut(0, n, n, k).fill(0.0);
+        self.factor.set_order(n + k);
+        // Extend L^-1 y (and L^-1 1) by the new block: z_new = S_L^-1 (v_new - B^T z).
+        let extend = |whitened: &mut Vec<f64>, mut rhs: Vec<f64>| {
+            for (j, r) in rhs.iter_mut().enumerate() {
+                let column = cross.col(j);
+                *r -= column
+                    .iter()
+                    .zip(whitened.iter())
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>();
+            }
+            solve_lower_vector(schur.as_ref(), &mut rhs, par);
+            whitened.extend_from_slice(&rhs);
+        };
+        extend(&mut self.whitened_raw, y.to_vec());
+        if self.options.normalize_output {
+            extend(&mut self.whitened_ones, vec![1.0; k]);
+        }
+        self.finish_targets();
+        Ok(())
+    }
+
+    /// Removes the `count` oldest samples (a sliding window for long missions). The factor of
+    /// the remaining samples is the trailing block of the current factor after a rank-`count`
+    /// update (`O((n - count)^2 count)`) plus a move, instead of a refit.
+    pub fn remove_oldest(&mut self, count: usize) -> Result<(), GpError> {
+        let n = self.n_samples();
+        if count > n {
+            return Err(GpError::NotEnoughSamples {
+                requested: count,
+                available: n,
+            });
+        }
+        if count == 0 {
+            return Ok(());
+        }
+        self.x.drain(..count * self.dim);
+        self.y.drain(..count);
+        if self.factor.remove_leading(count).is_err() {
+            self.factorize(self.jitter)?;
+        }
+        self.update_targets();
+        Ok(())
+    }
+
+    /// Log marginal likelihood `log p(y~ | X, theta)` of the (standardised) targets.
+    pub fn log_marginal_likelihood(&self) -> f64 {
+        let n = self.n_samples();
+        let fit: f64 = self.whitened.iter().map(|v| v * v).sum();
+        let log_det: f64 = (0..n).map(|i| math::ln(self.factor.get(i, i))).sum();
+        -0.5 * fit - log_det - 0.5 * n as f64 * math::LN_2PI
+    }
+
+    /// Number of hyperparameters in the log-space vector `[kernel log parameters.., ln noise]`.
+    pub fn n_hyperparameters(&self) -> usize {
+        self.kernel.n_parameters() + 1
+    }
+
+    /// The log-space hyperparameter vector `[ln signal_variance, ln l_0, .., ln noise_variance]`.
+    pub fn log_hyperparameters(&self) -> Vec<f64> {
+        let mut out = self.kernel.log_parameters();
+        out.push(math::ln(self.noise_variance));
+        out
+    }
+
+    /// Gradient of [`ExactGp::log_marginal_likelihood`] with respect to the log-space
+    /// hyperparameters (layout of [`ExactGp::log_hyperparameters`]), written into `out`:
+    /// `0.5 tr((alpha alpha^T - K^-1) dK/dtheta)`, `O(n^3)` for `K^-1` plus `O(n^2 p)`.
+    pub fn log_marginal_likelihood_gradient(&self, out: &mut [f64]) -> Result<(), GpError> {
+        let p = self.n_hyperparameters();
+        if out.len() != p {
+            return Err(GpError::DimensionMismatch {
+                expected: p,
+                found: out.len(),
+            });
+        }
+        out.fill(0.0);
+        let n = self.n_samples();
+        if n == 0 {
+            return Ok(());
+        }
+        let par = self.par();
+        let mut inverse = Mat::<f64>::zeros(n, n);
+        let mut buffer =
+            MemBuffer::new(faer::linalg::cholesky::llt::inverse::inverse_scratch::<f64>(n, par));
+        faer::linalg::cholesky::llt::inverse::inverse(
+            inverse.as_mut(),
+            self.factor.view(),
+            par,
+            MemStack::new(&mut buffer),
+        );
+        let dim = self.dim;
+        let mut gradient = vec![0.0; p - 1];
+        for j in 0..n {
+            let x_j = &self.x[j * dim..(j + 1) * dim];
+            for i in j..n {
+                let weight = self.alpha[i] * self.alpha[j] - inverse[(i, j)];
+                let weight = if i == j { 0.5 * weight } else { weight };
+                self.kernel
+                    .gradient(&self.x[i * dim..(i + 1) * dim], x_j, &mut gradient);
+                for (o, g) in out.iter_mut().zip(&gradient) {
+                    *o += weight * g;
+                }
+            }
+        }
+        let alpha_norm2: f64 = self.alpha.iter().map(|v| v * v).sum();
+        let trace: f64 = (0..n).map(|i| inverse[(i, i)]).sum();
+        out[p - 1] = 0.5 * self.noise_variance * (alpha_norm2 - trace);
+        Ok(())
+    }
+
+    /// Fits the hyperparameters by maximising the log marginal likelihood with L-BFGS in log
+    /// space, within the box bounds of `search`, from the current hyperparameters and from
+    /// `search.restarts` further log-uniform random starts drawn with `rng`. The best result
+    /// is kept (the model is refitted with it) and reported.
+    pub fn fit_hyperparameters<R: RngCore + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        search: &HyperparameterSearch,
+    ) -> Result<HyperparameterFit, GpError> {
+        let n_kernel = self.kernel.n_parameters();
+        let (lower, upper) = search.log_bounds(n_kernel)?;
+        let start = self.log_hyperparameters();
+        let template = self.clone();
+        let mut objective = |theta: &[f64], gradient: &mut [f64]| -> Option<f64> {
+            let mut kernel = template.kernel.clone();
+            kernel.set_log_parameters(&theta[..n_kernel]).ok()?;
+            let noise = math::exp(theta[n_kernel]);
+            let gp = ExactGp::fit(
+                kernel,
+                noise,
+                &template.x,
+                template.dim,
+                &template.y,
+                template.options,
+            )
+            .ok()?;
+            gp.log_marginal_likelihood_gradient(gradient).ok()?;
+            for g in gradient.iter_mut() {
+                *g = -*g;
+            }
+            Some(-gp.log_marginal_likelihood())
+        };
+        let result = minimize_with_restarts(&mut objective, &start, &lower, &upper, search, rng)?;
+        let mut kernel = self.kernel.clone();
+        kernel.set_log_parameters(&result.best[..n_kernel])?;
+        self.set_hyperparameters(kernel, math::exp(result.best[n_kernel]))?;
+        Ok(HyperparameterFit {
+            log_marginal_likelihood: self.log_marginal_likelihood(),
+            n_evaluations: result.n_evaluations,
+            n_starts: result.n_starts,
+        })
+    }
+}

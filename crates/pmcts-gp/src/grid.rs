@@ -1,0 +1,702 @@
+//! Posterior over a fixed evaluation grid ([`GridPosterior`]) and the cheap sequential
+//! conditioning scratch used inside the tree search ([`SequentialConditioner`]).
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::BlockStructure;
+use faer::{Accum, ColRef, MatMut, MatRef, Par};
+
+use crate::error::GpError;
+use crate::exact::{ExactGp, check_noise, check_points};
+use crate::kernel::Kernel;
+use crate::linalg::{GrowableLower, solve_lower_vector};
+
+/// The posterior mean and full covariance of the GP over `m` fixed evaluation points (a grid),
+/// kept current as samples arrive by rank-one downdates instead of refits.
+///
+/// Built from an [`ExactGp`] in `O(n^2 m + n m^2)` (rebuild it when the hyperparameters
+/// change). Each observation then costs `O(m^2)` at a grid point ([`GridPosterior::observe_grid`])
+/// or `O(n^2 + n m + m^2)` at an arbitrary point ([`GridPosterior::observe_point`]). After
+/// observing the same samples, the mean and variances equal those of the refitted GP (to
+/// rounding). Means and variances are reported in target units (the GP's output
+/// standardisation is undone); noise variances passed in are in the GP's own units (those of
+/// [`ExactGp::noise_variance`]).
+///
+/// Internally it keeps the Cholesky factor `L` of the conditioning set (training samples plus
+/// observations), `W = L^-1 K(X, G)` and `Sigma = K(G, G) - W^T W`.
+///
+/// ```
+/// use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
+/// let kernel = Kernel::isotropic(KernelKind::Matern52, 1.0, 2.0).unwrap();
+/// let gp = ExactGp::fit(kernel, 0.01, &[1.0, 1.0, 3.0, 2.0], 2, &[0.5, -0.2],
+///                       FitOptions::default()).unwrap();
+/// // A 5 x 5 grid over [0, 4]^2, row-major points.
+/// let grid: Vec<f64> = (0..25).flat_map(|i| [(i % 5) as f64, (i / 5) as f64]).collect();
+/// let mut posterior = GridPosterior::new(&gp, &grid).unwrap();
+/// let before = posterior.total_variance();
+/// posterior.observe_grid(12, 0.3).unwrap(); // a sample snapped to grid cell 12 = (2, 2)
+/// assert!(posterior.total_variance() < before);
+/// let mut std = vec![0.0; 25];
+/// posterior.std_devs(&mut std);
+/// assert!(std[12] < 0.1);
+/// ```
+#[derive(Clone, Debug)]
+pub struct GridPosterior {
+    kernel: Kernel,
+    dim: usize,
+    noise_variance: f64,
+    par: Par,
+    grid: Vec<f64>,
+    scaled_grid: Vec<f64>,
+    m: usize,
+    points: Vec<f64>,
+    factor: GrowableLower,
+    /// `W^T`, `m x n` column-major: column `i` is row `i` of `W = L^-1 K(X, G)`; the
+    /// storage holds spare zero columns past `n`.
+    cross: Vec<f64>,
+    /// `Sigma`, `m x m` column-major, both triangles.
+    covariance: Vec<f64>,
+    /// Latent posterior mean on the grid (standardised units).
+    mean: Vec<f64>,
+    /// `L^-1 y~`.
+    whitened: Vec<f64>,
+    y_offset: f64,
+    y_scale: f64,
+}
+
+impl GridPosterior {
+    /// The posterior of `gp` over the grid points `grid` (row-major, `m * gp.dim()` values).
+    /// Observations use the GP's noise variance plus its jitter, so that they match a refit.
+    pub fn new(gp: &ExactGp, grid: &[f64]) -> Result<Self, GpError> {
+        let dim = gp.dim();
+        let m = check_points(grid, dim)?;
+        let kernel = gp.kernel().clone();
+        let n = gp.n_samples();
+        let par = gp.options().parallelism.to_par();
+        let scaled_grid = kernel.scaled_columns(grid, dim);
+        let scaled_train = kernel.scaled_columns(gp.inputs(), dim);
+        // W = L^-1 K(X, G), n x m.
+        let mut w = vec![0.0; n * m];
+        kernel.fill_matrix_scaled(&scaled_train, n, &scaled_grid, m, dim, &mut w, n, false);
+        let mut covariance = vec![0.0; m * m];
+        kernel.fill_matrix_scaled(
+            &scaled_grid,
+            m,
+            &scaled_grid,
+            m,
+            dim,
+            &mut covariance,
+            m,
+            true,
+        );
+        let mut mean = vec![0.0; m];
+        if n > 0 {
+            let lower = gp.factor().view();
+            faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                lower,
+                MatMut::from_column_major_slice_mut(&mut w, n, m),
+                par,
+            );
+            let w_view = MatRef::from_column_major_slice(&w, n, m);
+            faer::linalg::matmul::triangular::matmul(
+                MatMut::from_column_major_slice_mut(&mut covariance, m, m),
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                w_view.transpose(),
+                BlockStructure::Rectangular,
+                w_view,
+                BlockStructure::Rectangular,
+                -1.0,
+                par,
+            );
+            let z = gp.whitened_targets();
+            for (g, out) in mean.iter_mut().enumerate() {
+                *out = w[g * n..(g + 1) * n]
+                    .iter()
+                    .zip(z)
+                    .map(|(a, b)| a * b)
+                    .sum();
+            }
+        }
+        for j in 0..m {
+            for i in 0..j {
+                covariance[i + j * m] = covariance[j + i * m];
+            }
+        }
+        // Room for a few decisions' worth of observations before anything is moved; the
+        // spare columns are allocated (not just reserved) so that clones keep them.
+        const SPARE: usize = 64;
+        let mut cross = vec![0.0; m * (n + SPARE)];
+        for g in 0..m {
+            for i in 0..n {
+                cross[g + i * m] = w[i + g * n];
+            }
+        }
+        let (y_offset, y_scale) = gp.output_transform();
+        let mut factor = gp.factor().clone();
+        factor.reserve(n + SPARE);
+        Ok(GridPosterior {
+            noise_variance: gp.noise_variance() + gp.jitter(),
+            kernel,
+            dim,
+            par,
+            grid: grid.to_vec(),
+            scaled_grid,
+            m,
+            points: gp.inputs().to_vec(),
+            factor,
+            cross,
+            covariance,
+            mean,
+            whitened: gp.whitened_targets().to_vec(),
+            y_offset,
+            y_scale,
+        })
+    }
+
+    /// Number of evaluation points `m`.
+    pub fn n_points(&self) -> usize {
+        self.m
+    }
+
+    /// Number of conditioning samples (training samples plus observations).
+    pub fn n_conditioning(&self) -> usize {
+        self.whitened.len()
+    }
+
+    /// Input dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The evaluation points, row-major.
+    pub fn grid(&self) -> &[f64] {
+        &self.grid
+    }
+
+    /// The default noise variance of observations (GP noise plus jitter, GP units).
+    pub fn noise_variance(&self) -> f64 {
+        self.noise_variance
+    }
+
+    fn scale2(&self) -> f64 {
+        self.y_scale * self.y_scale
+    }
+
+    /// Posterior variance of the latent field at evaluation point `index`, target units.
+    /// Panics if `index >= n_points()` (use [`GridPosterior::try_variance`] otherwise).
+    pub fn variance(&self, index: usize) -> f64 {
+        self.covariance[index * (self.m + 1)].max(0.0) * self.scale2()
+    }
+
+    /// Like [`GridPosterior::variance`], with a typed error for a bad index.
+    pub fn try_variance(&self, index: usize) -> Result<f64, GpError> {
+        self.check_index(index)?;
+        Ok(self.variance(index))
+    }
+
+    /// Posterior variances at every evaluation point, into `out` (`m` values).
+    pub fn variances(&self, out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate().take(self.m) {
+            *o = self.variance(i);
+        }
+    }
+
+    /// Posterior standard deviations at every evaluation point, into `out` (`m` values).
+    pub fn std_devs(&self, out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate().take(self.m) {
+            *o = crate::math::sqrt(self.variance(i));
+        }
+    }
+
+    /// Posterior means at every evaluation point, into `out` (`m` values).
+    pub fn means(&self, out: &mut [f64]) {
+        for (o, &v) in out.iter_mut().zip(&self.mean) {
+            *o = self.y_offset + self.y_scale * v;
+        }
+    }
+
+    /// Sum of the posterior variances over the evaluation points.
+    pub fn total_variance(&self) -> f64 {
+        (0..self.m).map(|i| self.variance(i)).sum()
+    }
+
+    /// Column `index` of the posterior covariance (covariances of every evaluation point with
+    /// point `index`), target units, into `out` (`m` values).
+    pub fn covariance_column(&self, index: usize, out: &mut [f64]) -> Result<(), GpError> {
+        self.check_index(index)?;
+        if out.len() != self.m {
+            return Err(GpError::DimensionMismatch {
+                expected: self.m,
+                found: out.len(),
+            });
+        }
+        let scale2 = self.scale2();
+        for (o, &c) in out.iter_mut().zip(self.column(index)) {
+            *o = c * scale2;
+        }
+        Ok(())
+    }
+
+    #[inline]
+    pub(crate) fn column(&self, index: usize) -> &[f64] {
+        &self.covariance[index * self.m..(index + 1) * self.m]
+    }
+
+    #[inline]
+    pub(crate) fn covariance_entry(&self, i: usize, j: usize) -> f64 {
+        self.covariance[i + j * self.m]
+    }
+
+    fn check_index(&self, index: usize) -> Result<(), GpError> {
+        if index < self.m {
+            Ok(())
+        } else {
+            Err(GpError::IndexOutOfRange { index, len: self.m })
+        }
+    }
+
+    /// Observes `value` (target units) at evaluation point `index` with the default noise.
+    pub fn observe_grid(&mut self, index: usize, value: f64) -> Result<(), GpError> {
+        self.observe_grid_with_noise(index, value, self.noise_variance)
+    }
+
+    /// Observes `value` at evaluation point `index` with noise variance `noise_variance`
+    /// (GP units): a rank-one downdate of the grid covariance, `O(m^2 + n)`.
+    pub fn observe_grid_with_noise(
+        &mut self,
+        index: usize,
+        value: f64,
+        noise_variance: f64,
+    ) -> Result<(), GpError> {
+        self.check_index(index)?;
+        check_noise(noise_variance)?;
+        if !value.is_finite() {
+            return Err(GpError::NonFiniteTarget { index: 0 });
+        }
+        let n = self.n_conditioning();
+        let m = self.m;
+        let whitened_row: Vec<f64> = (0..n).map(|i| self.cross[index + i * m]).collect();
+        let cross_column = self.column(index).to_vec();
+        let prior_variance = self.covariance_entry(index, index);
+        let point = self.grid[index * self.dim..(index + 1) * self.dim].to_vec();
+        self.append(
+            &point,
+            &whitened_row,
+            cross_column,
+            prior_variance,
+            value,
+            noise_variance,
+        )
+    }
+
+    /// Observes `value` at an arbitrary point `x` (`dim` values) with the default noise.
+    pub fn observe_point(&mut self, x: &[f64], value: f64) -> Result<(), GpError> {
+        self.observe_point_with_noise(x, value, self.noise_variance)
+    }
+
+    /// Observes `value` at an arbitrary point with noise variance `noise_variance`:
+    /// `O(n^2 + n m + m^2)`.
+    pub fn observe_point_with_noise(
+        &mut self,
+        x: &[f64],
+        value: f64,
+        noise_variance: f64,
+    ) -> Result<(), GpError> {
+        if x.len() != self.dim {
+            return Err(GpError::DimensionMismatch {
+                expected: self.dim,
+                found: x.len(),
+            });
+        }
+        check_points(x, self.dim)?;
+        check_noise(noise_variance)?;
+        if !value.is_finite() {
+            return Err(GpError::NonFiniteTarget { index: 0 });
+        }
+        let mut whitened_row = vec![0.0; self.n_conditioning()];
+        let mut cross_column = vec![0.0; self.m];
+        let variance = self.posterior_at(x, &mut whitened_row, &mut cross_column);
+        self.append(
+            x,
+            &whitened_row,
+            cross_column,
+            variance,
+            value,
+            noise_variance,
+        )
+    }
+
+    /// For an arbitrary point `x`: writes `v = L^-1 k(X, x)` and `Sigma(G, x)`, returns the
+    /// posterior variance at `x` (GP units).
+    pub(crate) fn posterior_at(
+        &self,
+        x: &[f64],
+        whitened_row: &mut [f64],
+        cross_column: &mut [f64],
+    ) -> f64 {
+        let n = self.n_conditioning();
+        let dim = self.dim;
+        for (i, v) in whitened_row.iter_mut().enumerate() {
+            *v = self
+                .kernel
+                .evaluate(&self.points[i * dim..(i + 1) * dim], x);
+        }
+        if n > 0 {
+            solve_lower_vector(self.factor.view(), whitened_row, self.par);
+        }
+        let scaled_x = self.kernel.scaled_columns(x, dim);
+        self.kernel.fill_matrix_scaled(
+            &self.scaled_grid,
+            self.m,
+            &scaled_x,
+            1,
+            dim,
+            cross_column,
+            self.m,
+            false,
+        );
+        if n > 0 {
+            // Sigma(G, x) = k(G, x) - W^T v.
+            matmul(
+                MatMut::from_column_major_slice_mut(cross_column, self.m, 1),
+                Accum::Add,
+                MatRef::from_column_major_slice(&self.cross[..self.m * n], self.m, n),
+                MatRef::from_column_major_slice(whitened_row, n, 1),
+                -1.0,
+                self.par,
+            );
+        }
+        let explained: f64 = whitened_row.iter().map(|v| v * v).sum();
+        self.kernel.signal_variance() - explained
+    }
+
+    pub(crate) fn kernel(&self) -> &Kernel {
+        &self.kernel
+    }
+
+    pub(crate) fn output_scale2(&self) -> f64 {
+        self.scale2()
+    }
+
+    fn append(
+        &mut self,
+        x: &[f64],
+        whitened_row: &[f64],
+        mut cross_column: Vec<f64>,
+        variance: f64,
+        value: f64,
+        noise_variance: f64,
+    ) -> Result<(), GpError> {
+        let n = self.n_conditioning();
+        let m = self.m;
+        let pivot2 = variance + noise_variance;
+        if pivot2.is_nan() || pivot2 <= 0.0 {
+            return Err(GpError::NotPositiveDefinite { pivot: n });
+        }
+        let pivot = crate::math::sqrt(pivot2);
+        let predicted: f64 = whitened_row
+            .iter()
+            .zip(&self.whitened)
+            .map(|(a, b)| a * b)
+            .sum();
+        let standardised = (value - self.y_offset) / self.y_scale;
+        let z = (standardised - predicted) / pivot;
+        for c in cross_column.iter_mut() {
+            *c /= pivot;
+        }
+        // Sigma -= w w^T (rank-one downdate).
+        let w = MatRef::from_column_major_slice(&cross_column, m, 1);
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut self.covariance, m, m),
+            Accum::Add,
+            w,
+            w.transpose(),
+            -1.0,
+            self.par,
+        );
+        for (mu, &w) in self.mean.iter_mut().zip(&cross_column) {
+            *mu += w * z;
+        }
+        self.factor.reserve(n + 1);
+        let (data, stride) = self.factor.raw_mut();
+        for (i, &v) in whitened_row.iter().enumerate() {
+            data[n + i * stride] = v;
+        }
+        data[n + n * stride] = pivot;
+        for i in 0..n {
+            data[i + n * stride] = 0.0;
+        }
+        self.factor.set_order(n + 1);
+        if self.cross.len() < (n + 1) * m {
+            let columns = (n + 1).max(n + n / 8 + 16);
+            self.cross.resize(columns * m, 0.0);
+        }
+        self.cross[n * m..(n + 1) * m].copy_from_slice(&cross_column);
+        self.whitened.push(z);
+        self.points.extend_from_slice(x);
+        Ok(())
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Candidate {
+    Grid(usize),
+    Point(usize),
+}
+
+/// Scratch for "how much grid variance would these candidate samples remove?", conditioned
+/// one candidate at a time on a frozen [`GridPosterior`].
+///
+/// After candidates `c_1..c_j`, the grid covariance is
+/// `Sigma - Sigma(G, C) (Sigma(C, C) + N)^-1 Sigma(C, G)`. The scratch keeps the Cholesky
+/// factor `R` of the noisy `j x j` block and `U = R^-1 Sigma(C, G)` row by row, so adding
+/// candidate `j` costs `O(j m)` for a grid index and `O(n^2 + n m + j m)` for an arbitrary
+/// point, and returns `||u_j||^2`: the variance it removes, summed over the `m` grid points
+/// (target units). The returns of one sequence add up to the total reduction of the set.
+/// [`SequentialConditioner::reset`] empties it without freeing memory; repeated candidates
+/// are fine while the noise is positive.
+///
+/// ```
+/// use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind, SequentialConditioner};
+/// let kernel = Kernel::isotropic(KernelKind::Rbf, 1.0, 1.5).unwrap();
+/// let gp = ExactGp::fit(kernel, 0.01, &[0.0, 0.0], 2, &[0.1], FitOptions::default()).unwrap();
+/// let grid: Vec<f64> = (0..100).flat_map(|i| [(i % 10) as f64, (i / 10) as f64]).collect();
+/// let posterior = GridPosterior::new(&gp, &grid).unwrap();
+/// let mut scratch = SequentialConditioner::with_capacity(&posterior, 32);
+/// for _iteration in 0..3 {
+///     scratch.reset();
+///     let mut gain = 0.0;
+///     for cell in [44, 45, 55, 45] {              // grid cells along a trajectory
+///         gain += scratch.add_grid_point(cell).unwrap();
+///     }
+///     gain += scratch.add_point(&[7.5, 2.5]).unwrap(); // a sample between cells
+///     assert!((gain - scratch.total_reduction()).abs() < 1e-12);
+/// }
+/// ```
+#[derive(Clone, Debug)]
+pub struct SequentialConditioner<'a> {
+    posterior: &'a GridPosterior,
+    noise_variance: f64,
+    candidates: Vec<Candidate>,
+    /// Packed lower-triangular `R`: row `j` at `j (j + 1) / 2`.
+    factor: Vec<f64>,
+    /// Rows `u_j` of `U`, `m` values each.
+    rows: Vec<f64>,
+    /// Per arbitrary point: `L^-1 k(X, x)` (`n` values).
+    point_whitened: Vec<f64>,
+    /// Per arbitrary point: `Sigma(G, x)` (`m` values).
+    point_cross: Vec<f64>,
+    /// Per arbitrary point: coordinates.
+    point_coords: Vec<f64>,
+    n_points: usize,
+    solve: Vec<f64>,
+    total: f64,
+}
+
+impl<'a> SequentialConditioner<'a> {
+    /// A scratch for `posterior` with room for `capacity` candidates before it allocates.
+    /// Candidates use the posterior's default noise variance.
+    pub fn with_capacity(posterior: &'a GridPosterior, capacity: usize) -> Self {
+        let m = posterior.n_points();
+        SequentialConditioner {
+            posterior,
+            noise_variance: posterior.noise_variance(),
+            candidates: Vec::with_capacity(capacity),
+            factor: Vec::with_capacity(capacity * (capacity + 1) / 2),
+            rows: Vec::with_capacity(capacity * m),
+            point_whitened: Vec::new(),
+            point_cross: Vec::new(),
+            point_coords: Vec::new(),
+            n_points: 0,
+            solve: Vec::with_capacity(capacity),
+            total: 0.0,
+        }
+    }
+
+    /// Sets the noise variance of the candidates that follow (GP units).
+    pub fn set_noise_variance(&mut self, noise_variance: f64) -> Result<(), GpError> {
+        check_noise(noise_variance)?;
+        self.noise_variance = noise_variance;
+        Ok(())
+    }
+
+    /// Empties the scratch (keeps its memory).
+    pub fn reset(&mut self) {
+        self.candidates.clear();
+        self.factor.clear();
+        self.rows.clear();
+        self.point_whitened.clear();
+        self.point_cross.clear();
+        self.point_coords.clear();
+        self.n_points = 0;
+        self.total = 0.0;
+    }
+
+    /// Number of candidates added since the last reset.
+    pub fn len(&self) -> usize {
+        self.candidates.len()
+    }
+
+    /// True when no candidate was added since the last reset.
+    pub fn is_empty(&self) -> bool {
+        self.candidates.is_empty()
+    }
+
+    /// Sum of the variance reductions of the candidates added so far (target units).
+    pub fn total_reduction(&self) -> f64 {
+        self.total
+    }
+
+    /// Variance at grid point `index` given the frozen posterior and the candidates so far
+    /// (target units), `O(j)`.
+    pub fn conditional_variance(&self, index: usize) -> Result<f64, GpError> {
+        let prior = self.posterior.try_variance(index)?;
+        let m = self.posterior.n_points();
+        let removed: f64 = (0..self.len())
+            .map(|j| self.rows[j * m + index] * self.rows[j * m + index])
+            .sum();
+        Ok((prior - removed * self.posterior.output_scale2()).max(0.0))
+    }
+
+    /// Adds evaluation point `index` as a candidate; returns the grid variance it removes.
+    pub fn add_grid_point(&mut self, index: usize) -> Result<f64, GpError> {
+        let posterior = self.posterior;
+        posterior.check_index(index)?;
+        let j = self.len();
+        self.solve.clear();
+        for candidate in &self.candidates {
+            let s = match *candidate {
+                Candidate::Grid(g) => posterior.covariance_entry(g, index),
+                Candidate::Point(slot) => self.point_cross[slot * posterior.n_points() + index],
+            };
+            self.solve.push(s);
+        }
+        let variance = posterior.covariance_entry(index, index);
+        self.push(j, variance, Candidate::Grid(index), None)
+    }
+
+    /// Adds an arbitrary point `x` (`dim` values) as a candidate; returns the grid variance it
+    /// removes. Costs `O(n^2 + n m + j (n + m))`.
+    pub fn add_point(&mut self, x: &[f64]) -> Result<f64, GpError> {
+        let posterior = self.posterior;
+        let dim = posterior.dim();
+        if x.len() != dim {
+            return Err(GpError::DimensionMismatch {
+                expected: dim,
+                found: x.len(),
+            });
+        }
+        check_points(x, dim)?;
+        let n = posterior.n_conditioning();
+        let m = posterior.n_points();
+        let slot = self.n_points;
+        self.point_whitened.resize((slot + 1) * n, 0.0);
+        self.point_cross.resize((slot + 1) * m, 0.0);
+        let variance = {
+            let (whitened, cross) = (
+                &mut self.point_whitened[slot * n..(slot + 1) * n],
+                &mut self.point_cross[slot * m..(slot + 1) * m],
+            );
+            posterior.posterior_at(x, whitened, cross)
+        };
+        let j = self.len();
+        self.solve.clear();
+        let kernel = posterior.kernel();
+        for candidate in &self.candidates {
+            let s = match *candidate {
+                Candidate::Grid(g) => self.point_cross[slot * m + g],
+                Candidate::Point(other) => {
+                    let prior =
+                        kernel.evaluate(&self.point_coords[other * dim..(other + 1) * dim], x);
+                    let a = &self.point_whitened[other * n..(other + 1) * n];
+                    let b = &self.point_whitened[slot * n..(slot + 1) * n];
+                    prior - a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>()
+                }
+            };
+            self.solve.push(s);
+        }
+        self.point_coords.extend_from_slice(x);
+        let result = self.push(j, variance, Candidate::Point(slot), Some(slot));
+        if result.is_err() {
+            self.point_coords.truncate(slot * dim);
+            self.point_whitened.truncate(slot * n);
+            self.point_cross.truncate(slot * m);
+        }
+        result
+    }
+
+    /// Shared tail of the two adds: `self.solve` holds `Sigma(C, c_j)`.
+    fn push(
+        &mut self,
+        j: usize,
+        variance: f64,
+        candidate: Candidate,
+        slot: Option<usize>,
+    ) -> Result<f64, GpError> {
+        let posterior = self.posterior;
+        let m = posterior.n_points();
+        // r = R^-1 s by forward substitution on the packed rows.
+        for i in 0..j {
+            let row = &self.factor[i * (i + 1) / 2..i * (i + 1) / 2 + i + 1];
+            let mut value = self.solve[i];
+            for (k, &r) in row[..i].iter().enumerate() {
+                value -= r * self.solve[k];
+            }
+            self.solve[i] = value / row[i];
+        }
+        let explained: f64 = self.solve.iter().map(|r| r * r).sum();
+        let pivot2 = variance + self.noise_variance - explained;
+        if pivot2.is_nan() || pivot2 <= 0.0 {
+            return Err(GpError::NotPositiveDefinite { pivot: j });
+        }
+        let pivot = crate::math::sqrt(pivot2);
+        let start = self.rows.len();
+        match candidate {
+            Candidate::Grid(g) => self.rows.extend_from_slice(posterior.column(g)),
+            Candidate::Point(_) => {
+                let slot = slot.unwrap_or(0);
+                let (rows, cross) = (&mut self.rows, &self.point_cross);
+                rows.extend_from_slice(&cross[slot * m..(slot + 1) * m]);
+            }
+        }
+        let (previous, new_row) = self.rows.split_at_mut(start);
+        if j > 0 {
+            // u_j = (Sigma(G, c_j) - U^T r) / pivot, with U^T the m x j matrix of earlier rows.
+            matmul(
+                MatMut::from_column_major_slice_mut(new_row, m, 1),
+                Accum::Add,
+                MatRef::from_column_major_slice(previous, m, j),
+                MatRef::from_column_major_slice(&self.solve, j, 1),
+                -1.0,
+                Par::Seq,
+            );
+        }
+        let inverse = 1.0 / pivot;
+        for out in new_row.iter_mut() {
+            *out *= inverse;
+        }
+        let norm2 = ColRef::from_slice(new_row).squared_norm_l2();
+        self.factor.extend_from_slice(&self.solve);
+        self.factor.push(pivot);
+        self.candidates.push(candidate);
+        if let Candidate::Point(_) = candidate {
+            self.n_points += 1;
+        }
+        let gain = norm2 * posterior.output_scale2();
+        self.total += gain;
+        Ok(gain)
+    }
+
+    /// Resets, adds the grid points `indices` in order and returns their total variance
+    /// reduction (`O(k^2 m)` for `k` indices).
+    pub fn reduction_of_grid_points(&mut self, indices: &[usize]) -> Result<f64, GpError> {
+        self.reset();
+        for &index in indices {
+            self.add_grid_point(index)?;
+        }
+        Ok(self.total)
+    }
+}

@@ -1,0 +1,902 @@
+//! Sparse variational GP regression (VFE / SGPR, Titsias 2009) with `M` inducing points: the
+//! collapsed evidence lower bound and its gradient, predictions, streaming updates at
+//! `O(M^2)` per sample, and inducing-point selection (greedy conditional variance or
+//! k-means++).
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::{self as triangular_matmul, BlockStructure};
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+use faer::{Accum, Mat, MatMut, MatRef, Par};
+use rand_core::RngCore;
+
+use crate::error::GpError;
+use crate::exact::{
+    FitOptions, PredictiveVariance, check_noise, check_points, check_targets, normalization,
+};
+use crate::kernel::Kernel;
+use crate::linalg::{cholesky_lower_in_place, solve_lower_transpose_vector, solve_lower_vector};
+use crate::math;
+use crate::optimize::{HyperparameterFit, HyperparameterSearch, minimize_with_restarts};
+
+/// How inducing points are chosen from the training inputs (seeded by the caller's RNG).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum InducingSelection {
+    /// Greedy: repeatedly take the input with the largest prior variance conditional on the
+    /// inputs already chosen (a pivoted Cholesky of `K(X, X)`), starting from a random input.
+    /// `O(n M^2)` time and `O(n M)` memory.
+    GreedyVariance,
+    /// k-means++ seeding in the kernel's scaled coordinates, followed by
+    /// `lloyd_iterations` Lloyd steps (0 keeps the centres on data points). `O(n M)` per step.
+    KMeansPlusPlus {
+        /// Lloyd iterations after seeding.
+        lloyd_iterations: usize,
+    },
+}
+
+/// Configuration of a sparse model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SparseConfig {
+    /// Number of inducing points `M` (all inputs are used when `M >= n`).
+    pub n_inducing: usize,
+    /// How the inducing points are chosen.
+    pub selection: InducingSelection,
+}
+
+impl Default for SparseConfig {
+    fn default() -> Self {
+        SparseConfig {
+            n_inducing: 256,
+            selection: InducingSelection::KMeansPlusPlus {
+                lloyd_iterations: 0,
+            },
+        }
+    }
+}
+
+/// Chooses `n_inducing` inducing points among the inputs `x` (row-major, dimension `dim`);
+/// returns them row-major. With `n_inducing >= n` every input is used, in order.
+pub fn select_inducing_points<R: RngCore + ?Sized>(
+    kernel: &Kernel,
+    x: &[f64],
+    dim: usize,
+    n_inducing: usize,
+    selection: InducingSelection,
+    rng: &mut R,
+) -> Result<Vec<f64>, GpError> {
+    kernel.validate()?;
+    kernel.check_dim(dim)?;
+    let n = check_points(x, dim)?;
+    if n_inducing == 0 {
+        return Err(GpError::InvalidConfig {
+            setting: "n_inducing",
+            value: 0.0,
+        });
+    }
+    if n_inducing >= n {
+        return Ok(x.to_vec());
+    }
+    let chosen = match selection {
+        InducingSelection::GreedyVariance => greedy_variance(kernel, x, dim, n_inducing, rng),
+        InducingSelection::KMeansPlusPlus { lloyd_iterations } => {
+            return Ok(kmeans_plus_plus(
+                kernel,
+                x,
+                dim,
+                n_inducing,
+                lloyd_iterations,
+                rng,
+            ));
+        }
+    };
+    let mut out = Vec::with_capacity(n_inducing * dim);
+    for &i in &chosen {
+        out.extend_from_slice(&x[i * dim..(i + 1) * dim]);
+    }
+    Ok(out)
+}
+
+fn random_index<R: RngCore + ?Sized>(rng: &mut R, n: usize) -> usize {
+    ((math::uniform01(rng) * n as f64) as usize).min(n - 1)
+}
+
+fn greedy_variance<R: RngCore + ?Sized>(
+    kernel: &Kernel,
+    x: &[f64],
+    dim: usize,
+    count: usize,
+    rng: &mut R,
+) -> Vec<usize> {
+    let n = x.len() / dim;
+    let mut residual = vec![kernel.signal_variance(); n];
+    let mut columns = vec![0.0; n * count];
+    let mut chosen = Vec::with_capacity(count);
+    let mut pivot = random_index(rng, n);
+    for j in 0..count {
+        chosen.push(pivot);
+        let pivot_value = math::sqrt(residual[pivot].max(1e-300));
+        let x_p = &x[pivot * dim..(pivot + 1) * dim];
+        let (done, rest) = columns.split_at_mut(j * n);
+        let column = &mut rest[..n];
+        for (i, c) in column.iter_mut().enumerate() {
+            *c = kernel.evaluate(&x[i * dim..(i + 1) * dim], x_p);
+        }
+        for l in 0..j {
+            let previous = &done[l * n..(l + 1) * n];
+            let factor = previous[pivot];
+            for (c, &p) in column.iter_mut().zip(previous) {
+                *c -= factor * p;
+            }
+        }
+        let inverse = 1.0 / pivot_value;
+        let mut best = (f64::NEG_INFINITY, 0);
+        for (i, c) in column.iter_mut().enumerate() {
+            *c *= inverse;
+            residual[i] -= *c * *c;
+            if residual[i] > best.0 && !chosen.contains(&i) {
+                best = (residual[i], i);
+            }
+        }
+        residual[pivot] = 0.0;
+        pivot = best.1;
+    }
+    chosen
+}
+
+fn kmeans_plus_plus<R: RngCore + ?Sized>(
+    kernel: &Kernel,
+    x: &[f64],
+    dim: usize,
+    count: usize,
+    lloyd_iterations: usize,
+    rng: &mut R,
+) -> Vec<f64> {
+    let n = x.len() / dim;
+    let scaled = kernel.scaled_columns(x, dim);
+    let point = |i: usize, d: usize| scaled[d * n + i];
+    let mut centres: Vec<f64> = Vec::with_capacity(count * dim);
+    let mut nearest = vec![f64::INFINITY; n];
+    let mut assignment = vec![0usize; n];
+    let mut next = random_index(rng, n);
+    for c in 0..count {
+        for d in 0..dim {
+            centres.push(point(next, d));
+        }
+        let mut total = 0.0;
+        for i in 0..n {
+            let mut d2 = 0.0;
+            for d in 0..dim {
+                let u = point(i, d) - centres[c * dim + d];
+                d2 += u * u;
+            }
+            if d2 < nearest[i] {
+                nearest[i] = d2;
+                assignment[i] = c;
+            }
+            total += nearest[i];
+        }
+        if c + 1 == count {
+            break;
+        }
+        let mut target = math::uniform01(rng) * total;
+        next = n - 1;
+        for (i, &d2) in nearest.iter().enumerate() {
+            if target < d2 {
+                next = i;
+                break;
+            }
+            target -= d2;
+        }
+    }
+    for _ in 0..lloyd_iterations {
+        let mut sums = vec![0.0; count * dim];
+        let mut counts = vec![0usize; count];
+        for (i, &c) in assignment.iter().enumerate() {
+            counts[c] += 1;
+            for d in 0..dim {
+                sums[c * dim + d] += point(i, d);
+            }
+        }
+        for c in 0..count {
+            if counts[c] > 0 {
+                for d in 0..dim {
+                    centres[c * dim + d] = sums[c * dim + d] / counts[c] as f64;
+                }
+            }
+        }
+        for (i, assigned) in assignment.iter_mut().enumerate() {
+            let mut best = (f64::INFINITY, 0);
+            for c in 0..count {
+                let mut d2 = 0.0;
+                for d in 0..dim {
+                    let u = point(i, d) - centres[c * dim + d];
+                    d2 += u * u;
+                }
+                if d2 < best.0 {
+                    best = (d2, c);
+                }
+            }
+            *assigned = best.1;
+        }
+    }
+    // Back from scaled to input coordinates.
+    let lengths = kernel.length_scales();
+    for c in 0..count {
+        for d in 0..dim {
+            let l = if lengths.len() == 1 {
+                lengths[0]
+            } else {
+                lengths[d]
+            };
+            centres[c * dim + d] *= l;
+        }
+    }
+    centres
+}
+
+/// Data are processed in blocks of this many samples to bound scratch memory.
+const BLOCK: usize = 2048;
+
+/// Sparse GP regression with fixed inducing points `Z` (VFE / SGPR, Titsias 2009).
+///
+/// With `L` the Cholesky factor of `K(Z, Z)` and `A = L^-1 K(Z, X)`, the model keeps the
+/// sufficient statistics `T = A A^T`, `K(Z, X) y`, `K(Z, X) 1`, `sum y` and `sum y^2`,
+/// together with `L` and the Cholesky factor of `B = I + T / noise` (as in GPflow's SGPR,
+/// `B` is formed from a Gram matrix, which keeps it positive definite when `K(Z, Z)` is
+/// badly conditioned). A new sample updates them in `O(M^2)` (a rank-one Cholesky update of
+/// `B`), so streaming needs no refit; output standardisation, when on, is recomputed exactly
+/// from the sums. With `Z = X` it reproduces the exact GP.
+///
+/// ```
+/// use pmcts_gp::{FitOptions, InducingSelection, Kernel, KernelKind, PredictiveVariance,
+///                SparseConfig, SparseGp};
+/// use rand_chacha::{ChaCha8Rng, rand_core::SeedableRng};
+/// let kernel = Kernel::isotropic(KernelKind::Rbf, 1.0, 1.0).unwrap();
+/// let x: Vec<f64> = (0..400).flat_map(|i| [(i % 20) as f64 * 0.5, (i / 20) as f64 * 0.5]).collect();
+/// let y: Vec<f64> = x.chunks(2).map(|p| (0.5 * p[0]).sin() + 0.1 * p[1]).collect();
+/// let config = SparseConfig { n_inducing: 40,
+///                             selection: InducingSelection::KMeansPlusPlus { lloyd_iterations: 2 } };
+/// let mut rng = ChaCha8Rng::seed_from_u64(7);
+/// let mut gp = SparseGp::fit(kernel, 0.01, &x, 2, &y, &config, FitOptions::default(), &mut rng).unwrap();
+/// gp.add_samples(&[2.25, 2.25], &[(0.5f64 * 2.25).sin() + 0.225]).unwrap(); // O(M^2)
+/// let (mut mean, mut var) = ([0.0], [0.0]);
+/// gp.predict(&[3.0, 3.0], &mut mean, &mut var, PredictiveVariance::Latent).unwrap();
+/// assert!((mean[0] - ((1.5f64).sin() + 0.3)).abs() < 0.05);
+/// ```
+#[derive(Clone, Debug)]
+pub struct SparseGp {
+    kernel: Kernel,
+    noise_variance: f64,
+    dim: usize,
+    options: FitOptions,
+    inducing: Vec<f64>,
+    n_inducing: usize,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    /// Cholesky factor of `K(Z, Z) + jitter I`.
+    kuu_factor: Mat<f64>,
+    jitter: f64,
+    /// `T = A A^T` with `A = L^-1 K(Z, X)` (full symmetric), i.e. `L^-1 Phi L^-T` for
+    /// `Phi = K(Z, X) K(X, Z)`. Accumulated as a Gram matrix, so it stays positive
+    /// semidefinite in floating point even when `K(Z, Z)` is badly conditioned.
+    whitened_gram: Mat<f64>,
+    /// Cholesky factor of `B = I + L^-1 Phi L^-T / noise`.
+    b_factor: Mat<f64>,
+    sum_ky: Vec<f64>,
+    sum_k: Vec<f64>,
+    sum_y: f64,
+    sum_y2: f64,
+    /// `tr K(X, X)`.
+    trace_kff: f64,
+    /// `tr(K(Z, Z)^-1 Phi)`.
+    trace_q: f64,
+    y_offset: f64,
+    y_scale: f64,
+    /// `c = L_B^-1 L^-1 K(Z, X) y~ / noise`.
+    c: Vec<f64>,
+    /// Mean weights `L^-T L_B^-T c`: the predictive mean is `K(x, Z) mean_weights`.
+    mean_weights: Vec<f64>,
+}
+
+impl SparseGp {
+    /// Chooses inducing points with `config` and `rng`, then fits.
+    #[allow(clippy::too_many_arguments)]
+    pub fn fit<R: RngCore + ?Sized>(
+        kernel: Kernel,
+        noise_variance: f64,
+        x: &[f64],
+        dim: usize,
+        y: &[f64],
+        config: &SparseConfig,
+        options: FitOptions,
+        rng: &mut R,
+    ) -> Result<Self, GpError> {
+        let inducing =
+            select_inducing_points(&kernel, x, dim, config.n_inducing, config.selection, rng)?;
+        Self::with_inducing(kernel, noise_variance, x, dim, y, &inducing, options)
+    }
+
+    /// Fits with the given inducing points (row-major, dimension `dim`).
+    pub fn with_inducing(
+        kernel: Kernel,
+        noise_variance: f64,
+        x: &[f64],
+        dim: usize,
+        y: &[f64],
+        inducing: &[f64],
+        options: FitOptions,
+    ) -> Result<Self, GpError> {
+        kernel.validate()?;
+        kernel.check_dim(dim)?;
+        check_noise(noise_variance)?;
+        if noise_variance <= 0.0 {
+            return Err(GpError::InvalidHyperparameter {
+                which: crate::error::Hyperparameter::NoiseVariance,
+                value: noise_variance,
+            });
+        }
+        let n = check_points(x, dim)?;
+        check_targets(y, n)?;
+        let n_inducing = check_points(inducing, dim)?;
+        if n_inducing == 0 {
+            return Err(GpError::InvalidConfig {
+                setting: "n_inducing",
+                value: 0.0,
+            });
+        }
+        let mut gp = SparseGp {
+            kernel,
+            noise_variance,
+            dim,
+            options,
+            inducing: inducing.to_vec(),
+            n_inducing,
+            x: x.to_vec(),
+            y: y.to_vec(),
+            kuu_factor: Mat::zeros(n_inducing, n_inducing),
+            jitter: 0.0,
+            whitened_gram: Mat::zeros(n_inducing, n_inducing),
+            b_factor: Mat::zeros(n_inducing, n_inducing),
+            sum_ky: vec![0.0; n_inducing],
+            sum_k: vec![0.0; n_inducing],
+            sum_y: 0.0,
+            sum_y2: 0.0,
+            trace_kff: 0.0,
+            trace_q: 0.0,
+            y_offset: 0.0,
+            y_scale: 1.0,
+            c: vec![0.0; n_inducing],
+            mean_weights: vec![0.0; n_inducing],
+        };
+        gp.refit()?;
+        Ok(gp)
+    }
+
+    fn par(&self) -> Par {
+        self.options.parallelism.to_par()
+    }
+
+    /// Recomputes everything from the stored data (after a hyperparameter change).
+    fn refit(&mut self) -> Result<(), GpError> {
+        let m = self.n_inducing;
+        let dim = self.dim;
+        let par = self.par();
+        let n = self.y.len();
+        let scaled_z = self.kernel.scaled_columns(&self.inducing, dim);
+        // K(Z, Z) with escalating jitter.
+        let mut kuu = vec![0.0; m * m];
+        self.kernel
+            .fill_matrix_scaled(&scaled_z, m, &scaled_z, m, dim, &mut kuu, m, true);
+        let scale = self.kernel.signal_variance();
+        let mut jitter = 0.0;
+        loop {
+            let mut factor = Mat::from_fn(m, m, |i, j| {
+                if i >= j {
+                    kuu[i + j * m] + if i == j { jitter } else { 0.0 }
+                } else {
+                    0.0
+                }
+            });
+            match cholesky_lower_in_place(factor.as_mut(), par) {
+                Ok(()) => {
+                    self.kuu_factor = factor;
+                    self.jitter = jitter;
+                    break;
+                }
+                Err(pivot) => {
+                    jitter = if jitter == 0.0 {
+                        self.options.initial_jitter * scale
+                    } else {
+                        jitter * 10.0
+                    };
+                    if jitter > self.options.max_jitter * scale * (1.0 + 1e-12) {
+                        return Err(GpError::NotPositiveDefinite { pivot });
+                    }
+                }
+            }
+        }
+        // Sufficient statistics over blocks of data.
+        self.whitened_gram = Mat::zeros(m, m);
+        self.sum_ky.fill(0.0);
+        self.sum_k.fill(0.0);
+        let mut block = vec![0.0; m * BLOCK.min(n.max(1))];
+        let mut start = 0;
+        while start < n {
+            let count = BLOCK.min(n - start);
+            let scaled_x = self
+                .kernel
+                .scaled_columns(&self.x[start * dim..(start + count) * dim], dim);
+            let block = &mut block[..m * count];
+            self.kernel
+                .fill_matrix_scaled(&scaled_z, m, &scaled_x, count, dim, block, m, false);
+            for (j, &yj) in self.y[start..start + count].iter().enumerate() {
+                let column = &block[j * m..(j + 1) * m];
+                accumulate(&mut self.sum_ky, &mut self.sum_k, column, yj);
+            }
+            // A_b = L^-1 K(Z, X_b); T += A_b A_b^T.
+            solve_lower_triangular_in_place(
+                self.kuu_factor.as_ref(),
+                MatMut::from_column_major_slice_mut(block, m, count),
+                par,
+            );
+            let kub = MatRef::from_column_major_slice(block, m, count);
+            triangular_matmul::matmul(
+                self.whitened_gram.as_mut(),
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                kub,
+                BlockStructure::Rectangular,
+                kub.transpose(),
+                BlockStructure::Rectangular,
+                1.0,
+                par,
+            );
+            start += count;
+        }
+        for j in 0..m {
+            for i in 0..j {
+                self.whitened_gram[(i, j)] = self.whitened_gram[(j, i)];
+            }
+        }
+        self.sum_y = self.y.iter().sum();
+        self.sum_y2 = self.y.iter().map(|v| v * v).sum();
+        self.trace_kff = n as f64 * self.kernel.signal_variance();
+        self.refactor_b()?;
+        self.update_weights();
+        Ok(())
+    }
+
+    /// `B = I + T / noise`, its factor, and `tr(K^-1 Phi) = tr(T)`.
+    fn refactor_b(&mut self) -> Result<(), GpError> {
+        let m = self.n_inducing;
+        let par = self.par();
+        let t = &self.whitened_gram;
+        self.trace_q = (0..m).map(|i| t[(i, i)]).sum();
+        let inverse_noise = 1.0 / self.noise_variance;
+        let mut b = Mat::from_fn(m, m, |i, j| {
+            if i >= j {
+                let v = 0.5 * (t[(i, j)] + t[(j, i)]) * inverse_noise;
+                if i == j { v + 1.0 } else { v }
+            } else {
+                0.0
+            }
+        });
+        cholesky_lower_in_place(b.as_mut(), par)
+            .map_err(|pivot| GpError::NotPositiveDefinite { pivot })?;
+        self.b_factor = b;
+        Ok(())
+    }
+
+    /// Standardisation, `c` and the mean weights from the sums (`O(M^2)`).
+    fn update_weights(&mut self) {
+        let n = self.y.len();
+        let (offset, scale) = if self.options.normalize_output && n > 0 {
+            let mean = self.sum_y / n as f64;
+            let variance = (self.sum_y2 / n as f64 - mean * mean).max(0.0);
+            let std = math::sqrt(variance);
+            (mean, if std > 0.0 { std } else { 1.0 })
+        } else {
+            normalization(&[], false)
+        };
+        self.y_offset = offset;
+        self.y_scale = scale;
+        let par = self.par();
+        let factor = 1.0 / (scale * self.noise_variance);
+        for u in 0..self.n_inducing {
+            self.c[u] = (self.sum_ky[u] - offset * self.sum_k[u]) * factor;
+        }
+        solve_lower_vector(self.kuu_factor.as_ref(), &mut self.c, par);
+        solve_lower_vector(self.b_factor.as_ref(), &mut self.c, par);
+        self.mean_weights.copy_from_slice(&self.c);
+        solve_lower_transpose_vector(self.b_factor.as_ref(), &mut self.mean_weights, par);
+        solve_lower_transpose_vector(self.kuu_factor.as_ref(), &mut self.mean_weights, par);
+    }
+
+    /// Standardised `y~^T y~`.
+    fn standardised_norm2(&self) -> f64 {
+        let n = self.y.len() as f64;
+        let (mu, s) = (self.y_offset, self.y_scale);
+        ((self.sum_y2 - 2.0 * mu * self.sum_y + n * mu * mu) / (s * s)).max(0.0)
+    }
+
+    /// Number of samples.
+    pub fn n_samples(&self) -> usize {
+        self.y.len()
+    }
+
+    /// Number of inducing points `M`.
+    pub fn n_inducing(&self) -> usize {
+        self.n_inducing
+    }
+
+    /// The inducing points, row-major.
+    pub fn inducing_points(&self) -> &[f64] {
+        &self.inducing
+    }
+
+    /// Input dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The kernel.
+    pub fn kernel(&self) -> &Kernel {
+        &self.kernel
+    }
+
+    /// The noise variance.
+    pub fn noise_variance(&self) -> f64 {
+        self.noise_variance
+    }
+
+    /// Jitter added to `K(Z, Z)`.
+    pub fn jitter(&self) -> f64 {
+        self.jitter
+    }
+
+    /// Streams `k` new samples into the model: `O(M^2)` each (rank-one updates of `Phi` and
+    /// of the factor of `B`), then `O(M^2)` to refresh the mean weights.
+    pub fn add_samples(&mut self, x: &[f64], y: &[f64]) -> Result<(), GpError> {
+        let k = check_points(x, self.dim)?;
+        check_targets(y, k)?;
+        let m = self.n_inducing;
+        let dim = self.dim;
+        let par = self.par();
+        let mut column = vec![0.0; m];
+        let mut whitened = vec![0.0; m];
+        let inverse_noise_sqrt = 1.0 / math::sqrt(self.noise_variance);
+        let mut broken = false;
+        for (i, &yi) in y.iter().enumerate() {
+            let xi = &x[i * dim..(i + 1) * dim];
+            for (u, c) in column.iter_mut().enumerate() {
+                *c = self
+                    .kernel
+                    .evaluate(&self.inducing[u * dim..(u + 1) * dim], xi);
+            }
+            whitened.copy_from_slice(&column);
+            solve_lower_vector(self.kuu_factor.as_ref(), &mut whitened, par);
+            let a = MatRef::from_column_major_slice(&whitened, m, 1);
+            matmul(
+                self.whitened_gram.as_mut(),
+                Accum::Add,
+                a,
+                a.transpose(),
+                1.0,
+                par,
+            );
+            self.trace_q += whitened.iter().map(|v| v * v).sum::<f64>();
+            for v in whitened.iter_mut() {
+                *v *= inverse_noise_sqrt;
+            }
+            let mut weight = [1.0];
+            let update = faer::linalg::cholesky::llt::update::rank_r_update_clobber(
+                self.b_factor.as_mut(),
+                MatMut::from_column_major_slice_mut(&mut whitened, m, 1),
+                faer::diag::DiagMut::from_slice_mut(&mut weight),
+            );
+            accumulate(&mut self.sum_ky, &mut self.sum_k, &column, yi);
+            self.sum_y += yi;
+            self.sum_y2 += yi * yi;
+            self.trace_kff += self.kernel.signal_variance();
+            if update.is_err() {
+                // Rounding broke the rank-one update; rebuild from the stored samples.
+                broken = true;
+            }
+        }
+        self.x.extend_from_slice(x);
+        self.y.extend_from_slice(y);
+        if broken {
+            return self.refit();
+        }
+        self.update_weights();
+        Ok(())
+    }
+
+    /// Predictive mean and variance at `x_test` (row-major), into caller buffers:
+    /// `O(M)` per point for the mean and `O(M^2)` for the variance.
+    pub fn predict(
+        &self,
+        x_test: &[f64],
+        mean_out: &mut [f64],
+        variance_out: &mut [f64],
+        variance: PredictiveVariance,
+    ) -> Result<(), GpError> {
+        let t = check_points(x_test, self.dim)?;
+        for out in [mean_out.len(), variance_out.len()] {
+            if out != t {
+                return Err(GpError::DimensionMismatch {
+                    expected: t,
+                    found: out,
+                });
+            }
+        }
+        let m = self.n_inducing;
+        let dim = self.dim;
+        let par = self.par();
+        let scaled_z = self.kernel.scaled_columns(&self.inducing, dim);
+        let noise = match variance {
+            PredictiveVariance::Latent => 0.0,
+            PredictiveVariance::Observation => self.noise_variance,
+        };
+        let scale2 = self.y_scale * self.y_scale;
+        let prior = self.kernel.signal_variance();
+        let mut block = vec![0.0; m * BLOCK.min(t.max(1))];
+        let mut start = 0;
+        while start < t {
+            let count = BLOCK.min(t - start);
+            let scaled_x = self
+                .kernel
+                .scaled_columns(&x_test[start * dim..(start + count) * dim], dim);
+            let block = &mut block[..m * count];
+            self.kernel
+                .fill_matrix_scaled(&scaled_z, m, &scaled_x, count, dim, block, m, false);
+            for j in 0..count {
+                let column = &block[j * m..(j + 1) * m];
+                let dot: f64 = column
+                    .iter()
+                    .zip(&self.mean_weights)
+                    .map(|(a, b)| a * b)
+                    .sum();
+                mean_out[start + j] = self.y_offset + self.y_scale * dot;
+            }
+            let mut view = MatMut::from_column_major_slice_mut(block, m, count);
+            solve_lower_triangular_in_place(self.kuu_factor.as_ref(), view.as_mut(), par);
+            let mut explained = vec![0.0; count];
+            for (j, e) in explained.iter_mut().enumerate() {
+                *e = view.as_ref().col(j).iter().map(|v| v * v).sum();
+            }
+            solve_lower_triangular_in_place(self.b_factor.as_ref(), view.as_mut(), par);
+            for (j, e) in explained.iter().enumerate() {
+                let restored: f64 = view.as_ref().col(j).iter().map(|v| v * v).sum();
+                variance_out[start + j] = ((prior - e + restored).max(0.0) + noise) * scale2;
+            }
+            start += count;
+        }
+        Ok(())
+    }
+
+    /// The collapsed evidence lower bound (Titsias 2009) of the standardised targets:
+    /// `log N(y~ | 0, Q + noise I) - tr(K - Q) / (2 noise)`, `Q = K(X, Z) K(Z, Z)^-1 K(Z, X)`.
+    /// It equals the exact log marginal likelihood when `Z = X`.
+    pub fn log_marginal_likelihood(&self) -> f64 {
+        let n = self.y.len() as f64;
+        let m = self.n_inducing;
+        let noise = self.noise_variance;
+        let log_det_b: f64 = (0..m).map(|i| math::ln(self.b_factor[(i, i)])).sum();
+        let c2: f64 = self.c.iter().map(|v| v * v).sum();
+        -0.5 * n * math::LN_2PI
+            - log_det_b
+            - 0.5 * n * math::ln(noise)
+            - 0.5 * self.standardised_norm2() / noise
+            + 0.5 * c2
+            - 0.5 * (self.trace_kff - self.trace_q) / noise
+    }
+
+    /// Number of hyperparameters `[kernel log parameters.., ln noise]`.
+    pub fn n_hyperparameters(&self) -> usize {
+        self.kernel.n_parameters() + 1
+    }
+
+    /// The log-space hyperparameter vector `[ln s, ln l.., ln noise]`.
+    pub fn log_hyperparameters(&self) -> Vec<f64> {
+        let mut out = self.kernel.log_parameters();
+        out.push(math::ln(self.noise_variance));
+        out
+    }
+
+    /// Gradient of the collapsed bound [`SparseGp::log_marginal_likelihood`] with respect to
+    /// the log-space hyperparameters (inducing points fixed), into `out`.
+    /// Cost `O(n M^2 + M^3)` plus `O(n M p)` kernel-gradient evaluations.
+    pub fn log_marginal_likelihood_gradient(&self, out: &mut [f64]) -> Result<(), GpError> {
+        let p = self.n_hyperparameters();
+        if out.len() != p {
+            return Err(GpError::DimensionMismatch {
+                expected: p,
+                found: out.len(),
+            });
+        }
+        out.fill(0.0);
+        let m = self.n_inducing;
+        let n = self.y.len();
+        let dim = self.dim;
+        let par = self.par();
+        let noise = self.noise_variance;
+        // K^-1 = Linv^T Linv, Sigma^-1 = P^T P with P = L_B^-1 Linv.
+        let mut linv = Mat::<f64>::zeros(m, m);
+        faer::linalg::triangular_inverse::invert_lower_triangular(
+            linv.as_mut(),
+            self.kuu_factor.as_ref(),
+            par,
+        );
+        for j in 0..m {
+            for i in 0..j {
+                linv[(i, j)] = 0.0;
+            }
+        }
+        let mut pmat = linv.clone();
+        solve_lower_triangular_in_place(self.b_factor.as_ref(), pmat.as_mut(), par);
+        let kuu_inv = product(linv.transpose(), linv.as_ref(), par);
+        let sigma_inv = product(pmat.transpose(), pmat.as_ref(), par);
+        // v = Sigma^-1 b~, b~ = K(Z, X) y~.
+        let (mu, s) = (self.y_offset, self.y_scale);
+        let b: Vec<f64> = (0..m)
+            .map(|u| (self.sum_ky[u] - mu * self.sum_k[u]) / s)
+            .collect();
+        let v: Vec<f64> = (0..m)
+            .map(|a| (0..m).map(|c| sigma_inv[(a, c)] * b[c]).sum())
+            .collect();
+        let noise2 = noise * noise;
+        // Phi = L T L^T.
+        let phi = product(
+            product(self.kuu_factor.as_ref(), self.whitened_gram.as_ref(), par).as_ref(),
+            self.kuu_factor.transpose(),
+            par,
+        );
+        let kinv_phi = product(kuu_inv.as_ref(), phi.as_ref(), par);
+        let kinv_phi_kinv = product(kinv_phi.as_ref(), kuu_inv.as_ref(), par);
+        let g_uu = Mat::from_fn(m, m, |a, c| {
+            -0.5 * sigma_inv[(a, c)] + 0.5 * kuu_inv[(a, c)]
+                - 0.5 * v[a] * v[c] / noise2
+                - 0.5 * kinv_phi_kinv[(a, c)] / noise
+        });
+        let h = Mat::from_fn(m, m, |a, c| {
+            -0.5 * sigma_inv[(a, c)] / noise - 0.5 * v[a] * v[c] / (noise2 * noise)
+                + 0.5 * kuu_inv[(a, c)] / noise
+        });
+        let n_kernel = self.kernel.n_parameters();
+        let mut gradient = vec![0.0; n_kernel];
+        // K(Z, Z) term.
+        for c in 0..m {
+            let z_c = &self.inducing[c * dim..(c + 1) * dim];
+            for a in 0..m {
+                self.kernel
+                    .gradient(&self.inducing[a * dim..(a + 1) * dim], z_c, &mut gradient);
+                for (o, g) in out.iter_mut().zip(&gradient) {
+                    *o += g_uu[(a, c)] * g;
+                }
+            }
+        }
+        // K(Z, X) term, by blocks: G_uf = 2 H K_uf + v y~^T / noise^2.
+        let scaled_z = self.kernel.scaled_columns(&self.inducing, dim);
+        let mut block = vec![0.0; m * BLOCK.min(n.max(1))];
+        let mut g_block = Mat::<f64>::zeros(m, BLOCK.min(n.max(1)));
+        let mut start = 0;
+        while start < n {
+            let count = BLOCK.min(n - start);
+            let scaled_x = self
+                .kernel
+                .scaled_columns(&self.x[start * dim..(start + count) * dim], dim);
+            let block = &mut block[..m * count];
+            self.kernel
+                .fill_matrix_scaled(&scaled_z, m, &scaled_x, count, dim, block, m, false);
+            let kub = MatRef::from_column_major_slice(block, m, count);
+            let mut g = g_block.as_mut().submatrix_mut(0, 0, m, count);
+            matmul(g.as_mut(), Accum::Replace, h.as_ref(), kub, 2.0, par);
+            for j in 0..count {
+                let index = start + j;
+                let y_std = (self.y[index] - mu) / s;
+                let x_j = &self.x[index * dim..(index + 1) * dim];
+                for u in 0..m {
+                    let weight = g[(u, j)] + v[u] * y_std / noise2;
+                    self.kernel.gradient(
+                        &self.inducing[u * dim..(u + 1) * dim],
+                        x_j,
+                        &mut gradient,
+                    );
+                    for (o, gr) in out.iter_mut().zip(&gradient) {
+                        *o += weight * gr;
+                    }
+                }
+            }
+            start += count;
+        }
+        // tr K(X, X) = n s depends on ln s only.
+        out[0] -= 0.5 * self.trace_kff / noise;
+        // Noise: dF/d(noise), times noise for the log parameter.
+        let trace_sigma_phi: f64 = (0..m)
+            .map(|a| (0..m).map(|c| sigma_inv[(a, c)] * phi[(c, a)]).sum::<f64>())
+            .sum();
+        let b_v: f64 = b.iter().zip(&v).map(|(x, y)| x * y).sum();
+        let phi_v: Vec<f64> = (0..m)
+            .map(|a| (0..m).map(|c| phi[(a, c)] * v[c]).sum())
+            .collect();
+        let v_phi_v: f64 = v.iter().zip(&phi_v).map(|(x, y)| x * y).sum();
+        let derivative = 0.5 * trace_sigma_phi / noise2 - 0.5 * n as f64 / noise
+            + 0.5 * self.standardised_norm2() / noise2
+            - b_v / (noise2 * noise)
+            + 0.5 * v_phi_v / (noise2 * noise2)
+            + 0.5 * (self.trace_kff - self.trace_q) / noise2;
+        out[p - 1] = noise * derivative;
+        Ok(())
+    }
+
+    /// Replaces the hyperparameters (inducing points unchanged) and refits from the stored
+    /// samples.
+    pub fn set_hyperparameters(
+        &mut self,
+        kernel: Kernel,
+        noise_variance: f64,
+    ) -> Result<(), GpError> {
+        kernel.validate()?;
+        kernel.check_dim(self.dim)?;
+        check_noise(noise_variance)?;
+        let mut next = self.clone();
+        next.kernel = kernel;
+        next.noise_variance = noise_variance;
+        next.refit()?;
+        *self = next;
+        Ok(())
+    }
+
+    /// Maximises the collapsed bound over the hyperparameters (inducing points fixed) with
+    /// the same L-BFGS and restarts as [`crate::ExactGp::fit_hyperparameters`].
+    pub fn fit_hyperparameters<R: RngCore + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        search: &HyperparameterSearch,
+    ) -> Result<HyperparameterFit, GpError> {
+        let n_kernel = self.kernel.n_parameters();
+        let (lower, upper) = search.log_bounds(n_kernel)?;
+        let start = self.log_hyperparameters();
+        let template = self.clone();
+        let mut objective = |theta: &[f64], gradient: &mut [f64]| -> Option<f64> {
+            let mut kernel = template.kernel.clone();
+            kernel.set_log_parameters(&theta[..n_kernel]).ok()?;
+            let mut gp = template.clone();
+            gp.set_hyperparameters(kernel, math::exp(theta[n_kernel]))
+                .ok()?;
+            gp.log_marginal_likelihood_gradient(gradient).ok()?;
+            for g in gradient.iter_mut() {
+                *g = -*g;
+            }
+            Some(-gp.log_marginal_likelihood())
+        };
+        let result = minimize_with_restarts(&mut objective, &start, &lower, &upper, search, rng)?;
+        let mut kernel = self.kernel.clone();
+        kernel.set_log_parameters(&result.best[..n_kernel])?;
+        self.set_hyperparameters(kernel, math::exp(result.best[n_kernel]))?;
+        Ok(HyperparameterFit {
+            log_marginal_likelihood: self.log_marginal_likelihood(),
+            n_evaluations: result.n_evaluations,
+            n_starts: result.n_starts,
+        })
+    }
+}
+
+/// `sum_ky += column * y`, `sum_k += column`.
+fn accumulate(sum_ky: &mut [f64], sum_k: &mut [f64], column: &[f64], y: f64) {
+    for ((ky, k), &c) in sum_ky.iter_mut().zip(sum_k.iter_mut()).zip(column) {
+        *ky += c * y;
+        *k += c;
+    }
+}
+
+fn product(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) -> Mat<f64> {
+    let mut out = Mat::zeros(a.nrows(), b.ncols());
+    matmul(out.as_mut(), Accum::Replace, a, b, 1.0, par);
+    out
+}

@@ -1,0 +1,184 @@
+//! scikit-learn's GaussianProcessRegressor on `shared/golden/gp_sklearn.json`.
+
+use std::path::{Path, PathBuf};
+
+use pmcts_gp::{ExactGp, FitOptions, HyperparameterSearch, Kernel, KernelKind, PredictiveVariance};
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+use serde_json::Value;
+
+/// `/work/shared` next to the checkout, or `None` (with a notice) when it is absent outside CI.
+fn shared_dir() -> Option<PathBuf> {
+    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared"));
+    if path.is_dir() {
+        return Some(path.to_path_buf());
+    }
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("shared directory {} is missing in CI", path.display());
+    }
+    eprintln!(
+        "notice: {} not found; skipping the golden-file test",
+        path.display()
+    );
+    None
+}
+
+struct Case {
+    name: String,
+    kernel: Kernel,
+    noise: f64,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    x_test: Vec<f64>,
+    lml: f64,
+    mean: Vec<f64>,
+    std: Vec<f64>,
+    optimized: bool,
+}
+
+fn floats(value: &Value) -> Vec<f64> {
+    value
+        .as_array()
+        .expect("array")
+        .iter()
+        .flat_map(|v| match v {
+            Value::Array(row) => row.iter().map(|c| c.as_f64().expect("number")).collect(),
+            other => vec![other.as_f64().expect("number")],
+        })
+        .collect()
+}
+
+fn cases() -> Option<Vec<Case>> {
+    let path = shared_dir()?.join("golden/gp_sklearn.json");
+    let text = std::fs::read_to_string(&path).expect("golden file readable");
+    let json: Value = serde_json::from_str(&text).expect("golden file is JSON");
+    let cases = json["cases"].as_array().expect("cases").iter().map(|case| {
+        let kind = match (case["kernel"].as_str().unwrap(), case["nu"].as_f64()) {
+            ("rbf", _) => KernelKind::Rbf,
+            ("matern", Some(1.5)) => KernelKind::Matern32,
+            ("matern", Some(2.5)) => KernelKind::Matern52,
+            ("matern", Some(0.5)) => KernelKind::Matern12,
+            other => panic!("unknown kernel {other:?}"),
+        };
+        let hyper = &case["hyper"];
+        Case {
+            name: case["name"].as_str().unwrap().to_string(),
+            kernel: Kernel::isotropic(
+                kind,
+                hyper["signal_variance"].as_f64().unwrap(),
+                hyper["length_scale"].as_f64().unwrap(),
+            )
+            .unwrap(),
+            noise: hyper["noise_variance"].as_f64().unwrap(),
+            x: floats(&case["x"]),
+            y: floats(&case["y"]),
+            x_test: floats(&case["x_test"]),
+            lml: case["log_marginal_likelihood"].as_f64().unwrap(),
+            mean: floats(&case["mean"]),
+            std: floats(&case["std"]),
+            optimized: case["optimized"].as_bool().unwrap(),
+        }
+    });
+    Some(cases.collect())
+}
+
+/// scikit-learn adds `alpha = 1e-10` to the diagonal of the training covariance only; the
+/// white-noise term of the predictive std is the plain noise variance.
+const SKLEARN_ALPHA: f64 = 1e-10;
+
+fn relative(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+fn check_predictions(case: &Case, gp: &ExactGp) {
+    let t = case.mean.len();
+    let (mut mean, mut variance) = (vec![0.0; t], vec![0.0; t]);
+    gp.predict(
+        &case.x_test,
+        &mut mean,
+        &mut variance,
+        PredictiveVariance::Latent,
+    )
+    .unwrap();
+    for i in 0..t {
+        let std = (variance[i] + case.noise).sqrt();
+        assert!(
+            relative(mean[i], case.mean[i]) < 1e-8,
+            "{}: mean[{i}] = {} vs {}",
+            case.name,
+            mean[i],
+            case.mean[i]
+        );
+        assert!(
+            relative(std, case.std[i]) < 1e-8,
+            "{}: std[{i}] = {std} vs {}",
+            case.name,
+            case.std[i]
+        );
+    }
+}
+
+#[test]
+fn fixed_hyperparameters_match_scikit_learn() {
+    let Some(cases) = cases() else { return };
+    let mut checked = 0;
+    for case in cases.iter().filter(|c| !c.optimized) {
+        let gp = ExactGp::fit(
+            case.kernel.clone(),
+            case.noise + SKLEARN_ALPHA,
+            &case.x,
+            2,
+            &case.y,
+            FitOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(gp.jitter(), 0.0);
+        let lml = gp.log_marginal_likelihood();
+        assert!(
+            (lml - case.lml).abs() < 1e-8,
+            "{}: lml {lml} vs {}",
+            case.name,
+            case.lml
+        );
+        check_predictions(case, &gp);
+        checked += 1;
+    }
+    assert_eq!(checked, 3);
+}
+
+#[test]
+fn optimized_hyperparameters_reach_scikit_learn_likelihood() {
+    let Some(cases) = cases() else { return };
+    let case = cases
+        .iter()
+        .find(|c| c.optimized)
+        .expect("rbf_optimized case");
+    // The documented starting point: signal 0.8, length scale 1.7, noise 0.01.
+    let start = Kernel::isotropic(KernelKind::Rbf, 0.8, 1.7).unwrap();
+    let mut gp = ExactGp::fit(start, 0.01, &case.x, 2, &case.y, FitOptions::default()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let search = HyperparameterSearch {
+        restarts: 3,
+        ..HyperparameterSearch::default()
+    };
+    let report = gp.fit_hyperparameters(&mut rng, &search).unwrap();
+    assert!(
+        report.log_marginal_likelihood >= case.lml - 1e-4,
+        "reached {} < scikit-learn {}",
+        report.log_marginal_likelihood,
+        case.lml
+    );
+    assert_eq!(report.n_starts, 4);
+    // The stored scikit-learn optimum also reproduces its predictions.
+    let gp = ExactGp::fit(
+        case.kernel.clone(),
+        case.noise + SKLEARN_ALPHA,
+        &case.x,
+        2,
+        &case.y,
+        FitOptions::default(),
+    )
+    .unwrap();
+    assert!((gp.log_marginal_likelihood() - case.lml).abs() < 1e-8);
+    check_predictions(case, &gp);
+}
