@@ -3,6 +3,8 @@
 //! Thin by design: it parses arguments and dispatches; algorithms live in the library crates.
 
 mod ci;
+mod experiment;
+mod merge;
 mod tidy;
 
 use anyhow::Result;
@@ -18,7 +20,7 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run every check that `.ci/run` runs (format, clippy, tests, no_std build, docs, benches).
+    /// Run `.ci/run` (format, clippy, tests, no_std build, docs, benches compiled), then tidy.
     Ci,
     /// Check repository conventions (crate docs, architecture map, file headers).
     Tidy,
@@ -26,6 +28,15 @@ enum Command {
     Bench {
         /// Only run benchmarks matching this criterion filter.
         filter: Option<String>,
+    },
+    /// Run an experiment of the paper (`synthetic`, `real`) and write its tables, figures and report.
+    Experiment(experiment::ExperimentArgs),
+    /// Join the shard directories of an experiment and write its tables, figures and report.
+    Merge(merge::MergeArgs),
+    /// Redraw the tables, figures and report of an experiment directory from its stored trials.
+    Figures {
+        /// The experiment directory (`<out>/<name>`).
+        dir: PathBuf,
     },
 }
 
@@ -36,6 +47,9 @@ fn main() -> Result<()> {
         Command::Ci => ci::run(&root),
         Command::Tidy => tidy::run(&root),
         Command::Bench { filter } => ci::bench(&root, filter.as_deref()),
+        Command::Experiment(args) => experiment::run(&root, args),
+        Command::Merge(args) => merge::run(&root, &args),
+        Command::Figures { dir } => experiment::figures(&dir),
     }
 }
 

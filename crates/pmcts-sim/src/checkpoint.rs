@@ -1,0 +1,216 @@
+//! Mission checkpoints: the whole mission state in one bincode file, written atomically.
+//!
+//! A checkpoint holds everything the loop needs to continue exactly where it stopped: the
+//! samples, the records and path so far, the robot's pose, the GP hyperparameters and how many
+//! samples the grid posterior was last rebuilt from, every RNG state (ChaCha8 with its serde
+//! support) and the planner's own progress. The grid posterior itself is not stored: it is
+//! rebuilt by replaying the same operations (a rebuild from the first `model_base` samples, then
+//! one rank-one update per later sample), which gives bit-identical numbers. A fingerprint of
+//! the mission's configuration, planner, seed and ground truth guards against resuming a
+//! different mission.
+//!
+//! Format: `bincode::serde::encode_to_vec` with `bincode::config::standard()`, behind a
+//! format version. Writes go to `<file>.tmp` first and are then renamed over the checkpoint, so
+//! an interrupt never leaves a torn file.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+
+/// Bumped whenever the layout of [`Checkpoint`] changes.
+pub(crate) const FORMAT_VERSION: u32 = 1;
+
+/// A stored mission state with its guard.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Checkpoint<S> {
+    /// [`FORMAT_VERSION`] at writing time.
+    pub(crate) format_version: u32,
+    /// Fingerprint of the mission (configuration, planner, seed, ground truth).
+    pub(crate) fingerprint: u64,
+    /// The state.
+    pub(crate) state: S,
+}
+
+fn temporary_path(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".tmp");
+    PathBuf::from(name)
+}
+
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
+    move |source| SimError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+/// Writes `checkpoint` to `path` atomically (temporary file, flush, rename).
+pub(crate) fn save<S: Serialize>(path: &Path, checkpoint: &Checkpoint<S>) -> Result<(), SimError> {
+    let bytes = bincode::serde::encode_to_vec(checkpoint, bincode::config::standard()).map_err(
+        |error| SimError::Checkpoint {
+            path: path.to_owned(),
+            reason: format!("cannot encode: {error}"),
+        },
+    )?;
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        fs::create_dir_all(parent).map_err(io_error(parent))?;
+    }
+    let temporary = temporary_path(path);
+    {
+        let mut file = fs::File::create(&temporary).map_err(io_error(&temporary))?;
+        file.write_all(&bytes).map_err(io_error(&temporary))?;
+        file.sync_all().map_err(io_error(&temporary))?;
+    }
+    fs::rename(&temporary, path).map_err(io_error(path))
+}
+
+/// Reads the checkpoint at `path`: `Ok(None)` when there is none, an error when the file is
+/// unreadable, corrupt, of another format version, or belongs to another mission.
+pub(crate) fn load<S: for<'de> Deserialize<'de>>(
+    path: &Path,
+    fingerprint: u64,
+) -> Result<Option<Checkpoint<S>>, SimError> {
+    let bytes = match fs::read(path) {
+        Ok(bytes) => bytes,
+        Err(error) if error.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => {
+            return Err(SimError::Io {
+                path: path.to_owned(),
+                source,
+            });
+        }
+    };
+    let corrupt = |reason: String| SimError::Checkpoint {
+        path: path.to_owned(),
+        reason,
+    };
+    let (checkpoint, read): (Checkpoint<S>, usize) =
+        bincode::serde::decode_from_slice(&bytes, bincode::config::standard())
+            .map_err(|error| corrupt(format!("cannot decode: {error}")))?;
+    if read != bytes.len() {
+        return Err(corrupt(format!(
+            "{} trailing bytes after the checkpoint",
+            bytes.len() - read
+        )));
+    }
+    if checkpoint.format_version != FORMAT_VERSION {
+        return Err(corrupt(format!(
+            "format version {} is not the supported {FORMAT_VERSION}",
+            checkpoint.format_version
+        )));
+    }
+    if checkpoint.fingerprint != fingerprint {
+        return Err(corrupt(format!(
+            "belongs to another mission (fingerprint {:016x}, this mission {fingerprint:016x}); \
+             delete it to start afresh",
+            checkpoint.fingerprint
+        )));
+    }
+    Ok(Some(checkpoint))
+}
+
+/// Removes the checkpoint at `path` (and a stale temporary file), if present.
+pub(crate) fn remove(path: &Path) -> Result<(), SimError> {
+    for file in [path.to_owned(), temporary_path(path)] {
+        match fs::remove_file(&file) {
+            Ok(()) => {}
+            Err(error) if error.kind() == std::io::ErrorKind::NotFound => {}
+            Err(source) => return Err(SimError::Io { path: file, source }),
+        }
+    }
+    Ok(())
+}
+
+/// FNV-1a, 64 bit: a stable hash for fingerprints (independent of the standard library's
+/// randomised hasher).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Fnv1a(u64);
+
+impl Fnv1a {
+    pub(crate) fn new() -> Fnv1a {
+        Fnv1a(0xcbf2_9ce4_8422_2325)
+    }
+
+    pub(crate) fn write(&mut self, bytes: &[u8]) {
+        for &byte in bytes {
+            self.0 ^= u64::from(byte);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    pub(crate) fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch_dir(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!(
+            "pmcts-sim-checkpoint-{name}-{}",
+            std::process::id()
+        ));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn round_trip_and_guards() {
+        let dir = scratch_dir("round-trip");
+        let path = dir.join("nested").join("mission.ckpt");
+        assert!(load::<Vec<f64>>(&path, 7).unwrap().is_none());
+        let checkpoint = Checkpoint {
+            format_version: FORMAT_VERSION,
+            fingerprint: 7,
+            state: vec![1.5, f64::MIN_POSITIVE, -0.0],
+        };
+        save(&path, &checkpoint).unwrap();
+        assert!(!temporary_path(&path).exists());
+        let back: Checkpoint<Vec<f64>> = load(&path, 7).unwrap().unwrap();
+        assert_eq!(back, checkpoint);
+        assert!(back.state[2].is_sign_negative());
+
+        let error = load::<Vec<f64>>(&path, 8).unwrap_err().to_string();
+        assert!(error.contains("another mission"), "{error}");
+
+        fs::write(&path, b"\x01\x02garbage").unwrap();
+        let error = load::<Vec<f64>>(&path, 7).unwrap_err().to_string();
+        assert!(error.contains("mission.ckpt"), "{error}");
+
+        let old = Checkpoint {
+            format_version: FORMAT_VERSION + 1,
+            fingerprint: 7,
+            state: vec![1.0],
+        };
+        save(&path, &old).unwrap();
+        let error = load::<Vec<f64>>(&path, 7).unwrap_err().to_string();
+        assert!(error.contains("format version"), "{error}");
+
+        remove(&path).unwrap();
+        assert!(!path.exists());
+        remove(&path).unwrap();
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn fnv_matches_reference_values() {
+        // Reference values of FNV-1a 64 (from the algorithm's specification).
+        let cases: &[(&[u8], u64)] = &[
+            (b"", 0xcbf2_9ce4_8422_2325),
+            (b"a", 0xaf63_dc4c_8601_ec8c),
+            (b"foobar", 0x8594_4171_f739_67e8),
+        ];
+        for (input, expected) in cases {
+            let mut hash = Fnv1a::new();
+            hash.write(input);
+            assert_eq!(hash.finish(), *expected, "{input:?}");
+        }
+    }
+}

@@ -1,0 +1,814 @@
+//! Configuration of worlds, missions and planners: serde structs read from TOML, validated once.
+//!
+//! Every struct rejects unknown keys (`#[serde(deny_unknown_fields)]`) and fills missing keys with
+//! the paper's defaults (Section V): a 10 km x 10 km world with three random Gaussian sources, a
+//! 30 x 30 evaluation grid, 15 Dubins primitives (5 headings x 3 lengths). Validation returns
+//! [`SimError::InvalidConfig`] naming the dotted key as it appears in an experiment file, e.g.
+//! `mission.sample_budget must be > 0, got 0`. The prefixes assume the experiment file puts the
+//! three parts under `[world]`, `[mission]` and `[[planners]]`; the `*_at` variants of the
+//! validators take another prefix.
+//!
+//! ```
+//! use pmcts_sim::config::{MissionConfig, PlannerConfig, WorldConfig};
+//!
+//! let mission: MissionConfig = toml::from_str("sample_budget = 200\n[search]\niterations = 300").unwrap();
+//! mission.validate().unwrap();
+//! assert_eq!(mission.sample_budget, 200);
+//! assert_eq!(mission.robot.primitives.count(), 15);
+//!
+//! let planner: PlannerConfig = toml::from_str("kind = \"pareto_mcts\"\nchooser = { most_informative_first = 400 }").unwrap();
+//! assert_eq!(planner.label(), "pareto_mcts");
+//!
+//! let error = toml::from_str::<WorldConfig>("width = 1.0\nheigth = 2.0").unwrap_err();
+//! assert!(error.to_string().contains("unknown field `heigth`"));
+//! ```
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+
+// ---------------------------------------------------------------------------------------------
+// World
+// ---------------------------------------------------------------------------------------------
+
+/// The world: its extent, the evaluation grid, and the field the robot measures.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorldConfig {
+    /// Extent along x (metres); the world is `[0, width] x [0, height]`. Paper: 10 km.
+    pub width: f64,
+    /// Extent along y (metres). Paper: 10 km.
+    pub height: f64,
+    /// Rows (along y) of the evaluation grid on which metrics and rewards are computed.
+    pub evaluation_rows: usize,
+    /// Columns (along x) of the evaluation grid.
+    pub evaluation_cols: usize,
+    /// The ground-truth field.
+    pub field: FieldConfig,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        WorldConfig {
+            width: 10_000.0,
+            height: 10_000.0,
+            evaluation_rows: 30,
+            evaluation_cols: 30,
+            field: FieldConfig::default(),
+        }
+    }
+}
+
+/// Where the ground truth comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FieldConfig {
+    /// Random Gaussian sources (the paper's synthetic world), drawn from the world seed.
+    Synthetic(SyntheticConfig),
+    /// A real grid from a file, cropped, down-sampled to the evaluation grid and stretched over
+    /// the world's extent.
+    Grid(GridConfig),
+}
+
+impl Default for FieldConfig {
+    fn default() -> Self {
+        FieldConfig::Synthetic(SyntheticConfig::default())
+    }
+}
+
+/// Random Gaussian sources: `f(p) = sum_i a_i exp(-|p - c_i|^2 / (2 s_i^2))`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SyntheticConfig {
+    /// Number of sources. Paper: 3.
+    pub n_sources: usize,
+    /// Range `[min, max]` of the peak amplitudes `a_i`, drawn uniformly.
+    pub amplitude: [f64; 2],
+    /// Range `[min, max]` of the spreads `s_i` (metres), drawn uniformly.
+    pub spread: [f64; 2],
+    /// Distance (metres) between a source centre and the world's edge, at least.
+    pub margin: f64,
+}
+
+impl Default for SyntheticConfig {
+    fn default() -> Self {
+        SyntheticConfig {
+            n_sources: 3,
+            amplitude: [0.5, 1.0],
+            spread: [800.0, 2_000.0],
+            margin: 1_000.0,
+        }
+    }
+}
+
+/// A real grid read by `pmcts_env::load_grid` (format from the extension).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridConfig {
+    /// The file: `.npy`, `.npz`, `.csv` or (with the env crate's `netcdf` feature) `.nc`.
+    pub path: PathBuf,
+    /// The array of an `.npz` or the variable of a NetCDF file.
+    #[serde(default)]
+    pub array: Option<String>,
+    /// Optional crop before down-sampling.
+    #[serde(default)]
+    pub crop: Option<CropConfig>,
+    /// Scale the cropped values to `[0, 1]` (masked cells stay masked). Default: true.
+    #[serde(default = "default_true")]
+    pub normalise: bool,
+    /// Flip the rows so that row 0 of the stored array becomes the north edge. Default: false
+    /// (row 0 of the stored array is the south edge, as in the evaluation grid).
+    #[serde(default)]
+    pub flip_rows: bool,
+}
+
+/// A rectangle of cells of a stored grid: rows `row..row + rows`, columns `col..col + cols`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CropConfig {
+    /// First row kept.
+    pub row: usize,
+    /// First column kept.
+    pub col: usize,
+    /// Number of rows kept.
+    pub rows: usize,
+    /// Number of columns kept.
+    pub cols: usize,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+impl WorldConfig {
+    /// Check every value; keys are reported under `world.`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.validate_at("world")
+    }
+
+    /// Check every value; keys are reported under `prefix.`.
+    pub fn validate_at(&self, prefix: &str) -> Result<(), SimError> {
+        positive(prefix, "width", self.width)?;
+        positive(prefix, "height", self.height)?;
+        at_least(prefix, "evaluation_rows", self.evaluation_rows, 2)?;
+        at_least(prefix, "evaluation_cols", self.evaluation_cols, 2)?;
+        let cells = self.evaluation_rows * self.evaluation_cols;
+        if cells > 10_000 {
+            return Err(SimError::config(
+                format!("{prefix}.evaluation_rows"),
+                format!(
+                    "times {prefix}.evaluation_cols must be <= 10000 (the planner keeps a dense \
+                     covariance over the grid), got {} x {}",
+                    self.evaluation_rows, self.evaluation_cols
+                ),
+            ));
+        }
+        match &self.field {
+            FieldConfig::Synthetic(synthetic) => {
+                let prefix = format!("{prefix}.field");
+                at_least(&prefix, "n_sources", synthetic.n_sources, 1)?;
+                range(&prefix, "amplitude", synthetic.amplitude, false)?;
+                range(&prefix, "spread", synthetic.spread, true)?;
+                non_negative(&prefix, "margin", synthetic.margin)?;
+                let smallest = self.width.min(self.height);
+                if 2.0 * synthetic.margin >= smallest {
+                    return Err(SimError::config(
+                        format!("{prefix}.margin"),
+                        format!(
+                            "must be < half the smaller world extent ({}), got {}",
+                            smallest / 2.0,
+                            synthetic.margin
+                        ),
+                    ));
+                }
+            }
+            FieldConfig::Grid(grid) => {
+                let prefix = format!("{prefix}.field");
+                if grid.path.as_os_str().is_empty() {
+                    return Err(SimError::config(
+                        format!("{prefix}.path"),
+                        "must name a file, got an empty path",
+                    ));
+                }
+                if let Some(crop) = &grid.crop {
+                    let prefix = format!("{prefix}.crop");
+                    at_least(&prefix, "rows", crop.rows, 2)?;
+                    at_least(&prefix, "cols", crop.cols, 2)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Mission
+// ---------------------------------------------------------------------------------------------
+
+/// One mission: the robot, its sensor and model, the planning budget shared by every planner,
+/// and when to stop.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MissionConfig {
+    /// The mission ends once the robot has taken this many samples (the last primitive is cut
+    /// short at the budget).
+    pub sample_budget: usize,
+    /// The robot's pose at the start.
+    pub start: StartPose,
+    /// Kinematics, primitives and sampling.
+    pub robot: RobotConfig,
+    /// The measurement noise.
+    pub sensor: SensorConfig,
+    /// The Gaussian-process model and its refitting schedule.
+    pub gp: GpConfig,
+    /// The search budget and parameters, the same for every planner.
+    pub search: SearchSettings,
+    /// Write a checkpoint every this many decisions (when a checkpoint path is given).
+    pub checkpoint_every: usize,
+}
+
+impl Default for MissionConfig {
+    fn default() -> Self {
+        MissionConfig {
+            sample_budget: 600,
+            start: StartPose::default(),
+            robot: RobotConfig::default(),
+            sensor: SensorConfig::default(),
+            gp: GpConfig::default(),
+            search: SearchSettings::default(),
+            checkpoint_every: 10,
+        }
+    }
+}
+
+/// A pose in world coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartPose {
+    /// x (metres).
+    pub x: f64,
+    /// y (metres).
+    pub y: f64,
+    /// Heading (radians, counter-clockwise from +x).
+    pub theta: f64,
+}
+
+impl Default for StartPose {
+    fn default() -> Self {
+        StartPose {
+            x: 1_000.0,
+            y: 1_000.0,
+            theta: PI / 4.0,
+        }
+    }
+}
+
+/// The robot: a Dubins car that samples at a fixed arc-length interval.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotConfig {
+    /// Minimum turning radius (metres).
+    pub turning_radius: f64,
+    /// Arc length (metres) between two samples along the executed path.
+    pub sampling_interval: f64,
+    /// The motion-primitive library.
+    pub primitives: PrimitiveConfig,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        RobotConfig {
+            turning_radius: 250.0,
+            sampling_interval: 200.0,
+            primitives: PrimitiveConfig::default(),
+        }
+    }
+}
+
+/// Dubins primitives laid out on a fan (`pmcts_motion::PrimitiveSet::Fan`): for each of
+/// `n_headings` heading changes `delta` spread evenly over `[-max_heading_change,
+/// max_heading_change]` and each of `lengths`, the shortest Dubins path to the pose at distance
+/// `length` in direction `delta` with heading `delta` (both relative to the robot). Paper: 15
+/// primitives (5 headings x 3 lengths, headings within 60 degrees).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PrimitiveConfig {
+    /// Number of heading changes (odd keeps "straight ahead").
+    pub n_headings: usize,
+    /// Largest heading change (radians), in `[0, pi]`.
+    pub max_heading_change: f64,
+    /// Distances (metres) from the start to the end of the primitives.
+    pub lengths: Vec<f64>,
+}
+
+impl Default for PrimitiveConfig {
+    fn default() -> Self {
+        PrimitiveConfig {
+            n_headings: 5,
+            max_heading_change: PI / 3.0,
+            lengths: vec![600.0, 1_000.0, 1_400.0],
+        }
+    }
+}
+
+impl PrimitiveConfig {
+    /// Number of primitives in the library (before workspace filtering).
+    pub fn count(&self) -> usize {
+        self.n_headings * self.lengths.len()
+    }
+}
+
+/// The sensor: the field value plus independent Gaussian noise.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorConfig {
+    /// Standard deviation of the measurement noise (field units).
+    pub noise_std: f64,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        SensorConfig { noise_std: 0.05 }
+    }
+}
+
+/// Covariance function of the GP.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KernelKind {
+    /// Squared exponential.
+    Rbf,
+    /// Matern nu = 1/2 (exponential).
+    Matern12,
+    /// Matern nu = 3/2.
+    Matern32,
+    /// Matern nu = 5/2.
+    Matern52,
+}
+
+/// The GP model: initial hyperparameters and the refitting schedule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GpConfig {
+    /// Covariance function.
+    pub kernel: KernelKind,
+    /// Initial signal variance.
+    pub signal_variance: f64,
+    /// Initial length scale (metres).
+    pub length_scale: f64,
+    /// Initial noise variance.
+    pub noise_variance: f64,
+    /// Standardise the samples (subtract their mean, divide by their standard deviation) each
+    /// time the model is rebuilt, so that the prior mean is the sample mean; the
+    /// hyperparameters then refer to standardised values. Default: false (zero prior mean, raw
+    /// units), which suits a field with a zero background such as the Gaussian sources.
+    pub normalize_output: bool,
+    /// Refit the hyperparameters by marginal likelihood every this many decisions (0: never).
+    pub refit_every: usize,
+    /// Do not refit before the model holds this many samples.
+    pub refit_min_samples: usize,
+    /// Iteration cap of one refit (bounded optimisation).
+    pub refit_max_iterations: usize,
+    /// Random restarts of one refit, drawn from the mission seed, besides the current values.
+    pub refit_restarts: usize,
+    /// Bounds `[min, max]` of the length scale (metres) during refitting.
+    pub length_scale_bounds: [f64; 2],
+    /// Bounds of the signal variance during refitting.
+    pub signal_variance_bounds: [f64; 2],
+    /// Bounds of the noise variance during refitting.
+    pub noise_variance_bounds: [f64; 2],
+}
+
+impl Default for GpConfig {
+    fn default() -> Self {
+        GpConfig {
+            kernel: KernelKind::Rbf,
+            signal_variance: 0.1,
+            length_scale: 1_000.0,
+            noise_variance: 0.0025,
+            normalize_output: false,
+            refit_every: 10,
+            refit_min_samples: 30,
+            refit_max_iterations: 50,
+            refit_restarts: 1,
+            length_scale_bounds: [200.0, 5_000.0],
+            signal_variance_bounds: [1e-3, 10.0],
+            noise_variance_bounds: [1e-5, 0.1],
+        }
+    }
+}
+
+/// Search budget and parameters (the same for every planner of an experiment).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SearchSettings {
+    /// Iterations per decision.
+    pub iterations: usize,
+    /// Maximum depth of the tree (primitives below the root).
+    pub max_depth: usize,
+    /// Random primitives appended to the tree path in the simulation step.
+    pub rollout_depth: usize,
+    /// Exploration constant of the bandit bound (1.0 = the paper's Pareto UCB).
+    pub exploration: f64,
+    /// Normalise returns by their min/max within the search before the bandit bound.
+    pub normalization: bool,
+    /// Keep the chosen subtree as the next root. Its statistics were computed on the model of
+    /// the previous decision, so the default is false.
+    pub reuse_tree: bool,
+}
+
+impl Default for SearchSettings {
+    fn default() -> Self {
+        SearchSettings {
+            iterations: 500,
+            max_depth: 3,
+            rollout_depth: 1,
+            exploration: 1.0,
+            normalization: true,
+            reuse_tree: false,
+        }
+    }
+}
+
+impl MissionConfig {
+    /// Check every value; keys are reported under `mission.`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.validate_at("mission")
+    }
+
+    /// Check every value; keys are reported under `prefix.`.
+    pub fn validate_at(&self, prefix: &str) -> Result<(), SimError> {
+        at_least(prefix, "sample_budget", self.sample_budget, 1)?;
+        at_least(prefix, "checkpoint_every", self.checkpoint_every, 1)?;
+        let start = format!("{prefix}.start");
+        finite(&start, "x", self.start.x)?;
+        finite(&start, "y", self.start.y)?;
+        finite(&start, "theta", self.start.theta)?;
+
+        let robot = format!("{prefix}.robot");
+        positive(&robot, "turning_radius", self.robot.turning_radius)?;
+        positive(&robot, "sampling_interval", self.robot.sampling_interval)?;
+        let primitives = format!("{robot}.primitives");
+        let library = &self.robot.primitives;
+        at_least(&primitives, "n_headings", library.n_headings, 1)?;
+        if !(library.max_heading_change.is_finite()
+            && (0.0..=PI).contains(&library.max_heading_change))
+        {
+            return Err(SimError::config(
+                format!("{primitives}.max_heading_change"),
+                format!("must be in [0, pi], got {}", library.max_heading_change),
+            ));
+        }
+        if library.n_headings > 1 && library.max_heading_change == 0.0 {
+            return Err(SimError::config(
+                format!("{primitives}.max_heading_change"),
+                format!(
+                    "must be > 0 when n_headings > 1 (got n_headings = {})",
+                    library.n_headings
+                ),
+            ));
+        }
+        if library.lengths.is_empty() {
+            return Err(SimError::config(
+                format!("{primitives}.lengths"),
+                "must hold at least one length, got []",
+            ));
+        }
+        for (index, &length) in library.lengths.iter().enumerate() {
+            if !(length.is_finite() && length > 0.0) {
+                return Err(SimError::config(
+                    format!("{primitives}.lengths[{index}]"),
+                    format!("must be > 0, got {length}"),
+                ));
+            }
+        }
+
+        let shortest = library
+            .lengths
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        if shortest < self.robot.sampling_interval {
+            return Err(SimError::config(
+                format!("{primitives}.lengths"),
+                format!(
+                    "must all be >= {robot}.sampling_interval ({}) so that every primitive takes a \
+                     sample, got {shortest}",
+                    self.robot.sampling_interval
+                ),
+            ));
+        }
+
+        let sensor = format!("{prefix}.sensor");
+        non_negative(&sensor, "noise_std", self.sensor.noise_std)?;
+
+        let gp = format!("{prefix}.gp");
+        positive(&gp, "signal_variance", self.gp.signal_variance)?;
+        positive(&gp, "length_scale", self.gp.length_scale)?;
+        positive(&gp, "noise_variance", self.gp.noise_variance)?;
+        range(
+            &gp,
+            "length_scale_bounds",
+            self.gp.length_scale_bounds,
+            true,
+        )?;
+        range(
+            &gp,
+            "signal_variance_bounds",
+            self.gp.signal_variance_bounds,
+            true,
+        )?;
+        range(
+            &gp,
+            "noise_variance_bounds",
+            self.gp.noise_variance_bounds,
+            true,
+        )?;
+        if self.gp.refit_every > 0 {
+            at_least(&gp, "refit_max_iterations", self.gp.refit_max_iterations, 1)?;
+        }
+
+        let search = format!("{prefix}.search");
+        at_least(&search, "iterations", self.search.iterations, 1)?;
+        at_least(&search, "max_depth", self.search.max_depth, 1)?;
+        if !(self.search.exploration.is_finite() && self.search.exploration >= 0.0) {
+            return Err(SimError::config(
+                format!("{search}.exploration"),
+                format!("must be finite and >= 0, got {}", self.search.exploration),
+            ));
+        }
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Planners
+// ---------------------------------------------------------------------------------------------
+
+/// A planner. All MCTS planners run on the same engine with the mission's search budget; they
+/// differ in the reward vector and the child chooser.
+///
+/// In TOML: `kind = "information_mcts"`, `kind = "ucb_mcts"` (optional `delta`, `beta_scale`),
+/// `kind = "pareto_mcts"` (optional `chooser = "uniform"` or
+/// `chooser = { most_informative_first = 400 }`), `kind = "weighted_sum_mcts"` (`weights`),
+/// `kind = "lawnmower"` (optional `spacing`); each with an optional `name` (the label in the
+/// outputs; default: the kind).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PlannerConfig {
+    /// Information MCTS: D = 1, the exact variance reduction over the evaluation grid.
+    InformationMcts {
+        /// Label in the outputs (default `information_mcts`).
+        #[serde(default)]
+        name: Option<String>,
+    },
+    /// UCB MCTS: D = 1, `sum over samples of mu(x) + sqrt(beta_t) sigma(x)` with the GP-UCB
+    /// schedule `beta_t = 2 ln(|G| t^2 pi^2 / (6 delta))` (Srinivas et al. 2010), `|G|` the
+    /// evaluation-grid size and `t` the decision number from 1, times `beta_scale`.
+    UcbMcts {
+        /// Label in the outputs (default `ucb_mcts`).
+        #[serde(default)]
+        name: Option<String>,
+        /// Confidence parameter `delta` in (0, 1). Default 0.1.
+        #[serde(default = "default_ucb_delta")]
+        delta: f64,
+        /// Factor on `beta_t` (1.0 = the theoretical schedule). Default 1.0.
+        #[serde(default = "default_one")]
+        beta_scale: f64,
+    },
+    /// Pareto MCTS: D = 2 (variance reduction, sum of predicted means).
+    ParetoMcts {
+        /// Label in the outputs (default `pareto_mcts`).
+        #[serde(default)]
+        name: Option<String>,
+        /// How to pick among the Pareto-optimal children.
+        #[serde(default)]
+        chooser: ParetoChooser,
+    },
+    /// Weighted-sum MCTS baseline: D = 1, `w_0 * info / info_scale + w_1 * hotspot / hotspot_scale`,
+    /// each objective divided by a per-decision scale (its largest one-primitive value at the
+    /// root) so that the weights are comparable.
+    WeightedSumMcts {
+        /// Label in the outputs (default `weighted_sum_mcts`).
+        #[serde(default)]
+        name: Option<String>,
+        /// Weights of (variance reduction, hotspot value); non-negative, not both zero.
+        #[serde(default = "default_weights")]
+        weights: [f64; 2],
+    },
+    /// Lawnmower sweep: back-and-forth straight lanes `spacing` apart, no model in the loop.
+    Lawnmower {
+        /// Label in the outputs (default `lawnmower`).
+        #[serde(default)]
+        name: Option<String>,
+        /// Distance (metres) between two lanes. Default 1000 m.
+        #[serde(default = "default_spacing")]
+        spacing: f64,
+    },
+}
+
+/// How Pareto MCTS picks among the Pareto-optimal children.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ParetoChooser {
+    /// Uniformly at random (the paper's Algorithm 1), and the most visited child at the root.
+    #[default]
+    Uniform,
+    /// Prefer the most informative child (objective 0) while the robot holds fewer than this
+    /// many samples, then uniform (the paper's CDOM run: 400).
+    MostInformativeFirst(usize),
+}
+
+fn default_ucb_delta() -> f64 {
+    0.1
+}
+fn default_one() -> f64 {
+    1.0
+}
+fn default_weights() -> [f64; 2] {
+    [0.5, 0.5]
+}
+fn default_spacing() -> f64 {
+    1_000.0
+}
+
+impl PlannerConfig {
+    /// The label used in outputs: `name` if given, else the kind (`information_mcts`, ...).
+    pub fn label(&self) -> &str {
+        let (name, kind) = match self {
+            PlannerConfig::InformationMcts { name } => (name, "information_mcts"),
+            PlannerConfig::UcbMcts { name, .. } => (name, "ucb_mcts"),
+            PlannerConfig::ParetoMcts { name, .. } => (name, "pareto_mcts"),
+            PlannerConfig::WeightedSumMcts { name, .. } => (name, "weighted_sum_mcts"),
+            PlannerConfig::Lawnmower { name, .. } => (name, "lawnmower"),
+        };
+        name.as_deref().unwrap_or(kind)
+    }
+
+    /// The three planners of the paper, with default parameters.
+    pub fn paper_planners() -> Vec<PlannerConfig> {
+        vec![
+            PlannerConfig::InformationMcts { name: None },
+            PlannerConfig::UcbMcts {
+                name: None,
+                delta: default_ucb_delta(),
+                beta_scale: 1.0,
+            },
+            PlannerConfig::ParetoMcts {
+                name: None,
+                chooser: ParetoChooser::Uniform,
+            },
+        ]
+    }
+
+    /// Check every value; keys are reported under `planner.`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.validate_at("planner")
+    }
+
+    /// Check every value; keys are reported under `prefix.` (e.g. `planners[2]`).
+    pub fn validate_at(&self, prefix: &str) -> Result<(), SimError> {
+        let name = match self {
+            PlannerConfig::InformationMcts { name }
+            | PlannerConfig::UcbMcts { name, .. }
+            | PlannerConfig::ParetoMcts { name, .. }
+            | PlannerConfig::WeightedSumMcts { name, .. }
+            | PlannerConfig::Lawnmower { name, .. } => name,
+        };
+        if let Some(name) = name {
+            let valid = !name.is_empty()
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+            if !valid {
+                return Err(SimError::config(
+                    format!("{prefix}.name"),
+                    format!(
+                        "must be non-empty and use only ASCII letters, digits, '_' and '-', got {name:?}"
+                    ),
+                ));
+            }
+        }
+        match self {
+            PlannerConfig::InformationMcts { .. } => {}
+            PlannerConfig::UcbMcts {
+                delta, beta_scale, ..
+            } => {
+                if !(delta.is_finite() && *delta > 0.0 && *delta < 1.0) {
+                    return Err(SimError::config(
+                        format!("{prefix}.delta"),
+                        format!("must be in (0, 1), got {delta}"),
+                    ));
+                }
+                non_negative(prefix, "beta_scale", *beta_scale)?;
+            }
+            PlannerConfig::ParetoMcts { chooser, .. } => {
+                if let ParetoChooser::MostInformativeFirst(0) = chooser {
+                    return Err(SimError::config(
+                        format!("{prefix}.chooser.most_informative_first"),
+                        "must be > 0 (use chooser = \"uniform\" otherwise), got 0",
+                    ));
+                }
+            }
+            PlannerConfig::WeightedSumMcts { weights, .. } => {
+                for (index, weight) in weights.iter().enumerate() {
+                    if !(weight.is_finite() && *weight >= 0.0) {
+                        return Err(SimError::config(
+                            format!("{prefix}.weights[{index}]"),
+                            format!("must be finite and >= 0, got {weight}"),
+                        ));
+                    }
+                }
+                if weights[0] + weights[1] == 0.0 {
+                    return Err(SimError::config(
+                        format!("{prefix}.weights"),
+                        "must not be all zero, got [0, 0]",
+                    ));
+                }
+            }
+            PlannerConfig::Lawnmower { spacing, .. } => positive(prefix, "spacing", *spacing)?,
+        }
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checks
+// ---------------------------------------------------------------------------------------------
+
+fn positive(prefix: &str, key: &str, value: f64) -> Result<(), SimError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::config(
+            format!("{prefix}.{key}"),
+            format!("must be finite and > 0, got {value}"),
+        ))
+    }
+}
+
+fn non_negative(prefix: &str, key: &str, value: f64) -> Result<(), SimError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::config(
+            format!("{prefix}.{key}"),
+            format!("must be finite and >= 0, got {value}"),
+        ))
+    }
+}
+
+fn finite(prefix: &str, key: &str, value: f64) -> Result<(), SimError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::config(
+            format!("{prefix}.{key}"),
+            format!("must be finite, got {value}"),
+        ))
+    }
+}
+
+fn at_least(prefix: &str, key: &str, value: usize, minimum: usize) -> Result<(), SimError> {
+    if value >= minimum {
+        Ok(())
+    } else {
+        let bound = if minimum == 1 {
+            "> 0".to_owned()
+        } else {
+            format!(">= {minimum}")
+        };
+        Err(SimError::config(
+            format!("{prefix}.{key}"),
+            format!("must be {bound}, got {value}"),
+        ))
+    }
+}
+
+/// `[min, max]` with both finite, `min <= max`, and `min > 0` when `strictly_positive` (else
+/// `min >= 0`).
+fn range(
+    prefix: &str,
+    key: &str,
+    bounds: [f64; 2],
+    strictly_positive: bool,
+) -> Result<(), SimError> {
+    let [low, high] = bounds;
+    let low_ok = if strictly_positive {
+        low > 0.0
+    } else {
+        low >= 0.0
+    };
+    if low.is_finite() && high.is_finite() && low_ok && low <= high {
+        Ok(())
+    } else {
+        let lower = if strictly_positive { "0 < " } else { "0 <= " };
+        Err(SimError::config(
+            format!("{prefix}.{key}"),
+            format!("must be [min, max] with {lower}min <= max, got [{low}, {high}]"),
+        ))
+    }
+}

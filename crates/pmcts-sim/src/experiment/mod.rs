@@ -1,0 +1,80 @@
+//! Experiments: many missions (planners x seeds) run in parallel, stored trial by trial, and
+//! summarised into CSV tables, PNG figures and a Markdown report.
+//!
+//! An experiment is a checked-in TOML file (see `experiments/` and `docs/experiments.md`). Its
+//! trials are every planner on every seed index `k` in `0..seeds`; trial `t = k * n_planners + p`
+//! draws its random stream from [`seeding::trial_seed`]`(base_seed, t)` and its world from
+//! [`seeding::world_seed`]`(base_seed, k)`, so a trial's result depends on nothing but the
+//! configuration and its index: the same seed gives the same bytes at any `--jobs`, in any shard.
+//!
+//! Output layout of `<out>/<name>/`:
+//!
+//! | file | what |
+//! |---|---|
+//! | `trials/<planner>-seed<k>.json` | one finished trial: identity, seeds, config hash, the whole mission outcome |
+//! | `summary.csv` | `planner,seed,samples,rmse,mae,hotspot_rmse,hotspot_mae,hotspot_fraction` |
+//! | `decisions/<planner>-seed<k>.csv` | the metrics and pose after every decision of one trial |
+//! | `figures/*.png` | paths and estimates per planner, error curves, hotspot-sample fraction |
+//! | `report.md` | final metrics (mean ± std), metrics along the mission, paired comparisons, figures |
+//! | `manifest.json` | git revision and dirty flag, config and its hash, seeds, host, timestamp, wall time |
+//!
+//! Only the manifest differs between two runs of the same configuration.
+//!
+//! ```
+//! use pmcts_sim::experiment::{ExperimentPlan, seeding};
+//!
+//! let plan = ExperimentPlan {
+//!     name: "demo".to_owned(),
+//!     description: String::new(),
+//!     config_hash: "0".to_owned(),
+//!     config: serde_json::Value::Null,
+//!     planners: vec!["information_mcts".to_owned(), "pareto_mcts".to_owned()],
+//!     seeds: 3,
+//!     base_seed: 7,
+//!     summary_samples: vec![100, 200],
+//!     figure_seed: 0,
+//!     sample_budget: 200,
+//! };
+//! let trials = plan.trials();
+//! assert_eq!(trials.len(), 6);
+//! // Trial 3 is the second planner on seed index 1; both planners of a seed share the world.
+//! assert_eq!((trials[3].planner.as_str(), trials[3].seed_index), ("pareto_mcts", 1));
+//! assert_eq!(trials[3].world_seed, trials[2].world_seed);
+//! assert_eq!(trials[3].trial_seed, seeding::trial_seed(7, 3));
+//! ```
+
+mod config;
+mod curves;
+mod error;
+mod figures;
+pub mod manifest;
+mod progress;
+mod report;
+mod runner;
+pub mod seeding;
+pub mod spread;
+pub mod stats;
+mod tables;
+#[cfg(test)]
+mod test_support;
+mod trials;
+
+pub use config::{ExperimentConfig, ExperimentSettings, MissionTrials, Overrides, run_experiment};
+pub use curves::{CurvePoint, Metric, curve_grid, interpolate, mean_curve};
+pub use error::ExperimentError;
+pub use figures::{
+    ERRORS_FIGURE, HOTSPOT_FIGURE, draw_all as draw_figures, field_colour, paths_figure,
+};
+pub use manifest::Manifest;
+pub use progress::TrialProgress;
+pub use report::{ReportContext, render as render_report, significant};
+pub use runner::{
+    ExperimentPlan, RunOptions, RunSummary, Shard, TrialRunner, checkpoint_path, merge, redraw,
+    run_plan,
+};
+pub use tables::{
+    DECISIONS_HEADER, SUMMARY_HEADER, decisions_csv, record_at, recorded_sample_counts, summary_csv,
+};
+pub use trials::{
+    TRIAL_FORMAT, TrialRecord, TrialSpec, read_all as read_trials, trial_path, write_atomically,
+};

@@ -1,0 +1,192 @@
+//! CSV tables: `summary.csv` (one row per planner, seed and recorded sample count) and one
+//! per-decision table per trial.
+//!
+//! The metrics "at `c` samples" of a trial are those recorded after the first decision at which
+//! the robot had taken at least `c` samples: a decision takes several samples at once, so this is
+//! the first state of the mission with `c` samples in hand. A trial that ended before `c` samples
+//! has no row for `c`. Floats are written with Rust's shortest round-trip formatting (`NaN` for an
+//! undefined metric), so the same records always give the same bytes.
+
+use super::trials::TrialRecord;
+use crate::record::DecisionRecord;
+use std::fmt::Write as _;
+
+/// The header of `summary.csv` (part of the public contract).
+pub const SUMMARY_HEADER: &str =
+    "planner,seed,samples,rmse,mae,hotspot_rmse,hotspot_mae,hotspot_fraction";
+
+/// The header of a per-decision table.
+pub const DECISIONS_HEADER: &str =
+    "decision,samples,rmse,mae,hotspot_rmse,hotspot_mae,hotspot_fraction,x,y,theta";
+
+/// The recorded sample counts: every multiple of `every` up to `budget`, and `budget` itself.
+#[must_use]
+pub fn recorded_sample_counts(every: usize, budget: usize) -> Vec<usize> {
+    if every == 0 || budget == 0 {
+        return if budget == 0 {
+            Vec::new()
+        } else {
+            vec![budget]
+        };
+    }
+    let mut counts: Vec<usize> = (1..=budget / every).map(|k| k * every).collect();
+    if counts.last() != Some(&budget) {
+        counts.push(budget);
+    }
+    counts
+}
+
+/// The decision record of the first decision with at least `samples` samples, if any.
+#[must_use]
+pub fn record_at(decisions: &[DecisionRecord], samples: usize) -> Option<&DecisionRecord> {
+    // Sample counts never decrease along a mission, so the first match is found by bisection.
+    let index = decisions.partition_point(|record| record.samples < samples);
+    decisions.get(index)
+}
+
+/// `summary.csv` for `records` (already in the order the rows should appear).
+#[must_use]
+pub fn summary_csv(records: &[TrialRecord], sample_counts: &[usize]) -> String {
+    let mut text = String::with_capacity(64 * records.len() * sample_counts.len().max(1));
+    text.push_str(SUMMARY_HEADER);
+    text.push('\n');
+    for record in records {
+        for &count in sample_counts {
+            if let Some(decision) = record_at(&record.outcome.decisions, count) {
+                let _ = writeln!(
+                    text,
+                    "{},{},{},{},{},{},{},{}",
+                    record.spec.planner,
+                    record.spec.seed_index,
+                    count,
+                    decision.rmse,
+                    decision.mae,
+                    decision.hotspot_rmse,
+                    decision.hotspot_mae,
+                    decision.hotspot_fraction,
+                );
+            }
+        }
+    }
+    text
+}
+
+/// The per-decision table of one trial.
+#[must_use]
+pub fn decisions_csv(decisions: &[DecisionRecord]) -> String {
+    let mut text = String::with_capacity(96 * (decisions.len() + 1));
+    text.push_str(DECISIONS_HEADER);
+    text.push('\n');
+    for record in decisions {
+        let _ = writeln!(
+            text,
+            "{},{},{},{},{},{},{},{},{},{}",
+            record.decision,
+            record.samples,
+            record.rmse,
+            record.mae,
+            record.hotspot_rmse,
+            record.hotspot_mae,
+            record.hotspot_fraction,
+            record.x,
+            record.y,
+            record.theta,
+        );
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::test_support::{decision, synthetic_outcome};
+    use crate::experiment::trials::TrialSpec;
+
+    #[test]
+    fn recorded_counts_end_at_the_budget() {
+        let table: [(usize, usize, &[usize]); 5] = [
+            (100, 300, &[100, 200, 300]),
+            (100, 250, &[100, 200, 250]),
+            (100, 50, &[50]),
+            (0, 40, &[40]),
+            (10, 0, &[]),
+        ];
+        for (every, budget, expected) in table {
+            assert_eq!(
+                recorded_sample_counts(every, budget),
+                expected,
+                "every {every}, budget {budget}"
+            );
+        }
+    }
+
+    #[test]
+    fn record_at_picks_the_first_decision_reaching_the_count() {
+        let decisions: Vec<DecisionRecord> = [4, 9, 9, 15, 20]
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| decision(i, s, i as f64))
+            .collect();
+        let table = [
+            (0, Some(0)),
+            (4, Some(0)),
+            (5, Some(1)),
+            (9, Some(1)),
+            (10, Some(3)),
+            (20, Some(4)),
+            (21, None),
+        ];
+        for (samples, expected) in table {
+            assert_eq!(
+                record_at(&decisions, samples).map(|r| r.decision),
+                expected,
+                "at {samples}"
+            );
+        }
+    }
+
+    #[test]
+    fn summary_has_the_contract_header_and_one_row_per_reached_count() {
+        let outcome = synthetic_outcome("pareto_mcts", 3, 30, 7, 2);
+        let record = TrialRecord {
+            experiment: "e".to_owned(),
+            config_hash: "h".to_owned(),
+            spec: TrialSpec {
+                trial_index: 0,
+                planner_index: 0,
+                planner: "pareto_mcts".to_owned(),
+                seed_index: 3,
+                world_seed: 1,
+                trial_seed: 2,
+            },
+            outcome,
+        };
+        let text = summary_csv(std::slice::from_ref(&record), &[10, 20, 30, 40]);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            lines[0],
+            "planner,seed,samples,rmse,mae,hotspot_rmse,hotspot_mae,hotspot_fraction"
+        );
+        // The synthetic mission ends with 35 samples (5 decisions of 7): no row for 40.
+        assert_eq!(lines.len(), 4);
+        let fields: Vec<&str> = lines[2].split(',').collect();
+        assert_eq!(&fields[..3], ["pareto_mcts", "3", "20"]);
+        let expected = record_at(&record.outcome.decisions, 20).unwrap();
+        assert_eq!(expected.samples, 21);
+        assert_eq!(fields[3].parse::<f64>().unwrap(), expected.rmse);
+        assert_eq!(fields[7].parse::<f64>().unwrap(), expected.hotspot_fraction);
+    }
+
+    #[test]
+    fn decisions_table_round_trips_values_and_nan() {
+        let mut decisions = vec![decision(0, 5, 0.125), decision(1, 10, 1.0 / 3.0)];
+        decisions[1].hotspot_mae = f64::NAN;
+        let text = decisions_csv(&decisions);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], DECISIONS_HEADER);
+        let second: Vec<&str> = lines[2].split(',').collect();
+        assert_eq!(second.len(), 10);
+        assert_eq!(second[3].parse::<f64>().unwrap(), decisions[1].mae);
+        assert_eq!(second[5], "NaN");
+    }
+}

@@ -1,0 +1,63 @@
+//! Closed-loop informative planning with Pareto MCTS: the robot, its GP model, the planners,
+//! missions, and the paper's experiments.
+//!
+//! A robot explores an unknown scalar field (the paper's Section V): at every decision it plans
+//! over its Dubins motion primitives with Monte Carlo tree search on its current Gaussian-process
+//! estimate, drives the chosen primitive, takes noisy samples along it, updates the GP, and
+//! replans, until its sample budget is spent. This crate is the only one that knows every layer:
+//!
+//! * [`config`]: every parameter as serde structs read from TOML, validated with errors that
+//!   name the key;
+//! * [`World`]: the ground truth (random Gaussian sources or a real grid) on the evaluation grid;
+//! * [`problem::InformativePlanning`]: the pmcts-core `Problem` of one decision, with the exact
+//!   variance reduction and the hotspot value as objectives;
+//! * [`planner`]: Information MCTS, UCB MCTS, Pareto MCTS, weighted-sum MCTS and a lawnmower;
+//! * [`run_mission`]: the loop, with checkpoints ([`MissionOptions`]), producing a
+//!   [`record::MissionOutcome`];
+//! * [`experiment`]: many missions in parallel, their tables, figures and report.
+//!
+//! **Central design decision: the GP is frozen per decision and conditioned, never refitted, in
+//! the tree.** Each decision starts from the grid posterior (mean and full covariance over the
+//! evaluation grid), kept current by one rank-one update per real sample; inside the search a
+//! trajectory's samples are snapped to grid cells and conditioned on one by one, so the exact
+//! variance reduction of a trajectory costs `O(k^2 m)` for `k` samples and `m` cells, with no
+//! factorisation of the training data. Hyperparameters are refitted between decisions only.
+//!
+//! Every random choice flows from the trial seed through ChaCha8 streams, and the search budget
+//! is counted in iterations, so the same seed gives the same outcome bit for bit, also across a
+//! checkpoint and resume.
+//!
+//! ```
+//! use pmcts_sim::config::{MissionConfig, PlannerConfig, WorldConfig};
+//! use pmcts_sim::{World, run_mission};
+//!
+//! let world = World::build(&WorldConfig::default(), 1)?;
+//! let mut mission = MissionConfig::default();
+//! mission.sample_budget = 20;
+//! mission.search.iterations = 50;
+//! let planner = PlannerConfig::ParetoMcts { name: None, chooser: Default::default() };
+//! let outcome = run_mission(&mission, &planner, &world, 1, None)?;
+//! assert_eq!(outcome.samples.len(), 20);
+//! let last = outcome.decisions.last().unwrap();
+//! assert_eq!(last.samples, 20);
+//! assert!(last.rmse.is_finite() && (0.0..=1.0).contains(&last.hotspot_fraction));
+//! // Same seed, same outcome.
+//! assert_eq!(run_mission(&mission, &planner, &world, 1, None)?, outcome);
+//! # Ok::<(), pmcts_sim::SimError>(())
+//! ```
+
+#![deny(missing_docs)]
+
+mod checkpoint;
+pub mod config;
+mod error;
+pub mod experiment;
+pub mod mission;
+pub mod planner;
+pub mod problem;
+pub mod record;
+pub mod world;
+
+pub use error::SimError;
+pub use mission::{MissionOptions, MissionStatus, run_mission, run_mission_with};
+pub use world::World;

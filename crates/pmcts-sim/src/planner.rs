@@ -1,0 +1,473 @@
+//! Planners: Information, UCB, Pareto and weighted-sum MCTS on one engine, and a lawnmower sweep.
+//!
+//! Every MCTS planner runs the same [`Search`] (pmcts-core) with the mission's budget, the same
+//! [`InformativePlanning`] problem and the same uniformly random rollouts; they differ only in
+//! the reward vector ([`RewardKind`]) and in how a child is chosen among the Pareto-optimal ones:
+//!
+//! | planner | D | reward per sample | chooser in the tree | root decision |
+//! |---|---|---|---|---|
+//! | Information MCTS | 1 | variance reduction | (UCT) | most visited |
+//! | UCB MCTS | 1 | `mu + sqrt(beta_t) sigma` | (UCT) | most visited |
+//! | Pareto MCTS, uniform | 2 | (variance reduction, `mu`) | uniform | most visited |
+//! | Pareto MCTS, most informative first `N` | 2 | same | prefer objective 0 while samples < N, then uniform | most informative of the root's Pareto set while samples < N, then most visited |
+//! | weighted-sum MCTS | 1 | `w . (reduction, mu) / scales` | (UCT) | most visited |
+//!
+//! **UCB MCTS schedule.** `beta_t = 2 ln(|G| t^2 pi^2 / (6 delta))` (Srinivas, Krause, Kakade
+//! and Seeger, "Gaussian Process Optimization in the Bandit Setting: No Regret and Experimental
+//! Design", ICML 2010, Theorem 1 for a finite decision set), with `|G|` the number of
+//! evaluation-grid cells, `t` the decision number counted from 1 (mission time: it grows with
+//! every replanning step, as in the UCB replanning of Sun et al. 2017 that the paper extends to
+//! MCTS) and `delta` the planner's confidence parameter; an optional `beta_scale` multiplies it.
+//!
+//! The lawnmower sweep ignores the model: it drives Dubins paths along horizontal lanes
+//! `spacing` apart, back and forth, one primitive length at a time.
+
+use std::f64::consts::PI;
+
+use pmcts_core::chooser::{Candidates, ChildChooser, PreferObjective, Uniform};
+use pmcts_core::search::{Budget, NoClock, Normalization, Search, SearchConfig, UniformRollout};
+use pmcts_gp::GridPosterior;
+use pmcts_motion::{DubinsPath, Pose2, Workspace, dubins};
+use rand_core::RngCore;
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+use crate::config::{MissionConfig, ParetoChooser, PlannerConfig, SearchSettings};
+use crate::problem::{InformativePlanning, PlanningState, PrimitiveTable, RewardKind};
+use crate::world::World;
+
+/// The GP-UCB exploration weight `beta_t = 2 ln(n_cells t^2 pi^2 / (6 delta))` of Srinivas et
+/// al. (2010), Theorem 1, for a finite decision set of `n_cells` points at time `t >= 1`.
+///
+/// ```
+/// let early = pmcts_sim::planner::gp_ucb_beta(900, 1, 0.1);
+/// let late = pmcts_sim::planner::gp_ucb_beta(900, 100, 0.1);
+/// assert!((early - 2.0 * (900.0 * std::f64::consts::PI.powi(2) / 0.6).ln()).abs() < 1e-12);
+/// assert!(late > early);
+/// ```
+pub fn gp_ucb_beta(n_cells: usize, t: usize, delta: f64) -> f64 {
+    let t = t.max(1) as f64;
+    2.0 * ((n_cells.max(1) as f64) * t * t * PI * PI / (6.0 * delta)).ln()
+}
+
+/// The engine's configuration for the mission's search settings.
+pub fn search_config(settings: &SearchSettings) -> SearchConfig {
+    SearchConfig {
+        budget: Budget::iterations(settings.iterations as u64),
+        max_depth: Some(u32::try_from(settings.max_depth).unwrap_or(u32::MAX)),
+        rollout_depth: u32::try_from(settings.rollout_depth).unwrap_or(u32::MAX),
+        exploration: settings.exploration,
+        normalization: if settings.normalization {
+            Normalization::MinMax
+        } else {
+            Normalization::None
+        },
+        reuse_tree: settings.reuse_tree,
+    }
+}
+
+/// What the mission needs to know at a decision.
+#[derive(Debug)]
+pub struct DecisionInputs<'a> {
+    /// The primitives of the mission's robot.
+    pub table: &'a PrimitiveTable,
+    /// The world (for the workspace mask and the evaluation grid).
+    pub world: &'a World,
+    /// The workspace.
+    pub workspace: Workspace,
+    /// The GP frozen at this decision, over the evaluation grid.
+    pub posterior: &'a GridPosterior,
+    /// Its predictive mean per cell.
+    pub mean: &'a [f64],
+    /// Its predictive standard deviation per cell.
+    pub std_dev: &'a [f64],
+    /// Samples taken so far.
+    pub samples_taken: usize,
+    /// The mission's sample budget.
+    pub sample_budget: usize,
+    /// Index of this decision, from 0.
+    pub decision: usize,
+}
+
+/// A planner's choice: the path to drive.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Choice {
+    /// The path from the current pose.
+    pub path: DubinsPath,
+    /// The primitive index, for MCTS planners.
+    pub primitive: Option<usize>,
+    /// Search iterations run (0 for the lawnmower).
+    pub iterations: u64,
+    /// Trajectories whose return was not finite (see pmcts-core).
+    pub non_finite_returns: u64,
+}
+
+/// The state of a lawnmower sweep, part of a mission checkpoint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LawnmowerState {
+    /// Index of the next waypoint.
+    pub next: usize,
+    /// Whether the sweep currently runs backwards.
+    pub reversed: bool,
+}
+
+/// A planner for one mission.
+#[derive(Debug)]
+pub struct Planner {
+    config: PlannerConfig,
+    search: Option<Search<usize>>,
+    lawnmower: Option<Lawnmower>,
+}
+
+impl Planner {
+    /// A planner for `config` with the mission's search budget.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] when the planner or search settings are invalid.
+    pub fn new(
+        config: &PlannerConfig,
+        mission: &MissionConfig,
+        world: &World,
+    ) -> Result<Planner, SimError> {
+        config.validate()?;
+        let (search, lawnmower) = match config {
+            PlannerConfig::Lawnmower { spacing, .. } => (
+                None,
+                Some(Lawnmower::new(
+                    world,
+                    *spacing,
+                    mission.robot.turning_radius,
+                )),
+            ),
+            _ => {
+                let n_objectives = reward_template(config).n_objectives();
+                let search = Search::new(search_config(&mission.search), n_objectives)
+                    .map_err(|error| SimError::config("mission.search", error.to_string()))?;
+                (Some(search), None)
+            }
+        };
+        Ok(Planner {
+            config: config.clone(),
+            search,
+            lawnmower,
+        })
+    }
+
+    /// The planner's configuration.
+    pub fn config(&self) -> &PlannerConfig {
+        &self.config
+    }
+
+    /// The lawnmower's progress (`None` for MCTS planners).
+    pub fn lawnmower_state(&self) -> Option<LawnmowerState> {
+        self.lawnmower.as_ref().map(|l| l.state)
+    }
+
+    /// Restores the lawnmower's progress from a checkpoint.
+    pub fn set_lawnmower_state(&mut self, state: LawnmowerState) {
+        if let Some(lawnmower) = &mut self.lawnmower {
+            lawnmower.state = state;
+        }
+    }
+
+    /// Chooses the path to drive from `pose`.
+    pub fn decide<R: RngCore>(
+        &mut self,
+        inputs: &DecisionInputs<'_>,
+        pose: Pose2,
+        rng: &mut R,
+    ) -> Result<Choice, SimError> {
+        let table = inputs.table;
+        if let Some(lawnmower) = &mut self.lawnmower {
+            let radius = table.library().robot().min_turning_radius();
+            let max_length = (0..table.len())
+                .filter_map(|index| table.library().path(Pose2::default(), index))
+                .map(|path| path.length())
+                .fold(0.0, f64::max);
+            let path = lawnmower
+                .next_path(pose, radius, max_length)
+                .ok_or_else(|| non_finite_pose(pose))?;
+            return Ok(Choice {
+                path,
+                primitive: None,
+                iterations: 0,
+                non_finite_returns: 0,
+            });
+        }
+        let Some(search) = self.search.as_mut() else {
+            return Err(SimError::config(
+                "planner.kind",
+                format!("{} has no search", self.config.label()),
+            ));
+        };
+        let samples_remaining = inputs.sample_budget.saturating_sub(inputs.samples_taken);
+        let mut problem = InformativePlanning::new(
+            table,
+            inputs.world,
+            inputs.workspace,
+            inputs.posterior,
+            inputs.mean,
+            inputs.std_dev,
+            RewardKind::Information,
+            samples_remaining,
+        );
+        let reward = match &self.config {
+            PlannerConfig::InformationMcts { .. } => RewardKind::Information,
+            PlannerConfig::UcbMcts {
+                delta, beta_scale, ..
+            } => {
+                let beta = beta_scale * gp_ucb_beta(inputs.mean.len(), inputs.decision + 1, *delta);
+                RewardKind::Ucb {
+                    beta_sqrt: beta.max(0.0).sqrt(),
+                }
+            }
+            PlannerConfig::ParetoMcts { .. } => RewardKind::Pareto,
+            PlannerConfig::WeightedSumMcts { weights, .. } => {
+                let mut single = Vec::new();
+                problem.single_step_objectives(pose, &mut single);
+                let scale = |objective: usize| {
+                    let largest = single
+                        .iter()
+                        .map(|(_, values)| values[objective].abs())
+                        .fold(0.0, f64::max);
+                    if largest.is_finite() && largest > 0.0 {
+                        largest
+                    } else {
+                        1.0
+                    }
+                };
+                RewardKind::WeightedSum {
+                    weights: *weights,
+                    scales: [scale(0), scale(1)],
+                }
+            }
+            PlannerConfig::Lawnmower { .. } => unreachable!("handled above"),
+        };
+        problem.set_reward(reward);
+        let informative_phase = matches!(
+            &self.config,
+            PlannerConfig::ParetoMcts {
+                chooser: ParetoChooser::MostInformativeFirst(first),
+                ..
+            } if inputs.samples_taken < *first
+        );
+        let mut chooser = if informative_phase {
+            PlanningChooser::Prefer(PreferObjective(0))
+        } else {
+            PlanningChooser::Uniform(Uniform)
+        };
+        let root = PlanningState::root(pose);
+        let result = search.run_with(
+            &mut problem,
+            &root,
+            &mut chooser,
+            &mut UniformRollout,
+            &NoClock,
+            rng,
+        );
+        let chosen = if informative_phase {
+            result.best_in_front_by(0).or(result.best)
+        } else {
+            result.best
+        };
+        let primitive = match chosen {
+            Some(child) => {
+                let primitive = result.children[child].action;
+                search.advance(child);
+                primitive
+            }
+            None => {
+                // No admissible primitive (the robot was pushed against a corner): take the one
+                // that keeps the most check points inside the workspace.
+                search.reset();
+                (0..table.len())
+                    .max_by_key(|&index| {
+                        (
+                            table.points_inside(pose, index, &inputs.workspace),
+                            std::cmp::Reverse(index),
+                        )
+                    })
+                    .unwrap_or(0)
+            }
+        };
+        let path = table
+            .library()
+            .path(pose, primitive)
+            .ok_or_else(|| non_finite_pose(pose))?;
+        Ok(Choice {
+            path,
+            primitive: Some(primitive),
+            iterations: result.iterations,
+            non_finite_returns: result.non_finite_returns,
+        })
+    }
+}
+
+fn non_finite_pose(pose: Pose2) -> SimError {
+    SimError::config(
+        "mission.start",
+        format!(
+            "the robot reached a pose with no Dubins path ({}, {}, {})",
+            pose.x, pose.y, pose.theta
+        ),
+    )
+}
+
+/// The reward kind of a planner, with placeholder parameters (for `D`).
+fn reward_template(config: &PlannerConfig) -> RewardKind {
+    match config {
+        PlannerConfig::ParetoMcts { .. } => RewardKind::Pareto,
+        PlannerConfig::UcbMcts { .. } => RewardKind::Ucb { beta_sqrt: 0.0 },
+        PlannerConfig::WeightedSumMcts { weights, .. } => RewardKind::WeightedSum {
+            weights: *weights,
+            scales: [1.0, 1.0],
+        },
+        _ => RewardKind::Information,
+    }
+}
+
+/// The chooser of one decision.
+#[derive(Clone, Copy, Debug)]
+enum PlanningChooser {
+    Uniform(Uniform),
+    Prefer(PreferObjective),
+}
+
+impl ChildChooser for PlanningChooser {
+    fn choose<R: RngCore>(&mut self, candidates: &Candidates<'_>, rng: &mut R) -> usize {
+        match self {
+            PlanningChooser::Uniform(chooser) => chooser.choose(candidates, rng),
+            PlanningChooser::Prefer(chooser) => chooser.choose(candidates, rng),
+        }
+    }
+}
+
+/// Back-and-forth lanes along x, `spacing` apart.
+#[derive(Clone, Debug)]
+struct Lawnmower {
+    waypoints: Vec<Pose2>,
+    state: LawnmowerState,
+}
+
+impl Lawnmower {
+    fn new(world: &World, spacing: f64, turning_radius: f64) -> Lawnmower {
+        let grid = world.grid();
+        let width = grid.x_max - grid.x_min;
+        let height = grid.y_max - grid.y_min;
+        let margin = (2.0 * turning_radius).min(0.25 * width);
+        let (x_low, x_high) = (grid.x_min + margin, grid.x_max - margin);
+        let n_lanes = ((height / spacing).floor() as usize).max(1);
+        let first_y = grid.y_min + 0.5 * (height - (n_lanes - 1) as f64 * spacing);
+        let mut waypoints = Vec::with_capacity(2 * n_lanes);
+        for lane in 0..n_lanes {
+            let y = first_y + lane as f64 * spacing;
+            if lane % 2 == 0 {
+                waypoints.push(Pose2::new(x_low, y, 0.0));
+                waypoints.push(Pose2::new(x_high, y, 0.0));
+            } else {
+                waypoints.push(Pose2::new(x_high, y, PI));
+                waypoints.push(Pose2::new(x_low, y, PI));
+            }
+        }
+        Lawnmower {
+            waypoints,
+            state: LawnmowerState {
+                next: 0,
+                reversed: false,
+            },
+        }
+    }
+
+    fn waypoint(&self, index: usize) -> Pose2 {
+        if self.state.reversed {
+            let forward = self.waypoints[self.waypoints.len() - 1 - index];
+            Pose2::new(forward.x, forward.y, forward.theta + PI)
+        } else {
+            self.waypoints[index]
+        }
+    }
+
+    fn advance(&mut self) {
+        self.state.next += 1;
+        if self.state.next >= self.waypoints.len() {
+            self.state.reversed = !self.state.reversed;
+            self.state.next = 1.min(self.waypoints.len() - 1);
+        }
+    }
+
+    /// The next path: towards the current waypoint, at most `max_length` long; `None` only for
+    /// a non-finite pose.
+    fn next_path(&mut self, pose: Pose2, radius: f64, max_length: f64) -> Option<DubinsPath> {
+        for _ in 0..=self.waypoints.len() {
+            let goal = self.waypoint(self.state.next);
+            if let Some(path) = dubins::shortest(pose, goal, radius) {
+                if path.length() <= 1e-6 * max_length {
+                    self.advance();
+                    continue;
+                }
+                if path.length() <= max_length {
+                    self.advance();
+                    return Some(path);
+                }
+                if let Some(part) = path.truncate(max_length) {
+                    return Some(part);
+                }
+            }
+            self.advance();
+        }
+        // Only reached for a non-finite pose; a finite one always has a straight path ahead.
+        let ahead = pose.compose(Pose2::new(max_length, 0.0, 0.0));
+        dubins::shortest(pose, ahead, radius)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::WorldConfig;
+
+    #[test]
+    fn beta_grows_with_time_and_shrinks_with_confidence() {
+        let cases = [
+            (900, 1, 0.1),
+            (900, 10, 0.1),
+            (900, 100, 0.1),
+            (900, 100, 0.5),
+        ];
+        let betas: Vec<f64> = cases
+            .iter()
+            .map(|&(cells, t, delta)| gp_ucb_beta(cells, t, delta))
+            .collect();
+        assert!(betas[0] < betas[1] && betas[1] < betas[2]);
+        assert!(betas[3] < betas[2]);
+        // 2 ln(|D| t^2 pi^2 / (6 delta)) at |D| = 900, t = 10, delta = 0.1.
+        let expected = 2.0 * (900.0 * 100.0 * PI * PI / 0.6f64).ln();
+        assert!((betas[1] - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_lawnmower_sweeps_lanes_back_and_forth() {
+        let world = World::build(&WorldConfig::default(), 0).unwrap();
+        let mut lawnmower = Lawnmower::new(&world, 2_000.0, 250.0);
+        // 10 km / 2 km = 5 lanes, two waypoints each, centred: y = 1000, 3000, ..., 9000.
+        assert_eq!(lawnmower.waypoints.len(), 10);
+        let ys: Vec<f64> = lawnmower.waypoints.iter().step_by(2).map(|w| w.y).collect();
+        assert_eq!(ys, [1_000.0, 3_000.0, 5_000.0, 7_000.0, 9_000.0]);
+        assert_eq!(lawnmower.waypoint(0).x, 500.0);
+        assert_eq!(lawnmower.waypoint(1).x, 9_500.0);
+        // Driving: every path is at most the given length and the sweep reaches the last lane,
+        // then turns back.
+        let mut pose = Pose2::new(500.0, 500.0, 0.0);
+        let mut reversed_at = None;
+        for step in 0..400 {
+            let path = lawnmower.next_path(pose, 250.0, 1_500.0).unwrap();
+            assert!(path.length() <= 1_500.0 + 1e-9);
+            pose = path.end();
+            if lawnmower.state.reversed && reversed_at.is_none() {
+                reversed_at = Some(step);
+                assert!((pose.y - 9_000.0).abs() < 1e-6, "reversed at the top lane");
+            }
+        }
+        assert!(reversed_at.is_some());
+    }
+}

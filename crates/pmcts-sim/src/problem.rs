@@ -1,0 +1,431 @@
+//! `InformativePlanning`: the informative-planning problem of one decision, as a core [`Problem`].
+//!
+//! # State, actions, rewards
+//!
+//! * **State** ([`PlanningState`]): the robot's pose, the depth below the root and the number
+//!   of samples the trajectory has taken so far (so that a trajectory stops at the mission's
+//!   remaining sample budget: [`Problem::is_terminal`]).
+//! * **Actions**: indices into the motion-primitive library (15 Dubins primitives by default),
+//!   offered only if every check point of the primitive (start, every sampling interval, end:
+//!   the points `pmcts_motion::PrimitiveLibrary::primitives_from` checks) lies in the workspace
+//!   and, for a world with a mask, is observable.
+//! * **Rewards**, computed on the GP frozen at the start of the decision
+//!   ([`GridPosterior`]); no GP refit ever happens in the tree:
+//!   1. *variance reduction*: `sum over evaluation cells g of [var(g) - var(g | samples of the
+//!      trajectory)]`, exact for samples at evaluation-grid cell centres;
+//!   2. *hotspot value*: the sum of the predicted GP mean at the trajectory's samples;
+//!   3. *UCB value* (UCB MCTS): `sum over the samples of mu(x) + sqrt(beta_t) sigma(x)`, with
+//!      `sigma` the frozen GP's standard deviation and `beta_t` from [`crate::planner::gp_ucb_beta`].
+//!
+//! # Per-step rewards (the choice, and why)
+//!
+//! The engine backs up the sum of per-step rewards over the whole trajectory (tree path plus
+//! rollout), so every per-step reward here is an exact increment of its trajectory objective:
+//!
+//! * variance reduction: the step's reward is the variance its samples remove **given the
+//!   samples of the earlier steps of the same trajectory** (sequential conditioning, one
+//!   rank-one step per sample with [`SequentialConditioner::add_grid_point`]). The increments
+//!   telescope: their sum is exactly the reduction of the trajectory's whole sample set, so a
+//!   place observed earlier on the path is worth less later, and revisiting it is not rewarded
+//!   twice. The scratch is reset in [`Problem::begin_trajectory`]. The alternative, rewarding
+//!   only the last step with the total, gives the same backed-up return but spends the same work;
+//!   increments keep every step's reward meaningful to a rollout policy.
+//! * hotspot and UCB values are sums over samples, so the per-step reward is the step's own sum.
+//!
+//! # Speed: what is precomputed
+//!
+//! Per mission, the primitives are solved once in the robot frame ([`PrimitiveTable`]); a step
+//! only rotates and translates their sample offsets. Per decision, the grid posterior (mean,
+//! standard deviation and full covariance over the evaluation grid) is computed once by the
+//! mission. **Samples are snapped to the evaluation-grid cell that contains them**, so a sample
+//! costs one column update of `O(j m)` (`j` samples so far in the trajectory, `m` grid cells)
+//! instead of a cross-covariance with all training samples (`O(n m)` with `n` in the
+//! thousands). With the paper's 333 m cells and a 200 m sampling interval the snap moves a sample
+//! by at most half a cell diagonal (236 m), well below the length scales of the fields.
+//! Within one step, the `r` samples that share a cell are conditioned on as one observation with
+//! noise variance `noise / r` (their mean is a sufficient statistic for the latent value there),
+//! which is exact and removes about half of the conditioning work.
+
+use pmcts_core::search::Problem;
+use pmcts_gp::{GridPosterior, SequentialConditioner};
+use pmcts_motion::{Pose2, PrimitiveLibrary, PrimitiveSet, Robot, Workspace};
+
+use crate::SimError;
+use crate::config::MissionConfig;
+use crate::record::GridSpec;
+use crate::world::World;
+
+/// The robot's state inside the search tree.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanningState {
+    /// Pose after the primitives of the trajectory so far.
+    pub pose: Pose2,
+    /// Primitives from the root.
+    pub depth: u32,
+    /// Samples the trajectory has taken so far.
+    pub samples: u32,
+}
+
+impl PlanningState {
+    /// The root state at `pose`.
+    pub fn root(pose: Pose2) -> PlanningState {
+        PlanningState {
+            pose,
+            depth: 0,
+            samples: 0,
+        }
+    }
+}
+
+/// The shape of one primitive in the robot's frame (start at the origin, heading +x).
+#[derive(Clone, Debug, PartialEq)]
+struct PrimitiveShape {
+    /// Where the robot samples while driving it (every sampling interval, not the start).
+    samples: Vec<Pose2>,
+    /// The admissibility check points: start, every sampling interval, end.
+    checks: Vec<Pose2>,
+    /// The end pose.
+    end: Pose2,
+}
+
+/// The motion-primitive library with every primitive solved once in the robot's frame.
+///
+/// Dubins paths are invariant under rigid motions, so the path of primitive `i` from any pose is
+/// the path from the origin moved to that pose; the table stores its sample points and check
+/// points in the robot frame, and a planning step only transforms them.
+#[derive(Clone, Debug)]
+pub struct PrimitiveTable {
+    library: PrimitiveLibrary,
+    shapes: Vec<PrimitiveShape>,
+}
+
+impl PrimitiveTable {
+    /// The table of the mission's robot and primitive set.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] naming the robot key the motion crate rejected.
+    pub fn new(mission: &MissionConfig) -> Result<PrimitiveTable, SimError> {
+        let robot_config = &mission.robot;
+        let robot = Robot::new(
+            1.0,
+            robot_config.turning_radius,
+            robot_config.sampling_interval,
+        )
+        .map_err(|error| SimError::config("mission.robot", error.to_string()))?;
+        let set = PrimitiveSet::Fan {
+            n_headings: robot_config.primitives.n_headings,
+            lengths: robot_config.primitives.lengths.clone(),
+            max_heading_change: robot_config.primitives.max_heading_change,
+        };
+        let library = PrimitiveLibrary::new(robot, &set)
+            .map_err(|error| SimError::config("mission.robot.primitives", error.to_string()))?;
+        let origin = Pose2::new(0.0, 0.0, 0.0);
+        let mut shapes = Vec::with_capacity(library.len());
+        for index in 0..library.len() {
+            let path = library.path(origin, index).ok_or_else(|| {
+                SimError::config(
+                    "mission.robot.primitives",
+                    format!("primitive {index} has no Dubins path"),
+                )
+            })?;
+            let mut samples = Vec::new();
+            robot.sample_along(&path, &mut samples);
+            let mut checks = Vec::new();
+            path.sample_every(robot.sampling_interval(), &mut checks)
+                .map_err(|error| SimError::config("mission.robot", error.to_string()))?;
+            shapes.push(PrimitiveShape {
+                samples,
+                checks,
+                end: path.end(),
+            });
+        }
+        Ok(PrimitiveTable { library, shapes })
+    }
+
+    /// The underlying library (for driving a primitive from an actual pose).
+    pub fn library(&self) -> &PrimitiveLibrary {
+        &self.library
+    }
+
+    /// Number of primitives.
+    pub fn len(&self) -> usize {
+        self.shapes.len()
+    }
+
+    /// Whether the table is empty (never, for a constructed table).
+    pub fn is_empty(&self) -> bool {
+        self.shapes.is_empty()
+    }
+
+    /// Most samples any primitive takes.
+    pub fn max_samples_per_primitive(&self) -> usize {
+        self.shapes
+            .iter()
+            .map(|s| s.samples.len())
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Whether primitive `index` from `pose` stays in `workspace` (and observable in `world`
+    /// when `world` has a mask).
+    pub fn is_admissible(
+        &self,
+        pose: Pose2,
+        index: usize,
+        workspace: &Workspace,
+        world: &World,
+    ) -> bool {
+        let (sin_theta, cos_theta) = pose.theta.sin_cos();
+        let check_mask = world.has_mask();
+        self.shapes[index].checks.iter().all(|local| {
+            let x = pose.x + cos_theta * local.x - sin_theta * local.y;
+            let y = pose.y + sin_theta * local.x + cos_theta * local.y;
+            workspace.contains(x, y) && (!check_mask || world.is_observable(x, y))
+        })
+    }
+
+    /// How many check points of primitive `index` from `pose` lie in the workspace (used to
+    /// pick the least bad primitive when none is admissible).
+    pub fn points_inside(&self, pose: Pose2, index: usize, workspace: &Workspace) -> usize {
+        let (sin_theta, cos_theta) = pose.theta.sin_cos();
+        self.shapes[index]
+            .checks
+            .iter()
+            .filter(|local| {
+                let x = pose.x + cos_theta * local.x - sin_theta * local.y;
+                let y = pose.y + sin_theta * local.x + cos_theta * local.y;
+                workspace.contains(x, y)
+            })
+            .count()
+    }
+}
+
+/// What the search maximises: the reward vector of every step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RewardKind {
+    /// D = 1: variance reduction (Information MCTS).
+    Information,
+    /// D = 1: `sum mu + beta_sqrt * sigma` over the samples (UCB MCTS).
+    Ucb {
+        /// `sqrt(beta_t)`.
+        beta_sqrt: f64,
+    },
+    /// D = 2: (variance reduction, sum of predicted means) (Pareto MCTS).
+    Pareto,
+    /// D = 1: `w_0 * reduction / scale_0 + w_1 * hotspot / scale_1` (weighted-sum MCTS).
+    WeightedSum {
+        /// The weights `w`.
+        weights: [f64; 2],
+        /// The per-decision scales of the two objectives.
+        scales: [f64; 2],
+    },
+}
+
+impl RewardKind {
+    /// Number of objectives `D`.
+    pub fn n_objectives(&self) -> usize {
+        match self {
+            RewardKind::Pareto => 2,
+            _ => 1,
+        }
+    }
+
+    fn needs_information(&self) -> bool {
+        !matches!(self, RewardKind::Ucb { .. })
+    }
+}
+
+/// The informative-planning problem of one decision, on the GP frozen at that decision.
+#[derive(Debug)]
+pub struct InformativePlanning<'a> {
+    table: &'a PrimitiveTable,
+    world: &'a World,
+    workspace: Workspace,
+    grid: GridSpec,
+    reward: RewardKind,
+    mean: &'a [f64],
+    std_dev: &'a [f64],
+    conditioner: SequentialConditioner<'a>,
+    /// Noise variance of one sample (the posterior's: GP noise plus jitter, GP units).
+    noise_variance: f64,
+    /// Scratch: the distinct cells of one step's samples and how many samples fell in each.
+    step_cells: Vec<(usize, u32)>,
+    samples_remaining: u32,
+}
+
+impl<'a> InformativePlanning<'a> {
+    /// The problem of one decision.
+    ///
+    /// `posterior` is the GP frozen at the decision over `world`'s evaluation grid, `mean` and
+    /// `std_dev` its predictive mean and standard deviation per cell (precomputed by the
+    /// caller), `samples_remaining` the mission's remaining sample budget.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        table: &'a PrimitiveTable,
+        world: &'a World,
+        workspace: Workspace,
+        posterior: &'a GridPosterior,
+        mean: &'a [f64],
+        std_dev: &'a [f64],
+        reward: RewardKind,
+        samples_remaining: usize,
+    ) -> InformativePlanning<'a> {
+        let grid = world.grid();
+        debug_assert_eq!(posterior.n_points(), grid.len());
+        debug_assert_eq!(mean.len(), grid.len());
+        debug_assert_eq!(std_dev.len(), grid.len());
+        let capacity = 8 * table.max_samples_per_primitive().max(1);
+        InformativePlanning {
+            table,
+            world,
+            workspace,
+            grid,
+            reward,
+            mean,
+            std_dev,
+            conditioner: SequentialConditioner::with_capacity(posterior, capacity),
+            noise_variance: posterior.noise_variance(),
+            step_cells: Vec::with_capacity(table.max_samples_per_primitive()),
+            samples_remaining: u32::try_from(samples_remaining).unwrap_or(u32::MAX),
+        }
+    }
+
+    /// The reward kind.
+    pub fn reward(&self) -> RewardKind {
+        self.reward
+    }
+
+    /// Replaces the reward kind (e.g. to set weighted-sum scales after
+    /// [`InformativePlanning::single_step_objectives`]).
+    pub fn set_reward(&mut self, reward: RewardKind) {
+        self.reward = reward;
+    }
+
+    /// The primitives admissible from `pose`, in library order, appended to `out`.
+    pub fn admissible_from(&self, pose: Pose2, out: &mut Vec<usize>) {
+        for index in 0..self.table.len() {
+            if self
+                .table
+                .is_admissible(pose, index, &self.workspace, self.world)
+            {
+                out.push(index);
+            }
+        }
+    }
+
+    /// For every admissible primitive at `pose`, its (variance reduction, hotspot value) as a
+    /// one-step trajectory; appended to `out` as `(primitive, [reduction, hotspot])`.
+    pub fn single_step_objectives(&mut self, pose: Pose2, out: &mut Vec<(usize, [f64; 2])>) {
+        let mut actions = Vec::new();
+        self.admissible_from(pose, &mut actions);
+        let root = PlanningState::root(pose);
+        for action in actions {
+            self.conditioner.reset();
+            let (reduction, hotspot, _) = self.evaluate_step(&root, action, true, 0.0);
+            out.push((action, [reduction, hotspot]));
+        }
+        self.conditioner.reset();
+    }
+
+    /// Conditions the scratch on the samples of `action` from `state`; returns (variance
+    /// reduction, sum of means, sum of `mu + beta_sqrt sigma`).
+    ///
+    /// The step's samples are grouped by grid cell: `r` samples in one cell are conditioned on
+    /// as one observation with noise variance `noise / r`, their mean being a sufficient
+    /// statistic for the latent value there. This is exact and does not depend on the order of
+    /// the samples within the step, so the step's increment is unchanged; it saves the quadratic
+    /// cost of repeated candidates (consecutive samples 200 m apart often share a 333 m cell).
+    fn evaluate_step(
+        &mut self,
+        state: &PlanningState,
+        action: usize,
+        information: bool,
+        beta_sqrt: f64,
+    ) -> (f64, f64, f64) {
+        let shape = &self.table.shapes[action];
+        let remaining = self.samples_remaining.saturating_sub(state.samples) as usize;
+        let count = shape.samples.len().min(remaining);
+        let (sin_theta, cos_theta) = state.pose.theta.sin_cos();
+        self.step_cells.clear();
+        for local in &shape.samples[..count] {
+            let x = state.pose.x + cos_theta * local.x - sin_theta * local.y;
+            let y = state.pose.y + sin_theta * local.x + cos_theta * local.y;
+            let cell = self.grid.cell_of(x, y);
+            match self.step_cells.iter_mut().find(|(seen, _)| *seen == cell) {
+                Some((_, repeats)) => *repeats += 1,
+                None => self.step_cells.push((cell, 1)),
+            }
+        }
+        let (mut reduction, mut hotspot, mut ucb) = (0.0, 0.0, 0.0);
+        for &(cell, repeats) in &self.step_cells {
+            let weight = f64::from(repeats);
+            let mu = self.mean[cell];
+            hotspot += weight * mu;
+            ucb += weight * (mu + beta_sqrt * self.std_dev[cell]);
+            if information {
+                // A failure means a non-positive pivot, impossible with positive noise; the
+                // engine turns the NaN into the worst return seen and counts it.
+                let gain = self
+                    .conditioner
+                    .set_noise_variance(self.noise_variance / weight)
+                    .and_then(|()| self.conditioner.add_grid_point(cell));
+                reduction += gain.unwrap_or(f64::NAN);
+            }
+        }
+        (reduction, hotspot, ucb)
+    }
+
+    fn next_state(&self, state: &PlanningState, action: usize) -> PlanningState {
+        let shape = &self.table.shapes[action];
+        let remaining = self.samples_remaining.saturating_sub(state.samples) as usize;
+        let count = shape.samples.len().min(remaining) as u32;
+        PlanningState {
+            pose: state.pose.compose(shape.end),
+            depth: state.depth + 1,
+            samples: state.samples + count,
+        }
+    }
+}
+
+impl Problem for InformativePlanning<'_> {
+    type State = PlanningState;
+    type Action = usize;
+
+    fn n_objectives(&self) -> usize {
+        self.reward.n_objectives()
+    }
+
+    fn actions(&self, state: &PlanningState, actions: &mut Vec<usize>) {
+        self.admissible_from(state.pose, actions);
+    }
+
+    fn begin_trajectory(&mut self, _root: &PlanningState) {
+        self.conditioner.reset();
+    }
+
+    fn step(&mut self, state: &PlanningState, action: &usize, reward: &mut [f64]) -> PlanningState {
+        let kind = self.reward;
+        let beta_sqrt = match kind {
+            RewardKind::Ucb { beta_sqrt } => beta_sqrt,
+            _ => 0.0,
+        };
+        let (reduction, hotspot, ucb) =
+            self.evaluate_step(state, *action, kind.needs_information(), beta_sqrt);
+        match kind {
+            RewardKind::Information => reward[0] = reduction,
+            RewardKind::Ucb { .. } => reward[0] = ucb,
+            RewardKind::Pareto => {
+                reward[0] = reduction;
+                reward[1] = hotspot;
+            }
+            RewardKind::WeightedSum { weights, scales } => {
+                reward[0] = weights[0] * reduction / scales[0] + weights[1] * hotspot / scales[1];
+            }
+        }
+        self.next_state(state, *action)
+    }
+
+    fn is_terminal(&self, state: &PlanningState) -> bool {
+        state.samples >= self.samples_remaining
+    }
+}

@@ -1,0 +1,82 @@
+//! What a mission produces: the data shared by the mission loop and the experiment runner.
+//!
+//! The mission loop fills these types; the experiment runner writes them to disk (per-trial JSON,
+//! CSV tables), merges shards, and draws figures and reports from them. Nothing here depends on
+//! wall-clock time, so the same seed gives byte-identical serialised records.
+
+use serde::{Deserialize, Serialize};
+
+/// The metrics recorded after one planning decision (and the execution of its primitive).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DecisionRecord {
+    /// Index of the decision within the mission, from 0.
+    pub decision: usize,
+    /// Total number of samples the robot has taken so far.
+    pub samples: usize,
+    /// Root mean square error of the GP mean against the ground truth on the evaluation grid.
+    pub rmse: f64,
+    /// Mean absolute error on the evaluation grid.
+    pub mae: f64,
+    /// RMSE restricted to the hotspot cells (ground truth above its median).
+    pub hotspot_rmse: f64,
+    /// MAE restricted to the hotspot cells.
+    pub hotspot_mae: f64,
+    /// Fraction of all samples so far that lie in hotspot cells.
+    pub hotspot_fraction: f64,
+    /// Robot pose after executing the decision: x (metres).
+    pub x: f64,
+    /// Robot pose after executing the decision: y (metres).
+    pub y: f64,
+    /// Robot pose after executing the decision: heading (radians).
+    pub theta: f64,
+}
+
+/// One noisy measurement taken by the robot.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// Position x (metres).
+    pub x: f64,
+    /// Position y (metres).
+    pub y: f64,
+    /// Measured (noisy) value.
+    pub value: f64,
+}
+
+/// The evaluation grid: `rows x cols` cell centres over a rectangle, stored row-major with row 0
+/// at `y_min` (south) and column 0 at `x_min` (west).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GridSpec {
+    /// Number of rows (along y).
+    pub rows: usize,
+    /// Number of columns (along x).
+    pub cols: usize,
+    /// West edge of the grid (metres).
+    pub x_min: f64,
+    /// East edge of the grid (metres).
+    pub x_max: f64,
+    /// South edge of the grid (metres).
+    pub y_min: f64,
+    /// North edge of the grid (metres).
+    pub y_max: f64,
+}
+
+/// Everything one mission (one planner on one seed) produced.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MissionOutcome {
+    /// Planner label as it appears in `summary.csv` (e.g. `pareto_mcts`).
+    pub planner: String,
+    /// The trial's seed.
+    pub seed: u64,
+    /// Metrics after every decision, in order.
+    pub decisions: Vec<DecisionRecord>,
+    /// Every sample taken, in order.
+    pub samples: Vec<Sample>,
+    /// The executed path, densely sampled, as `[x, y, theta]` poses.
+    pub path: Vec<[f64; 3]>,
+    /// The evaluation grid.
+    pub grid: GridSpec,
+    /// Ground truth on the evaluation grid, row-major; NaN marks a masked cell.
+    pub ground_truth: Vec<f64>,
+    /// The GP predictive mean on the evaluation grid at the end of the mission, row-major.
+    pub final_mean: Vec<f64>,
+}

@@ -1,0 +1,296 @@
+//! The world a mission runs in: the ground-truth field, its evaluation grid and hotspot mask.
+//!
+//! A [`World`] is built once per trial from a [`WorldConfig`] and a seed, and then shared,
+//! read-only, by every planner of that trial, so that the planners of one seed face the same
+//! field. Two kinds of field exist:
+//!
+//! * **Synthetic**: random Gaussian sources over `[0, width] x [0, height]`
+//!   ([`pmcts_env::GaussianSourcesConfig::sample`]), drawn from the world seed;
+//! * **Grid**: a real grid loaded through [`pmcts_env::load_grid`], optionally cropped,
+//!   down-sampled by whole blocks to (about) the evaluation grid's size, normalised to `[0, 1]`
+//!   and stretched over the same extent as the synthetic world. The robot then measures the
+//!   bilinear interpolation of the down-sampled grid.
+//!
+//! The ground truth is the field at the evaluation grid's cell centres ([`GridSpec`]: row 0 in
+//! the south). NaN marks a masked cell; it is never a hotspot and is left out of every metric.
+
+use pmcts_env::{Extent, Field, GaussianSource, GaussianSources, GaussianSourcesConfig, GridField};
+use pmcts_eval::GroundTruth;
+use rand_chacha::ChaCha8Rng;
+use rand_core::SeedableRng;
+
+use crate::SimError;
+use crate::config::{FieldConfig, GridConfig, WorldConfig};
+use crate::record::GridSpec;
+
+/// The ChaCha stream the world is drawn from (the mission uses other streams of the same seed).
+pub(crate) const WORLD_STREAM: u64 = 0;
+
+impl GridSpec {
+    /// The grid of `rows x cols` cells over `[0, width] x [0, height]`.
+    pub fn over(rows: usize, cols: usize, width: f64, height: f64) -> GridSpec {
+        GridSpec {
+            rows,
+            cols,
+            x_min: 0.0,
+            x_max: width,
+            y_min: 0.0,
+            y_max: height,
+        }
+    }
+
+    /// Number of cells, `rows * cols`.
+    pub fn len(&self) -> usize {
+        self.rows * self.cols
+    }
+
+    /// Whether the grid has no cell.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Cell width and height `(dx, dy)`.
+    pub fn cell_size(&self) -> (f64, f64) {
+        (
+            (self.x_max - self.x_min) / self.cols as f64,
+            (self.y_max - self.y_min) / self.rows as f64,
+        )
+    }
+
+    /// The centre `(x, y)` of the cell with row-major index `cell`.
+    pub fn centre(&self, cell: usize) -> (f64, f64) {
+        let (dx, dy) = self.cell_size();
+        let (row, col) = (cell / self.cols, cell % self.cols);
+        (
+            self.x_min + (col as f64 + 0.5) * dx,
+            self.y_min + (row as f64 + 0.5) * dy,
+        )
+    }
+
+    /// Every cell centre, row-major, interleaved `x0, y0, x1, y1, ...`.
+    pub fn centres(&self) -> Vec<f64> {
+        (0..self.len())
+            .flat_map(|cell| {
+                let (x, y) = self.centre(cell);
+                [x, y]
+            })
+            .collect()
+    }
+
+    /// The row-major index of the cell containing `(x, y)`; points outside the grid go to the
+    /// nearest edge cell (NaN coordinates to cell 0).
+    #[inline]
+    pub fn cell_of(&self, x: f64, y: f64) -> usize {
+        let (dx, dy) = self.cell_size();
+        let col = clamp_index((x - self.x_min) / dx, self.cols);
+        let row = clamp_index((y - self.y_min) / dy, self.rows);
+        row * self.cols + col
+    }
+}
+
+#[inline]
+fn clamp_index(along: f64, n: usize) -> usize {
+    // `as` saturates and maps NaN to 0.
+    (along.max(0.0) as usize).min(n - 1)
+}
+
+#[derive(Clone, Debug)]
+enum WorldField {
+    Sources(GaussianSources),
+    Grid(GridField),
+}
+
+/// The ground truth of one trial: the field, the evaluation grid, the truth on that grid and the
+/// hotspot mask (cells strictly above the median of the observable truth).
+#[derive(Clone, Debug)]
+pub struct World {
+    field: WorldField,
+    grid: GridSpec,
+    truth: GroundTruth,
+}
+
+impl World {
+    /// Builds the world of `config` for a trial seed. Synthetic sources are drawn from
+    /// `seed` (ChaCha8, stream 0); a grid world does not depend on the seed.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] for a value out of range or a field without hotspots on the
+    /// evaluation grid (constant), [`SimError::LoadGrid`] when the grid file cannot be read,
+    /// [`SimError::Field`] when cropping or down-sampling fails.
+    pub fn build(config: &WorldConfig, seed: u64) -> Result<World, SimError> {
+        config.validate()?;
+        let extent = Extent {
+            x_min: 0.0,
+            x_max: config.width,
+            y_min: 0.0,
+            y_max: config.height,
+        };
+        let field = match &config.field {
+            FieldConfig::Synthetic(synthetic) => {
+                let sources_config = GaussianSourcesConfig {
+                    n_sources: synthetic.n_sources,
+                    extent,
+                    amplitude_range: (synthetic.amplitude[0], synthetic.amplitude[1]),
+                    spread_range: (synthetic.spread[0], synthetic.spread[1]),
+                    margin: synthetic.margin,
+                };
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                rng.set_stream(WORLD_STREAM);
+                let sources =
+                    sources_config
+                        .sample(&mut rng)
+                        .map_err(|source| SimError::Field {
+                            key: "world.field".into(),
+                            source,
+                        })?;
+                WorldField::Sources(sources)
+            }
+            FieldConfig::Grid(grid) => WorldField::Grid(load_world_grid(grid, config, extent)?),
+        };
+        let grid = GridSpec::over(
+            config.evaluation_rows,
+            config.evaluation_cols,
+            config.width,
+            config.height,
+        );
+        World::from_field(field, grid, "world.field")
+    }
+
+    /// A world over an explicit set of Gaussian sources (for tests and examples), with a
+    /// `rows x cols` evaluation grid over the sources' extent.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] for fewer than 2 rows or columns, or a field with no
+    /// hotspot on the grid (constant values).
+    pub fn from_sources(
+        sources: GaussianSources,
+        rows: usize,
+        cols: usize,
+    ) -> Result<World, SimError> {
+        if rows < 2 || cols < 2 {
+            return Err(SimError::config(
+                "world.evaluation_rows",
+                format!("and world.evaluation_cols must be >= 2, got {rows} x {cols}"),
+            ));
+        }
+        let extent = sources.extent();
+        let grid = GridSpec {
+            rows,
+            cols,
+            x_min: extent.x_min,
+            x_max: extent.x_max,
+            y_min: extent.y_min,
+            y_max: extent.y_max,
+        };
+        World::from_field(WorldField::Sources(sources), grid, "world.field")
+    }
+
+    fn from_field(field: WorldField, grid: GridSpec, key: &str) -> Result<World, SimError> {
+        let centres = grid.centres();
+        let mut ground_truth = vec![0.0; grid.len()];
+        match &field {
+            WorldField::Sources(sources) => sources.values(&centres, &mut ground_truth),
+            WorldField::Grid(grid_field) => Field::values(grid_field, &centres, &mut ground_truth),
+        }
+        let truth = GroundTruth::new(&ground_truth).map_err(|error| {
+            SimError::config(
+                key,
+                format!(
+                    "gives a ground truth that cannot be scored on the evaluation grid: {error}"
+                ),
+            )
+        })?;
+        Ok(World { field, grid, truth })
+    }
+
+    /// The field the robot measures.
+    pub fn field(&self) -> &dyn Field {
+        match &self.field {
+            WorldField::Sources(sources) => sources,
+            WorldField::Grid(grid) => grid,
+        }
+    }
+
+    /// The Gaussian sources of a synthetic world, `None` for a grid world.
+    pub fn sources(&self) -> Option<&[GaussianSource]> {
+        match &self.field {
+            WorldField::Sources(sources) => Some(sources.sources()),
+            WorldField::Grid(_) => None,
+        }
+    }
+
+    /// The evaluation grid.
+    pub fn grid(&self) -> GridSpec {
+        self.grid
+    }
+
+    /// The ground truth at the evaluation grid's cell centres, row-major; NaN = masked.
+    pub fn ground_truth(&self) -> &[f64] {
+        self.truth.values()
+    }
+
+    /// Hotspot cells of the evaluation grid (ground truth strictly above its median).
+    pub fn hotspots(&self) -> &[bool] {
+        self.truth.hotspot_mask()
+    }
+
+    /// The ground truth with its median and hotspot mask, for scoring estimates.
+    pub fn scorer(&self) -> &GroundTruth {
+        &self.truth
+    }
+
+    /// Whether a sensor at `(x, y)` gets a reading.
+    pub fn is_observable(&self, x: f64, y: f64) -> bool {
+        self.field().is_observable(x, y)
+    }
+
+    /// Whether the world has masked points (a grid with masked cells).
+    pub fn has_mask(&self) -> bool {
+        match &self.field {
+            WorldField::Sources(_) => false,
+            WorldField::Grid(grid) => grid.n_masked() > 0,
+        }
+    }
+}
+
+fn load_world_grid(
+    config: &GridConfig,
+    world: &WorldConfig,
+    extent: Extent,
+) -> Result<GridField, SimError> {
+    let field_error = |key: &str| {
+        let key = key.to_owned();
+        move |source| SimError::Field { key, source }
+    };
+    let mut grid =
+        pmcts_env::load_grid(&config.path, config.array.as_deref()).map_err(|source| {
+            SimError::LoadGrid {
+                path: config.path.clone(),
+                source,
+            }
+        })?;
+    if let Some(crop) = &config.crop {
+        grid = grid
+            .crop(
+                crop.row..crop.row + crop.rows,
+                crop.col..crop.col + crop.cols,
+            )
+            .map_err(field_error("world.field.crop"))?;
+    }
+    if config.flip_rows {
+        grid.flip_rows();
+    }
+    let block_rows = (grid.rows() / world.evaluation_rows).max(1);
+    let block_cols = (grid.cols() / world.evaluation_cols).max(1);
+    if block_rows > 1 || block_cols > 1 {
+        grid = grid
+            .downsample(block_rows, block_cols)
+            .map_err(field_error("world.field"))?;
+    }
+    if config.normalise {
+        grid.normalise_min_max();
+    }
+    grid.set_extent(extent)
+        .map_err(field_error("world.width"))?;
+    Ok(grid)
+}

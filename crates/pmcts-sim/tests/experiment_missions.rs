@@ -1,0 +1,283 @@
+//! Experiments with real missions: the checked-in experiment files parse and validate, a tiny
+//! experiment gives byte-identical outputs with one and with two threads, and the real-grid
+//! experiment runs on the shared data.
+
+use pmcts_sim::experiment::checkpoint_path;
+use pmcts_sim::experiment::{
+    ExperimentConfig, ExperimentError, Overrides, RunOptions, SUMMARY_HEADER, redraw,
+    run_experiment,
+};
+use pmcts_sim::{MissionOptions, MissionStatus, World, run_mission_with};
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+fn experiments_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments")
+}
+
+/// The shared data directory, or `None` (with a notice) when it is missing outside CI.
+fn shared_dir() -> Option<PathBuf> {
+    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared"));
+    if dir.exists() {
+        return Some(dir);
+    }
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("{} is missing in CI", dir.display());
+    }
+    eprintln!(
+        "notice: {} not found; skipping the real-grid experiment test",
+        dir.display()
+    );
+    None
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("experiment_missions")
+        .join(name);
+    if dir.exists() {
+        fs::remove_dir_all(&dir).unwrap();
+    }
+    fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn options(out_dir: &Path, jobs: usize) -> RunOptions {
+    RunOptions {
+        out_dir: out_dir.to_path_buf(),
+        jobs: Some(jobs),
+        shard: None,
+        show_progress: false,
+        source_dir: PathBuf::from(env!("CARGO_MANIFEST_DIR")),
+    }
+}
+
+fn files_without_manifests(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut files = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(current) = stack.pop() {
+        for entry in fs::read_dir(&current).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let relative = path
+                    .strip_prefix(dir)
+                    .unwrap()
+                    .to_string_lossy()
+                    .into_owned();
+                if !relative.starts_with("manifest") {
+                    files.insert(relative, fs::read(&path).unwrap());
+                }
+            }
+        }
+    }
+    files
+}
+
+/// A tiny version of the synthetic experiment: two seeds, few samples, few iterations.
+fn tiny_synthetic() -> ExperimentConfig {
+    let text = fs::read_to_string(experiments_dir().join("synthetic.toml")).unwrap();
+    let mut config =
+        ExperimentConfig::from_toml(&text, "experiments/synthetic.toml", true).unwrap();
+    config.mission.search.iterations = 40;
+    config.experiment.summary_every = 10;
+    config
+        .apply(&Overrides {
+            seeds: Some(2),
+            samples: Some(24),
+            ..Overrides::default()
+        })
+        .unwrap();
+    config
+}
+
+#[test]
+fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
+    let mut names = Vec::new();
+    for entry in fs::read_dir(experiments_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        if path
+            .extension()
+            .is_some_and(|extension| extension == "toml")
+        {
+            let text = fs::read_to_string(&path).unwrap();
+            let origin = path.display().to_string();
+            let full = ExperimentConfig::from_toml(&text, &origin, false).unwrap();
+            let quick = ExperimentConfig::from_toml(&text, &origin, true).unwrap();
+            assert_eq!(
+                full.experiment.name,
+                path.file_stem().unwrap().to_string_lossy(),
+                "{origin}"
+            );
+            assert!(
+                quick.mission.sample_budget < full.mission.sample_budget,
+                "{origin}: --quick must be shorter"
+            );
+            assert_eq!(
+                full.planner_labels(),
+                ["information_mcts", "ucb_mcts", "pareto_mcts"],
+                "{origin}"
+            );
+            names.push(full.experiment.name);
+        }
+    }
+    names.sort();
+    assert_eq!(names, ["real", "synthetic"]);
+}
+
+#[test]
+fn a_tiny_experiment_is_byte_identical_with_one_and_two_threads() {
+    let root = scratch("jobs");
+    let config = tiny_synthetic();
+    let one = run_experiment(&config, &options(&root.join("one"), 1)).unwrap();
+    let two = run_experiment(&config, &options(&root.join("two"), 2)).unwrap();
+    assert_eq!(one.trials_run, 6);
+    let one_files = files_without_manifests(&one.experiment_dir);
+    let two_files = files_without_manifests(&two.experiment_dir);
+    assert_eq!(
+        one_files.keys().collect::<Vec<_>>(),
+        two_files.keys().collect::<Vec<_>>()
+    );
+    for (name, bytes) in &one_files {
+        assert!(
+            two_files[name] == *bytes,
+            "{name} differs between --jobs 1 and --jobs 2"
+        );
+    }
+    let summary = String::from_utf8(one_files["summary.csv"].clone()).unwrap();
+    assert_eq!(summary.lines().next(), Some(SUMMARY_HEADER));
+    // 3 planners x 2 seeds x recorded counts 10, 20, 24.
+    assert_eq!(summary.lines().count(), 1 + 3 * 2 * 3);
+    for line in summary.lines().skip(1) {
+        let fields: Vec<&str> = line.split(',').collect();
+        let values: Vec<f64> = fields[3..]
+            .iter()
+            .map(|value| value.parse().unwrap())
+            .collect();
+        assert!(
+            values
+                .iter()
+                .all(|value| value.is_finite() && *value >= 0.0),
+            "{line}"
+        );
+        assert!(values[4] <= 1.0, "hotspot fraction above 1: {line}");
+    }
+    // Both planners of a seed face the same world: the stored ground truths agree.
+    let truth = |planner: &str| {
+        let record: serde_json::Value =
+            serde_json::from_slice(&one_files[&format!("trials/{planner}-seed0001.json")]).unwrap();
+        record["outcome"]["ground_truth"].clone()
+    };
+    assert_eq!(truth("information_mcts"), truth("pareto_mcts"));
+    assert_ne!(truth("information_mcts"), {
+        let record: serde_json::Value =
+            serde_json::from_slice(&one_files["trials/information_mcts-seed0000.json"]).unwrap();
+        record["outcome"]["ground_truth"].clone()
+    });
+
+    // A rerun skips everything; redrawing reproduces the same files.
+    let again = run_experiment(&config, &options(&root.join("one"), 2)).unwrap();
+    assert_eq!((again.trials_run, again.trials_skipped), (0, 6));
+    redraw(&one.experiment_dir).unwrap();
+    assert!(files_without_manifests(&one.experiment_dir) == one_files);
+}
+
+#[test]
+fn an_interrupted_trial_resumes_from_its_checkpoint_with_the_same_result() {
+    let root = scratch("resume");
+    let mut config = tiny_synthetic();
+    config.mission.checkpoint_every = 1;
+    let fresh = run_experiment(&config, &options(&root.join("fresh"), 2)).unwrap();
+
+    // Interrupt one trial after two decisions, as a killed run would leave it.
+    let plan = config.plan().unwrap();
+    let spec = &plan.trials()[4];
+    let experiment_dir = root.join("resumed").join(&plan.name);
+    let checkpoint = checkpoint_path(&experiment_dir, spec);
+    fs::create_dir_all(checkpoint.parent().unwrap()).unwrap();
+    let world = World::build(&config.world, spec.world_seed).unwrap();
+    let options_stop = MissionOptions {
+        checkpoint: Some(&checkpoint),
+        stop_after_decisions: Some(2),
+        on_decision: None,
+    };
+    let planner = &config.planners[spec.planner_index];
+    let status = run_mission_with(
+        &config.mission,
+        planner,
+        &world,
+        spec.trial_seed,
+        &options_stop,
+    );
+    assert!(
+        matches!(status, Ok(MissionStatus::Stopped { decisions: 2 })),
+        "{status:?}"
+    );
+    assert!(checkpoint.exists());
+
+    let resumed = run_experiment(&config, &options(&root.join("resumed"), 2)).unwrap();
+    assert_eq!(resumed.trials_run, 6);
+    assert!(
+        !checkpoint.exists(),
+        "the checkpoint is removed once the trial is stored"
+    );
+    let expected = files_without_manifests(&fresh.experiment_dir);
+    assert!(files_without_manifests(&resumed.experiment_dir) == expected);
+
+    // The runner hands the mission that very file: a damaged checkpoint fails that trial only.
+    let damaged_dir = root.join("damaged").join(&plan.name);
+    let damaged = checkpoint_path(&damaged_dir, spec);
+    fs::create_dir_all(damaged.parent().unwrap()).unwrap();
+    fs::write(&damaged, b"not a checkpoint").unwrap();
+    match run_experiment(&config, &options(&root.join("damaged"), 2)) {
+        Err(ExperimentError::Trials { failures }) => {
+            assert_eq!(failures.len(), 1, "{failures:?}");
+            assert!(failures[0].contains(&spec.file_stem()), "{failures:?}");
+        }
+        other => panic!("expected one failed trial, got {other:?}"),
+    }
+    assert_eq!(fs::read_dir(damaged_dir.join("trials")).unwrap().count(), 5);
+}
+
+#[test]
+fn the_real_experiment_runs_on_the_shared_grid() {
+    let Some(shared) = shared_dir() else { return };
+    let text = fs::read_to_string(experiments_dir().join("real.toml")).unwrap();
+    let mut config = ExperimentConfig::from_toml(&text, "experiments/real.toml", true).unwrap();
+    config.resolve_paths(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."));
+    config.mission.search.iterations = 30;
+    config
+        .apply(&Overrides {
+            seeds: Some(1),
+            samples: Some(20),
+            ..Overrides::default()
+        })
+        .unwrap();
+    let expected = shared.join("data/topobathy.npz");
+    match &config.world.field {
+        pmcts_sim::config::FieldConfig::Grid(grid) => {
+            assert_eq!(
+                fs::canonicalize(&grid.path).unwrap(),
+                fs::canonicalize(&expected).unwrap()
+            );
+        }
+        other => panic!("the real experiment must use a grid, got {other:?}"),
+    }
+    let root = scratch("real");
+    let summary = run_experiment(&config, &options(&root, 2)).unwrap();
+    assert_eq!(summary.trials_run, 3);
+    let report = fs::read_to_string(summary.experiment_dir.join("report.md")).unwrap();
+    assert!(report.contains("| pareto_mcts | 1 | 20 |"), "{report}");
+    for figure in [
+        "errors.png",
+        "hotspot_fraction.png",
+        "paths_pareto_mcts.png",
+    ] {
+        assert!(
+            summary.experiment_dir.join("figures").join(figure).exists(),
+            "{figure}"
+        );
+    }
+}

@@ -1,0 +1,246 @@
+//! Missions: invariants of an outcome, determinism, checkpoint and resume, errors, planner behaviour.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig, WorldConfig};
+use pmcts_sim::{MissionOptions, MissionStatus, SimError, World, run_mission, run_mission_with};
+
+/// A short mission: 60 samples, 60 iterations per decision, a refit every 3 decisions.
+fn small_mission() -> MissionConfig {
+    let mut mission = MissionConfig {
+        sample_budget: 60,
+        checkpoint_every: 2,
+        ..MissionConfig::default()
+    };
+    mission.search.iterations = 60;
+    mission.gp.refit_every = 3;
+    mission.gp.refit_min_samples = 10;
+    mission.gp.refit_max_iterations = 10;
+    mission
+}
+
+fn all_planners() -> Vec<PlannerConfig> {
+    let mut planners = PlannerConfig::paper_planners();
+    planners.push(PlannerConfig::ParetoMcts {
+        name: Some("pareto_info".into()),
+        chooser: ParetoChooser::MostInformativeFirst(30),
+    });
+    planners.push(PlannerConfig::WeightedSumMcts {
+        name: None,
+        weights: [0.5, 0.5],
+    });
+    planners.push(PlannerConfig::Lawnmower {
+        name: None,
+        spacing: 1_000.0,
+    });
+    planners
+}
+
+fn scratch_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pmcts-sim-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn outcomes_satisfy_the_mission_invariants() {
+    let world = World::build(&WorldConfig::default(), 11).unwrap();
+    let mission = small_mission();
+    let grid = world.grid();
+    for planner in all_planners() {
+        let outcome = run_mission(&mission, &planner, &world, 5, None).unwrap();
+        let label = planner.label();
+        assert_eq!(outcome.planner, label);
+        assert_eq!(outcome.seed, 5);
+        assert_eq!(outcome.samples.len(), mission.sample_budget, "{label}");
+        assert_eq!(outcome.grid, grid);
+        assert_eq!(outcome.ground_truth, world.ground_truth());
+        assert_eq!(outcome.final_mean.len(), grid.len());
+        assert!(outcome.final_mean.iter().all(|v| v.is_finite()));
+        let first = outcome.path[0];
+        assert_eq!(
+            [first[0], first[1]],
+            [mission.start.x, mission.start.y],
+            "{label}: the path starts at the start pose"
+        );
+        for sample in &outcome.samples {
+            assert!((0.0..=10_000.0).contains(&sample.x) && (0.0..=10_000.0).contains(&sample.y));
+            assert!(sample.value.is_finite());
+        }
+        // Decisions in order, samples growing to the budget, metrics defined.
+        let mut previous = 0;
+        for (index, record) in outcome.decisions.iter().enumerate() {
+            assert_eq!(record.decision, index);
+            assert!(record.samples > previous, "{label}: every decision samples");
+            previous = record.samples;
+            for value in [
+                record.rmse,
+                record.mae,
+                record.hotspot_rmse,
+                record.hotspot_mae,
+            ] {
+                assert!(value.is_finite() && value >= 0.0, "{label}: {record:?}");
+            }
+            assert!((0.0..=1.0).contains(&record.hotspot_fraction));
+        }
+        assert_eq!(previous, mission.sample_budget);
+        let last = outcome.decisions.last().unwrap();
+        let end = outcome.path.last().unwrap();
+        assert_eq!([last.x, last.y, last.theta], *end, "{label}");
+        // The model learned something: the error dropped from the first decision.
+        assert!(last.rmse < outcome.decisions[0].rmse, "{label}");
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_outcome_and_another_seed_does_not() {
+    let world = World::build(&WorldConfig::default(), 3).unwrap();
+    let mission = small_mission();
+    let planner = PlannerConfig::ParetoMcts {
+        name: None,
+        chooser: ParetoChooser::Uniform,
+    };
+    let first = run_mission(&mission, &planner, &world, 21, None).unwrap();
+    let second = run_mission(&mission, &planner, &world, 21, None).unwrap();
+    assert_eq!(first, second);
+    let bytes = |outcome| serde_json::to_vec(&outcome).unwrap();
+    assert_eq!(bytes(first.clone()), bytes(second));
+    let other = run_mission(&mission, &planner, &world, 22, None).unwrap();
+    assert_ne!(first.samples, other.samples);
+}
+
+#[test]
+fn a_resumed_mission_equals_an_uninterrupted_one() {
+    let dir = scratch_dir("resume");
+    let world = World::build(&WorldConfig::default(), 8).unwrap();
+    let mission = small_mission();
+    let k = mission.checkpoint_every;
+    for planner in all_planners() {
+        let label = planner.label().to_owned();
+        let uninterrupted = run_mission(&mission, &planner, &world, 99, None).unwrap();
+        let path = dir.join(format!("{label}.ckpt"));
+        // Run 2k + 1 decisions: checkpoints after k and 2k, then one decision that is lost.
+        let options = MissionOptions {
+            checkpoint: Some(&path),
+            stop_after_decisions: Some(2 * k + 1),
+            on_decision: None,
+        };
+        let status = run_mission_with(&mission, &planner, &world, 99, &options).unwrap();
+        assert_eq!(
+            status,
+            MissionStatus::Stopped {
+                decisions: 2 * k + 1
+            }
+        );
+        assert!(path.exists(), "{label}: a checkpoint was written");
+        // Resume: the counter starts from the checkpoint (2k decisions done).
+        let seen = AtomicUsize::new(usize::MAX);
+        let callback = |record: &pmcts_sim::record::DecisionRecord| {
+            seen.fetch_min(record.decision, Ordering::Relaxed);
+        };
+        let options = MissionOptions {
+            checkpoint: Some(&path),
+            stop_after_decisions: None,
+            on_decision: Some(&callback),
+        };
+        let MissionStatus::Finished(resumed) =
+            run_mission_with(&mission, &planner, &world, 99, &options).unwrap()
+        else {
+            panic!("{label}: the resumed mission must finish");
+        };
+        assert_eq!(seen.load(Ordering::Relaxed), 2 * k, "{label}");
+        assert_eq!(resumed, uninterrupted, "{label}");
+        let bits = |values: &[f64]| values.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&resumed.final_mean), bits(&uninterrupted.final_mean));
+        assert!(
+            !path.exists(),
+            "{label}: the checkpoint is removed at the end"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_checkpoint_of_another_mission_is_refused() {
+    let dir = scratch_dir("foreign");
+    let world = World::build(&WorldConfig::default(), 8).unwrap();
+    let mission = small_mission();
+    let planner = PlannerConfig::InformationMcts { name: None };
+    let path = dir.join("trial.ckpt");
+    let options = MissionOptions {
+        checkpoint: Some(&path),
+        stop_after_decisions: Some(2),
+        on_decision: None,
+    };
+    run_mission_with(&mission, &planner, &world, 1, &options).unwrap();
+    let error = run_mission(&mission, &planner, &world, 2, Some(&path)).unwrap_err();
+    assert!(matches!(error, SimError::Checkpoint { .. }), "{error:?}");
+    assert!(error.to_string().contains("trial.ckpt"), "{error}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn invalid_missions_are_errors_that_name_the_key() {
+    let world = World::build(&WorldConfig::default(), 1).unwrap();
+    let planner = PlannerConfig::InformationMcts { name: None };
+    let dir = scratch_dir("invalid");
+    let checkpoint = dir.join("c.ckpt");
+    type Edit = fn(&mut MissionConfig);
+    let cases: &[(Edit, bool, &str)] = &[
+        (|m| m.start.x = -5.0, false, "mission.start.x"),
+        (|m| m.start.y = 10_001.0, false, "mission.start.y"),
+        (|m| m.sample_budget = 0, false, "mission.sample_budget"),
+        (
+            |m| m.search.reuse_tree = true,
+            true,
+            "mission.search.reuse_tree",
+        ),
+    ];
+    for (edit, with_checkpoint, key) in cases {
+        let mut mission = small_mission();
+        edit(&mut mission);
+        let path = with_checkpoint.then_some(checkpoint.as_path());
+        let error = run_mission(&mission, &planner, &world, 1, path).unwrap_err();
+        match &error {
+            SimError::InvalidConfig { key: got, .. } => assert_eq!(got, key),
+            other => panic!("{key}: expected InvalidConfig, got {other:?}"),
+        }
+        assert!(error.to_string().starts_with(key), "{error}");
+    }
+    let bad_planner = PlannerConfig::UcbMcts {
+        name: None,
+        delta: 0.0,
+        beta_scale: 1.0,
+    };
+    let error = run_mission(&small_mission(), &bad_planner, &world, 1, None).unwrap_err();
+    assert!(error.to_string().starts_with("planner.delta"), "{error}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn ucb_mcts_samples_hotspots_more_than_information_mcts() {
+    // The paper's qualitative result on a small budget, summed over a few worlds.
+    let mut mission = MissionConfig {
+        sample_budget: 150,
+        ..MissionConfig::default()
+    };
+    mission.search.iterations = 100;
+    let information = PlannerConfig::InformationMcts { name: None };
+    let ucb = &PlannerConfig::paper_planners()[1];
+    let (mut information_fraction, mut ucb_fraction) = (0.0, 0.0);
+    for seed in 0..3 {
+        let world = World::build(&WorldConfig::default(), seed).unwrap();
+        let fraction = |planner: &PlannerConfig| {
+            let outcome = run_mission(&mission, planner, &world, seed, None).unwrap();
+            outcome.decisions.last().unwrap().hotspot_fraction
+        };
+        information_fraction += fraction(&information);
+        ucb_fraction += fraction(ucb);
+    }
+    assert!(
+        ucb_fraction > information_fraction,
+        "UCB {ucb_fraction} vs information {information_fraction}"
+    );
+}
