@@ -256,6 +256,30 @@ impl Metric {
         Metric::HotspotFraction,
     ];
 
+    /// The four error metrics (lower is better).
+    pub const ERRORS: [Metric; 4] = [
+        Metric::Rmse,
+        Metric::Mae,
+        Metric::HotspotRmse,
+        Metric::HotspotMae,
+    ];
+
+    /// A human-readable name for figure titles and report tables.
+    pub const fn title(self) -> &'static str {
+        match self {
+            Metric::Rmse => "RMSE",
+            Metric::Mae => "MAE",
+            Metric::HotspotRmse => "hotspot RMSE",
+            Metric::HotspotMae => "hotspot MAE",
+            Metric::HotspotFraction => "hotspot-sample fraction",
+        }
+    }
+
+    /// Whether a larger value is better (only the hotspot-sample fraction).
+    pub const fn higher_is_better(self) -> bool {
+        matches!(self, Metric::HotspotFraction)
+    }
+
     /// Column name: `rmse`, `mae`, `hotspot_rmse`, `hotspot_mae` or `hotspot_fraction`.
     pub const fn name(self) -> &'static str {
         match self {

@@ -31,6 +31,20 @@ pub struct DecisionRecord {
     pub theta: f64,
 }
 
+impl DecisionRecord {
+    /// The value of one of the five metrics in this record.
+    pub fn metric(&self, metric: pmcts_eval::Metric) -> f64 {
+        use pmcts_eval::Metric;
+        match metric {
+            Metric::Rmse => self.rmse,
+            Metric::Mae => self.mae,
+            Metric::HotspotRmse => self.hotspot_rmse,
+            Metric::HotspotMae => self.hotspot_mae,
+            Metric::HotspotFraction => self.hotspot_fraction,
+        }
+    }
+}
+
 /// One noisy measurement taken by the robot.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sample {

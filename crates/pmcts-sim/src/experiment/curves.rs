@@ -12,69 +12,7 @@
 use super::stats::Spread;
 use crate::record::DecisionRecord;
 
-/// A metric recorded after every decision.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Metric {
-    /// Root mean square error on the evaluation grid.
-    Rmse,
-    /// Mean absolute error on the evaluation grid.
-    Mae,
-    /// RMSE on the hotspot cells.
-    HotspotRmse,
-    /// MAE on the hotspot cells.
-    HotspotMae,
-    /// Fraction of the samples taken in hotspot cells.
-    HotspotFraction,
-}
-
-impl Metric {
-    /// Every metric, in the column order of `summary.csv`.
-    pub const ALL: [Metric; 5] = [
-        Metric::Rmse,
-        Metric::Mae,
-        Metric::HotspotRmse,
-        Metric::HotspotMae,
-        Metric::HotspotFraction,
-    ];
-
-    /// The four error metrics (lower is better).
-    pub const ERRORS: [Metric; 4] = [
-        Metric::Rmse,
-        Metric::Mae,
-        Metric::HotspotRmse,
-        Metric::HotspotMae,
-    ];
-
-    /// The metric's value in a decision record.
-    #[must_use]
-    pub fn of(self, record: &DecisionRecord) -> f64 {
-        match self {
-            Metric::Rmse => record.rmse,
-            Metric::Mae => record.mae,
-            Metric::HotspotRmse => record.hotspot_rmse,
-            Metric::HotspotMae => record.hotspot_mae,
-            Metric::HotspotFraction => record.hotspot_fraction,
-        }
-    }
-
-    /// A human-readable name (figure titles, report tables).
-    #[must_use]
-    pub fn title(self) -> &'static str {
-        match self {
-            Metric::Rmse => "RMSE",
-            Metric::Mae => "MAE",
-            Metric::HotspotRmse => "hotspot RMSE",
-            Metric::HotspotMae => "hotspot MAE",
-            Metric::HotspotFraction => "hotspot-sample fraction",
-        }
-    }
-
-    /// Whether a larger value is better (only the hotspot-sample fraction).
-    #[must_use]
-    pub fn higher_is_better(self) -> bool {
-        self == Metric::HotspotFraction
-    }
-}
+pub use pmcts_eval::Metric;
 
 /// One point of a curve across seeds.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -96,10 +34,10 @@ pub fn interpolate(decisions: &[DecisionRecord], metric: Metric, samples: usize)
     let after = decisions.partition_point(|record| record.samples < samples);
     let upper = decisions.get(after)?;
     if upper.samples == samples {
-        return Some(metric.of(upper)).filter(|value| value.is_finite());
+        return Some(upper.metric(metric)).filter(|value| value.is_finite());
     }
     let lower = decisions.get(after.checked_sub(1)?)?;
-    let (low_value, high_value) = (metric.of(lower), metric.of(upper));
+    let (low_value, high_value) = (lower.metric(metric), upper.metric(metric));
     if !(low_value.is_finite() && high_value.is_finite()) {
         return None;
     }

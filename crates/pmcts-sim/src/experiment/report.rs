@@ -101,7 +101,7 @@ impl Final {
     fn of(self, record: &TrialRecord) -> Option<f64> {
         let outcome = &record.outcome;
         match self {
-            Final::Metric(metric) => outcome.decisions.last().map(|last| metric.of(last)),
+            Final::Metric(metric) => outcome.decisions.last().map(|last| last.metric(metric)),
             Final::Coverage => {
                 Some(sample_spread(&outcome.samples, &outcome.grid, REPORT_BLOCKS).coverage)
             }
@@ -257,7 +257,7 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
                 let values: Vec<f64> = own
                     .iter()
                     .filter_map(|record| {
-                        record_at(&record.outcome.decisions, count).map(|d| metric.of(d))
+                        record_at(&record.outcome.decisions, count).map(|d| d.metric(metric))
                     })
                     .collect();
                 let _ = write!(text, " {} |", significant(Spread::of(&values).mean));
