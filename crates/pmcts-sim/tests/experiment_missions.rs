@@ -2,13 +2,14 @@
 //! experiment gives byte-identical outputs with one and with two threads, and the real-grid
 //! experiment runs on the shared data.
 
+mod common;
+
+use common::{files_without_manifests, options};
 use pmcts_sim::experiment::checkpoint_path;
 use pmcts_sim::experiment::{
-    ExperimentConfig, ExperimentError, Overrides, RunOptions, SUMMARY_HEADER, redraw,
-    run_experiment,
+    ExperimentConfig, ExperimentError, Overrides, SUMMARY_HEADER, redraw, run_experiment,
 };
 use pmcts_sim::{MissionOptions, MissionStatus, World, run_mission_with};
-use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -33,47 +34,7 @@ fn shared_dir() -> Option<PathBuf> {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("experiment_missions")
-        .join(name);
-    if dir.exists() {
-        fs::remove_dir_all(&dir).unwrap();
-    }
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn options(out_dir: &Path, jobs: usize) -> RunOptions {
-    RunOptions {
-        out_dir: out_dir.to_path_buf(),
-        jobs: Some(jobs),
-        shard: None,
-        show_progress: false,
-        source_dir: PathBuf::from(env!("CARGO_MANIFEST_DIR")),
-    }
-}
-
-fn files_without_manifests(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut files = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(current) = stack.pop() {
-        for entry in fs::read_dir(&current).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-            } else {
-                let relative = path
-                    .strip_prefix(dir)
-                    .unwrap()
-                    .to_string_lossy()
-                    .into_owned();
-                if !relative.starts_with("manifest") {
-                    files.insert(relative, fs::read(&path).unwrap());
-                }
-            }
-        }
-    }
-    files
+    common::scratch_dir("experiment_missions", name)
 }
 
 /// A tiny version of the synthetic experiment: two seeds, few samples, few iterations.

@@ -2,9 +2,12 @@
 //! thread count, reruns that skip finished trials, configuration mismatches, shards and merging,
 //! failures that keep finished trials, and redrawing from stored trials.
 
+mod common;
+
+use common::{files_without_manifests, options};
 use pmcts_sim::experiment::{
-    ExperimentError, ExperimentPlan, RunOptions, SUMMARY_HEADER, Shard, TrialProgress, TrialRunner,
-    TrialSpec, merge, redraw, run_plan,
+    ExperimentError, ExperimentPlan, SUMMARY_HEADER, Shard, TrialProgress, TrialRunner, TrialSpec,
+    merge, redraw, run_plan,
 };
 use pmcts_sim::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
 use rand_chacha::ChaCha8Rng;
@@ -136,48 +139,7 @@ fn plan(seeds: u64) -> ExperimentPlan {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("experiment_runner")
-        .join(name);
-    if dir.exists() {
-        fs::remove_dir_all(&dir).unwrap();
-    }
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn options(out_dir: &Path, jobs: usize) -> RunOptions {
-    RunOptions {
-        out_dir: out_dir.to_path_buf(),
-        jobs: Some(jobs),
-        shard: None,
-        show_progress: false,
-        source_dir: PathBuf::from(env!("CARGO_MANIFEST_DIR")),
-    }
-}
-
-/// Every file under `dir` (relative path -> bytes), except manifests.
-fn files_without_manifests(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut files = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(current) = stack.pop() {
-        for entry in fs::read_dir(&current).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-            } else {
-                let relative = path
-                    .strip_prefix(dir)
-                    .unwrap()
-                    .to_string_lossy()
-                    .into_owned();
-                if !relative.starts_with("manifest") {
-                    files.insert(relative, fs::read(&path).unwrap());
-                }
-            }
-        }
-    }
-    files
+    common::scratch_dir("experiment_runner", name)
 }
 
 fn assert_same_files(left: &BTreeMap<String, Vec<u8>>, right: &BTreeMap<String, Vec<u8>>) {
