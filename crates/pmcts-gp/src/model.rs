@@ -44,79 +44,51 @@ pub trait Regressor {
     ) -> Result<HyperparameterFit, GpError>;
 }
 
-impl Regressor for ExactGp {
-    fn dim(&self) -> usize {
-        ExactGp::dim(self)
-    }
-    fn n_samples(&self) -> usize {
-        ExactGp::n_samples(self)
-    }
-    fn kernel(&self) -> &Kernel {
-        ExactGp::kernel(self)
-    }
-    fn noise_variance(&self) -> f64 {
-        ExactGp::noise_variance(self)
-    }
-    fn add_samples(&mut self, x: &[f64], y: &[f64]) -> Result<(), GpError> {
-        ExactGp::add_samples(self, x, y)
-    }
-    fn predict(
-        &self,
-        x_test: &[f64],
-        mean_out: &mut [f64],
-        variance_out: &mut [f64],
-        variance: PredictiveVariance,
-    ) -> Result<(), GpError> {
-        ExactGp::predict(self, x_test, mean_out, variance_out, variance)
-    }
-    fn log_marginal_likelihood(&self) -> f64 {
-        ExactGp::log_marginal_likelihood(self)
-    }
-    fn refit_hyperparameters(
-        &mut self,
-        rng: &mut dyn RngCore,
-        search: &HyperparameterSearch,
-    ) -> Result<HyperparameterFit, GpError> {
-        self.fit_hyperparameters(rng, search)
-    }
+/// Both back ends implement [`Regressor`] by delegating to their inherent methods of the same
+/// names.
+macro_rules! delegate_regressor {
+    ($model:ty) => {
+        impl Regressor for $model {
+            fn dim(&self) -> usize {
+                <$model>::dim(self)
+            }
+            fn n_samples(&self) -> usize {
+                <$model>::n_samples(self)
+            }
+            fn kernel(&self) -> &Kernel {
+                <$model>::kernel(self)
+            }
+            fn noise_variance(&self) -> f64 {
+                <$model>::noise_variance(self)
+            }
+            fn add_samples(&mut self, x: &[f64], y: &[f64]) -> Result<(), GpError> {
+                <$model>::add_samples(self, x, y)
+            }
+            fn predict(
+                &self,
+                x_test: &[f64],
+                mean_out: &mut [f64],
+                variance_out: &mut [f64],
+                variance: PredictiveVariance,
+            ) -> Result<(), GpError> {
+                <$model>::predict(self, x_test, mean_out, variance_out, variance)
+            }
+            fn log_marginal_likelihood(&self) -> f64 {
+                <$model>::log_marginal_likelihood(self)
+            }
+            fn refit_hyperparameters(
+                &mut self,
+                rng: &mut dyn RngCore,
+                search: &HyperparameterSearch,
+            ) -> Result<HyperparameterFit, GpError> {
+                self.fit_hyperparameters(rng, search)
+            }
+        }
+    };
 }
 
-impl Regressor for SparseGp {
-    fn dim(&self) -> usize {
-        SparseGp::dim(self)
-    }
-    fn n_samples(&self) -> usize {
-        SparseGp::n_samples(self)
-    }
-    fn kernel(&self) -> &Kernel {
-        SparseGp::kernel(self)
-    }
-    fn noise_variance(&self) -> f64 {
-        SparseGp::noise_variance(self)
-    }
-    fn add_samples(&mut self, x: &[f64], y: &[f64]) -> Result<(), GpError> {
-        SparseGp::add_samples(self, x, y)
-    }
-    fn predict(
-        &self,
-        x_test: &[f64],
-        mean_out: &mut [f64],
-        variance_out: &mut [f64],
-        variance: PredictiveVariance,
-    ) -> Result<(), GpError> {
-        SparseGp::predict(self, x_test, mean_out, variance_out, variance)
-    }
-    fn log_marginal_likelihood(&self) -> f64 {
-        SparseGp::log_marginal_likelihood(self)
-    }
-    fn refit_hyperparameters(
-        &mut self,
-        rng: &mut dyn RngCore,
-        search: &HyperparameterSearch,
-    ) -> Result<HyperparameterFit, GpError> {
-        self.fit_hyperparameters(rng, search)
-    }
-}
+delegate_regressor!(ExactGp);
+delegate_regressor!(SparseGp);
 
 /// Which back end to build, as it appears in an experiment's configuration.
 ///
