@@ -664,9 +664,7 @@ impl ExactGp {
 
     /// The log-space hyperparameter vector `[ln signal_variance, ln l_0, .., ln noise_variance]`.
     pub fn log_hyperparameters(&self) -> Vec<f64> {
-        let mut out = self.kernel.log_parameters();
-        out.push(math::ln(self.noise_variance));
-        out
+        self.kernel.log_parameters_with_noise(self.noise_variance)
     }
 
     /// Gradient of [`ExactGp::log_marginal_likelihood`] with respect to the log-space

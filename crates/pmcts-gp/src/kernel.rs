@@ -231,6 +231,14 @@ impl Kernel {
         1 + self.length_scales.len()
     }
 
+    /// The log-space hyperparameter vector of a model with this kernel and `noise_variance`:
+    /// `[kernel log parameters.., ln noise_variance]` (the layout both GP back ends fit in).
+    pub fn log_parameters_with_noise(&self, noise_variance: f64) -> Vec<f64> {
+        let mut out = self.log_parameters();
+        out.push(math::ln(noise_variance));
+        out
+    }
+
     /// The hyperparameters in log space, `[ln signal_variance, ln l_0, ...]`.
     pub fn log_parameters(&self) -> Vec<f64> {
         let mut out = vec![0.0; self.n_parameters()];

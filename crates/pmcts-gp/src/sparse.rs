@@ -703,9 +703,7 @@ impl SparseGp {
 
     /// The log-space hyperparameter vector `[ln s, ln l.., ln noise]`.
     pub fn log_hyperparameters(&self) -> Vec<f64> {
-        let mut out = self.kernel.log_parameters();
-        out.push(math::ln(self.noise_variance));
-        out
+        self.kernel.log_parameters_with_noise(self.noise_variance)
     }
 
     /// Gradient of the collapsed bound [`SparseGp::log_marginal_likelihood`] with respect to
