@@ -1,6 +1,6 @@
-//! Benchmarks of pmcts-gp: exact fit + predict (peer: `benches/gp_sklearn.py`), adding one
-//! sample versus a refit, variance-reduction queries on a 30 x 30 grid, and the sparse GP at
-//! n = 20,000.
+//! Benchmarks of pmcts-gp: exact fit + predict (peer: `benches/gp_sklearn.py`), the two dense
+//! kernels inside it against this core's floating-point peak, adding one sample versus a
+//! refit, variance-reduction queries on a 30 x 30 grid, and the sparse GP at n = 20,000.
 //!
 //! Data come from a deterministic formula shared with the Python peer script (see its
 //! docstring): R2 low-discrepancy inputs on [0, 10)^2, a smooth field plus a deterministic
@@ -9,7 +9,8 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use pmcts_gp::faer::{self, Mat, Par};
 use pmcts_gp::{
     ExactGp, FitOptions, GridPosterior, InducingSelection, Kernel, KernelKind, PredictiveVariance,
     SequentialConditioner, SparseConfig, SparseGp,
@@ -140,6 +141,106 @@ fn fit_predict(c: &mut Criterion) {
         });
     });
     group.finish();
+    dense_kernels(c, &x, &test);
+}
+
+/// The two `O(n^3)` operations of fit + predict at n = 2000, alone, in GFlop/s (criterion's
+/// "elements" are floating-point operations): faer's Cholesky factorisation (`n^3 / 3`) and
+/// its triangular solve with the 900 test points' cross-covariances (`n^2 t`). Next to them,
+/// this core's peak: independent chains of fused multiply-adds. Together they bound what any
+/// exact f64 implementation can reach here.
+fn dense_kernels(c: &mut Criterion, x: &[f64], test: &[f64]) {
+    let n = x.len() / 2;
+    let t = test.len() / 2;
+    let kernel = kernel();
+    let mut covariance = vec![0.0; n * n];
+    kernel
+        .cross_covariance(x, x, 2, &mut covariance)
+        .expect("covariance");
+    let mut noisy = Mat::from_fn(n, n, |i, j| covariance[i + j * n]);
+    for i in 0..n {
+        noisy[(i, i)] += NOISE_VARIANCE;
+    }
+    let mut cross = vec![0.0; n * t];
+    kernel
+        .cross_covariance(x, test, 2, &mut cross)
+        .expect("cross-covariance");
+    let cross = Mat::from_fn(n, t, |i, j| cross[i + j * n]);
+    let cholesky_scratch = faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch::<f64>(
+        n,
+        Par::Seq,
+        Default::default(),
+    );
+    let factorize = |matrix: &mut Mat<f64>| {
+        let mut buffer = faer::dyn_stack::MemBuffer::new(cholesky_scratch);
+        faer::linalg::cholesky::llt::factor::cholesky_in_place(
+            matrix.as_mut(),
+            Default::default(),
+            Par::Seq,
+            faer::dyn_stack::MemStack::new(&mut buffer),
+            Default::default(),
+        )
+        .expect("positive definite");
+    };
+    let mut factor = noisy.clone();
+    factorize(&mut factor);
+
+    let mut group = c.benchmark_group("gp_dense");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements((n * n * n / 3) as u64));
+    group.bench_function("cholesky_2000", |b| {
+        b.iter_batched_ref(
+            || noisy.clone(),
+            |matrix| factorize(matrix),
+            BatchSize::LargeInput,
+        );
+    });
+    group.throughput(Throughput::Elements((n * n * t) as u64));
+    group.bench_function("triangular_solve_2000x900", |b| {
+        b.iter_batched_ref(
+            || cross.clone(),
+            |rhs| {
+                faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                    factor.as_ref(),
+                    rhs.as_mut(),
+                    Par::Seq,
+                );
+            },
+            BatchSize::LargeInput,
+        );
+    });
+    const CHAIN_ROUNDS: usize = 1 << 20;
+    group.throughput(Throughput::Elements(
+        (2 * PEAK_CHAINS * CHAIN_ROUNDS) as u64,
+    ));
+    group.bench_function("fma_peak", |b| {
+        b.iter(|| fma_chains(black_box(CHAIN_ROUNDS)));
+    });
+    group.finish();
+}
+
+/// Independent accumulators, enough to cover the multiply-add latency on every common core.
+const PEAK_CHAINS: usize = 64;
+
+/// `rounds` fused multiply-adds on each of [`PEAK_CHAINS`] independent accumulators, compiled
+/// for the best instruction set the machine has (AVX-512 or AVX2 + FMA on x86-64).
+fn fma_chains(rounds: usize) -> f64 {
+    struct Chains(usize);
+    impl pulp::WithSimd for Chains {
+        type Output = f64;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) -> f64 {
+            let mut accumulators = [1.0f64; PEAK_CHAINS];
+            let (factor, offset) = (black_box(0.999_999_9), black_box(1e-9));
+            for _ in 0..self.0 {
+                for value in accumulators.iter_mut() {
+                    *value = value.mul_add(factor, offset);
+                }
+            }
+            accumulators.iter().sum()
+        }
+    }
+    pulp::Arch::new().dispatch(Chains(rounds))
 }
 
 fn add_sample(c: &mut Criterion) {
@@ -156,6 +257,20 @@ fn add_sample(c: &mut Criterion) {
             |mut gp| {
                 gp.add_samples(&x[2 * n..], &y[n..]).expect("add");
                 gp
+            },
+            BatchSize::LargeInput,
+        );
+    });
+    // The addition leaves `K^-1 y` to the next mean prediction (one backward solve, O(n^2));
+    // this is the addition with that solve paid.
+    group.bench_function("add_one_then_predict_mean_at_2000", |b| {
+        let mut mean = [0.0];
+        b.iter_batched(
+            || base.clone(),
+            |mut gp| {
+                gp.add_samples(&x[2 * n..], &y[n..]).expect("add");
+                gp.predict_mean(&[5.0, 5.0], &mut mean).expect("predict");
+                (gp, mean[0])
             },
             BatchSize::LargeInput,
         );

@@ -205,9 +205,17 @@ pub struct ExactGp {
     whitened_ones: Vec<f64>,
     /// `L^-1 y~` (standardised targets, whitened).
     whitened: Vec<f64>,
-    /// `K_y^-1 y~`.
-    alpha: Vec<f64>,
+    /// `K_y^-1 y~ = L^-T (L^-1 y~)`, made by the first mean prediction (or likelihood
+    /// gradient) after the targets change, so that adding samples one after another does not
+    /// pay a backward solve each time.
+    alpha: MeanWeights,
 }
+
+/// A lazily made vector shared by reference: `Sync` with `std`, a plain cell without it.
+#[cfg(feature = "std")]
+type MeanWeights = std::sync::OnceLock<Vec<f64>>;
+#[cfg(not(feature = "std"))]
+type MeanWeights = core::cell::OnceCell<Vec<f64>>;
 
 impl ExactGp {
     /// A model with no samples: predictions are the prior.
@@ -253,7 +261,7 @@ impl ExactGp {
             whitened_raw: Vec::new(),
             whitened_ones: Vec::new(),
             whitened: Vec::new(),
-            alpha: Vec::new(),
+            alpha: MeanWeights::new(),
         };
         gp.factorize(0.0)?;
         gp.update_targets();
@@ -322,13 +330,12 @@ impl ExactGp {
         self.finish_targets();
     }
 
-    /// From `L^-1 y` and `L^-1 1`: the standardisation, `L^-1 y~` (`O(n)`) and
-    /// `K_y^-1 y~` (one backward solve, `O(n^2)`).
+    /// From `L^-1 y` and `L^-1 1`: the standardisation and `L^-1 y~` (`O(n)`); `K_y^-1 y~`
+    /// is made again on first use.
     fn finish_targets(&mut self) {
         let (offset, scale) = normalization(&self.y, self.options.normalize_output);
         self.y_offset = offset;
         self.y_scale = scale;
-        let par = self.par();
         self.whitened.clear();
         if self.options.normalize_output {
             self.whitened.extend(
@@ -340,9 +347,16 @@ impl ExactGp {
         } else {
             self.whitened.extend_from_slice(&self.whitened_raw);
         }
-        self.alpha.clear();
-        self.alpha.extend_from_slice(&self.whitened);
-        solve_lower_transpose_vector(self.factor.view(), &mut self.alpha, par);
+        self.alpha = MeanWeights::new();
+    }
+
+    /// `K_y^-1 y~`, by one backward solve (`O(n^2)`) the first time after the targets change.
+    fn alpha(&self) -> &[f64] {
+        self.alpha.get_or_init(|| {
+            let mut alpha = self.whitened.clone();
+            solve_lower_transpose_vector(self.factor.view(), &mut alpha, self.par());
+            alpha
+        })
     }
 
     /// Number of training samples.
@@ -478,7 +492,10 @@ impl ExactGp {
         mut variance_out: Option<&mut [f64]>,
         variance: PredictiveVariance,
     ) {
-        const BLOCK: usize = 1024;
+        // Test points per block: the variances need a triangular solve with many right-hand
+        // sides to run at full speed (at n = 2000, one block of 900 is 12% faster than blocks
+        // of 256); the mean alone only needs the block to stay in cache.
+        let block_len: usize = if variance_out.is_some() { 1024 } else { 64 };
         let n = self.n_samples();
         let dim = self.dim;
         let par = self.par();
@@ -488,8 +505,13 @@ impl ExactGp {
             PredictiveVariance::Observation => self.noise_variance,
         };
         let scale2 = self.y_scale * self.y_scale;
+        let alpha = if mean_out.is_some() {
+            self.alpha()
+        } else {
+            &[]
+        };
         let scaled_train = self.kernel.scaled_columns(&self.x, dim);
-        let block = t.clamp(1, BLOCK);
+        let block = t.clamp(1, block_len);
         let mut cross = vec![0.0; n * block];
         let mut start = 0;
         while start < t {
@@ -511,8 +533,7 @@ impl ExactGp {
             if let Some(mean_out) = mean_out.as_deref_mut() {
                 for (j, out) in mean_out[start..start + count].iter_mut().enumerate() {
                     let column = &cross[j * n..(j + 1) * n];
-                    let dot: f64 = column.iter().zip(&self.alpha).map(|(a, b)| a * b).sum();
-                    *out = self.y_offset + self.y_scale * dot;
+                    *out = self.y_offset + self.y_scale * math::dot(column, alpha);
                 }
             }
             if let Some(variance_out) = variance_out.as_deref_mut() {
@@ -525,7 +546,7 @@ impl ExactGp {
                 }
                 for (j, out) in variance_out[start..start + count].iter_mut().enumerate() {
                     let column = &cross[j * n..(j + 1) * n];
-                    let explained: f64 = column.iter().map(|v| v * v).sum();
+                    let explained = math::dot(column, column);
                     *out = ((prior - explained).max(0.0) + noise) * scale2;
                 }
             }
@@ -684,6 +705,7 @@ impl ExactGp {
             return Ok(());
         }
         let par = self.par();
+        let alpha = self.alpha();
         let mut inverse = Mat::<f64>::zeros(n, n);
         let mut buffer =
             MemBuffer::new(faer::linalg::cholesky::llt::inverse::inverse_scratch::<f64>(n, par));
@@ -698,7 +720,7 @@ impl ExactGp {
         for j in 0..n {
             let x_j = &self.x[j * dim..(j + 1) * dim];
             for i in j..n {
-                let weight = self.alpha[i] * self.alpha[j] - inverse[(i, j)];
+                let weight = alpha[i] * alpha[j] - inverse[(i, j)];
                 let weight = if i == j { 0.5 * weight } else { weight };
                 self.kernel
                     .gradient(&self.x[i * dim..(i + 1) * dim], x_j, &mut gradient);
@@ -707,7 +729,7 @@ impl ExactGp {
                 }
             }
         }
-        let alpha_norm2: f64 = self.alpha.iter().map(|v| v * v).sum();
+        let alpha_norm2 = math::dot(alpha, alpha);
         let trace: f64 = (0..n).map(|i| inverse[(i, i)]).sum();
         out[p - 1] = 0.5 * self.noise_variance * (alpha_norm2 - trace);
         Ok(())

@@ -369,7 +369,7 @@ impl GridPosterior {
                 self.par,
             );
         }
-        let explained: f64 = whitened_row.iter().map(|v| v * v).sum();
+        let explained = crate::math::dot(whitened_row, whitened_row);
         self.kernel.signal_variance() - explained
     }
 
@@ -613,7 +613,7 @@ impl<'a> SequentialConditioner<'a> {
                         kernel.evaluate(&self.point_coords[other * dim..(other + 1) * dim], x);
                     let a = &self.point_whitened[other * n..(other + 1) * n];
                     let b = &self.point_whitened[slot * n..(slot + 1) * n];
-                    prior - a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>()
+                    prior - crate::math::dot(a, b)
                 }
             };
             self.solve.push(s);

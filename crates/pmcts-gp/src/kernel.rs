@@ -73,6 +73,7 @@ impl KernelKind {
 
     /// Applies [`KernelKind::correlation`] times `scale` to every squared distance in place,
     /// vectorised where the kind allows.
+    #[inline(always)]
     fn correlation_in_place(self, r2: &mut [f64], scale: f64) {
         match self {
             KernelKind::Rbf => {
@@ -346,20 +347,17 @@ impl Kernel {
         col_stride: usize,
         lower_only: bool,
     ) {
-        for j in 0..n_b {
-            let start = if lower_only { j.min(n_a) } else { 0 };
-            let column = &mut out[j * col_stride + start..j * col_stride + n_a];
-            column.fill(0.0);
-            for d in 0..dim {
-                let b_jd = b[d * n_b + j];
-                let a_d = &a[d * n_a + start..d * n_a + n_a];
-                for (c, &a_id) in column.iter_mut().zip(a_d) {
-                    let u = a_id - b_jd;
-                    *c += u * u;
-                }
-            }
-            self.kind.correlation_in_place(column, self.signal_variance);
-        }
+        pulp::Arch::new().dispatch(FillKernelMatrix {
+            kernel: self,
+            a,
+            n_a,
+            b,
+            n_b,
+            dim,
+            out,
+            col_stride,
+            lower_only,
+        });
     }
 
     /// Writes the cross-covariance matrix `K(a, b)` (`n_a x n_b`, column-major: entry `(i, j)`
@@ -385,5 +383,56 @@ impl Kernel {
         let scaled_b = self.scaled_columns(b, dim);
         self.fill_matrix_scaled(&scaled_a, n_a, &scaled_b, n_b, dim, out, n_a, false);
         Ok(())
+    }
+}
+
+/// The body of [`Kernel::fill_matrix_scaled`], compiled once per instruction set (AVX-512,
+/// AVX2 + FMA, baseline) by `pulp` and chosen at run time, so the distance and `exp` loops
+/// vectorise as wide as the machine allows. The loops use separate multiplies and adds, never
+/// fused ones, so every instruction set gives bit-identical kernel matrices.
+struct FillKernelMatrix<'a> {
+    kernel: &'a Kernel,
+    a: &'a [f64],
+    n_a: usize,
+    b: &'a [f64],
+    n_b: usize,
+    dim: usize,
+    out: &'a mut [f64],
+    col_stride: usize,
+    lower_only: bool,
+}
+
+impl pulp::WithSimd for FillKernelMatrix<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let FillKernelMatrix {
+            kernel,
+            a,
+            n_a,
+            b,
+            n_b,
+            dim,
+            out,
+            col_stride,
+            lower_only,
+        } = self;
+        for j in 0..n_b {
+            let start = if lower_only { j.min(n_a) } else { 0 };
+            let column = &mut out[j * col_stride + start..j * col_stride + n_a];
+            column.fill(0.0);
+            for d in 0..dim {
+                let b_jd = b[d * n_b + j];
+                let a_d = &a[d * n_a + start..d * n_a + n_a];
+                for (c, &a_id) in column.iter_mut().zip(a_d) {
+                    let u = a_id - b_jd;
+                    *c += u * u;
+                }
+            }
+            kernel
+                .kind
+                .correlation_in_place(column, kernel.signal_variance);
+        }
     }
 }

@@ -29,9 +29,7 @@ pub(crate) fn cholesky_lower_in_place(mut matrix: MatMut<'_, f64>, par: Par) -> 
     match result {
         Ok(_) => {
             for j in 1..n {
-                for i in 0..j {
-                    matrix[(i, j)] = 0.0;
-                }
+                matrix.rb_mut().col_mut(j).subrows_mut(0, j).fill(0.0);
             }
             Ok(())
         }

@@ -41,6 +41,29 @@ pub(crate) fn uniform01<R: rand_core::RngCore + ?Sized>(rng: &mut R) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
+/// `sum_i a_i b_i` over the common length, with eight independent partial sums so that the
+/// compiler vectorises it (a plain `sum()` is one sequential chain of additions). The order of
+/// operations is fixed, so results do not depend on the instruction set.
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let len = a.len().min(b.len());
+    let (a, b) = (&a[..len], &b[..len]);
+    let mut partial = [0.0f64; 8];
+    let (a_chunks, b_chunks) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (a_tail, b_tail) = (a_chunks.remainder(), b_chunks.remainder());
+    for (x, y) in a_chunks.zip(b_chunks) {
+        for lane in 0..8 {
+            partial[lane] += x[lane] * y[lane];
+        }
+    }
+    let mut total = ((partial[0] + partial[4]) + (partial[1] + partial[5]))
+        + ((partial[2] + partial[6]) + (partial[3] + partial[7]));
+    for (x, y) in a_tail.iter().zip(b_tail) {
+        total += x * y;
+    }
+    total
+}
+
 /// Replaces every `x` in `values` (all expected `<= 0`, as in `exp(-distance)`) by `exp(x)`.
 ///
 /// Written branch-free so that the compiler vectorises it: round `x / ln 2` to the nearest
@@ -49,6 +72,7 @@ pub(crate) fn uniform01<R: rand_core::RngCore + ?Sized>(rng: &mut R) -> f64 {
 /// error below 1e-17 relative), and scale by `2^k` through the exponent bits. Results agree with
 /// the platform's `exp` to a few units in the last place; inputs below -708 give 0 (the true
 /// value is below 3.3e-308) and inputs above 0 are treated as 0.
+#[inline(always)]
 pub(crate) fn exp_nonpositive_in_place(values: &mut [f64]) {
     const LOG2_E: f64 = core::f64::consts::LOG2_E;
     // fdlibm's split of ln 2: the high part has 32 trailing zero bits, so k * LN2_HI is exact.
@@ -101,5 +125,20 @@ mod tests {
         let mut tail = [-708.5, -1e4, f64::NEG_INFINITY];
         exp_nonpositive_in_place(&mut tail);
         assert_eq!(tail, [0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn dot_matches_a_sequential_sum() {
+        for len in [0usize, 1, 7, 8, 9, 31, 1000] {
+            let a: alloc::vec::Vec<f64> = (0..len).map(|i| (i as f64 * 0.37).sin()).collect();
+            let b: alloc::vec::Vec<f64> = (0..len).map(|i| (i as f64 * 0.11).cos()).collect();
+            let sequential: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            let scale: f64 = a.iter().zip(&b).map(|(x, y)| (x * y).abs()).sum();
+            assert!(
+                (dot(&a, &b) - sequential).abs() <= 1e-15 * scale.max(1.0),
+                "len {len}"
+            );
+        }
+        assert_eq!(dot(&[1.0, 2.0, 3.0], &[4.0, 5.0]), 14.0);
     }
 }

@@ -68,6 +68,39 @@ fn adding_samples_equals_refit_for_every_kernel_and_block_size() {
 }
 
 #[test]
+fn predictions_follow_every_change_of_the_model() {
+    // `K^-1 y` is made lazily by the first mean prediction after a change; predicting between
+    // changes catches a stale copy.
+    let (x, y) = smooth_data(31, 40);
+    let kernel = Kernel::isotropic(KernelKind::Rbf, 1.0, 1.4).unwrap();
+    let options = FitOptions {
+        normalize_output: true,
+        ..FitOptions::default()
+    };
+    let test = grid(5);
+    let mut gp = ExactGp::fit(kernel.clone(), 0.01, &x[..40], 2, &y[..20], options).unwrap();
+    let mut mean = vec![0.0; test.len() / 2];
+    let check = |gp: &ExactGp, x: &[f64], y: &[f64], kernel: &Kernel, mean: &mut [f64]| {
+        gp.predict_mean(&test, mean).unwrap();
+        let refit = ExactGp::fit(kernel.clone(), gp.noise_variance(), x, 2, y, options).unwrap();
+        let mut expected = vec![0.0; mean.len()];
+        refit.predict_mean(&test, &mut expected).unwrap();
+        assert!(max_abs_diff(mean, &expected) < 1e-9);
+        assert_same_model(gp, &refit, 1e-9);
+    };
+    check(&gp, &x[..40], &y[..20], &kernel, &mut mean);
+    for at in 20..25 {
+        gp.add_samples(&x[2 * at..2 * at + 2], &y[at..=at]).unwrap();
+        check(&gp, &x[..2 * at + 2], &y[..=at], &kernel, &mut mean);
+    }
+    gp.remove_oldest(3).unwrap();
+    check(&gp, &x[6..50], &y[3..25], &kernel, &mut mean);
+    let wider = Kernel::isotropic(KernelKind::Rbf, 1.0, 2.0).unwrap();
+    gp.set_hyperparameters(wider.clone(), 0.02).unwrap();
+    check(&gp, &x[6..50], &y[3..25], &wider, &mut mean);
+}
+
+#[test]
 fn adding_to_an_empty_model_equals_fit() {
     let (x, y) = smooth_data(3, 12);
     let kernel = Kernel::isotropic(KernelKind::Matern32, 1.0, 1.5).unwrap();
