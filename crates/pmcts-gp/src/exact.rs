@@ -511,47 +511,37 @@ impl ExactGp {
             &[]
         };
         let scaled_train = self.kernel.scaled_columns(&self.x, dim);
-        let block = t.clamp(1, block_len);
-        let mut cross = vec![0.0; n * block];
-        let mut start = 0;
-        while start < t {
-            let count = block.min(t - start);
-            let scaled_test = self
-                .kernel
-                .scaled_columns(&x_test[start * dim..(start + count) * dim], dim);
-            let cross = &mut cross[..n * count];
-            self.kernel.fill_matrix_scaled(
-                &scaled_train,
-                n,
-                &scaled_test,
-                count,
-                dim,
-                cross,
-                n,
-                false,
-            );
-            if let Some(mean_out) = mean_out.as_deref_mut() {
-                for (j, out) in mean_out[start..start + count].iter_mut().enumerate() {
-                    let column = &cross[j * n..(j + 1) * n];
-                    *out = self.y_offset + self.y_scale * math::dot(column, alpha);
+        let x_test = &x_test[..t * dim];
+        let factor = self.factor.view();
+        self.kernel.for_each_cross_block(
+            &scaled_train,
+            n,
+            x_test,
+            dim,
+            block_len,
+            |start, count, cross| {
+                if let Some(mean_out) = mean_out.as_deref_mut() {
+                    for (j, out) in mean_out[start..start + count].iter_mut().enumerate() {
+                        let column = &cross[j * n..(j + 1) * n];
+                        *out = self.y_offset + self.y_scale * math::dot(column, alpha);
+                    }
                 }
-            }
-            if let Some(variance_out) = variance_out.as_deref_mut() {
-                if n > 0 {
-                    faer::linalg::triangular_solve::solve_lower_triangular_in_place(
-                        self.factor.view(),
-                        MatMut::from_column_major_slice_mut(cross, n, count),
-                        par,
-                    );
+                if let Some(variance_out) = variance_out.as_deref_mut() {
+                    if n > 0 {
+                        faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                            factor,
+                            MatMut::from_column_major_slice_mut(cross, n, count),
+                            par,
+                        );
+                    }
+                    for (j, out) in variance_out[start..start + count].iter_mut().enumerate() {
+                        let column = &cross[j * n..(j + 1) * n];
+                        let explained = math::dot(column, column);
+                        *out = ((prior - explained).max(0.0) + noise) * scale2;
+                    }
                 }
-                for (j, out) in variance_out[start..start + count].iter_mut().enumerate() {
-                    let column = &cross[j * n..(j + 1) * n];
-                    let explained = math::dot(column, column);
-                    *out = ((prior - explained).max(0.0) + noise) * scale2;
-                }
-            }
-            start += count;
-        }
+            },
+        );
     }
 
     /// Appends `k` samples (`x` row-major, `k * dim` values; `y`, `k` values), extending the

@@ -360,6 +360,33 @@ impl Kernel {
         });
     }
 
+    /// Calls `body(start, count, block)` for consecutive blocks of at most `block_len` of the
+    /// points `x` (row-major, `dim` values each), where `block` (`n_a x count`, column-major)
+    /// holds `K(a, x[start..start + count])` and `scaled_a` is `a` from
+    /// [`Kernel::scaled_columns`]. One buffer serves every block.
+    pub(crate) fn for_each_cross_block(
+        &self,
+        scaled_a: &[f64],
+        n_a: usize,
+        x: &[f64],
+        dim: usize,
+        block_len: usize,
+        mut body: impl FnMut(usize, usize, &mut [f64]),
+    ) {
+        let n_x = x.len() / dim;
+        let block_len = block_len.clamp(1, n_x.max(1));
+        let mut buffer = vec![0.0; n_a * block_len];
+        let mut start = 0;
+        while start < n_x {
+            let count = block_len.min(n_x - start);
+            let scaled_x = self.scaled_columns(&x[start * dim..(start + count) * dim], dim);
+            let block = &mut buffer[..n_a * count];
+            self.fill_matrix_scaled(scaled_a, n_a, &scaled_x, count, dim, block, n_a, false);
+            body(start, count, block);
+            start += count;
+        }
+    }
+
     /// Writes the cross-covariance matrix `K(a, b)` (`n_a x n_b`, column-major: entry `(i, j)`
     /// at `out[i + j * n_a]`) into a caller buffer. `a` and `b` are row-major point lists of
     /// dimension `dim`.

@@ -423,40 +423,37 @@ impl SparseGp {
         self.whitened_gram = Mat::zeros(m, m);
         self.sum_ky.fill(0.0);
         self.sum_k.fill(0.0);
-        let mut block = vec![0.0; m * BLOCK.min(n.max(1))];
-        let mut start = 0;
-        while start < n {
-            let count = BLOCK.min(n - start);
-            let scaled_x = self
-                .kernel
-                .scaled_columns(&self.x[start * dim..(start + count) * dim], dim);
-            let block = &mut block[..m * count];
-            self.kernel
-                .fill_matrix_scaled(&scaled_z, m, &scaled_x, count, dim, block, m, false);
-            for (j, &yj) in self.y[start..start + count].iter().enumerate() {
-                let column = &block[j * m..(j + 1) * m];
-                accumulate(&mut self.sum_ky, &mut self.sum_k, column, yj);
-            }
-            // A_b = L^-1 K(Z, X_b); T += A_b A_b^T.
-            solve_lower_triangular_in_place(
-                self.kuu_factor.as_ref(),
-                MatMut::from_column_major_slice_mut(block, m, count),
-                par,
-            );
-            let kub = MatRef::from_column_major_slice(block, m, count);
-            triangular_matmul::matmul(
-                self.whitened_gram.as_mut(),
-                BlockStructure::TriangularLower,
-                Accum::Add,
-                kub,
-                BlockStructure::Rectangular,
-                kub.transpose(),
-                BlockStructure::Rectangular,
-                1.0,
-                par,
-            );
-            start += count;
-        }
+        self.kernel.for_each_cross_block(
+            &scaled_z,
+            m,
+            &self.x,
+            dim,
+            BLOCK,
+            |start, count, block| {
+                for (j, &yj) in self.y[start..start + count].iter().enumerate() {
+                    let column = &block[j * m..(j + 1) * m];
+                    accumulate(&mut self.sum_ky, &mut self.sum_k, column, yj);
+                }
+                // A_b = L^-1 K(Z, X_b); T += A_b A_b^T.
+                solve_lower_triangular_in_place(
+                    self.kuu_factor.as_ref(),
+                    MatMut::from_column_major_slice_mut(block, m, count),
+                    par,
+                );
+                let kub = MatRef::from_column_major_slice(block, m, count);
+                triangular_matmul::matmul(
+                    self.whitened_gram.as_mut(),
+                    BlockStructure::TriangularLower,
+                    Accum::Add,
+                    kub,
+                    BlockStructure::Rectangular,
+                    kub.transpose(),
+                    BlockStructure::Rectangular,
+                    1.0,
+                    par,
+                );
+            },
+        );
         for j in 0..m {
             for i in 0..j {
                 self.whitened_gram[(i, j)] = self.whitened_gram[(j, i)];
@@ -644,38 +641,34 @@ impl SparseGp {
         };
         let scale2 = self.y_scale * self.y_scale;
         let prior = self.kernel.signal_variance();
-        let mut block = vec![0.0; m * BLOCK.min(t.max(1))];
-        let mut start = 0;
-        while start < t {
-            let count = BLOCK.min(t - start);
-            let scaled_x = self
-                .kernel
-                .scaled_columns(&x_test[start * dim..(start + count) * dim], dim);
-            let block = &mut block[..m * count];
-            self.kernel
-                .fill_matrix_scaled(&scaled_z, m, &scaled_x, count, dim, block, m, false);
-            for j in 0..count {
-                let column = &block[j * m..(j + 1) * m];
-                let dot: f64 = column
-                    .iter()
-                    .zip(&self.mean_weights)
-                    .map(|(a, b)| a * b)
-                    .sum();
-                mean_out[start + j] = self.y_offset + self.y_scale * dot;
-            }
-            let mut view = MatMut::from_column_major_slice_mut(block, m, count);
-            solve_lower_triangular_in_place(self.kuu_factor.as_ref(), view.as_mut(), par);
-            let mut explained = vec![0.0; count];
-            for (j, e) in explained.iter_mut().enumerate() {
-                *e = view.as_ref().col(j).iter().map(|v| v * v).sum();
-            }
-            solve_lower_triangular_in_place(self.b_factor.as_ref(), view.as_mut(), par);
-            for (j, e) in explained.iter().enumerate() {
-                let restored: f64 = view.as_ref().col(j).iter().map(|v| v * v).sum();
-                variance_out[start + j] = ((prior - e + restored).max(0.0) + noise) * scale2;
-            }
-            start += count;
-        }
+        self.kernel.for_each_cross_block(
+            &scaled_z,
+            m,
+            &x_test[..t * dim],
+            dim,
+            BLOCK,
+            |start, count, block| {
+                for j in 0..count {
+                    let column = &block[j * m..(j + 1) * m];
+                    mean_out[start + j] =
+                        self.y_offset + self.y_scale * math::dot(column, &self.mean_weights);
+                }
+                let mut view = MatMut::from_column_major_slice_mut(block, m, count);
+                solve_lower_triangular_in_place(self.kuu_factor.as_ref(), view.as_mut(), par);
+                let mut explained = vec![0.0; count];
+                for (j, e) in explained.iter_mut().enumerate() {
+                    let column = &block[j * m..(j + 1) * m];
+                    *e = math::dot(column, column);
+                }
+                let mut view = MatMut::from_column_major_slice_mut(block, m, count);
+                solve_lower_triangular_in_place(self.b_factor.as_ref(), view.as_mut(), par);
+                for (j, e) in explained.iter().enumerate() {
+                    let column = &block[j * m..(j + 1) * m];
+                    let restored = math::dot(column, column);
+                    variance_out[start + j] = ((prior - e + restored).max(0.0) + noise) * scale2;
+                }
+            },
+        );
         Ok(())
     }
 
@@ -780,38 +773,35 @@ impl SparseGp {
         }
         // K(Z, X) term, by blocks: G_uf = 2 H K_uf + v y~^T / noise^2.
         let scaled_z = self.kernel.scaled_columns(&self.inducing, dim);
-        let mut block = vec![0.0; m * BLOCK.min(n.max(1))];
         let mut g_block = Mat::<f64>::zeros(m, BLOCK.min(n.max(1)));
-        let mut start = 0;
-        while start < n {
-            let count = BLOCK.min(n - start);
-            let scaled_x = self
-                .kernel
-                .scaled_columns(&self.x[start * dim..(start + count) * dim], dim);
-            let block = &mut block[..m * count];
-            self.kernel
-                .fill_matrix_scaled(&scaled_z, m, &scaled_x, count, dim, block, m, false);
-            let kub = MatRef::from_column_major_slice(block, m, count);
-            let mut g = g_block.as_mut().submatrix_mut(0, 0, m, count);
-            matmul(g.as_mut(), Accum::Replace, h.as_ref(), kub, 2.0, par);
-            for j in 0..count {
-                let index = start + j;
-                let y_std = (self.y[index] - mu) / s;
-                let x_j = &self.x[index * dim..(index + 1) * dim];
-                for u in 0..m {
-                    let weight = g[(u, j)] + v[u] * y_std / noise2;
-                    self.kernel.gradient(
-                        &self.inducing[u * dim..(u + 1) * dim],
-                        x_j,
-                        &mut gradient,
-                    );
-                    for (o, gr) in out.iter_mut().zip(&gradient) {
-                        *o += weight * gr;
+        self.kernel.for_each_cross_block(
+            &scaled_z,
+            m,
+            &self.x,
+            dim,
+            BLOCK,
+            |start, count, block| {
+                let kub = MatRef::from_column_major_slice(block, m, count);
+                let mut g = g_block.as_mut().submatrix_mut(0, 0, m, count);
+                matmul(g.as_mut(), Accum::Replace, h.as_ref(), kub, 2.0, par);
+                for j in 0..count {
+                    let index = start + j;
+                    let y_std = (self.y[index] - mu) / s;
+                    let x_j = &self.x[index * dim..(index + 1) * dim];
+                    for u in 0..m {
+                        let weight = g[(u, j)] + v[u] * y_std / noise2;
+                        self.kernel.gradient(
+                            &self.inducing[u * dim..(u + 1) * dim],
+                            x_j,
+                            &mut gradient,
+                        );
+                        for (o, gr) in out.iter_mut().zip(&gradient) {
+                            *o += weight * gr;
+                        }
                     }
                 }
-            }
-            start += count;
-        }
+            },
+        );
         // tr K(X, X) = n s depends on ln s only.
         out[0] -= 0.5 * self.trace_kff / noise;
         // Noise: dF/d(noise), times noise for the log parameter.
