@@ -6,8 +6,9 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use pmcts_sim::SimError;
 use pmcts_sim::experiment::{
-    ExperimentConfig, ExperimentError, Overrides, RunOptions, Shard, redraw, run_experiment,
+    ExperimentConfig, Overrides, RunOptions, Shard, redraw, run_experiment,
 };
 use std::path::{Path, PathBuf};
 
@@ -72,7 +73,7 @@ pub(crate) fn run(root: &Path, args: ExperimentArgs) -> Result<()> {
                 format!("built-in {name} (experiments/{name}.toml)"),
             ),
             None => {
-                return Err(ExperimentError::UnknownExperiment {
+                return Err(SimError::UnknownExperiment {
                     name: args.name.clone(),
                     known: BUILT_IN
                         .iter()

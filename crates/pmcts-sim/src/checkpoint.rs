@@ -42,10 +42,7 @@ fn temporary_path(path: &Path) -> PathBuf {
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
-    move |source| SimError::Io {
-        path: path.to_owned(),
-        source,
-    }
+    move |source| SimError::io(path, source)
 }
 
 /// Writes `checkpoint` to `path` atomically (temporary file, flush, rename).

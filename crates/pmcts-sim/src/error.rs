@@ -1,12 +1,15 @@
 //! The one error type of pmcts-sim: every failure names the key, value or file at fault.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-/// Everything that can go wrong when building a world or running a mission.
+/// Everything that can go wrong when building a world, running a mission, or configuring,
+/// running, merging or drawing an experiment.
 ///
-/// Configuration errors carry the dotted key as it appears in an experiment file (`world.*`,
-/// `mission.*`, `planner.*`), so the message alone tells the user what to fix, e.g.
-/// `mission.sample_budget must be > 0, got 0`.
+/// Every variant names the offending value (key, file, option, shard, trial) so that the
+/// message alone tells the user what to fix. Configuration errors carry the dotted key as it
+/// appears in an experiment file (`world.*`, `mission.*`, `planner.*`), e.g.
+/// `mission.sample_budget must be > 0, got 0`. A failed trial ([`SimError::Mission`]) keeps the
+/// mission's own error as its [`source`](std::error::Error::source).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
@@ -42,12 +45,12 @@ pub enum SimError {
     /// A metric could not be computed (a non-finite GP estimate).
     #[error("metrics: {0}")]
     Metrics(#[from] pmcts_eval::EvalError),
-    /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    /// A file or directory could not be read or written.
+    #[error("{}: {source}", path.display())]
     Io {
-        /// The file.
+        /// The file or directory.
         path: PathBuf,
-        /// The operating-system error.
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
@@ -59,14 +62,154 @@ pub enum SimError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A mission stopped before spending its sample budget (it was asked to stop early).
+    #[error("the mission stopped after {decisions} decisions without finishing")]
+    Unfinished {
+        /// The decisions taken before it stopped.
+        decisions: usize,
+    },
+    /// A JSON file (trial or manifest) could not be parsed or written.
+    #[error("{}: {source}", path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The parser's error, with line and column.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A trial file of a layout version this build does not read.
+    #[error("{}: trial file format {found}, this build reads format {expected}", path.display())]
+    TrialFormat {
+        /// The file.
+        path: PathBuf,
+        /// The version found in the file.
+        found: u32,
+        /// The version this build writes and reads.
+        expected: u32,
+    },
+    /// An experiment configuration is not valid TOML or has unknown keys or wrong types.
+    #[error("configuration {origin}: {message}")]
+    ConfigSyntax {
+        /// Where the configuration came from (a file path, or `built-in <name>`).
+        origin: String,
+        /// The parser's message, naming the key and its line.
+        message: String,
+    },
+    /// A configuration value is out of range.
+    #[error("configuration {origin}: `{key}` {message}")]
+    ConfigValue {
+        /// Where the configuration came from.
+        origin: String,
+        /// The offending key, as a dotted TOML path (e.g. `experiment.seeds`).
+        key: String,
+        /// What is wrong with its value.
+        message: String,
+    },
+    /// No built-in experiment has this name (and no `--config` file was given).
+    #[error("unknown experiment `{name}`; built-in experiments: {}", known.join(", "))]
+    UnknownExperiment {
+        /// The requested name.
+        name: String,
+        /// The built-in names.
+        known: Vec<String>,
+    },
+    /// A run option is out of range (e.g. `--jobs 0`, `--shard 3/2`).
+    #[error("option `{option}`: {message}")]
+    Option {
+        /// The option, as spelled on the command line.
+        option: String,
+        /// What is wrong with its value.
+        message: String,
+    },
+    /// A stored trial was produced by another configuration than the current run's.
+    #[error(
+        "{}: stored trial has configuration hash {stored}, this run has {expected}; \
+         remove the old results or choose another output directory",
+        path.display()
+    )]
+    ConfigMismatch {
+        /// The trial file.
+        path: PathBuf,
+        /// The hash stored in the file.
+        stored: String,
+        /// The hash of the current configuration.
+        expected: String,
+    },
+    /// Shards or stored trials that cannot be combined.
+    #[error("cannot merge {}: {message}", path.display())]
+    Merge {
+        /// The directory or file that does not fit.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// An experiment directory without a manifest or without trials.
+    #[error("{}: {message}", path.display())]
+    MissingResults {
+        /// The directory.
+        path: PathBuf,
+        /// What is missing.
+        message: String,
+    },
+    /// One or more trials failed; the others were still run and stored.
+    #[error("{} trial(s) failed: {}", failures.len(), join_messages(failures))]
+    Trials {
+        /// One error per failed trial, in trial order, each naming its trial (usually a
+        /// [`SimError::Mission`]).
+        failures: Vec<SimError>,
+    },
+    /// A mission could not be set up or run.
+    ///
+    /// [`Error::source`](std::error::Error::source) returns the boxed mission error, so the
+    /// chain of causes goes on from it; to inspect it as a value, match this variant's `source`
+    /// field or downcast the source to `Box<SimError>`.
+    #[error("trial {trial}: {source}")]
+    Mission {
+        /// The trial's file stem (`<planner>-seed<k>`).
+        trial: String,
+        /// The mission's error.
+        #[source]
+        source: Box<SimError>,
+    },
+    /// A figure could not be drawn.
+    #[error("figure {}: {message}", path.display())]
+    Figure {
+        /// The PNG file.
+        path: PathBuf,
+        /// The drawing backend's message.
+        message: String,
+    },
+    /// The worker thread pool could not be built.
+    #[error("thread pool: {message}")]
+    ThreadPool {
+        /// The pool builder's message.
+        message: String,
+    },
 }
 
 impl SimError {
-    /// An [`SimError::InvalidConfig`] for `key` with the given reason.
+    /// A [`SimError::InvalidConfig`] for `key` with the given reason.
     pub(crate) fn config(key: impl Into<String>, reason: impl Into<String>) -> Self {
         SimError::InvalidConfig {
             key: key.into(),
             reason: reason.into(),
         }
     }
+
+    /// A [`SimError::Io`] on `path`.
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+        SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// The messages of `errors`, separated by `; `.
+fn join_messages(errors: &[SimError]) -> String {
+    errors
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join("; ")
 }

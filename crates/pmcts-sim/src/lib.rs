@@ -16,6 +16,10 @@
 //!   [`record::MissionOutcome`];
 //! * [`experiment`]: many missions in parallel, their tables, figures and report.
 //!
+//! Every fallible function, from a configuration check to an experiment run, returns the one
+//! error type [`SimError`]; a failed trial ([`SimError::Mission`]) keeps the mission's error as
+//! its [`source`](std::error::Error::source).
+//!
 //! **Central design decision: the GP is frozen per decision and conditioned, never refitted, in
 //! the tree.** Each decision starts from the grid posterior (mean and full covariance over the
 //! evaluation grid), kept current by one rank-one update per real sample; inside the search a

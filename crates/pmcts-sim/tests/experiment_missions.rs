@@ -7,9 +7,10 @@ mod common;
 use common::{files_without_manifests, options};
 use pmcts_sim::experiment::checkpoint_path;
 use pmcts_sim::experiment::{
-    ExperimentConfig, ExperimentError, Overrides, SUMMARY_HEADER, redraw, run_experiment,
+    ExperimentConfig, MissionTrials, Overrides, SUMMARY_HEADER, TrialProgress, TrialRunner,
+    TrialSpec, redraw, run_experiment,
 };
-use pmcts_sim::{MissionOptions, MissionStatus, World, run_mission_with};
+use pmcts_sim::{MissionOptions, MissionStatus, SimError, World, run_mission_with};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -31,6 +32,13 @@ fn shared_dir() -> Option<PathBuf> {
         dir.display()
     );
     None
+}
+
+/// The error that `error` reports through [`std::error::Error::source`], as a `SimError`.
+fn mission_cause(error: &SimError) -> &SimError {
+    std::error::Error::source(error)
+        .and_then(|cause| cause.downcast_ref::<Box<SimError>>())
+        .unwrap_or_else(|| panic!("no SimError source in {error:?}"))
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -193,13 +201,59 @@ fn an_interrupted_trial_resumes_from_its_checkpoint_with_the_same_result() {
     fs::create_dir_all(damaged.parent().unwrap()).unwrap();
     fs::write(&damaged, b"not a checkpoint").unwrap();
     match run_experiment(&config, &options(&root.join("damaged"), 2)) {
-        Err(ExperimentError::Trials { failures }) => {
+        Err(SimError::Trials { failures }) => {
             assert_eq!(failures.len(), 1, "{failures:?}");
-            assert!(failures[0].contains(&spec.file_stem()), "{failures:?}");
+            let failure = &failures[0];
+            assert!(
+                matches!(failure, SimError::Mission { trial, .. } if *trial == spec.file_stem()),
+                "{failure:?}"
+            );
+            let message = failure.to_string();
+            assert!(
+                message.starts_with(&format!("trial {}: checkpoint ", spec.file_stem())),
+                "{message}"
+            );
+            // The mission's own error is kept as the source, not flattened into the message.
+            let cause = mission_cause(failure);
+            assert!(
+                matches!(cause, SimError::Checkpoint { path, .. } if *path == damaged),
+                "{cause:?}"
+            );
+            assert!(message.ends_with(&cause.to_string()), "{message}");
         }
         other => panic!("expected one failed trial, got {other:?}"),
     }
     assert_eq!(fs::read_dir(damaged_dir.join("trials")).unwrap().count(), 5);
+}
+
+#[test]
+fn a_trial_that_cannot_start_names_the_trial_and_keeps_the_cause() {
+    let config = tiny_synthetic();
+    let spec = TrialSpec {
+        trial_index: 99,
+        planner_index: config.planners.len(),
+        planner: "absent".to_owned(),
+        seed_index: 2,
+        world_seed: 1,
+        trial_seed: 2,
+    };
+    let checkpoint = scratch("absent").join("absent.bin");
+    let error = MissionTrials::new(&config)
+        .run_trial(&spec, &checkpoint, &TrialProgress::hidden())
+        .unwrap_err();
+    let SimError::Mission { trial, source } = &error else {
+        panic!("expected a failed mission, got {error:?}");
+    };
+    assert_eq!(trial, "absent-seed0002");
+    assert!(
+        matches!(&**source, SimError::InvalidConfig { key, reason }
+            if key == "planners" && reason.contains(&format!("number {}", spec.planner_index))),
+        "{source:?}"
+    );
+    let cause = mission_cause(&error);
+    assert!(std::ptr::eq(cause, &**source));
+    assert_eq!(error.to_string(), format!("trial absent-seed0002: {cause}"));
+    assert!(!checkpoint.exists());
 }
 
 #[test]

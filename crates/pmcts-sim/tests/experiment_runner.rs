@@ -5,9 +5,10 @@
 mod common;
 
 use common::{files_without_manifests, options};
+use pmcts_sim::SimError;
 use pmcts_sim::experiment::{
-    ExperimentError, ExperimentPlan, SUMMARY_HEADER, Shard, TrialProgress, TrialRunner, TrialSpec,
-    merge, redraw, run_plan,
+    ExperimentPlan, SUMMARY_HEADER, Shard, TrialProgress, TrialRunner, TrialSpec, merge, redraw,
+    run_plan,
 };
 use pmcts_sim::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
 use rand_chacha::ChaCha8Rng;
@@ -45,15 +46,18 @@ impl TrialRunner for WalkRunner {
         spec: &TrialSpec,
         checkpoint: &Path,
         progress: &TrialProgress,
-    ) -> Result<MissionOutcome, ExperimentError> {
+    ) -> Result<MissionOutcome, SimError> {
         self.checkpoints
             .lock()
             .unwrap()
             .push(checkpoint.to_path_buf());
         if self.fail_planner.as_deref() == Some(spec.planner.as_str()) && spec.seed_index == 1 {
-            return Err(ExperimentError::Mission {
+            return Err(SimError::Mission {
                 trial: spec.file_stem(),
-                message: "stand-in failure".to_owned(),
+                source: Box::new(SimError::InvalidConfig {
+                    key: "stand-in".to_owned(),
+                    reason: "failure".to_owned(),
+                }),
             });
         }
         // A checkpoint the mission would write while running; the runner removes it afterwards.
@@ -272,7 +276,7 @@ fn stored_trials_of_another_configuration_are_an_error_and_stay_untouched() {
     changed.config_hash = "00000000000000bb".to_owned();
     let error = run_plan(&changed, &WalkRunner::new(60), &options(&root, 1)).unwrap_err();
     match &error {
-        ExperimentError::ConfigMismatch {
+        SimError::ConfigMismatch {
             stored,
             expected,
             path,
@@ -321,10 +325,7 @@ fn shards_merge_into_the_same_outputs_as_a_whole_run() {
     }
     // Merging only one shard is refused: trials would be missing.
     let error = merge(&shard_dirs[..1], &root.join("partial"), Path::new(".")).unwrap_err();
-    assert!(
-        matches!(error, ExperimentError::MissingResults { .. }),
-        "{error}"
-    );
+    assert!(matches!(error, SimError::MissingResults { .. }), "{error}");
     assert!(
         error.to_string().contains("4 of 9 trials missing"),
         "{error}"
@@ -368,7 +369,7 @@ fn merge_refuses_shards_of_different_configurations_or_conflicting_trials() {
         Path::new("."),
     )
     .unwrap_err();
-    assert!(matches!(error, ExperimentError::Merge { .. }), "{error}");
+    assert!(matches!(error, SimError::Merge { .. }), "{error}");
 
     // The same configuration, but one trial edited: the duplicate differs.
     let copy = run_plan(&plan(1), &WalkRunner::new(60), &options(&root.join("c"), 1)).unwrap();
@@ -384,7 +385,7 @@ fn merge_refuses_shards_of_different_configurations_or_conflicting_trials() {
     )
     .unwrap_err();
     assert!(
-        matches!(&error, ExperimentError::Merge { message, .. } if message.contains("differs")),
+        matches!(&error, SimError::Merge { message, .. } if message.contains("differs")),
         "{error}"
     );
     assert!(
@@ -404,15 +405,28 @@ fn failed_trials_are_reported_and_the_others_kept_for_the_rerun() {
     failing.fail_planner = Some("ucb_mcts".to_owned());
     let error = run_plan(&plan(2), &failing, &options(&root, 2)).unwrap_err();
     match &error {
-        ExperimentError::Trials { failures } => {
-            assert_eq!(failures.len(), 1);
-            assert!(
-                failures[0].contains("ucb_mcts-seed0001")
-                    && failures[0].contains("stand-in failure")
-            );
+        SimError::Trials { failures } => {
+            assert_eq!(failures.len(), 1, "{failures:?}");
+            // The runner passes the trial's error on as it is, cause included.
+            match &failures[0] {
+                SimError::Mission { trial, source } => {
+                    assert_eq!(trial, "ucb_mcts-seed0001");
+                    assert!(
+                        matches!(&**source, SimError::InvalidConfig { key, .. } if key == "stand-in"),
+                        "{source:?}"
+                    );
+                }
+                other => panic!("expected a failed mission, got {other:?}"),
+            }
         }
         other => panic!("expected failed trials, got {other}"),
     }
+    let message = error.to_string();
+    assert!(
+        message.starts_with("1 trial(s) failed: ")
+            && message.contains("trial ucb_mcts-seed0001: stand-in failure"),
+        "{message}"
+    );
     let dir = root.join("walk");
     assert_eq!(fs::read_dir(dir.join("trials")).unwrap().count(), 5);
     assert!(!dir.join("summary.csv").exists());
@@ -436,10 +450,7 @@ fn redraw_rebuilds_tables_report_and_figures_from_stored_trials() {
     );
     assert_same_files(&before, &files_without_manifests(&run.experiment_dir));
     let error = redraw(&root.join("missing")).unwrap_err();
-    assert!(
-        matches!(error, ExperimentError::MissingResults { .. }),
-        "{error}"
-    );
+    assert!(matches!(error, SimError::MissingResults { .. }), "{error}");
 }
 
 #[test]

@@ -24,7 +24,6 @@
 //! out-of-range values (the dotted key, e.g. `mission.sample_budget`). The `[quick]` overrides
 //! are checked on every parse, not only when `--quick` is given.
 
-use super::ExperimentError;
 use super::manifest::fnv1a64;
 use super::progress::TrialProgress;
 use super::runner::{ExperimentPlan, RunOptions, RunSummary, TrialRunner, run_plan};
@@ -104,32 +103,27 @@ pub struct Overrides {
     pub array: Option<String>,
 }
 
-fn syntax_error(origin: &str, error: &toml::de::Error) -> ExperimentError {
-    ExperimentError::ConfigSyntax {
+fn syntax_error(origin: &str, error: &toml::de::Error) -> SimError {
+    SimError::ConfigSyntax {
         origin: origin.to_owned(),
         message: error.to_string().trim_end().to_owned(),
     }
 }
 
-fn value_error(
-    origin: &str,
-    key: impl Into<String>,
-    message: impl Into<String>,
-) -> ExperimentError {
-    ExperimentError::ConfigValue {
+fn value_error(origin: &str, key: impl Into<String>, message: impl Into<String>) -> SimError {
+    SimError::ConfigValue {
         origin: origin.to_owned(),
         key: key.into(),
         message: message.into(),
     }
 }
 
-fn from_sim_error(origin: &str, error: SimError) -> ExperimentError {
+/// A validation error of a world, mission or planner configuration, with `origin` added to a
+/// [`SimError::InvalidConfig`]; any other error is passed on as it is.
+fn with_origin(origin: &str, error: SimError) -> SimError {
     match error {
         SimError::InvalidConfig { key, reason } => value_error(origin, key, reason),
-        other => ExperimentError::ConfigSyntax {
-            origin: origin.to_owned(),
-            message: other.to_string(),
-        },
+        other => other,
     }
 }
 
@@ -159,10 +153,10 @@ impl ExperimentConfig {
     /// in first. `origin` names the source in error messages (a path, or `built-in synthetic`).
     ///
     /// # Errors
-    /// [`ExperimentError::ConfigSyntax`] for invalid TOML, unknown keys or wrong types (the
-    /// message names the key and line), [`ExperimentError::ConfigValue`] for a value out of
+    /// [`SimError::ConfigSyntax`] for invalid TOML, unknown keys or wrong types (the
+    /// message names the key and line), [`SimError::ConfigValue`] for a value out of
     /// range (naming the dotted key).
-    pub fn from_toml(text: &str, origin: &str, quick: bool) -> Result<Self, ExperimentError> {
+    pub fn from_toml(text: &str, origin: &str, quick: bool) -> Result<Self, SimError> {
         let mut plain: ExperimentConfig =
             toml::from_str(text).map_err(|error| syntax_error(origin, &error))?;
         let overrides = std::mem::take(&mut plain.quick);
@@ -187,8 +181,8 @@ impl ExperimentConfig {
     /// Checks every value; errors name the dotted key and `origin`.
     ///
     /// # Errors
-    /// [`ExperimentError::ConfigValue`] for the first value out of range.
-    pub fn validate(&self, origin: &str) -> Result<(), ExperimentError> {
+    /// [`SimError::ConfigValue`] for the first value out of range.
+    pub fn validate(&self, origin: &str) -> Result<(), SimError> {
         let settings = &self.experiment;
         if !is_label(&settings.name) {
             return Err(value_error(
@@ -216,10 +210,10 @@ impl ExperimentConfig {
         }
         self.world
             .validate()
-            .map_err(|error| from_sim_error(origin, error))?;
+            .map_err(|error| with_origin(origin, error))?;
         self.mission
             .validate()
-            .map_err(|error| from_sim_error(origin, error))?;
+            .map_err(|error| with_origin(origin, error))?;
         if self.planners.is_empty() {
             return Err(value_error(
                 origin,
@@ -232,7 +226,7 @@ impl ExperimentConfig {
             let prefix = format!("planners[{index}]");
             planner
                 .validate_at(&prefix)
-                .map_err(|error| from_sim_error(origin, error))?;
+                .map_err(|error| with_origin(origin, error))?;
             if !labels.insert(planner.label()) {
                 return Err(value_error(
                     origin,
@@ -259,10 +253,10 @@ impl ExperimentConfig {
     /// Applies command-line overrides and validates the result.
     ///
     /// # Errors
-    /// [`ExperimentError::Option`] naming the option for a value out of range or an `--array`
-    /// without a grid field; [`ExperimentError::ConfigValue`] if the result is invalid.
-    pub fn apply(&mut self, overrides: &Overrides) -> Result<(), ExperimentError> {
-        let option_error = |option: &str, message: String| ExperimentError::Option {
+    /// [`SimError::Option`] naming the option for a value out of range or an `--array`
+    /// without a grid field; [`SimError::ConfigValue`] if the result is invalid.
+    pub fn apply(&mut self, overrides: &Overrides) -> Result<(), SimError> {
+        let option_error = |option: &str, message: String| SimError::Option {
             option: option.to_owned(),
             message,
         };
@@ -335,20 +329,19 @@ impl ExperimentConfig {
     /// cryptographic hash.
     ///
     /// # Errors
-    /// [`ExperimentError::ConfigValue`] for `world.field.path` when a grid file cannot be read.
-    pub fn config_hash(&self) -> Result<String, ExperimentError> {
-        let json_error = |source| ExperimentError::Json {
+    /// [`SimError::ConfigValue`] for `world.field.path` when a grid file cannot be read.
+    pub fn config_hash(&self) -> Result<String, SimError> {
+        let json_error = |source| SimError::Json {
             path: PathBuf::from("<configuration>"),
             source,
         };
         let mut world = serde_json::to_value(&self.world).map_err(json_error)?;
         if let FieldConfig::Grid(grid) = &self.world.field {
-            let bytes =
-                std::fs::read(&grid.path).map_err(|source| ExperimentError::ConfigValue {
-                    origin: "of this run".to_owned(),
-                    key: "world.field.path".to_owned(),
-                    message: format!("cannot read {}: {source}", grid.path.display()),
-                })?;
+            let bytes = std::fs::read(&grid.path).map_err(|source| SimError::ConfigValue {
+                origin: "of this run".to_owned(),
+                key: "world.field.path".to_owned(),
+                message: format!("cannot read {}: {source}", grid.path.display()),
+            })?;
             world["field"]["path"] =
                 serde_json::Value::String(format!("fnv1a64:{:016x}", fnv1a64(&bytes)));
         }
@@ -367,8 +360,8 @@ impl ExperimentConfig {
     ///
     /// # Errors
     /// As [`ExperimentConfig::config_hash`].
-    pub fn plan(&self) -> Result<ExperimentPlan, ExperimentError> {
-        let config = serde_json::to_value(self).map_err(|source| ExperimentError::Json {
+    pub fn plan(&self) -> Result<ExperimentPlan, SimError> {
+        let config = serde_json::to_value(self).map_err(|source| SimError::Json {
             path: PathBuf::from("<configuration>"),
             source,
         })?;
@@ -410,21 +403,24 @@ impl TrialRunner for MissionTrials<'_> {
         spec: &TrialSpec,
         checkpoint: &Path,
         progress: &TrialProgress,
-    ) -> Result<MissionOutcome, ExperimentError> {
-        let mission_error = |error: SimError| ExperimentError::Mission {
+    ) -> Result<MissionOutcome, SimError> {
+        let mission_error = |error: SimError| SimError::Mission {
             trial: spec.file_stem(),
-            message: error.to_string(),
+            source: Box::new(error),
         };
         let planner = self
             .config
             .planners
             .get(spec.planner_index)
-            .ok_or_else(|| ExperimentError::Mission {
-                trial: spec.file_stem(),
-                message: format!(
-                    "no planner number {} in the configuration",
-                    spec.planner_index
-                ),
+            .ok_or_else(|| {
+                mission_error(SimError::config(
+                    "planners",
+                    format!(
+                        "has no planner number {}, got {} planners",
+                        spec.planner_index,
+                        self.config.planners.len()
+                    ),
+                ))
             })?;
         let world = World::build(&self.config.world, spec.world_seed).map_err(mission_error)?;
         let report = |record: &DecisionRecord| progress.set_samples(record.samples);
@@ -443,12 +439,9 @@ impl TrialRunner for MissionTrials<'_> {
         .map_err(mission_error)?
         {
             MissionStatus::Finished(outcome) => Ok(outcome),
-            MissionStatus::Stopped { decisions } => Err(ExperimentError::Mission {
-                trial: spec.file_stem(),
-                message: format!(
-                    "the mission stopped after {decisions} decisions without finishing"
-                ),
-            }),
+            MissionStatus::Stopped { decisions } => {
+                Err(mission_error(SimError::Unfinished { decisions }))
+            }
         }
     }
 }
@@ -460,7 +453,7 @@ impl TrialRunner for MissionTrials<'_> {
 pub fn run_experiment(
     config: &ExperimentConfig,
     options: &RunOptions,
-) -> Result<RunSummary, ExperimentError> {
+) -> Result<RunSummary, SimError> {
     let plan = config.plan()?;
     run_plan(&plan, &MissionTrials::new(config), options)
 }
@@ -471,7 +464,7 @@ mod tests {
 
     const MINIMAL: &str = "[experiment]\nname = \"tiny\"\n";
 
-    fn parse(text: &str) -> Result<ExperimentConfig, ExperimentError> {
+    fn parse(text: &str) -> Result<ExperimentConfig, SimError> {
         ExperimentConfig::from_toml(text, "test.toml", false)
     }
 
@@ -513,7 +506,7 @@ mod tests {
         for (text, key) in table {
             let error = parse(text).unwrap_err();
             assert!(
-                matches!(error, ExperimentError::ConfigSyntax { .. }),
+                matches!(error, SimError::ConfigSyntax { .. }),
                 "{text}: {error}"
             );
             assert!(error.to_string().contains(key), "{text}: {error}");
@@ -557,7 +550,7 @@ mod tests {
         ];
         for (text, key) in table {
             match parse(text).unwrap_err() {
-                ExperimentError::ConfigValue { key: found, .. } => assert_eq!(found, key, "{text}"),
+                SimError::ConfigValue { key: found, .. } => assert_eq!(found, key, "{text}"),
                 other => panic!("{text}: expected a value error, got {other}"),
             }
         }
@@ -641,7 +634,7 @@ mod tests {
             let mut fresh = parse(MINIMAL).unwrap();
             let error = fresh.apply(&overrides).unwrap_err();
             assert!(
-                matches!(&error, ExperimentError::Option { option: found, .. } if found == option),
+                matches!(&error, SimError::Option { option: found, .. } if found == option),
                 "{error}"
             );
         }
@@ -723,7 +716,7 @@ mod tests {
         assert_ne!(hash_of(&first).unwrap(), hash_of(&third).unwrap());
         let error = hash_of(&dir.join("missing.npy")).unwrap_err();
         assert!(
-            matches!(&error, ExperimentError::ConfigValue { key, message, .. }
+            matches!(&error, SimError::ConfigValue { key, message, .. }
                 if key == "world.field.path" && message.contains("missing.npy")),
             "{error}"
         );

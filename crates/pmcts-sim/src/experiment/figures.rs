@@ -6,9 +6,9 @@
 //! scale fixed by the ground truth's range, so that truth and estimate are comparable; cells
 //! masked in the ground truth are grey in both panels. Coordinates are shown in kilometres.
 
-use super::ExperimentError;
 use super::curves::{CurvePoint, Metric, curve_grid, mean_curve};
 use super::trials::TrialRecord;
+use crate::SimError;
 use crate::record::{DecisionRecord, MissionOutcome};
 use plotters::coord::Shift;
 use plotters::coord::combinators::BindKeyPoints;
@@ -81,8 +81,8 @@ pub fn field_colour(value: f64, low: f64, high: f64) -> RGBColor {
     RGBColor(blend(a.0, b.0), blend(a.1, b.1), blend(a.2, b.2))
 }
 
-fn figure_error(path: &Path, error: &dyn Error) -> ExperimentError {
-    ExperimentError::Figure {
+fn figure_error(path: &Path, error: &dyn Error) -> SimError {
+    SimError::Figure {
         path: path.to_path_buf(),
         message: error.to_string(),
     }
@@ -94,14 +94,14 @@ fn figure_error(path: &Path, error: &dyn Error) -> ExperimentError {
 /// figures (the lowest seed index present when `figure_seed` has no trial).
 ///
 /// # Errors
-/// [`ExperimentError::Figure`] naming the PNG that could not be drawn (e.g. no font found).
+/// [`SimError::Figure`] naming the PNG that could not be drawn (e.g. no font found).
 pub fn draw_all(
     dir: &Path,
     planners: &[String],
     records: &[TrialRecord],
     figure_seed: u64,
-) -> Result<Vec<PathBuf>, ExperimentError> {
-    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::io(dir, source))?;
+) -> Result<Vec<PathBuf>, SimError> {
+    std::fs::create_dir_all(dir).map_err(|source| SimError::io(dir, source))?;
     let mut written = Vec::new();
     for (planner_index, planner) in planners.iter().enumerate() {
         let mut own: Vec<&TrialRecord> = records

@@ -45,7 +45,6 @@
 
 mod config;
 mod curves;
-mod error;
 mod figures;
 pub mod manifest;
 mod progress;
@@ -61,7 +60,6 @@ mod trials;
 
 pub use config::{ExperimentConfig, ExperimentSettings, MissionTrials, Overrides, run_experiment};
 pub use curves::{CurvePoint, Metric, curve_grid, interpolate, mean_curve};
-pub use error::ExperimentError;
 pub use figures::{
     ERRORS_FIGURE, HOTSPOT_FIGURE, draw_all as draw_figures, field_colour, paths_figure,
 };

@@ -1,7 +1,6 @@
 //! Running an experiment: trials in parallel on a local thread pool, each stored as it finishes;
 //! finished trials skipped on a rerun; shards; merging shards; redrawing outputs.
 
-use super::ExperimentError;
 use super::figures;
 use super::manifest::{self, Host, MANIFEST_FILE, Manifest, shard_manifest_file};
 use super::progress::{Progress, TrialProgress};
@@ -9,6 +8,7 @@ use super::report::{self, ReportContext};
 use super::seeding::{trial_seed, world_seed};
 use super::tables;
 use super::trials::{self, TrialRecord, TrialSpec, trial_path, write_atomically};
+use crate::SimError;
 use crate::record::MissionOutcome;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -77,13 +77,14 @@ pub trait TrialRunner: Sync {
     /// `progress` takes the sample count as the mission advances.
     ///
     /// # Errors
-    /// Whatever stops the mission, as an [`ExperimentError`] naming the trial.
+    /// Whatever stops the mission, as a [`SimError`] naming the trial (usually a
+    /// [`SimError::Mission`] holding the mission's own error as its source).
     fn run_trial(
         &self,
         spec: &TrialSpec,
         checkpoint: &Path,
         progress: &TrialProgress,
-    ) -> Result<MissionOutcome, ExperimentError>;
+    ) -> Result<MissionOutcome, SimError>;
 }
 
 /// Shard `index` of `count` (numbered from 0): the trials whose index is `index` modulo `count`.
@@ -99,8 +100,8 @@ impl Shard {
     /// A shard, checked.
     ///
     /// # Errors
-    /// [`ExperimentError::Option`] unless `count > 0` and `index < count`.
-    pub fn new(index: usize, count: usize) -> Result<Self, ExperimentError> {
+    /// [`SimError::Option`] unless `count > 0` and `index < count`.
+    pub fn new(index: usize, count: usize) -> Result<Self, SimError> {
         if count == 0 {
             return Err(shard_error(format!(
                 "the shard count must be > 0, got {index}/{count}"
@@ -121,15 +122,15 @@ impl Shard {
     }
 }
 
-fn shard_error(message: String) -> ExperimentError {
-    ExperimentError::Option {
+fn shard_error(message: String) -> SimError {
+    SimError::Option {
         option: "--shard".to_owned(),
         message,
     }
 }
 
 impl FromStr for Shard {
-    type Err = ExperimentError;
+    type Err = SimError;
 
     /// Parses `i/n`.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
@@ -198,16 +199,16 @@ fn check_stored(
     stored: &TrialRecord,
     plan: &ExperimentPlan,
     spec: &TrialSpec,
-) -> Result<(), ExperimentError> {
+) -> Result<(), SimError> {
     if stored.config_hash != plan.config_hash {
-        return Err(ExperimentError::ConfigMismatch {
+        return Err(SimError::ConfigMismatch {
             path: path.to_path_buf(),
             stored: stored.config_hash.clone(),
             expected: plan.config_hash.clone(),
         });
     }
     if stored.experiment != plan.name || &stored.spec != spec {
-        return Err(ExperimentError::Merge {
+        return Err(SimError::Merge {
             path: path.to_path_buf(),
             message: format!(
                 "the file holds trial {:?} of experiment `{}`, expected {:?} of `{}`",
@@ -223,9 +224,9 @@ fn check_stored(
 ///
 /// Every finished trial is written to `<out>/<name>/trials/<planner>-seed<k>.json` as soon as it
 /// finishes. A stored trial with another configuration hash is an error
-/// ([`ExperimentError::ConfigMismatch`]) raised before any trial runs, so results are never
+/// ([`SimError::ConfigMismatch`]) raised before any trial runs, so results are never
 /// overwritten or mixed. A failing trial does not stop the others; the run then reports every
-/// failure ([`ExperimentError::Trials`]) and writes no summary.
+/// failure ([`SimError::Trials`]) and writes no summary.
 ///
 /// # Errors
 /// As described above, plus I/O errors naming the file.
@@ -233,13 +234,13 @@ pub fn run_plan<R: TrialRunner>(
     plan: &ExperimentPlan,
     runner: &R,
     options: &RunOptions,
-) -> Result<RunSummary, ExperimentError> {
+) -> Result<RunSummary, SimError> {
     let started = Instant::now();
     let started_at = manifest::utc_timestamp(manifest::unix_seconds_now());
     let experiment_dir = options.out_dir.join(&plan.name);
     let jobs = match options.jobs {
         Some(0) => {
-            return Err(ExperimentError::Option {
+            return Err(SimError::Option {
                 option: "--jobs".to_owned(),
                 message: "must be > 0, got 0".to_owned(),
             });
@@ -272,16 +273,16 @@ pub fn run_plan<R: TrialRunner>(
     let trials_skipped = finished.len();
     let trials_run = pending.len();
     std::fs::create_dir_all(trials::trials_dir(&experiment_dir))
-        .map_err(|source| ExperimentError::io(&experiment_dir, source))?;
+        .map_err(|source| SimError::io(&experiment_dir, source))?;
 
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
-        .map_err(|error| ExperimentError::ThreadPool {
+        .map_err(|error| SimError::ThreadPool {
             message: error.to_string(),
         })?;
     let progress = Progress::new(options.show_progress, pending.len(), plan.sample_budget);
-    let results: Vec<Result<TrialRecord, ExperimentError>> = pool.install(|| {
+    let results: Vec<Result<TrialRecord, SimError>> = pool.install(|| {
         pending
             .par_iter()
             .map(|spec| {
@@ -297,11 +298,11 @@ pub fn run_plan<R: TrialRunner>(
     for result in results {
         match result {
             Ok(record) => finished.push(record),
-            Err(error) => failures.push(error.to_string()),
+            Err(error) => failures.push(error),
         }
     }
     if !failures.is_empty() {
-        return Err(ExperimentError::Trials { failures });
+        return Err(SimError::Trials { failures });
     }
     finished.sort_by_key(|record| record.spec.trial_index);
     // Every trial finished, so no checkpoint is left; an error here only means the directory
@@ -363,10 +364,10 @@ fn run_one<R: TrialRunner>(
     experiment_dir: &Path,
     spec: &TrialSpec,
     progress: &TrialProgress,
-) -> Result<TrialRecord, ExperimentError> {
+) -> Result<TrialRecord, SimError> {
     let checkpoint = checkpoint_path(experiment_dir, spec);
     if let Some(dir) = checkpoint.parent() {
-        std::fs::create_dir_all(dir).map_err(|source| ExperimentError::io(dir, source))?;
+        std::fs::create_dir_all(dir).map_err(|source| SimError::io(dir, source))?;
     }
     let outcome = runner.run_trial(spec, &checkpoint, progress)?;
     let record = TrialRecord {
@@ -378,8 +379,7 @@ fn run_one<R: TrialRunner>(
     let path = trial_path(experiment_dir, spec);
     write_atomically(&path, &record.to_json(&path)?)?;
     if checkpoint.exists() {
-        std::fs::remove_file(&checkpoint)
-            .map_err(|source| ExperimentError::io(&checkpoint, source))?;
+        std::fs::remove_file(&checkpoint).map_err(|source| SimError::io(&checkpoint, source))?;
     }
     Ok(record)
 }
@@ -392,7 +392,7 @@ fn write_outputs(
     experiment_dir: &Path,
     manifest: &Manifest,
     records: &[TrialRecord],
-) -> Result<(Vec<PathBuf>, Result<(), ExperimentError>), ExperimentError> {
+) -> Result<(Vec<PathBuf>, Result<(), SimError>), SimError> {
     let mut ordered: Vec<&TrialRecord> = records.iter().collect();
     ordered.sort_by_key(|record| (record.spec.planner_index, record.spec.seed_index));
     let ordered: Vec<TrialRecord> = ordered.into_iter().cloned().collect();
@@ -451,13 +451,11 @@ fn write_outputs(
 }
 
 /// The manifests of an experiment directory: `manifest.json` and any shard manifests.
-fn read_manifests(dir: &Path) -> Result<Vec<(PathBuf, Manifest)>, ExperimentError> {
-    let entries = std::fs::read_dir(dir).map_err(|source| ExperimentError::io(dir, source))?;
+fn read_manifests(dir: &Path) -> Result<Vec<(PathBuf, Manifest)>, SimError> {
+    let entries = std::fs::read_dir(dir).map_err(|source| SimError::io(dir, source))?;
     let mut paths = Vec::new();
     for entry in entries {
-        let path = entry
-            .map_err(|source| ExperimentError::io(dir, source))?
-            .path();
+        let path = entry.map_err(|source| SimError::io(dir, source))?.path();
         let name = path
             .file_name()
             .map(|name| name.to_string_lossy().into_owned())
@@ -469,7 +467,7 @@ fn read_manifests(dir: &Path) -> Result<Vec<(PathBuf, Manifest)>, ExperimentErro
     }
     paths.sort();
     if paths.is_empty() {
-        return Err(ExperimentError::MissingResults {
+        return Err(SimError::MissingResults {
             path: dir.to_path_buf(),
             message: "no manifest.json or manifest-shard-*.json: not an experiment directory"
                 .to_owned(),
@@ -490,17 +488,17 @@ fn read_manifests(dir: &Path) -> Result<Vec<(PathBuf, Manifest)>, ExperimentErro
 /// manifests must be present.
 ///
 /// # Errors
-/// [`ExperimentError::Merge`] or [`ExperimentError::MissingResults`] naming the directory or file
+/// [`SimError::Merge`] or [`SimError::MissingResults`] naming the directory or file
 /// at fault, I/O errors, figure errors.
 pub fn merge(
     shard_dirs: &[PathBuf],
     out_dir: &Path,
     source_dir: &Path,
-) -> Result<RunSummary, ExperimentError> {
+) -> Result<RunSummary, SimError> {
     let started = Instant::now();
     let started_at = manifest::utc_timestamp(manifest::unix_seconds_now());
     let Some(first_dir) = shard_dirs.first() else {
-        return Err(ExperimentError::Option {
+        return Err(SimError::Option {
             option: "merge".to_owned(),
             message: "no directory given".to_owned(),
         });
@@ -514,7 +512,7 @@ pub fn merge(
         if manifest.experiment != reference.experiment
             || manifest.config_hash != reference.config_hash
         {
-            return Err(ExperimentError::Merge {
+            return Err(SimError::Merge {
                 path: path.clone(),
                 message: format!(
                     "experiment `{}` with configuration hash {}, but {} holds `{}` with hash {}",
@@ -544,7 +542,7 @@ pub fn merge(
             if record.config_hash != reference.config_hash
                 || record.experiment != reference.experiment
             {
-                return Err(ExperimentError::ConfigMismatch {
+                return Err(SimError::ConfigMismatch {
                     path,
                     stored: record.config_hash,
                     expected: reference.config_hash.clone(),
@@ -554,7 +552,7 @@ pub fn merge(
             let stem = record.spec.file_stem();
             if let Some((other_path, _, other_bytes)) = by_stem.get(&stem) {
                 if *other_bytes != bytes {
-                    return Err(ExperimentError::Merge {
+                    return Err(SimError::Merge {
                         path,
                         message: format!(
                             "differs from {} (the same trial with other results)",
@@ -592,7 +590,7 @@ pub fn merge(
             })
             .map(|(planner, seed)| format!("{planner}-seed{seed:04}"))
             .collect();
-        return Err(ExperimentError::MissingResults {
+        return Err(SimError::MissingResults {
             path: first_dir.clone(),
             message: format!(
                 "{} of {expected} trials missing (first: {}); merge every shard",
@@ -667,12 +665,12 @@ pub fn merge(
 /// trials and `manifest.json` (the manifest itself is left as it is).
 ///
 /// # Errors
-/// [`ExperimentError::MissingResults`] without a manifest or with missing trials; trial-file,
+/// [`SimError::MissingResults`] without a manifest or with missing trials; trial-file,
 /// I/O and figure errors.
-pub fn redraw(experiment_dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
+pub fn redraw(experiment_dir: &Path) -> Result<Vec<PathBuf>, SimError> {
     let path = experiment_dir.join(MANIFEST_FILE);
     if !path.exists() {
-        return Err(ExperimentError::MissingResults {
+        return Err(SimError::MissingResults {
             path: experiment_dir.to_path_buf(),
             message: format!("no {MANIFEST_FILE}: run the experiment, or merge its shards, first"),
         });
@@ -686,7 +684,7 @@ pub fn redraw(experiment_dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
             continue;
         }
         if record.config_hash != manifest.config_hash {
-            return Err(ExperimentError::ConfigMismatch {
+            return Err(SimError::ConfigMismatch {
                 path: trial_path(experiment_dir, &record.spec),
                 stored: record.config_hash,
                 expected: manifest.config_hash,
@@ -696,7 +694,7 @@ pub fn redraw(experiment_dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
     }
     let expected = manifest.seeds.len() * manifest.planners.len();
     if records.len() != expected {
-        return Err(ExperimentError::MissingResults {
+        return Err(SimError::MissingResults {
             path: experiment_dir.to_path_buf(),
             message: format!(
                 "{} of the manifest's {expected} trials are stored",

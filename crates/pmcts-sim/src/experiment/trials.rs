@@ -6,7 +6,7 @@
 //! for NaN and the strings `"inf"` / `"-inf"` for infinities. The file is written to a temporary
 //! name in the same directory, synced and renamed, so a reader never sees half a trial.
 
-use super::ExperimentError;
+use crate::SimError;
 use crate::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
 use serde::de::{self, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -61,8 +61,8 @@ impl TrialRecord {
     /// Serialises the record as pretty-printed JSON (deterministic: same record, same bytes).
     ///
     /// # Errors
-    /// [`ExperimentError::Json`] if serialisation fails (it does not for well-formed records).
-    pub fn to_json(&self, path: &Path) -> Result<Vec<u8>, ExperimentError> {
+    /// [`SimError::Json`] if serialisation fails (it does not for well-formed records).
+    pub fn to_json(&self, path: &Path) -> Result<Vec<u8>, SimError> {
         let stored = StoredTrial {
             format: TRIAL_FORMAT,
             experiment: self.experiment.clone(),
@@ -70,11 +70,10 @@ impl TrialRecord {
             spec: self.spec.clone(),
             outcome: StoredOutcome::from(&self.outcome),
         };
-        let mut bytes =
-            serde_json::to_vec_pretty(&stored).map_err(|source| ExperimentError::Json {
-                path: path.to_path_buf(),
-                source,
-            })?;
+        let mut bytes = serde_json::to_vec_pretty(&stored).map_err(|source| SimError::Json {
+            path: path.to_path_buf(),
+            source,
+        })?;
         bytes.push(b'\n');
         Ok(bytes)
     }
@@ -82,16 +81,16 @@ impl TrialRecord {
     /// Parses a record written by [`TrialRecord::to_json`]; `path` names the file in errors.
     ///
     /// # Errors
-    /// [`ExperimentError::Json`] for malformed files, [`ExperimentError::TrialFormat`] for another
+    /// [`SimError::Json`] for malformed files, [`SimError::TrialFormat`] for another
     /// layout version.
-    pub fn from_json(bytes: &[u8], path: &Path) -> Result<Self, ExperimentError> {
+    pub fn from_json(bytes: &[u8], path: &Path) -> Result<Self, SimError> {
         let stored: StoredTrial =
-            serde_json::from_slice(bytes).map_err(|source| ExperimentError::Json {
+            serde_json::from_slice(bytes).map_err(|source| SimError::Json {
                 path: path.to_path_buf(),
                 source,
             })?;
         if stored.format != TRIAL_FORMAT {
-            return Err(ExperimentError::TrialFormat {
+            return Err(SimError::TrialFormat {
                 path: path.to_path_buf(),
                 found: stored.format,
                 expected: TRIAL_FORMAT,
@@ -108,9 +107,9 @@ impl TrialRecord {
     /// Reads and parses a trial file.
     ///
     /// # Errors
-    /// [`ExperimentError::Io`] if the file cannot be read, else as [`TrialRecord::from_json`].
-    pub fn read(path: &Path) -> Result<Self, ExperimentError> {
-        let bytes = fs::read(path).map_err(|source| ExperimentError::io(path, source))?;
+    /// [`SimError::Io`] if the file cannot be read, else as [`TrialRecord::from_json`].
+    pub fn read(path: &Path) -> Result<Self, SimError> {
+        let bytes = fs::read(path).map_err(|source| SimError::io(path, source))?;
         Self::from_json(&bytes, path)
     }
 }
@@ -130,15 +129,13 @@ pub fn trial_path(experiment_dir: &Path, spec: &TrialSpec) -> PathBuf {
 /// Every trial file (`*.json`) of an experiment directory, sorted by file name.
 ///
 /// # Errors
-/// [`ExperimentError::Io`] if the directory cannot be listed, or a file cannot be read or parsed.
-pub fn read_all(experiment_dir: &Path) -> Result<Vec<TrialRecord>, ExperimentError> {
+/// [`SimError::Io`] if the directory cannot be listed, or a file cannot be read or parsed.
+pub fn read_all(experiment_dir: &Path) -> Result<Vec<TrialRecord>, SimError> {
     let dir = trials_dir(experiment_dir);
-    let entries = fs::read_dir(&dir).map_err(|source| ExperimentError::io(&dir, source))?;
+    let entries = fs::read_dir(&dir).map_err(|source| SimError::io(&dir, source))?;
     let mut paths = Vec::new();
     for entry in entries {
-        let path = entry
-            .map_err(|source| ExperimentError::io(&dir, source))?
-            .path();
+        let path = entry.map_err(|source| SimError::io(&dir, source))?.path();
         if path
             .extension()
             .is_some_and(|extension| extension == "json")
@@ -156,10 +153,10 @@ pub fn read_all(experiment_dir: &Path) -> Result<Vec<TrialRecord>, ExperimentErr
 /// never write the same temporary file.
 ///
 /// # Errors
-/// [`ExperimentError::Io`] naming the path that failed.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
+/// [`SimError::Io`] naming the path that failed.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
     let dir = path.parent().unwrap_or_else(|| Path::new("."));
-    fs::create_dir_all(dir).map_err(|source| ExperimentError::io(dir, source))?;
+    fs::create_dir_all(dir).map_err(|source| SimError::io(dir, source))?;
     let file_name = path
         .file_name()
         .map(|name| name.to_string_lossy().into_owned());
@@ -177,9 +174,9 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError
         // Best effort: a leftover temporary file is harmless (it is never read), so a failure to
         // remove it must not hide the original error.
         let _ = fs::remove_file(&temporary);
-        return Err(ExperimentError::io(&temporary, source));
+        return Err(SimError::io(&temporary, source));
     }
-    fs::rename(&temporary, path).map_err(|source| ExperimentError::io(path, source))
+    fs::rename(&temporary, path).map_err(|source| SimError::io(path, source))
 }
 
 #[derive(Serialize, Deserialize)]
@@ -479,7 +476,7 @@ mod tests {
         let path = Path::new("results/x/trials/a.json");
         let error = TrialRecord::from_json(b"{ not json", path).unwrap_err();
         assert!(
-            matches!(&error, ExperimentError::Json { path: p, .. } if p == path),
+            matches!(&error, SimError::Json { path: p, .. } if p == path),
             "{error}"
         );
         assert!(error.to_string().contains("results/x/trials/a.json"));
@@ -495,7 +492,7 @@ mod tests {
         let error = TrialRecord::from_json(future.as_bytes(), path).unwrap_err();
         assert!(matches!(
             error,
-            ExperimentError::TrialFormat {
+            SimError::TrialFormat {
                 found: 99,
                 expected: 1,
                 ..
