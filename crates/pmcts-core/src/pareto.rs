@@ -186,7 +186,7 @@ pub fn non_dominated_into(points: &[f64], n_objectives: usize, out: &mut Vec<usi
 }
 
 /// Below this many points the pairwise test beats sorting (measured in `benches/`).
-const SWEEP_THRESHOLD: usize = 64;
+const SWEEP_THRESHOLD: usize = 32;
 
 /// The `O(n^2 D)` reference implementation of [`non_dominated`], for any number of objectives.
 ///

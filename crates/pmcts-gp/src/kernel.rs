@@ -434,20 +434,18 @@ impl pulp::WithSimd for FillKernelMatrix<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
-        let FillKernelMatrix {
-            kernel,
-            a,
-            n_a,
-            b,
-            n_b,
-            dim,
-            out,
-            col_stride,
-            lower_only,
-        } = self;
+        let (a, n_a, b, n_b, dim, stride) = (
+            self.a,
+            self.n_a,
+            self.b,
+            self.n_b,
+            self.dim,
+            self.col_stride,
+        );
+        let out = self.out;
         for j in 0..n_b {
-            let start = if lower_only { j.min(n_a) } else { 0 };
-            let column = &mut out[j * col_stride + start..j * col_stride + n_a];
+            let start = if self.lower_only { j.min(n_a) } else { 0 };
+            let column = &mut out[j * stride + start..j * stride + n_a];
             column.fill(0.0);
             for d in 0..dim {
                 let b_jd = b[d * n_b + j];
@@ -457,6 +455,7 @@ impl pulp::WithSimd for FillKernelMatrix<'_> {
                     *c += u * u;
                 }
             }
+            let kernel = self.kernel;
             kernel
                 .kind
                 .correlation_in_place(column, kernel.signal_variance);
