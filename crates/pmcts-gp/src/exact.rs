@@ -126,6 +126,20 @@ pub(crate) fn check_points(x: &[f64], dim: usize) -> Result<usize, GpError> {
     Ok(x.len() / dim)
 }
 
+/// Checks the test points of a prediction and the lengths of its output buffers (one value
+/// per point each); returns the number of points.
+pub(crate) fn check_prediction(
+    x_test: &[f64],
+    dim: usize,
+    output_lengths: &[usize],
+) -> Result<usize, GpError> {
+    let t = check_points(x_test, dim)?;
+    match output_lengths.iter().find(|&&found| found != t) {
+        Some(&found) => Err(GpError::DimensionMismatch { expected: t, found }),
+        None => Ok(t),
+    }
+}
+
 /// Checks targets against the number of points.
 pub(crate) fn check_targets(y: &[f64], n: usize) -> Result<(), GpError> {
     if y.len() != n {
@@ -458,28 +472,14 @@ impl ExactGp {
         variance_out: &mut [f64],
         variance: PredictiveVariance,
     ) -> Result<(), GpError> {
-        let t = check_points(x_test, self.dim)?;
-        for out in [mean_out.len(), variance_out.len()] {
-            if out != t {
-                return Err(GpError::DimensionMismatch {
-                    expected: t,
-                    found: out,
-                });
-            }
-        }
+        let t = check_prediction(x_test, self.dim, &[mean_out.len(), variance_out.len()])?;
         self.predict_unchecked(x_test, t, Some(mean_out), Some(variance_out), variance);
         Ok(())
     }
 
     /// Predictive mean only (`O(n t)`), into `mean_out`.
     pub fn predict_mean(&self, x_test: &[f64], mean_out: &mut [f64]) -> Result<(), GpError> {
-        let t = check_points(x_test, self.dim)?;
-        if mean_out.len() != t {
-            return Err(GpError::DimensionMismatch {
-                expected: t,
-                found: mean_out.len(),
-            });
-        }
+        let t = check_prediction(x_test, self.dim, &[mean_out.len()])?;
         self.predict_unchecked(x_test, t, Some(mean_out), None, PredictiveVariance::Latent);
         Ok(())
     }

@@ -14,7 +14,8 @@ use rand_core::RngCore;
 
 use crate::error::GpError;
 use crate::exact::{
-    FitOptions, PredictiveVariance, check_noise, check_points, check_targets, normalization,
+    FitOptions, PredictiveVariance, check_noise, check_points, check_prediction, check_targets,
+    normalization,
 };
 use crate::kernel::Kernel;
 use crate::linalg::{cholesky_lower_in_place, solve_lower_transpose_vector, solve_lower_vector};
@@ -622,15 +623,7 @@ impl SparseGp {
         variance_out: &mut [f64],
         variance: PredictiveVariance,
     ) -> Result<(), GpError> {
-        let t = check_points(x_test, self.dim)?;
-        for out in [mean_out.len(), variance_out.len()] {
-            if out != t {
-                return Err(GpError::DimensionMismatch {
-                    expected: t,
-                    found: out,
-                });
-            }
-        }
+        let t = check_prediction(x_test, self.dim, &[mean_out.len(), variance_out.len()])?;
         let m = self.n_inducing;
         let dim = self.dim;
         let par = self.par();

@@ -336,6 +336,13 @@ fn bad_inputs_are_rejected_with_the_offending_index() {
         ),
         Err(GpError::NonFiniteInput { index: 1 })
     );
+    assert_eq!(
+        gp.predict_mean(&[0.0, 0.0, 1.0, 1.0], &mut [0.0; 3]),
+        Err(GpError::DimensionMismatch {
+            expected: 2,
+            found: 3
+        })
+    );
     let message = GpError::NonFiniteInput { index: 7 }.to_string();
     assert!(message.contains('7'), "{message}");
 }
