@@ -339,24 +339,28 @@ fn sparse(c: &mut Criterion) {
             lloyd_iterations: 0,
         },
     };
+    // k-means++ inducing points from a fixed seed, then the fit.
+    let sparse_fit = || {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        SparseGp::fit(
+            kernel(),
+            NOISE_VARIANCE,
+            &x,
+            2,
+            &y,
+            &config,
+            FitOptions::default(),
+            &mut rng,
+        )
+        .expect("sparse fit")
+    };
     let mut group = c.benchmark_group("gp_sparse");
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(20));
     group.bench_function("fit_predict_n20000_m500", |b| {
         let (mut mean, mut variance) = (vec![0.0; m], vec![0.0; m]);
         b.iter(|| {
-            let mut rng = ChaCha8Rng::seed_from_u64(0);
-            let gp = SparseGp::fit(
-                kernel(),
-                NOISE_VARIANCE,
-                &x,
-                2,
-                &y,
-                &config,
-                FitOptions::default(),
-                &mut rng,
-            )
-            .expect("sparse fit");
+            let gp = sparse_fit();
             gp.predict(
                 &test,
                 &mut mean,
@@ -367,18 +371,7 @@ fn sparse(c: &mut Criterion) {
             black_box((&mean, &variance));
         });
     });
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let base = SparseGp::fit(
-        kernel(),
-        NOISE_VARIANCE,
-        &x,
-        2,
-        &y,
-        &config,
-        FitOptions::default(),
-        &mut rng,
-    )
-    .expect("sparse fit");
+    let base = sparse_fit();
     group.bench_function("stream_one_sample_m500", |b| {
         b.iter_batched(
             || base.clone(),
