@@ -477,7 +477,8 @@ impl ExactGp {
         Ok(())
     }
 
-    /// Predictive mean only (`O(n t)`), into `mean_out`.
+    /// Predictive mean only (`O(n t)`, plus one `O(n^2)` solve for `K^-1 y` on the first mean
+    /// prediction after the model changed), into `mean_out`.
     pub fn predict_mean(&self, x_test: &[f64], mean_out: &mut [f64]) -> Result<(), GpError> {
         let t = check_prediction(x_test, self.dim, &[mean_out.len()])?;
         self.predict_unchecked(x_test, t, Some(mean_out), None, PredictiveVariance::Latent);
@@ -545,10 +546,11 @@ impl ExactGp {
     }
 
     /// Appends `k` samples (`x` row-major, `k * dim` values; `y`, `k` values), extending the
-    /// Cholesky factor in `O(n^2 k + k^3)`; the targets' standardisation and `K^-1 y` are
-    /// recomputed in `O(n^2)`. If the new block is not positive definite at the current
-    /// jitter, the model is refactorised with escalated jitter (reported by
-    /// [`ExactGp::jitter`]). On error the model is unchanged.
+    /// Cholesky factor in `O(n^2 k + k^3)` (one pass over the factor) and `L^-1 y` in `O(n k)`;
+    /// `K^-1 y` is made again by the next prediction that needs the mean (one more
+    /// `O(n^2)` solve), so successive additions do not pay for it. If the new block is not
+    /// positive definite at the current jitter, the model is refactorised with escalated
+    /// jitter (reported by [`ExactGp::jitter`]). On error the model is unchanged.
     pub fn add_samples(&mut self, x: &[f64], y: &[f64]) -> Result<(), GpError> {
         let k = check_points(x, self.dim)?;
         check_targets(y, k)?;
