@@ -84,6 +84,17 @@ pub enum GpError {
     },
 }
 
+impl GpError {
+    /// `Ok` when a length is the one expected, [`GpError::DimensionMismatch`] otherwise.
+    pub(crate) fn check_length(expected: usize, found: usize) -> Result<(), GpError> {
+        if found == expected {
+            Ok(())
+        } else {
+            Err(GpError::DimensionMismatch { expected, found })
+        }
+    }
+}
+
 impl fmt::Display for GpError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {

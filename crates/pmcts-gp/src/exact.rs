@@ -134,20 +134,15 @@ pub(crate) fn check_prediction(
     output_lengths: &[usize],
 ) -> Result<usize, GpError> {
     let t = check_points(x_test, dim)?;
-    match output_lengths.iter().find(|&&found| found != t) {
-        Some(&found) => Err(GpError::DimensionMismatch { expected: t, found }),
-        None => Ok(t),
+    for &found in output_lengths {
+        GpError::check_length(t, found)?;
     }
+    Ok(t)
 }
 
 /// Checks targets against the number of points.
 pub(crate) fn check_targets(y: &[f64], n: usize) -> Result<(), GpError> {
-    if y.len() != n {
-        return Err(GpError::DimensionMismatch {
-            expected: n,
-            found: y.len(),
-        });
-    }
+    GpError::check_length(n, y.len())?;
     if let Some(index) = y.iter().position(|v| !v.is_finite()) {
         return Err(GpError::NonFiniteTarget { index });
     }
@@ -685,12 +680,7 @@ impl ExactGp {
     /// `0.5 tr((alpha alpha^T - K^-1) dK/dtheta)`, `O(n^3)` for `K^-1` plus `O(n^2 p)`.
     pub fn log_marginal_likelihood_gradient(&self, out: &mut [f64]) -> Result<(), GpError> {
         let p = self.n_hyperparameters();
-        if out.len() != p {
-            return Err(GpError::DimensionMismatch {
-                expected: p,
-                found: out.len(),
-            });
-        }
+        GpError::check_length(p, out.len())?;
         out.fill(0.0);
         let n = self.n_samples();
         if n == 0 {

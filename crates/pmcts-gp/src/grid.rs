@@ -227,12 +227,7 @@ impl GridPosterior {
     /// point `index`), target units, into `out` (`m` values).
     pub fn covariance_column(&self, index: usize, out: &mut [f64]) -> Result<(), GpError> {
         self.check_index(index)?;
-        if out.len() != self.m {
-            return Err(GpError::DimensionMismatch {
-                expected: self.m,
-                found: out.len(),
-            });
-        }
+        GpError::check_length(self.m, out.len())?;
         let scale2 = self.scale2();
         for (o, &c) in out.iter_mut().zip(self.column(index)) {
             *o = c * scale2;
@@ -305,12 +300,7 @@ impl GridPosterior {
         value: f64,
         noise_variance: f64,
     ) -> Result<(), GpError> {
-        if x.len() != self.dim {
-            return Err(GpError::DimensionMismatch {
-                expected: self.dim,
-                found: x.len(),
-            });
-        }
+        GpError::check_length(self.dim, x.len())?;
         check_points(x, self.dim)?;
         check_noise(noise_variance)?;
         if !value.is_finite() {
@@ -583,12 +573,7 @@ impl<'a> SequentialConditioner<'a> {
     pub fn add_point(&mut self, x: &[f64]) -> Result<f64, GpError> {
         let posterior = self.posterior;
         let dim = posterior.dim();
-        if x.len() != dim {
-            return Err(GpError::DimensionMismatch {
-                expected: dim,
-                found: x.len(),
-            });
-        }
+        GpError::check_length(dim, x.len())?;
         check_points(x, dim)?;
         let n = posterior.n_conditioning();
         let m = posterior.n_points();

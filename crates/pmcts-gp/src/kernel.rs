@@ -257,12 +257,7 @@ impl Kernel {
 
     /// Sets the hyperparameters from log space (the layout of [`Kernel::log_parameters`]).
     pub fn set_log_parameters(&mut self, log_parameters: &[f64]) -> Result<(), GpError> {
-        if log_parameters.len() != self.n_parameters() {
-            return Err(GpError::DimensionMismatch {
-                expected: self.n_parameters(),
-                found: log_parameters.len(),
-            });
-        }
+        GpError::check_length(self.n_parameters(), log_parameters.len())?;
         let mut next = self.clone();
         next.signal_variance = math::exp(log_parameters[0]);
         for (l, &p) in next.length_scales.iter_mut().zip(&log_parameters[1..]) {
@@ -400,12 +395,7 @@ impl Kernel {
         self.check_dim(dim)?;
         let n_a = crate::check_points(a, dim)?;
         let n_b = crate::check_points(b, dim)?;
-        if out.len() != n_a * n_b {
-            return Err(GpError::DimensionMismatch {
-                expected: n_a * n_b,
-                found: out.len(),
-            });
-        }
+        GpError::check_length(n_a * n_b, out.len())?;
         let scaled_a = self.scaled_columns(a, dim);
         let scaled_b = self.scaled_columns(b, dim);
         self.fill_matrix_scaled(&scaled_a, n_a, &scaled_b, n_b, dim, out, n_a, false);

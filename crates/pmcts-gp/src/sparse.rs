@@ -697,12 +697,7 @@ impl SparseGp {
     /// Cost `O(n M^2 + M^3)` plus `O(n M p)` kernel-gradient evaluations.
     pub fn log_marginal_likelihood_gradient(&self, out: &mut [f64]) -> Result<(), GpError> {
         let p = self.n_hyperparameters();
-        if out.len() != p {
-            return Err(GpError::DimensionMismatch {
-                expected: p,
-                found: out.len(),
-            });
-        }
+        GpError::check_length(p, out.len())?;
         out.fill(0.0);
         let m = self.n_inducing;
         let n = self.y.len();
