@@ -13,7 +13,7 @@ use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, 
 use pmcts_gp::faer::{self, Mat, Par};
 use pmcts_gp::{
     ExactGp, FitOptions, GridPosterior, InducingSelection, Kernel, KernelKind, PredictiveVariance,
-    SequentialConditioner, SparseConfig, SparseGp,
+    Regressor, SequentialConditioner, SparseConfig, SparseGp,
 };
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
@@ -64,6 +64,20 @@ fn fit(x: &[f64], y: &[f64]) -> ExactGp {
     ExactGp::fit(kernel(), NOISE_VARIANCE, x, 2, y, FitOptions::default()).expect("fit")
 }
 
+/// Predictive mean and observation variance at `test`, as scikit-learn's
+/// `predict(return_std=True)` reports them.
+fn predict_with_variance<R: Regressor>(
+    model: &R,
+    test: &[f64],
+    mean: &mut [f64],
+    variance: &mut [f64],
+) {
+    model
+        .predict(test, mean, variance, PredictiveVariance::Observation)
+        .expect("predict");
+    black_box((mean, variance));
+}
+
 /// With `PMCTS_SKLEARN_PEER=1` (or the path of a Python interpreter), runs the scikit-learn
 /// peer script on the same sizes first, so both figures come from the same run.
 fn run_sklearn_peer() {
@@ -102,14 +116,7 @@ fn fit_predict(c: &mut Criterion) {
             let (mut mean, mut variance) = (vec![0.0; m], vec![0.0; m]);
             b.iter(|| {
                 let gp = fit(black_box(&x), black_box(&y));
-                gp.predict(
-                    &test,
-                    &mut mean,
-                    &mut variance,
-                    PredictiveVariance::Observation,
-                )
-                .expect("predict");
-                black_box((&mean, &variance));
+                predict_with_variance(&gp, &test, &mut mean, &mut variance);
             });
         });
     }
@@ -123,14 +130,7 @@ fn fit_predict(c: &mut Criterion) {
     group.bench_function("predict_900_at_2000", |b| {
         let (mut mean, mut variance) = (vec![0.0; m], vec![0.0; m]);
         b.iter(|| {
-            gp.predict(
-                &test,
-                &mut mean,
-                &mut variance,
-                PredictiveVariance::Observation,
-            )
-            .expect("predict");
-            black_box((&mean, &variance));
+            predict_with_variance(&gp, &test, &mut mean, &mut variance);
         });
     });
     group.bench_function("predict_mean_900_at_2000", |b| {
@@ -361,14 +361,7 @@ fn sparse(c: &mut Criterion) {
         let (mut mean, mut variance) = (vec![0.0; m], vec![0.0; m]);
         b.iter(|| {
             let gp = sparse_fit();
-            gp.predict(
-                &test,
-                &mut mean,
-                &mut variance,
-                PredictiveVariance::Observation,
-            )
-            .expect("predict");
-            black_box((&mean, &variance));
+            predict_with_variance(&gp, &test, &mut mean, &mut variance);
         });
     });
     let base = sparse_fit();
