@@ -118,20 +118,26 @@ fn check_predictions(case: &Case, gp: &ExactGp) {
     }
 }
 
+/// The case's data fitted with scikit-learn's (stored) hyperparameters, its `alpha` added to the
+/// noise as scikit-learn does.
+fn fit_at_scikit_learn_hyperparameters(case: &Case) -> ExactGp {
+    ExactGp::fit(
+        case.kernel.clone(),
+        case.noise + SKLEARN_ALPHA,
+        &case.x,
+        2,
+        &case.y,
+        FitOptions::default(),
+    )
+    .unwrap()
+}
+
 #[test]
 fn fixed_hyperparameters_match_scikit_learn() {
     let Some(cases) = cases() else { return };
     let mut checked = 0;
     for case in cases.iter().filter(|c| !c.optimized) {
-        let gp = ExactGp::fit(
-            case.kernel.clone(),
-            case.noise + SKLEARN_ALPHA,
-            &case.x,
-            2,
-            &case.y,
-            FitOptions::default(),
-        )
-        .unwrap();
+        let gp = fit_at_scikit_learn_hyperparameters(case);
         assert_eq!(gp.jitter(), 0.0);
         let lml = gp.log_marginal_likelihood();
         assert!(
@@ -170,15 +176,7 @@ fn optimized_hyperparameters_reach_scikit_learn_likelihood() {
     );
     assert_eq!(report.n_starts, 4);
     // The stored scikit-learn optimum also reproduces its predictions.
-    let gp = ExactGp::fit(
-        case.kernel.clone(),
-        case.noise + SKLEARN_ALPHA,
-        &case.x,
-        2,
-        &case.y,
-        FitOptions::default(),
-    )
-    .unwrap();
+    let gp = fit_at_scikit_learn_hyperparameters(case);
     assert!((gp.log_marginal_likelihood() - case.lml).abs() < 1e-8);
     check_predictions(case, &gp);
 }
