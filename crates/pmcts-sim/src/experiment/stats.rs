@@ -191,37 +191,20 @@ fn regularized_incomplete_beta(a: f64, b: f64, x: f64) -> f64 {
 
 fn beta_continued_fraction(a: f64, b: f64, x: f64) -> f64 {
     const TINY: f64 = 1e-300;
-    let mut c = 1.0;
-    let mut d = 1.0 - (a + b) * x / (a + 1.0);
-    if d.abs() < TINY {
-        d = TINY;
-    }
-    d = 1.0 / d;
+    let away_from_zero = |v: f64| if v.abs() < TINY { TINY } else { v };
+    // Modified Lentz: one term `coefficient` of the fraction updates `c` and `d` and returns
+    // the factor by which it changes the value.
+    let (mut c, mut d) = (1.0, 1.0 / away_from_zero(1.0 - (a + b) * x / (a + 1.0)));
     let mut result = d;
+    let mut lentz = |coefficient: f64| {
+        d = 1.0 / away_from_zero(1.0 + coefficient * d);
+        c = away_from_zero(1.0 + coefficient / c);
+        d * c
+    };
     for m in 1..=500 {
         let m = f64::from(m);
-        let even = m * (b - m) * x / ((a + 2.0 * m - 1.0) * (a + 2.0 * m));
-        d = 1.0 + even * d;
-        if d.abs() < TINY {
-            d = TINY;
-        }
-        c = 1.0 + even / c;
-        if c.abs() < TINY {
-            c = TINY;
-        }
-        d = 1.0 / d;
-        result *= d * c;
-        let odd = -(a + m) * (a + b + m) * x / ((a + 2.0 * m) * (a + 2.0 * m + 1.0));
-        d = 1.0 + odd * d;
-        if d.abs() < TINY {
-            d = TINY;
-        }
-        c = 1.0 + odd / c;
-        if c.abs() < TINY {
-            c = TINY;
-        }
-        d = 1.0 / d;
-        let step = d * c;
+        result *= lentz(m * (b - m) * x / ((a + 2.0 * m - 1.0) * (a + 2.0 * m)));
+        let step = lentz(-(a + m) * (a + b + m) * x / ((a + 2.0 * m) * (a + 2.0 * m + 1.0)));
         result *= step;
         if (step - 1.0).abs() < 1e-15 {
             break;
