@@ -9,9 +9,11 @@
 //! 2. **Expansion.** At the first node with untried actions, try one of them chosen uniformly at
 //!    random.
 //! 3. **Simulation.** From the new node, follow the [`RolloutPolicy`] (uniformly random actions by
-//!    default) for up to `rollout_depth` steps.
-//! 4. **Backpropagation.** Add the return vector of the whole trajectory to every node on the
-//!    tree path.
+//!    default): for `rollout_depth` steps with [`Horizon::TreePlusRollout`], or until the whole
+//!    trajectory has `n` steps with [`Horizon::Fixed`]`(n)`.
+//! 4. **Backpropagation.** Add the return vector of the whole trajectory (its sum of step
+//!    rewards, or that sum per unit of step cost with [`ReturnScaling::PerCost`]) to every node
+//!    on the tree path.
 //!
 //! # Design decisions
 //!
@@ -23,6 +25,18 @@
 //!   trajectory from the root (tree path plus rollout). Siblings share the path to their parent, so
 //!   comparing them on whole returns or on returns from their own step onward is equivalent for
 //!   dominance; whole returns keep one normalisation range for the entire tree.
+//! - **Horizon.** With [`Horizon::TreePlusRollout`] a trajectory is the tree path (whose length
+//!   grows as the tree deepens under a child) plus `rollout_depth` steps, so the returns of a
+//!   much-visited child come from longer trajectories than those of a rarely visited sibling;
+//!   with raw sums the much-visited child looks better on every objective at once, for its length
+//!   alone. [`Horizon::Fixed`] gives every trajectory the same number of steps (the rollout
+//!   fills up what the tree path leaves), so siblings are compared on equally long futures; a
+//!   trajectory is shorter only when it reaches a terminal state or a state without actions.
+//! - **Return scaling.** Equal step counts need not mean equal lengths when actions differ in
+//!   size (motion primitives of different lengths take different numbers of samples).
+//!   [`ReturnScaling::PerCost`] backs up the return divided by the trajectory's total
+//!   [`Problem::step_cost`], a rate (reward per sample, per metre) that no longer grows with the
+//!   length of the actions; [`ReturnScaling::Total`] (the default) backs up the plain sum.
 //! - **Normalisation.** The bound assumes rewards in `[0, 1]`. With
 //!   [`Normalization::MinMax`] (the default) each objective of a mean return is mapped by
 //!   `(mean - min) / (max - min)`, where `min` and `max` are the smallest and largest returns of
@@ -87,6 +101,13 @@ pub trait Problem {
     fn is_terminal(&self, state: &Self::State) -> bool {
         let _ = state;
         false
+    }
+
+    /// The cost of taking `action` in `state` (for example the samples or metres it takes), used
+    /// by [`ReturnScaling::PerCost`]; must be finite and non-negative. Default: 1 per step.
+    fn step_cost(&self, state: &Self::State, action: &Self::Action) -> f64 {
+        let _ = (state, action);
+        1.0
     }
 }
 
@@ -196,6 +217,34 @@ pub enum Normalization {
     None,
 }
 
+/// How long a trajectory (tree path plus rollout) is; see the module docs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum Horizon {
+    /// The tree path, then [`SearchConfig::rollout_depth`] rollout steps: trajectories through
+    /// deeper parts of the tree are longer.
+    #[default]
+    TreePlusRollout,
+    /// Every trajectory has exactly this many steps (at least 1) unless it reaches a terminal
+    /// state or a state without actions first. The tree is not expanded below this depth, and
+    /// [`SearchConfig::rollout_depth`] is not used.
+    Fixed(u32),
+}
+
+/// What a trajectory backs up; see the module docs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum ReturnScaling {
+    /// The sum of the step rewards.
+    #[default]
+    Total,
+    /// The sum of the step rewards divided by the sum of their [`Problem::step_cost`]s (the sum
+    /// itself when the costs add up to 0).
+    PerCost,
+}
+
 /// Search parameters, checked by [`SearchConfig::validate`] (and by [`Search::new`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -205,8 +254,12 @@ pub struct SearchConfig {
     pub budget: Budget,
     /// The deepest tree node that may be expanded (the root has depth 0); `None` for no limit.
     pub max_depth: Option<u32>,
-    /// The most steps of the rollout after the tree path.
+    /// The most steps of the rollout after the tree path ([`Horizon::TreePlusRollout`] only).
     pub rollout_depth: u32,
+    /// How long a trajectory is.
+    pub horizon: Horizon,
+    /// Whether a trajectory backs up its total return or its return per unit of cost.
+    pub return_scaling: ReturnScaling,
     /// Multiplies the exploration bonus; 1.0 is the paper's bound, 0 is greedy.
     pub exploration: f64,
     /// How mean returns are scaled before the bound is added.
@@ -221,6 +274,8 @@ impl Default for SearchConfig {
             budget: Budget::iterations(1000),
             max_depth: None,
             rollout_depth: 5,
+            horizon: Horizon::TreePlusRollout,
+            return_scaling: ReturnScaling::Total,
             exploration: 1.0,
             normalization: Normalization::MinMax,
             reuse_tree: false,
@@ -236,6 +291,9 @@ impl SearchConfig {
         }
         if self.budget.max_time == Some(Duration::ZERO) {
             return Err(ConfigError::ZeroTime);
+        }
+        if self.horizon == Horizon::Fixed(0) {
+            return Err(ConfigError::ZeroHorizon);
         }
         if !(self.exploration.is_finite() && self.exploration >= 0.0) {
             return Err(ConfigError::InvalidExploration {
@@ -256,6 +314,8 @@ pub enum ConfigError {
     ZeroTime,
     /// The problem has no objectives.
     ZeroObjectives,
+    /// `horizon` was `Fixed(0)`.
+    ZeroHorizon,
     /// `exploration` must be finite and non-negative.
     InvalidExploration {
         /// The value given.
@@ -269,6 +329,7 @@ impl fmt::Display for ConfigError {
             Self::ZeroIterations => write!(f, "budget.max_iterations must be at least 1, got 0"),
             Self::ZeroTime => write!(f, "budget.max_time must be positive, got 0"),
             Self::ZeroObjectives => write!(f, "the number of objectives must be at least 1, got 0"),
+            Self::ZeroHorizon => write!(f, "a fixed horizon must be at least 1 step, got 0"),
             Self::InvalidExploration { value } => {
                 write!(
                     f,
@@ -417,6 +478,7 @@ struct Scratch<A> {
     actions: Vec<A>,
     step_reward: Vec<f64>,
     trajectory_return: Vec<f64>,
+    trajectory_cost: f64,
     norm_offset: Vec<f64>,
     norm_scale: Vec<f64>,
     ucb: Vec<f64>,
@@ -446,6 +508,7 @@ impl<A: Clone> Search<A> {
                 actions: Vec::new(),
                 step_reward: vec![0.0; n_objectives],
                 trajectory_return: vec![0.0; n_objectives],
+                trajectory_cost: 0.0,
                 norm_offset: vec![0.0; n_objectives],
                 norm_scale: vec![1.0; n_objectives],
                 ucb: Vec::new(),
@@ -614,15 +677,22 @@ impl<A: Clone> Search<A> {
         problem.begin_trajectory(root);
         let mut state = root.clone();
         self.scratch.trajectory_return.fill(0.0);
+        self.scratch.trajectory_cost = 0.0;
         self.scratch.path.clear();
         self.scratch.path.push(0);
         let mut node = 0usize;
         let mut depth = 0u32;
+        let (max_depth, rollout_steps) = match self.config.horizon {
+            Horizon::TreePlusRollout => (self.config.max_depth, None),
+            Horizon::Fixed(steps) => (
+                Some(self.config.max_depth.map_or(steps, |max| max.min(steps))),
+                Some(steps),
+            ),
+        };
 
         // Selection and expansion.
         loop {
-            if problem.is_terminal(&state) || self.config.max_depth.is_some_and(|max| depth >= max)
-            {
+            if problem.is_terminal(&state) || max_depth.is_some_and(|max| depth >= max) {
                 break;
             }
             if self.nodes[node].n_children == UNLISTED && !self.list_children(node, problem, &state)
@@ -661,8 +731,10 @@ impl<A: Clone> Search<A> {
             }
         }
 
-        // Simulation.
-        for _ in 0..self.config.rollout_depth {
+        // Simulation: a fixed horizon fills up what the tree path left.
+        let rollout_steps =
+            rollout_steps.map_or(self.config.rollout_depth, |steps| steps.saturating_sub(depth));
+        for _ in 0..rollout_steps {
             if problem.is_terminal(&state) {
                 break;
             }
@@ -677,6 +749,10 @@ impl<A: Clone> Search<A> {
                 index = uniform_index(rng, n_actions);
             }
             self.scratch.step_reward.fill(0.0);
+            if self.config.return_scaling == ReturnScaling::PerCost {
+                self.scratch.trajectory_cost +=
+                    problem.step_cost(&state, &self.scratch.actions[index]);
+            }
             state = problem.step(
                 &state,
                 &self.scratch.actions[index],
@@ -689,6 +765,12 @@ impl<A: Clone> Search<A> {
         }
 
         // Backpropagation.
+        let cost = self.scratch.trajectory_cost;
+        if self.config.return_scaling == ReturnScaling::PerCost && cost > 0.0 {
+            for value in &mut self.scratch.trajectory_return {
+                *value /= cost;
+            }
+        }
         let finite = self.sanitize_return();
         self.record_return_range();
         let d = self.n_objectives;
@@ -712,11 +794,11 @@ impl<A: Clone> Search<A> {
         child: usize,
     ) -> P::State {
         self.scratch.step_reward.fill(0.0);
-        let next = problem.step(
-            state,
-            &self.incoming[child - 1],
-            &mut self.scratch.step_reward,
-        );
+        let action = &self.incoming[child - 1];
+        if self.config.return_scaling == ReturnScaling::PerCost {
+            self.scratch.trajectory_cost += problem.step_cost(state, action);
+        }
+        let next = problem.step(state, action, &mut self.scratch.step_reward);
         add_assign(
             &mut self.scratch.trajectory_return,
             &self.scratch.step_reward,
