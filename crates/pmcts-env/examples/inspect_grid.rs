@@ -1,31 +1,39 @@
 //! Loads a grid file and prints its shape, extent, value range and mask: a quick data check.
 //!
 //! ```text
-//! cargo run -p pmcts-env --example inspect_grid -- FILE [ARRAY] [--downsample N]
-//! cargo run -p pmcts-env --features netcdf --example inspect_grid -- cdom.nc cdom
+//! cargo run -p pmcts-env --example inspect_grid -- FILE [ARRAY] [--select DIM=K]... [--downsample N]
+//! cargo run -p pmcts-env --example inspect_grid -- ../shared/data/ostia_sst_monthly.nc --select time=3
 //! ```
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use pmcts_env::{GridField, load_grid};
+use pmcts_env::{Georeferencing, GridField, LoadOptions, load_grid_with, parse_selection};
 
-const USAGE: &str = "usage: inspect_grid FILE [ARRAY] [--downsample N]\n\
-    FILE: .npy, .npz, .csv/.tsv/.txt or .nc; ARRAY: the array (npz) or variable (NetCDF)";
+const USAGE: &str = "usage: inspect_grid FILE [ARRAY] [--select DIM=K]... [--downsample N]\n\
+    FILE: .npy, .npz, .csv/.tsv/.txt or .nc; ARRAY: the array (npz) or variable (NetCDF);\n\
+    --select DIM=K: index K of the leading dimension DIM of a NetCDF variable (e.g. time=0)";
 
 struct Args {
     path: PathBuf,
-    array: Option<String>,
+    options: LoadOptions,
     block: Option<usize>,
 }
 
 fn parse_args() -> Result<Args, String> {
     let mut positional = Vec::new();
     let mut block = None;
+    let mut options = LoadOptions::new();
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         match arg.as_str() {
             "-h" | "--help" => return Err(USAGE.to_owned()),
+            "--select" => {
+                let value = args.next().ok_or("--select needs DIM=K")?;
+                let (dimension, index) =
+                    parse_selection(&value).map_err(|error| format!("--select: {error}"))?;
+                options = options.select(dimension, index);
+            }
             "--downsample" => {
                 let value = args.next().ok_or("--downsample needs a block size")?;
                 let n = value
@@ -38,11 +46,17 @@ fn parse_args() -> Result<Args, String> {
     }
     let mut positional = positional.into_iter();
     let path = positional.next().ok_or(USAGE)?.into();
-    let array = positional.next();
+    if let Some(array) = positional.next() {
+        options = options.array(array);
+    }
     if let Some(extra) = positional.next() {
         return Err(format!("unexpected argument {extra:?}\n{USAGE}"));
     }
-    Ok(Args { path, array, block })
+    Ok(Args {
+        path,
+        options,
+        block,
+    })
 }
 
 fn describe(grid: &GridField) {
@@ -58,6 +72,13 @@ fn describe(grid: &GridField) {
         extent.y_max,
         grid.row_order()
     );
+    match grid.georeferencing() {
+        Georeferencing::Coordinates { x, y } => println!("georef    coordinates x = {x}, y = {y}"),
+        Georeferencing::Curvilinear { lat, lon } => {
+            println!("georef    curvilinear (index grid), lat = {lat}, lon = {lon}");
+        }
+        _ => println!("georef    none (index grid)"),
+    }
     println!("range     {min} .. {max}, mean {}", grid.mean());
     println!(
         "masked    {} of {cells} cells ({:.1}%)",
@@ -74,7 +95,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let grid = match load_grid(&args.path, args.array.as_deref()) {
+    let grid = match load_grid_with(&args.path, &args.options) {
         Ok(grid) => grid,
         Err(error) => {
             eprintln!("error: {error}");

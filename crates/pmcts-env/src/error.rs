@@ -4,7 +4,8 @@ use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-/// The error returned by [`load_grid`](crate::load_grid).
+/// The error returned by [`load_grid`](crate::load_grid) and
+/// [`load_grid_with`](crate::load_grid_with).
 ///
 /// It is the crate's single error type ([`Error`]); a loader error always carries the path of
 /// the file it came from ([`Error::path`] is `Some`).
@@ -210,9 +211,93 @@ pub enum ErrorKind {
         /// Number of fields on this line.
         found: usize,
     },
-    /// The file is NetCDF but the crate was built without the `netcdf` feature.
-    #[error("NetCDF support is not compiled in; enable the `netcdf` feature of pmcts-env")]
-    NetcdfDisabled,
+    /// A dimension selection was given for a format that has no dimensions to select.
+    #[error(
+        "a dimension selection ({}) was given, but a {format} file holds 2-D arrays without leading dimensions",
+        list(dimensions)
+    )]
+    UnexpectedSelection {
+        /// The dimensions named by the selection.
+        dimensions: Vec<String>,
+        /// The format of the file.
+        format: &'static str,
+    },
+    /// A selection names a dimension the variable does not have.
+    #[error(
+        "variable {variable:?} has no dimension {dimension:?}; its dimensions: {}",
+        list(available)
+    )]
+    UnknownDimension {
+        /// The variable.
+        variable: String,
+        /// The dimension named by the selection.
+        dimension: String,
+        /// The variable's dimensions, outermost first.
+        available: Vec<String>,
+    },
+    /// A selection names one of the two grid dimensions (the last two) of the variable.
+    #[error(
+        "dimension {dimension:?} is a grid dimension of variable {variable:?} (its last two dimensions are the grid); only leading dimensions can be selected"
+    )]
+    GridDimensionSelected {
+        /// The variable.
+        variable: String,
+        /// The grid dimension named by the selection.
+        dimension: String,
+    },
+    /// A selected index is past the end of its dimension.
+    #[error("index {index} is out of range for dimension {dimension:?} of length {len}")]
+    SelectionOutOfRange {
+        /// The dimension.
+        dimension: String,
+        /// The index requested.
+        index: usize,
+        /// The dimension's length.
+        len: usize,
+    },
+    /// The variable has leading dimensions longer than 1 and no index was selected for them.
+    #[error(
+        "variable {variable} has leading {} {}; select one index{}, e.g. {}",
+        if dimensions.len() == 1 { "dimension" } else { "dimensions" },
+        dimensions.iter().map(|(name, len)| format!("{name} ({len})")).collect::<Vec<_>>().join(", "),
+        if dimensions.len() == 1 { "" } else { " of each" },
+        dimensions.iter().map(|(name, _)| format!("{name}=0")).collect::<Vec<_>>().join(" "),
+    )]
+    UnselectedDimension {
+        /// The variable.
+        variable: String,
+        /// The unselected leading dimensions and their lengths, outermost first.
+        dimensions: Vec<(String, usize)>,
+    },
+    /// A leading dimension of the variable has length 0: there is no slice to read.
+    #[error("variable {variable:?} holds no data: its dimension {dimension:?} has length 0")]
+    EmptyDimension {
+        /// The variable.
+        variable: String,
+        /// The dimension of length 0.
+        dimension: String,
+    },
+    /// The grid to read has more cells than the loader accepts (a corrupt header, or a grid
+    /// too large to hold in memory).
+    #[error("variable {name:?} has a {rows} x {cols} grid, more than the limit of {limit} cells")]
+    GridTooLarge {
+        /// The variable.
+        name: String,
+        /// Number of rows.
+        rows: u64,
+        /// Number of columns.
+        cols: u64,
+        /// The largest number of cells accepted.
+        limit: u64,
+    },
+    /// A selection text is not of the form `DIM=INDEX`.
+    #[error("invalid selection {text:?}: {problem}; expected DIM=INDEX, e.g. time=0")]
+    InvalidSelection {
+        /// The text given.
+        text: String,
+        /// What is wrong with it.
+        problem: &'static str,
+    },
     /// The number of values does not match `rows * cols`.
     #[error("{len} values cannot fill a {rows} x {cols} grid")]
     ShapeMismatch {

@@ -22,6 +22,41 @@ pub enum RowOrder {
     BottomToTop,
 }
 
+/// Where a grid's geometry came from: how the loader placed it (see
+/// [`GridField::georeferencing`]).
+///
+/// It records the file's georeferencing and travels with the grid through
+/// [`GridField::crop`], [`GridField::downsample`], normalisation and
+/// [`GridField::set_extent`]: a grid laid over [`Extent::PAPER`] still says which file
+/// coordinates it was read with.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
+pub enum Georeferencing {
+    /// No coordinates: the index extent `[0, cols] x [0, rows]`, one unit per cell (`.npy`, CSV,
+    /// an npz or NetCDF grid without coordinates, a grid built in memory).
+    #[default]
+    Index,
+    /// A regular grid: 1-D cell-centre coordinates of the columns (`x`, e.g. `lon`) and of the
+    /// rows (`y`, e.g. `lat`) set the extent; the names are those of the coordinate arrays or
+    /// variables.
+    Coordinates {
+        /// The column coordinate (longitude).
+        x: String,
+        /// The row coordinate (latitude).
+        y: String,
+    },
+    /// A curvilinear grid (as ocean models write): 2-D latitude and longitude variables give
+    /// each cell its position, which no extent can express, so the grid keeps the index extent
+    /// `[0, cols] x [0, rows]`; the names are those of the 2-D variables.
+    Curvilinear {
+        /// The 2-D latitude variable (e.g. `nav_lat`).
+        lat: String,
+        /// The 2-D longitude variable (e.g. `nav_lon`).
+        lon: String,
+    },
+}
+
 /// The affine map a normalisation applied: `normalised = (raw - offset) / scale`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -54,6 +89,8 @@ impl AffineMap {
 ///   where `dx = width / cols`, `dy = height / rows`. Without georeferencing the extent is
 ///   `[0, cols] x [0, rows]` (one unit per cell); [`GridField::set_extent`] changes it, e.g. to
 ///   [`Extent::PAPER`] to lay a real grid over the paper's 10 km x 10 km workspace.
+/// * [`GridField::georeferencing`] records where the geometry came from (1-D coordinates, the
+///   index grid of a curvilinear file, or none); loaders set it, derived grids keep it.
 /// * Masked cells hold NaN; any non-finite input value becomes a masked cell.
 /// * Invariant: at least one row, one column and one observable cell.
 ///
@@ -68,6 +105,7 @@ pub struct GridField {
     extent: Extent,
     row_order: RowOrder,
     n_masked: usize,
+    georeferencing: Georeferencing,
 }
 
 impl fmt::Debug for GridField {
@@ -78,6 +116,7 @@ impl fmt::Debug for GridField {
             .field("extent", &self.extent)
             .field("row_order", &self.row_order)
             .field("n_masked", &self.n_masked)
+            .field("georeferencing", &self.georeferencing)
             .finish_non_exhaustive()
     }
 }
@@ -130,6 +169,7 @@ impl GridField {
             extent,
             row_order,
             n_masked,
+            georeferencing: Georeferencing::Index,
         })
     }
 
@@ -179,6 +219,7 @@ impl GridField {
             extent,
             row_order: RowOrder::TopToBottom,
             n_masked: 0,
+            georeferencing: Georeferencing::Index,
         };
         let centres = grid.cell_centres();
         field.values(&centres, &mut grid.values);
@@ -256,6 +297,25 @@ impl GridField {
     /// instead, use [`GridField::flip_rows`].
     pub fn set_row_order(&mut self, row_order: RowOrder) {
         self.row_order = row_order;
+    }
+
+    /// How the loader georeferenced the grid: from 1-D coordinates, on the index grid of a
+    /// curvilinear file, or not at all ([`Georeferencing::Index`], also for grids built in
+    /// memory).
+    pub fn georeferencing(&self) -> &Georeferencing {
+        &self.georeferencing
+    }
+
+    /// Records how the grid was georeferenced (the values and the extent stay as they are).
+    pub fn set_georeferencing(&mut self, georeferencing: Georeferencing) {
+        self.georeferencing = georeferencing;
+    }
+
+    /// [`GridField::set_georeferencing`] in builder form.
+    #[must_use]
+    pub fn with_georeferencing(mut self, georeferencing: Georeferencing) -> Self {
+        self.set_georeferencing(georeferencing);
+        self
     }
 
     /// `(dx, dy)`: the width and height of one cell.
@@ -348,6 +408,7 @@ impl GridField {
             extent,
             self.row_order,
         )
+        .map(|grid| grid.with_georeferencing(self.georeferencing.clone()))
     }
 
     /// The sub-grid of the cells whose centres lie in `window` (coordinate window, closed).
@@ -423,6 +484,7 @@ impl GridField {
         }
         let extent = self.sub_extent(&(0..out_rows * block_rows), &(0..out_cols * block_cols));
         Self::from_parts(out_rows, out_cols, values, extent, self.row_order)
+            .map(|grid| grid.with_georeferencing(self.georeferencing.clone()))
     }
 
     /// Rescales the observable values to `[0, 1]` (min to 0, max to 1) and returns the map

@@ -7,8 +7,9 @@
 //!   Gaussian sources of random placement, spread and amplitude, drawn from a seeded RNG by
 //!   [`GaussianSourcesConfig::sample`];
 //! * [`GridField`], a raster over a georeferenced [`Extent`] with bilinear interpolation, read
-//!   from real data by [`load_grid`] (`.npy`, `.npz`, CSV, and NetCDF behind the `netcdf`
-//!   feature) and shaped with [`GridField::crop`], [`GridField::crop_to`],
+//!   from real data by [`load_grid`] / [`load_grid_with`] (`.npy`, `.npz`, CSV, and NetCDF
+//!   classic or netCDF-4, with a slice of a variable's leading dimensions chosen by
+//!   [`LoadOptions`]) and shaped with [`GridField::crop`], [`GridField::crop_to`],
 //!   [`GridField::downsample`], [`GridField::normalise_min_max`] / [`GridField::normalise_z_score`]
 //!   and [`GridField::flip_rows`]. [`GridField::rasterise`] turns any field into a grid, e.g. the
 //!   evaluation grid of an experiment.
@@ -24,9 +25,11 @@
 //! This is the only library crate of pmcts that reads files. Every loader error names the file
 //! and the problem ([`LoadError`]); no input makes it panic.
 //!
-//! Features: `serde` derives `Serialize`/`Deserialize` for extents, configurations, sources and
-//! sensors; `netcdf` enables the NetCDF loader and needs the system libnetcdf at build time
-//! (Debian: `apt-get install libnetcdf-dev`).
+//! NetCDF is read by a pure-Rust reader (CDF-1/2/5 classic and netCDF-4/HDF5 with deflate and
+//! shuffle): the crate needs no system library such as libnetcdf or HDF5.
+//!
+//! Features: `serde` derives `Serialize`/`Deserialize` for extents, configurations, load
+//! options, georeferencing, sources and sensors.
 //!
 //! # Example
 //!
@@ -52,8 +55,10 @@
 //! let reading = sensor.measure(&world, x, y, &mut rng);
 //! assert!((reading - world.value(x, y)).abs() < 0.5);
 //!
-//! // A real grid would come from a file:
+//! // A real grid would come from a file, e.g. time step 3 of a NetCDF variable:
 //! // let grid = pmcts_env::load_grid(Path::new("topobathy.npz"), Some("topo"))?;
+//! // let options = pmcts_env::LoadOptions::new().array("sst").select("time", 3);
+//! // let grid = pmcts_env::load_grid_with(Path::new("ostia.nc"), &options)?;
 //! # Ok::<(), pmcts_env::Error>(())
 //! ```
 #![deny(missing_docs)]
@@ -66,6 +71,6 @@ mod sources;
 
 pub use error::{Error, ErrorKind, LoadError};
 pub use field::{Extent, Field};
-pub use grid::{AffineMap, GridField, RowOrder};
-pub use load::{GridFormat, load_grid};
-pub use sources::{GaussianSource, GaussianSources, GaussianSourcesConfig, Sensor};
+pub use grid::{AffineMap, Georeferencing, GridField, RowOrder};
+pub use load::{GridFormat, LoadOptions, load_grid, load_grid_with, parse_selection};
+pub use sources::{GaussianSource, GaussianSources, GaussianSourcesConfig, Sensor, SourceShape};

@@ -721,17 +721,6 @@ fn csv_problems_name_the_line_and_column() {
     ));
 }
 
-#[cfg(not(feature = "netcdf"))]
-#[test]
-fn netcdf_without_the_feature_says_how_to_enable_it() {
-    let dir = TempDir::new("netcdf-disabled");
-    let path = dir.path("cdom.nc");
-    std::fs::write(&path, b"CDF\x01").unwrap();
-    let error = load_error(&path, None);
-    assert!(matches!(error.kind(), ErrorKind::NetcdfDisabled));
-    assert!(error.to_string().contains("`netcdf` feature"));
-}
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 

@@ -2,28 +2,16 @@
 //!
 //! Expected numbers were computed with NumPy 2.4 from the same files, e.g.
 //! `python3 -c "import numpy as np; a = np.load('helens.npy'); print(repr(a[0, 0]), a.mean())"`;
-//! the command for each group is quoted next to it.
+//! the command for each group is quoted next to it. The two NetCDF files are tested in
+//! `tests/netcdf.rs`.
 
-use std::path::{Path, PathBuf};
+mod support;
+
+use std::path::Path;
 
 use approx::assert_relative_eq;
-use pmcts_env::{Field, GridField, RowOrder, load_grid};
-
-/// The shared data folder, or `None` (with a notice) when it is absent outside CI.
-fn shared_data() -> Option<PathBuf> {
-    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")).join("data");
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("shared data folder {} is missing in CI", dir.display());
-    }
-    eprintln!(
-        "notice: {} not found; skipping the shared-data test",
-        dir.display()
-    );
-    None
-}
+use pmcts_env::{Field, Georeferencing, GridField, RowOrder, load_grid};
+use support::shared_data;
 
 fn load(dir: &Path, name: &str, array: Option<&str>) -> GridField {
     load_grid(&dir.join(name), array).unwrap_or_else(|error| panic!("{error}"))
@@ -54,6 +42,13 @@ fn topobathy_npz_topo_is_91_by_120_float32_with_lat_lon_extent() {
         assert_relative_eq!(extent.y_min, 48.00543657938639, max_relative = 1e-12);
         assert_relative_eq!(extent.y_max, 49.99511273701986, max_relative = 1e-12);
         assert_eq!(grid.row_order(), RowOrder::BottomToTop);
+        assert_eq!(
+            grid.georeferencing(),
+            &Georeferencing::Coordinates {
+                x: "longitude".to_owned(),
+                y: "latitude".to_owned()
+            }
+        );
         // Row 0 is the southern row: the south-west corner holds a[0, 0].
         assert_eq!(grid.value(234.01, 48.01), -1405.0);
     }
@@ -130,6 +125,7 @@ fn npy_previews_load_with_numpy_values() {
         let grid = load(&dir, name, None);
         assert_eq!((grid.rows(), grid.cols()), (side, side), "{name}");
         assert_eq!(grid.n_masked(), 0, "{name}");
+        assert_eq!(grid.georeferencing(), &Georeferencing::Index, "{name}");
         assert_eq!(grid.get(0, 0), Some(first), "{name}");
         assert_eq!(grid.get(side / 2, side / 3), Some(middle), "{name}");
         assert_eq!(grid.get(side - 1, side - 1), Some(last), "{name}");

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use super::{RawGrid, io_error};
 use crate::error::ErrorKind;
-use crate::grid::GridField;
+use crate::grid::{Georeferencing, GridField};
 
 const CSV: &str = "CSV";
 
@@ -120,6 +120,7 @@ fn parse_grid(records: &[Record]) -> Result<GridField, ErrorKind> {
         cols,
         values,
         georeference: None,
+        georeferencing: Georeferencing::Index,
     }
     .into_grid()
 }

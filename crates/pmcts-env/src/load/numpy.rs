@@ -8,7 +8,7 @@ use npyz::{DType, NpyFile, Order, TypeChar};
 
 use super::{RawGrid, georeference, io_error};
 use crate::error::ErrorKind;
-use crate::grid::GridField;
+use crate::grid::{Georeferencing, GridField};
 
 const NPY: &str = "NumPy .npy";
 /// At most this many values are reserved up front; larger arrays grow as their data arrive.
@@ -33,6 +33,7 @@ pub(super) fn load_npy(path: &Path, file_len: u64) -> Result<GridField, ErrorKin
         cols: shape.1,
         values,
         georeference: None,
+        georeferencing: Georeferencing::Index,
     }
     .into_grid()
 }
@@ -91,15 +92,25 @@ pub(super) fn load_npz(path: &Path, wanted: Option<&str>) -> Result<GridField, E
     };
     let x = find_coordinate(&mut archive, &entries, &X_NAMES, cols)?;
     let y = find_coordinate(&mut archive, &entries, &Y_NAMES, rows)?;
-    let georeference = match (x, y) {
-        (Some((x_name, x)), Some((y_name, y))) => georeference(&x_name, &x, &y_name, &y)?,
-        _ => None,
+    let (georeference, georeferencing) = match (x, y) {
+        (Some((x_name, x)), Some((y_name, y))) => match georeference(&x_name, &x, &y_name, &y)? {
+            Some(placed) => (
+                Some(placed),
+                Georeferencing::Coordinates {
+                    x: x_name,
+                    y: y_name,
+                },
+            ),
+            None => (None, Georeferencing::Index),
+        },
+        _ => (None, Georeferencing::Index),
     };
     RawGrid {
         rows,
         cols,
         values,
         georeference,
+        georeferencing,
     }
     .into_grid()
 }
