@@ -1,11 +1,21 @@
-//! The paper's synthetic world: a sum of isotropic Gaussian sources, seeded from a config.
+//! The paper's synthetic world: a sum of Gaussian sources, seeded from a config.
+//!
+//! A source is isotropic (a round bump, as the paper's synthetic world is usually read) or
+//! anisotropic (an elliptical bump with a full 2 x 2 covariance and a random orientation, as the
+//! hotspots of the authors' public demo are built).
 
 use rand::Rng;
 
 use crate::error::{Error, ErrorKind};
 use crate::field::{Extent, Field};
 
-/// One isotropic Gaussian bump: `amplitude * exp(-|p - centre|^2 / (2 spread^2))`.
+/// One Gaussian bump: `amplitude * exp(-(p - c)^T S^-1 (p - c) / 2)`.
+///
+/// The covariance `S` has standard deviations `spread * sqrt(aspect)` along the major axis, at
+/// angle `orientation` from +x, and `spread / sqrt(aspect)` across it. So `spread` is the
+/// geometric mean of the two (an anisotropic source covers the same area, `det S = spread^4`,
+/// as an isotropic one of the same spread), and `aspect = 1` is the isotropic bump
+/// `amplitude * exp(-|p - c|^2 / (2 spread^2))`. [`GaussianSource::covariance`] gives `S`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GaussianSource {
@@ -15,8 +25,76 @@ pub struct GaussianSource {
     pub centre_y: f64,
     /// Peak value (may be negative for a sink).
     pub amplitude: f64,
-    /// Standard deviation of the bump, in the extent's units (metres); positive.
+    /// Geometric mean of the two standard deviations of the bump, in the extent's units
+    /// (metres); positive.
     pub spread: f64,
+    /// Ratio of the major to the minor standard deviation, at least 1 (1: isotropic).
+    #[cfg_attr(feature = "serde", serde(default = "isotropic_aspect"))]
+    pub aspect: f64,
+    /// Angle of the major axis from +x, radians (irrelevant when `aspect = 1`).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub orientation: f64,
+}
+
+#[cfg(feature = "serde")]
+fn isotropic_aspect() -> f64 {
+    1.0
+}
+
+impl GaussianSource {
+    /// A round bump of standard deviation `spread`.
+    pub fn isotropic(centre_x: f64, centre_y: f64, amplitude: f64, spread: f64) -> Self {
+        Self {
+            centre_x,
+            centre_y,
+            amplitude,
+            spread,
+            aspect: 1.0,
+            orientation: 0.0,
+        }
+    }
+
+    /// The covariance `[[s_xx, s_xy], [s_xy, s_yy]]` of the bump.
+    pub fn covariance(&self) -> [[f64; 2]; 2] {
+        let major = self.spread * self.spread * self.aspect;
+        let minor = self.spread * self.spread / self.aspect;
+        let (sin, cos) = self.orientation.sin_cos();
+        let xy = (major - minor) * sin * cos;
+        [
+            [major * cos * cos + minor * sin * sin, xy],
+            [xy, major * sin * sin + minor * cos * cos],
+        ]
+    }
+
+    /// The bump's value at `(x, y)`.
+    pub fn value(&self, x: f64, y: f64) -> f64 {
+        let (dx, dy) = (x - self.centre_x, y - self.centre_y);
+        if self.aspect == 1.0 {
+            let squared_distance = dx.powi(2) + dy.powi(2);
+            return self.amplitude * (-squared_distance / (2.0 * self.spread * self.spread)).exp();
+        }
+        let (sin, cos) = self.orientation.sin_cos();
+        let along = cos * dx + sin * dy;
+        let across = cos * dy - sin * dx;
+        let major = self.spread * self.spread * self.aspect;
+        let minor = self.spread * self.spread / self.aspect;
+        self.amplitude * (-0.5 * (along * along / major + across * across / minor)).exp()
+    }
+}
+
+/// The shape of the sources a [`GaussianSourcesConfig`] draws.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum SourceShape {
+    /// Round bumps (`aspect = 1`).
+    #[default]
+    Isotropic,
+    /// Elliptical bumps: `aspect` drawn uniformly in `aspect_range` and the orientation
+    /// uniformly in `[0, pi)`, after the centre, amplitude and spread of the same source.
+    Anisotropic {
+        /// `(min, max)` of the aspect ratios; finite, `1 <= min <= max`.
+        aspect_range: (f64, f64),
+    },
 }
 
 /// How to draw a synthetic world (paper Sec. V-A: a 10 km x 10 km environment whose hotspots
@@ -39,6 +117,8 @@ pub struct GaussianSourcesConfig {
     /// Smallest distance of a centre from the border; `0 <= margin` and `2 margin` less than
     /// the extent's width and height.
     pub margin: f64,
+    /// Round or elliptical sources.
+    pub shape: SourceShape,
 }
 
 impl Default for GaussianSourcesConfig {
@@ -49,6 +129,7 @@ impl Default for GaussianSourcesConfig {
             amplitude_range: (0.5, 1.0),
             spread_range: (800.0, 2000.0),
             margin: 1000.0,
+            shape: SourceShape::Isotropic,
         }
     }
 }
@@ -93,6 +174,21 @@ impl GaussianSourcesConfig {
                 "a finite number >= spread_range.0 (with a finite difference)",
             );
         }
+        if let SourceShape::Anisotropic {
+            aspect_range: (aspect_min, aspect_max),
+        } = self.shape
+        {
+            if !(aspect_min.is_finite() && aspect_min >= 1.0) {
+                return invalid("aspect_range.0", aspect_min, "a finite number >= 1");
+            }
+            if !(aspect_max.is_finite() && aspect_max >= aspect_min) {
+                return invalid(
+                    "aspect_range.1",
+                    aspect_max,
+                    "a finite number >= aspect_range.0",
+                );
+            }
+        }
         let shortest_side = self.extent.width().min(self.extent.height());
         if !(self.margin.is_finite() && self.margin >= 0.0 && 2.0 * self.margin < shortest_side) {
             return invalid(
@@ -105,7 +201,9 @@ impl GaussianSourcesConfig {
     }
 
     /// Draws a world: each centre uniformly in the extent shrunk by `margin`, each amplitude and
-    /// spread uniformly in its range. The same RNG state gives the same world.
+    /// spread uniformly in its range, then (anisotropic sources only) its aspect and
+    /// orientation. The same RNG state gives the same world, and isotropic worlds are drawn from
+    /// the same numbers whether or not the library knows anisotropic ones.
     ///
     /// # Errors
     /// As [`GaussianSourcesConfig::validate`]; nothing is drawn from `rng` then.
@@ -113,11 +211,18 @@ impl GaussianSourcesConfig {
         self.validate()?;
         let e = &self.extent;
         let sources = (0..self.n_sources)
-            .map(|_| GaussianSource {
-                centre_x: rng.random_range(e.x_min + self.margin..=e.x_max - self.margin),
-                centre_y: rng.random_range(e.y_min + self.margin..=e.y_max - self.margin),
-                amplitude: rng.random_range(self.amplitude_range.0..=self.amplitude_range.1),
-                spread: rng.random_range(self.spread_range.0..=self.spread_range.1),
+            .map(|_| {
+                let mut source = GaussianSource::isotropic(
+                    rng.random_range(e.x_min + self.margin..=e.x_max - self.margin),
+                    rng.random_range(e.y_min + self.margin..=e.y_max - self.margin),
+                    rng.random_range(self.amplitude_range.0..=self.amplitude_range.1),
+                    rng.random_range(self.spread_range.0..=self.spread_range.1),
+                );
+                if let SourceShape::Anisotropic { aspect_range } = self.shape {
+                    source.aspect = rng.random_range(aspect_range.0..=aspect_range.1);
+                    source.orientation = rng.random_range(0.0..core::f64::consts::PI);
+                }
+                source
             })
             .collect();
         Ok(GaussianSources {
@@ -170,6 +275,22 @@ impl GaussianSources {
                 }
                 .into());
             }
+            if !(source.aspect.is_finite() && source.aspect >= 1.0) {
+                return Err(ErrorKind::InvalidParameter {
+                    name: "aspect",
+                    value: source.aspect,
+                    expected: "a finite number >= 1",
+                }
+                .into());
+            }
+            if !source.orientation.is_finite() {
+                return Err(ErrorKind::InvalidParameter {
+                    name: "orientation",
+                    value: source.orientation,
+                    expected: "a finite number",
+                }
+                .into());
+            }
         }
         Ok(Self { extent, sources })
     }
@@ -180,13 +301,7 @@ impl GaussianSources {
     }
 
     fn sum_at(&self, x: f64, y: f64) -> f64 {
-        self.sources
-            .iter()
-            .map(|s| {
-                let squared_distance = (x - s.centre_x).powi(2) + (y - s.centre_y).powi(2);
-                s.amplitude * (-squared_distance / (2.0 * s.spread * s.spread)).exp()
-            })
-            .sum()
+        self.sources.iter().map(|s| s.value(x, y)).sum()
     }
 }
 

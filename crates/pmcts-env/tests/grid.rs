@@ -379,12 +379,7 @@ fn flipping_rows_mirrors_the_stored_array() {
 fn rasterising_samples_cell_centres() {
     let world = GaussianSources::new(
         Extent::PAPER,
-        vec![GaussianSource {
-            centre_x: 2500.0,
-            centre_y: 7500.0,
-            amplitude: 2.0,
-            spread: 1000.0,
-        }],
+        vec![GaussianSource::isotropic(2500.0, 7500.0, 2.0, 1000.0)],
     )
     .unwrap();
     let g = GridField::rasterise(&world, 4, 4).unwrap();

@@ -3,19 +3,14 @@
 use approx::assert_relative_eq;
 use pmcts_env::{
     ErrorKind, Extent, Field, GaussianSource, GaussianSources, GaussianSourcesConfig, GridField,
-    Sensor,
+    Sensor, SourceShape,
 };
 use proptest::prelude::*;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 
 fn source(centre_x: f64, centre_y: f64, amplitude: f64, spread: f64) -> GaussianSource {
-    GaussianSource {
-        centre_x,
-        centre_y,
-        amplitude,
-        spread,
-    }
+    GaussianSource::isotropic(centre_x, centre_y, amplitude, spread)
 }
 
 #[test]
@@ -79,6 +74,24 @@ fn invalid_configs_name_the_field() {
                 ..base
             },
             "margin",
+        ),
+        (
+            GaussianSourcesConfig {
+                shape: SourceShape::Anisotropic {
+                    aspect_range: (0.5, 2.0),
+                },
+                ..base
+            },
+            "aspect_range.0",
+        ),
+        (
+            GaussianSourcesConfig {
+                shape: SourceShape::Anisotropic {
+                    aspect_range: (2.0, 1.5),
+                },
+                ..base
+            },
+            "aspect_range.1",
         ),
         (
             GaussianSourcesConfig {
@@ -317,4 +330,87 @@ proptest! {
         let peak = world.sources()[0];
         prop_assert!(world.value(peak.centre_x, peak.centre_y) >= peak.amplitude);
     }
+}
+
+#[test]
+fn an_anisotropic_source_is_the_gaussian_of_its_covariance() {
+    // The demo's covariance [[100, 70], [70, 100]] (in its units): eigenvalues 170 and 30, major
+    // axis at 45 degrees. spread = (170 * 30)^(1/4), aspect = sqrt(170 / 30).
+    let spread = (170.0_f64 * 30.0).powf(0.25);
+    let aspect = (170.0_f64 / 30.0).sqrt();
+    let source = GaussianSource {
+        orientation: std::f64::consts::FRAC_PI_4,
+        aspect,
+        ..GaussianSource::isotropic(50.0, 40.0, 2.0, spread)
+    };
+    let [[xx, xy], [yx, yy]] = source.covariance();
+    assert_relative_eq!(xx, 100.0, max_relative = 1e-12);
+    assert_relative_eq!(yy, 100.0, max_relative = 1e-12);
+    assert_relative_eq!(xy, 70.0, max_relative = 1e-12);
+    assert_eq!(xy, yx);
+    // Against the quadratic form with the inverse covariance, written out independently.
+    let det = 100.0 * 100.0 - 70.0 * 70.0;
+    for (x, y) in [(50.0, 40.0), (55.0, 45.0), (45.0, 46.0), (70.0, 20.0)] {
+        let (dx, dy) = (x - 50.0, y - 40.0);
+        let form = (100.0 * dx * dx - 2.0 * 70.0 * dx * dy + 100.0 * dy * dy) / det;
+        assert_relative_eq!(
+            source.value(x, y),
+            2.0 * (-0.5 * form).exp(),
+            max_relative = 1e-12
+        );
+    }
+    // Along the major axis the bump falls more slowly than across it.
+    assert!(source.value(60.0, 50.0) > source.value(60.0, 30.0));
+    // An isotropic source is the round bump of its spread.
+    let round = GaussianSource::isotropic(0.0, 0.0, 1.0, 10.0);
+    assert_eq!(round.covariance(), [[100.0, 0.0], [0.0, 100.0]]);
+    assert_relative_eq!(
+        round.value(10.0, 0.0),
+        (-0.5_f64).exp(),
+        max_relative = 1e-15
+    );
+}
+
+#[test]
+fn anisotropic_worlds_draw_aspect_and_orientation_after_the_isotropic_parameters() {
+    let isotropic = GaussianSourcesConfig::default();
+    let anisotropic = GaussianSourcesConfig {
+        shape: SourceShape::Anisotropic {
+            aspect_range: (1.5, 3.0),
+        },
+        ..isotropic
+    };
+    let round = isotropic.sample(&mut ChaCha8Rng::seed_from_u64(7)).unwrap();
+    let elliptic = anisotropic
+        .sample(&mut ChaCha8Rng::seed_from_u64(7))
+        .unwrap();
+    // The first source has the same centre, amplitude and spread; the others differ because
+    // each source draws two more numbers.
+    let (a, b) = (round.sources()[0], elliptic.sources()[0]);
+    assert_eq!(
+        (a.centre_x, a.centre_y, a.amplitude, a.spread),
+        (b.centre_x, b.centre_y, b.amplitude, b.spread)
+    );
+    for s in round.sources() {
+        assert_eq!((s.aspect, s.orientation), (1.0, 0.0));
+    }
+    for s in elliptic.sources() {
+        assert!((1.5..=3.0).contains(&s.aspect), "{s:?}");
+        assert!(
+            (0.0..std::f64::consts::PI).contains(&s.orientation),
+            "{s:?}"
+        );
+    }
+    assert_eq!(
+        elliptic,
+        anisotropic
+            .sample(&mut ChaCha8Rng::seed_from_u64(7))
+            .unwrap()
+    );
+    // A bad hand-made source is rejected.
+    let bad = GaussianSource {
+        aspect: 0.5,
+        ..GaussianSource::isotropic(0.0, 0.0, 1.0, 1.0)
+    };
+    assert!(GaussianSources::new(Extent::PAPER, vec![bad]).is_err());
 }
