@@ -10,7 +10,9 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
 use pmcts_motion::{Pose2, Workspace};
 use pmcts_sim::World;
-use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig, WorldConfig};
+use pmcts_sim::config::{
+    MissionConfig, ParetoChooser, PlannerConfig, PlanningHorizon, ReturnsKind, WorldConfig,
+};
 use pmcts_sim::planner::{DecisionInputs, Planner};
 use pmcts_sim::problem::PrimitiveTable;
 use rand_chacha::ChaCha8Rng;
@@ -132,6 +134,64 @@ fn decision(c: &mut Criterion) {
     group.finish();
 }
 
+/// The Pareto MCTS decision at 1000 samples under each planning horizon, in one run, so that the
+/// fixed horizons can be compared with the old tree-plus-rollout one on the same machine.
+fn decision_horizons(c: &mut Criterion) {
+    let mut group = c.benchmark_group("sim/decision_horizon_pareto_1000_iterations_n1000");
+    group.sample_size(20);
+    let fixture = fixture(1000);
+    let workspace = Workspace::new(0.0, 10_000.0, 0.0, 10_000.0).expect("workspace");
+    let planner_config = PlannerConfig::ParetoMcts {
+        name: None,
+        chooser: ParetoChooser::Uniform,
+    };
+    let variants = [
+        (
+            "tree_plus_rollout",
+            PlanningHorizon::TreePlusRollout,
+            ReturnsKind::Total,
+        ),
+        (
+            "primitives_4",
+            PlanningHorizon::Primitives(4),
+            ReturnsKind::Total,
+        ),
+        (
+            "primitives_4_per_sample",
+            PlanningHorizon::Primitives(4),
+            ReturnsKind::PerSample,
+        ),
+        (
+            "samples_20",
+            PlanningHorizon::Samples(20),
+            ReturnsKind::Total,
+        ),
+    ];
+    for (label, horizon, returns) in variants {
+        let mut mission = fixture.mission.clone();
+        mission.search.horizon = horizon;
+        mission.search.returns = returns;
+        let mut planner = Planner::new(&planner_config, &mission, &fixture.world).expect("planner");
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let inputs = DecisionInputs {
+            table: &fixture.table,
+            world: &fixture.world,
+            workspace,
+            posterior: &fixture.posterior,
+            mean: &fixture.mean,
+            std_dev: &fixture.std_dev,
+            samples_taken: 1000,
+            sample_budget: mission.sample_budget,
+            decision: 1000 / 7,
+        };
+        let pose = Pose2::new(5_000.0, 5_000.0, 0.4);
+        group.bench_function(label, |bencher| {
+            bencher.iter(|| black_box(planner.decide(&inputs, pose, &mut rng).expect("decision")))
+        });
+    }
+    group.finish();
+}
+
 fn model_updates(c: &mut Criterion) {
     let mut group = c.benchmark_group("sim/model");
     group.sample_size(10);
@@ -195,5 +255,5 @@ fn model_updates(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, decision, model_updates);
+criterion_group!(benches, decision, decision_horizons, model_updates);
 criterion_main!(benches);

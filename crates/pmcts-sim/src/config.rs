@@ -1,8 +1,11 @@
 //! Configuration of worlds, missions and planners: serde structs read from TOML, validated once.
 //!
 //! Every struct rejects unknown keys (`#[serde(deny_unknown_fields)]`) and fills missing keys with
-//! the paper's defaults (Section V): a 10 km x 10 km world with three random Gaussian sources, a
-//! 30 x 30 evaluation grid, 15 Dubins primitives (5 headings x 3 lengths). Validation returns
+//! defaults. Few of them are the paper's: it states a 10 km x 10 km world with three Gaussian
+//! sources of random placement and parameters and 15 Dubins primitives per pose (Section V-A),
+//! a 30 x 30 grid for its real-data run and the most informative choice for the first 400
+//! samples (Section V-B), and the Pareto UCB bound of Eq. 3 (exploration constant 1). Every
+//! other default is this project's choice, and its field says so and why. Validation returns
 //! [`SimError::InvalidConfig`] naming the dotted key as it appears in an experiment file, e.g.
 //! `mission.sample_budget must be > 0, got 0`. The prefixes assume the experiment file puts the
 //! three parts under `[world]`, `[mission]` and `[[planners]]`; the `*_at` variants of the
@@ -23,12 +26,17 @@
 //! assert!(error.to_string().contains("unknown field `heigth`"));
 //! ```
 
+use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
+
+/// Parses a NetCDF selection as the command line spells it (`time=3`); see
+/// [`GridConfig::select`].
+pub use pmcts_env::parse_selection;
 
 // ---------------------------------------------------------------------------------------------
 // World
@@ -42,7 +50,9 @@ pub struct WorldConfig {
     pub width: f64,
     /// Extent along y (metres). Paper: 10 km.
     pub height: f64,
-    /// Rows (along y) of the evaluation grid on which metrics and rewards are computed.
+    /// Rows (along y) of the evaluation grid on which metrics and rewards are computed. 30 is
+    /// the paper's grid for its real-data run (Section V-B); for the synthetic world the paper
+    /// gives none, and using the same grid is this project's choice.
     pub evaluation_rows: usize,
     /// Columns (along x) of the evaluation grid.
     pub evaluation_cols: usize,
@@ -79,18 +89,45 @@ impl Default for FieldConfig {
     }
 }
 
-/// Random Gaussian sources: `f(p) = sum_i a_i exp(-|p - c_i|^2 / (2 s_i^2))`.
+/// Random Gaussian sources: `f(p) = sum_i a_i exp(-(p - c_i)^T S_i^-1 (p - c_i) / 2)`, with
+/// `S_i = s_i^2 I` for isotropic sources (`pmcts_env::GaussianSource`).
+///
+/// The paper states only "three Gaussian sources with random placement and parameters"; the
+/// ranges below are this project's choice: amplitudes of the same order so that no source is
+/// invisible, spreads from a tenth to a fifth of the world's side so that the sources are
+/// hotspots rather than a trend, and a margin that keeps each source's core inside the world.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SyntheticConfig {
     /// Number of sources. Paper: 3.
     pub n_sources: usize,
-    /// Range `[min, max]` of the peak amplitudes `a_i`, drawn uniformly.
+    /// Range `[min, max]` of the peak amplitudes `a_i`, drawn uniformly. Project's choice.
     pub amplitude: [f64; 2],
-    /// Range `[min, max]` of the spreads `s_i` (metres), drawn uniformly.
+    /// Range `[min, max]` of the spreads `s_i` (metres), drawn uniformly; for anisotropic
+    /// sources the geometric mean of the two standard deviations. Project's choice.
     pub spread: [f64; 2],
-    /// Distance (metres) between a source centre and the world's edge, at least.
+    /// Distance (metres) between a source centre and the world's edge, at least. Project's
+    /// choice.
     pub margin: f64,
+    /// `"isotropic"` (round sources) or `"anisotropic"` (elliptical sources with a random
+    /// orientation, as in the authors' public demo). Default: isotropic, the plain reading of
+    /// the paper.
+    pub shape: SourceShapeKind,
+    /// Range `[min, max]` of the ratio of the major to the minor standard deviation of an
+    /// anisotropic source (unused for isotropic ones). Project's choice, `[1.5, 3]`: it holds
+    /// the demo's covariance `[[100, 70], [70, 100]]`, whose ratio is 2.4.
+    pub aspect: [f64; 2],
+}
+
+/// The shape of synthetic sources.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SourceShapeKind {
+    /// Round sources.
+    #[default]
+    Isotropic,
+    /// Elliptical sources, aspect drawn from `aspect`, orientation uniform.
+    Anisotropic,
 }
 
 impl Default for SyntheticConfig {
@@ -100,6 +137,8 @@ impl Default for SyntheticConfig {
             amplitude: [0.5, 1.0],
             spread: [800.0, 2_000.0],
             margin: 1_000.0,
+            shape: SourceShapeKind::Isotropic,
+            aspect: [1.5, 3.0],
         }
     }
 }
@@ -108,11 +147,16 @@ impl Default for SyntheticConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GridConfig {
-    /// The file: `.npy`, `.npz`, `.csv` or (with the env crate's `netcdf` feature) `.nc`.
+    /// The file: `.npy`, `.npz`, `.csv` or `.nc` (NetCDF classic or netCDF-4).
     pub path: PathBuf,
     /// The array of an `.npz` or the variable of a NetCDF file.
     #[serde(default)]
     pub array: Option<String>,
+    /// For a NetCDF variable with leading dimensions (time, depth, ...): the index to load of
+    /// each, by dimension name, e.g. `select = { time = 3 }`. Leading dimensions of length 1
+    /// need no entry.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub select: BTreeMap<String, usize>,
     /// Optional crop before down-sampling.
     #[serde(default)]
     pub crop: Option<CropConfig>,
@@ -172,6 +216,18 @@ impl WorldConfig {
                 at_least(&prefix, "n_sources", synthetic.n_sources, 1)?;
                 range(&prefix, "amplitude", synthetic.amplitude, false)?;
                 range(&prefix, "spread", synthetic.spread, true)?;
+                if synthetic.shape == SourceShapeKind::Anisotropic {
+                    range(&prefix, "aspect", synthetic.aspect, true)?;
+                    if synthetic.aspect[0] < 1.0 {
+                        return Err(SimError::config(
+                            format!("{prefix}.aspect"),
+                            format!(
+                                "must be >= 1 (major over minor), got {:?}",
+                                synthetic.aspect
+                            ),
+                        ));
+                    }
+                }
                 non_negative(&prefix, "margin", synthetic.margin)?;
                 let smallest = self.width.min(self.height);
                 if 2.0 * synthetic.margin >= smallest {
@@ -214,9 +270,12 @@ impl WorldConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct MissionConfig {
     /// The mission ends once the robot has taken this many samples (the last primitive is cut
-    /// short at the budget).
+    /// short at the budget). Project's choice (600): the paper gives no budget, and its
+    /// synthetic error curves are discussed up to about 300 samples and its real-data run past
+    /// 400.
     pub sample_budget: usize,
-    /// The robot's pose at the start.
+    /// The robot's pose at the start. Project's choice: 1 km in from the south-west corner,
+    /// heading north-east.
     pub start: StartPose,
     /// Kinematics, primitives and sampling.
     pub robot: RobotConfig,
@@ -227,6 +286,7 @@ pub struct MissionConfig {
     /// The search budget and parameters, the same for every planner.
     pub search: SearchSettings,
     /// Write a checkpoint every this many decisions (when a checkpoint path is given).
+    /// Project's choice.
     pub checkpoint_every: usize,
 }
 
@@ -270,9 +330,11 @@ impl Default for StartPose {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotConfig {
-    /// Minimum turning radius (metres).
+    /// Minimum turning radius (metres). Project's choice (250 m, an autonomous surface vessel's
+    /// scale in a 10 km world); the paper gives none.
     pub turning_radius: f64,
-    /// Arc length (metres) between two samples along the executed path.
+    /// Arc length (metres) between two samples along the executed path. Project's choice
+    /// (200 m); the paper gives none.
     pub sampling_interval: f64,
     /// The motion-primitive library.
     pub primitives: PrimitiveConfig,
@@ -291,8 +353,10 @@ impl Default for RobotConfig {
 /// Dubins primitives laid out on a fan (`pmcts_motion::PrimitiveSet::Fan`): for each of
 /// `n_headings` heading changes `delta` spread evenly over `[-max_heading_change,
 /// max_heading_change]` and each of `lengths`, the shortest Dubins path to the pose at distance
-/// `length` in direction `delta` with heading `delta` (both relative to the robot). Paper: 15
-/// primitives (5 headings x 3 lengths, headings within 60 degrees).
+/// `length` in direction `delta` with heading `delta` (both relative to the robot). The paper
+/// states 15 Dubins primitives per pose; their layout (5 heading changes within 60 degrees x 3
+/// lengths of 600, 1000 and 1400 m) is this project's choice: the paper only illustrates a fan
+/// of primitive paths, without numbers.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PrimitiveConfig {
@@ -325,7 +389,8 @@ impl PrimitiveConfig {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorConfig {
-    /// Standard deviation of the measurement noise (field units).
+    /// Standard deviation of the measurement noise (field units). Project's choice (0.05, 5%
+    /// of the largest source amplitude); the paper gives none.
     pub noise_std: f64,
 }
 
@@ -349,7 +414,9 @@ pub enum KernelKind {
     Matern52,
 }
 
-/// The GP model: initial hyperparameters and the refitting schedule.
+/// The GP model: initial hyperparameters and the refitting schedule. The paper gives none of
+/// these numbers; every default is this project's choice (an RBF kernel with a length scale of
+/// the sources' size, refitted by marginal likelihood every few decisions).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GpConfig {
@@ -402,22 +469,69 @@ impl Default for GpConfig {
 }
 
 /// Search budget and parameters (the same for every planner of an experiment).
+///
+/// The paper gives none of these numbers; each default is this project's choice, with its
+/// reason on the field.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SearchSettings {
-    /// Iterations per decision.
+    /// Iterations per decision. Project's choice (500): the root's 15 children each get tens of
+    /// visits, and a decision stays in the tens of milliseconds.
     pub iterations: usize,
-    /// Maximum depth of the tree (primitives below the root).
+    /// Maximum depth of the tree (primitives below the root). Project's choice (3).
     pub max_depth: usize,
-    /// Random primitives appended to the tree path in the simulation step.
+    /// Random primitives appended to the tree path in the simulation step, with
+    /// `horizon = "tree_plus_rollout"` only. Project's choice (1).
     pub rollout_depth: usize,
-    /// Exploration constant of the bandit bound (1.0 = the paper's Pareto UCB).
+    /// How long a simulated trajectory is: `{ primitives = N }` (every trajectory N
+    /// primitives, the rollout filling up what the tree path leaves), `{ samples = N }` (every
+    /// trajectory N samples, its last primitive cut short), or `"tree_plus_rollout"` (the tree
+    /// path plus `rollout_depth` primitives, so that trajectories through a deeper subtree are
+    /// longer). Default: `{ samples = 20 }`, four primitives of the mean length: the mission's
+    /// budget is counted in samples and both objectives are sums over samples, so trajectories
+    /// of equal sample counts compare fairly, and with 4 primitives the search rewarded long
+    /// primitives for their length alone (docs/experiments.md, "Planning horizon", has the
+    /// measurement and the rule fixed before it).
+    pub horizon: PlanningHorizon,
+    /// What a trajectory backs up: `"total"` (the sum over its samples) or `"per_sample"` (that
+    /// sum divided by its number of samples). Default: total; with a horizon counted in samples
+    /// the two order trajectories alike, since every trajectory holds the same number of samples
+    /// (docs/experiments.md, "Planning horizon").
+    pub returns: ReturnsKind,
+    /// Exploration constant of the bandit bound (1.0 = the paper's Pareto UCB, Eq. 3).
     pub exploration: f64,
-    /// Normalise returns by their min/max within the search before the bandit bound.
+    /// Normalise returns by their min/max within the search before the bandit bound. Project's
+    /// choice: the bound of Eq. 3 assumes rewards in `[0, 1]`, which raw variance reductions and
+    /// sums of means are not.
     pub normalization: bool,
     /// Keep the chosen subtree as the next root. Its statistics were computed on the model of
     /// the previous decision, so the default is false.
     pub reuse_tree: bool,
+}
+
+/// How long a simulated trajectory is (see [`SearchSettings::horizon`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum PlanningHorizon {
+    /// The tree path plus `rollout_depth` primitives (variable length).
+    TreePlusRollout,
+    /// Exactly this many primitives per trajectory (fewer only at the mission's end or where
+    /// no primitive is admissible).
+    Primitives(usize),
+    /// Exactly this many samples per trajectory (fewer only at the mission's end or where no
+    /// primitive is admissible); the primitive that crosses the count is cut short.
+    Samples(usize),
+}
+
+/// What a trajectory backs up (see [`SearchSettings::returns`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReturnsKind {
+    /// The sum of the rewards of the trajectory's samples.
+    #[default]
+    Total,
+    /// That sum divided by the trajectory's number of samples.
+    PerSample,
 }
 
 impl Default for SearchSettings {
@@ -426,6 +540,8 @@ impl Default for SearchSettings {
             iterations: 500,
             max_depth: 3,
             rollout_depth: 1,
+            horizon: PlanningHorizon::Samples(20),
+            returns: ReturnsKind::Total,
             exploration: 1.0,
             normalization: true,
             reuse_tree: false,
@@ -534,6 +650,21 @@ impl MissionConfig {
         let search = format!("{prefix}.search");
         at_least(&search, "iterations", self.search.iterations, 1)?;
         at_least(&search, "max_depth", self.search.max_depth, 1)?;
+        match self.search.horizon {
+            PlanningHorizon::Primitives(0) | PlanningHorizon::Samples(0) => {
+                return Err(SimError::config(
+                    format!("{search}.horizon"),
+                    "must be at least 1 primitive or sample, got 0",
+                ));
+            }
+            PlanningHorizon::Primitives(n) | PlanningHorizon::Samples(n) if n > 10_000 => {
+                return Err(SimError::config(
+                    format!("{search}.horizon"),
+                    format!("must be at most 10000, got {n}"),
+                ));
+            }
+            _ => {}
+        }
         if !(self.search.exploration.is_finite() && self.search.exploration >= 0.0) {
             return Err(SimError::config(
                 format!("{search}.exploration"),

@@ -25,14 +25,18 @@
 use std::f64::consts::PI;
 
 use pmcts_core::chooser::{Candidates, ChildChooser, PreferObjective, Uniform};
-use pmcts_core::search::{Budget, NoClock, Normalization, Search, SearchConfig, UniformRollout};
+use pmcts_core::search::{
+    Budget, Horizon, NoClock, Normalization, ReturnScaling, Search, SearchConfig, UniformRollout,
+};
 use pmcts_gp::GridPosterior;
 use pmcts_motion::{DubinsPath, Pose2, Workspace, dubins};
 use rand_core::RngCore;
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
-use crate::config::{MissionConfig, ParetoChooser, PlannerConfig, SearchSettings};
+use crate::config::{
+    MissionConfig, ParetoChooser, PlannerConfig, PlanningHorizon, ReturnsKind, SearchSettings,
+};
 use crate::problem::{InformativePlanning, PlanningState, PrimitiveTable, RewardKind};
 use crate::world::World;
 
@@ -51,11 +55,26 @@ pub fn gp_ucb_beta(n_cells: usize, t: usize, delta: f64) -> f64 {
 }
 
 /// The engine's configuration for the mission's search settings.
+///
+/// A horizon of `N` samples is a fixed horizon of `N` steps (every primitive takes at least one
+/// sample, so `N` primitives always reach `N` samples) that [`InformativePlanning`] ends at the
+/// `N`-th sample, as it ends a trajectory at the mission's remaining budget.
 pub fn search_config(settings: &SearchSettings) -> SearchConfig {
+    let steps = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
     SearchConfig {
         budget: Budget::iterations(settings.iterations as u64),
-        max_depth: Some(u32::try_from(settings.max_depth).unwrap_or(u32::MAX)),
-        rollout_depth: u32::try_from(settings.rollout_depth).unwrap_or(u32::MAX),
+        max_depth: Some(steps(settings.max_depth)),
+        rollout_depth: steps(settings.rollout_depth),
+        horizon: match settings.horizon {
+            PlanningHorizon::TreePlusRollout => Horizon::TreePlusRollout,
+            PlanningHorizon::Primitives(n) | PlanningHorizon::Samples(n) => {
+                Horizon::Fixed(steps(n))
+            }
+        },
+        return_scaling: match settings.returns {
+            ReturnsKind::Total => ReturnScaling::Total,
+            ReturnsKind::PerSample => ReturnScaling::PerCost,
+        },
         exploration: settings.exploration,
         normalization: if settings.normalization {
             Normalization::MinMax
@@ -115,6 +134,7 @@ pub struct LawnmowerState {
 #[derive(Debug)]
 pub struct Planner {
     config: PlannerConfig,
+    horizon: PlanningHorizon,
     search: Option<Search<usize>>,
     lawnmower: Option<Lawnmower>,
 }
@@ -148,6 +168,7 @@ impl Planner {
         };
         Ok(Planner {
             config: config.clone(),
+            horizon: mission.search.horizon,
             search,
             lawnmower,
         })
@@ -200,7 +221,10 @@ impl Planner {
                 format!("{} has no search", self.config.label()),
             ));
         };
-        let samples_remaining = inputs.sample_budget.saturating_sub(inputs.samples_taken);
+        let mut samples_remaining = inputs.sample_budget.saturating_sub(inputs.samples_taken);
+        if let PlanningHorizon::Samples(horizon) = self.horizon {
+            samples_remaining = samples_remaining.min(horizon);
+        }
         let mut problem = InformativePlanning::new(
             table,
             inputs.world,

@@ -4,7 +4,7 @@
 //!
 //! * **State** ([`PlanningState`]): the robot's pose, the depth below the root and the number
 //!   of samples the trajectory has taken so far (so that a trajectory stops at the mission's
-//!   remaining sample budget: [`Problem::is_terminal`]).
+//!   remaining sample budget, or at a horizon counted in samples: [`Problem::is_terminal`]).
 //! * **Actions**: indices into the motion-primitive library (15 Dubins primitives by default),
 //!   offered only if every check point of the primitive (start, every sampling interval, end:
 //!   the points `pmcts_motion::PrimitiveLibrary::primitives_from` checks) lies in the workspace
@@ -31,6 +31,9 @@
 //!   only the last step with the total, gives the same backed-up return but spends the same work;
 //!   increments keep every step's reward meaningful to a rollout policy.
 //! * hotspot and UCB values are sums over samples, so the per-step reward is the step's own sum.
+//!
+//! A step's cost ([`Problem::step_cost`]) is its number of samples, so that
+//! `returns = "per_sample"` backs up rewards per sample.
 //!
 //! # Speed: what is precomputed
 //!
@@ -258,7 +261,8 @@ impl<'a> InformativePlanning<'a> {
     ///
     /// `posterior` is the GP frozen at the decision over `world`'s evaluation grid, `mean` and
     /// `std_dev` its predictive mean and standard deviation per cell (precomputed by the
-    /// caller), `samples_remaining` the mission's remaining sample budget.
+    /// caller), `samples_remaining` the most samples a trajectory may take (the mission's
+    /// remaining sample budget, or less for a horizon counted in samples).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         table: &'a PrimitiveTable,
@@ -343,8 +347,7 @@ impl<'a> InformativePlanning<'a> {
         beta_sqrt: f64,
     ) -> (f64, f64, f64) {
         let shape = &self.table.shapes[action];
-        let remaining = self.samples_remaining.saturating_sub(state.samples) as usize;
-        let count = shape.samples.len().min(remaining);
+        let count = self.step_samples(state, action) as usize;
         let (sin_theta, cos_theta) = state.pose.theta.sin_cos();
         self.step_cells.clear();
         for local in &shape.samples[..count] {
@@ -375,14 +378,17 @@ impl<'a> InformativePlanning<'a> {
         (reduction, hotspot, ucb)
     }
 
-    fn next_state(&self, state: &PlanningState, action: usize) -> PlanningState {
-        let shape = &self.table.shapes[action];
+    /// The samples primitive `action` takes from `state` (cut at the remaining budget).
+    fn step_samples(&self, state: &PlanningState, action: usize) -> u32 {
         let remaining = self.samples_remaining.saturating_sub(state.samples) as usize;
-        let count = shape.samples.len().min(remaining) as u32;
+        self.table.shapes[action].samples.len().min(remaining) as u32
+    }
+
+    fn next_state(&self, state: &PlanningState, action: usize) -> PlanningState {
         PlanningState {
-            pose: state.pose.compose(shape.end),
+            pose: state.pose.compose(self.table.shapes[action].end),
             depth: state.depth + 1,
-            samples: state.samples + count,
+            samples: state.samples + self.step_samples(state, action),
         }
     }
 }
@@ -427,5 +433,10 @@ impl Problem for InformativePlanning<'_> {
 
     fn is_terminal(&self, state: &PlanningState) -> bool {
         state.samples >= self.samples_remaining
+    }
+
+    /// The samples the step takes, so that per-cost returns are returns per sample.
+    fn step_cost(&self, state: &PlanningState, action: &usize) -> f64 {
+        f64::from(self.step_samples(state, *action))
     }
 }

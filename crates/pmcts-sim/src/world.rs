@@ -14,13 +14,16 @@
 //! The ground truth is the field at the evaluation grid's cell centres ([`GridSpec`]: row 0 in
 //! the south). NaN marks a masked cell; it is never a hotspot and is left out of every metric.
 
-use pmcts_env::{Extent, Field, GaussianSource, GaussianSources, GaussianSourcesConfig, GridField};
+use pmcts_env::{
+    Extent, Field, GaussianSource, GaussianSources, GaussianSourcesConfig, GridField, LoadOptions,
+    SourceShape,
+};
 use pmcts_eval::GroundTruth;
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 
 use crate::SimError;
-use crate::config::{FieldConfig, GridConfig, WorldConfig};
+use crate::config::{FieldConfig, GridConfig, SourceShapeKind, WorldConfig};
 use crate::record::GridSpec;
 
 /// The ChaCha stream the world is drawn from (the mission uses other streams of the same seed).
@@ -133,6 +136,12 @@ impl World {
                     amplitude_range: (synthetic.amplitude[0], synthetic.amplitude[1]),
                     spread_range: (synthetic.spread[0], synthetic.spread[1]),
                     margin: synthetic.margin,
+                    shape: match synthetic.shape {
+                        SourceShapeKind::Isotropic => SourceShape::Isotropic,
+                        SourceShapeKind::Anisotropic => SourceShape::Anisotropic {
+                            aspect_range: (synthetic.aspect[0], synthetic.aspect[1]),
+                        },
+                    },
                 };
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
                 rng.set_stream(WORLD_STREAM);
@@ -262,12 +271,13 @@ fn load_world_grid(
         let key = key.to_owned();
         move |source| SimError::Field { key, source }
     };
+    let mut options = LoadOptions::new();
+    options.array.clone_from(&config.array);
+    options.select.clone_from(&config.select);
     let mut grid =
-        pmcts_env::load_grid(&config.path, config.array.as_deref()).map_err(|source| {
-            SimError::LoadGrid {
-                path: config.path.clone(),
-                source,
-            }
+        pmcts_env::load_grid_with(&config.path, &options).map_err(|source| SimError::LoadGrid {
+            path: config.path.clone(),
+            source,
         })?;
     if let Some(crop) = &config.crop {
         grid = grid

@@ -55,6 +55,7 @@ fn toml_round_trip_keeps_every_value() {
         field: FieldConfig::Grid(GridConfig {
             path: "field.npz".into(),
             array: Some("topo".into()),
+            select: Default::default(),
             crop: None,
             normalise: false,
             flip_rows: true,
@@ -297,6 +298,7 @@ fn world_validation_names_the_key_and_value() {
                 w.field = FieldConfig::Grid(GridConfig {
                     path: "".into(),
                     array: None,
+                    select: Default::default(),
                     crop: None,
                     normalise: true,
                     flip_rows: false,

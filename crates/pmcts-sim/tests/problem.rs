@@ -16,18 +16,8 @@ fn world() -> World {
     let sources = GaussianSources::new(
         extent,
         vec![
-            GaussianSource {
-                centre_x: 3_000.0,
-                centre_y: 7_000.0,
-                amplitude: 1.0,
-                spread: 1_200.0,
-            },
-            GaussianSource {
-                centre_x: 7_500.0,
-                centre_y: 2_500.0,
-                amplitude: 0.7,
-                spread: 900.0,
-            },
+            GaussianSource::isotropic(3_000.0, 7_000.0, 1.0, 1_200.0),
+            GaussianSource::isotropic(7_500.0, 2_500.0, 0.7, 900.0),
         ],
     )
     .unwrap();

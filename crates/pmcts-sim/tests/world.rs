@@ -27,6 +27,7 @@ fn grid_world(path: PathBuf, array: Option<&str>) -> WorldConfig {
         field: FieldConfig::Grid(GridConfig {
             path,
             array: array.map(str::to_owned),
+            select: Default::default(),
             crop: None,
             normalise: true,
             flip_rows: false,
@@ -85,6 +86,7 @@ fn the_evaluation_grid_and_extent_are_configurable() {
             amplitude: [1.0, 1.0],
             spread: [300.0, 300.0],
             margin: 500.0,
+            ..SyntheticConfig::default()
         }),
     };
     let world = World::build(&config, 1).unwrap();
@@ -242,4 +244,58 @@ fn a_short_mission_runs_on_the_real_grid() {
     assert_eq!(outcome.samples.len(), 40);
     let last = outcome.decisions.last().unwrap();
     assert!(last.rmse < outcome.decisions[0].rmse);
+}
+
+#[test]
+fn the_ocean_experiment_keeps_the_robot_on_water_and_scores_ocean_cells_only() {
+    let Some(data) = shared_data() else { return };
+    let path = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../experiments/ocean.toml"
+    ));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut config =
+        pmcts_sim::experiment::ExperimentConfig::from_toml(&text, "experiments/ocean.toml", false)
+            .unwrap();
+    // The file names ../shared/data relative to the project root; point it at the one found.
+    if let FieldConfig::Grid(grid) = &mut config.world.field {
+        grid.path = data.join("nemo_sst_2015_01.nc");
+    }
+    let world = World::build(&config.world, 0).unwrap();
+    assert!(world.has_mask());
+    let truth = world.ground_truth();
+    assert_eq!(truth.len(), 900);
+    let land = truth.iter().filter(|v| !v.is_finite()).count();
+    // 359 of the crop's 900 cells are land (netCDF4-python on the same file).
+    assert_eq!(land, 359, "land cells on the evaluation grid");
+    let land_fraction = land as f64 / truth.len() as f64;
+    assert!((0.2..=0.5).contains(&land_fraction), "{land_fraction}");
+    // Hotspots are ocean cells only, and the robot starts on water.
+    assert!(
+        world
+            .hotspots()
+            .iter()
+            .zip(truth)
+            .all(|(&hot, v)| !hot || v.is_finite())
+    );
+    let start = &config.mission.start;
+    assert!(world.is_observable(start.x, start.y));
+
+    // A short mission: every sample is on water and every metric is finite.
+    let mut mission = config.mission.clone();
+    mission.sample_budget = 60;
+    mission.search.iterations = 60;
+    let outcome = pmcts_sim::run_mission(&mission, &config.planners[2], &world, 3, None).unwrap();
+    assert_eq!(outcome.samples.len(), 60);
+    for sample in &outcome.samples {
+        assert!(
+            world.is_observable(sample.x, sample.y),
+            "sample on land at ({}, {})",
+            sample.x,
+            sample.y
+        );
+        assert!(sample.value.is_finite());
+    }
+    let last = outcome.decisions.last().unwrap();
+    assert!(last.rmse.is_finite() && last.hotspot_rmse.is_finite());
 }
