@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use pmcts_sim::SimError;
 use pmcts_sim::experiment::{
-    ExperimentConfig, Overrides, RunOptions, Shard, redraw, run_experiment,
+    ExperimentConfig, Overrides, RunOptions, Shard, StudyConfig, redraw, run_experiment, run_study,
 };
 use std::path::{Path, PathBuf};
 
@@ -19,12 +19,17 @@ const BUILT_IN: &[(&str, &str)] = &[
         include_str!("../../experiments/synthetic.toml"),
     ),
     ("real", include_str!("../../experiments/real.toml")),
+    ("ocean", include_str!("../../experiments/ocean.toml")),
+    ("study", include_str!("../../experiments/study.toml")),
+    ("horizon", include_str!("../../experiments/horizon.toml")),
 ];
 
 /// Arguments of `cargo xtask experiment`.
 #[derive(Debug, Args)]
 pub(crate) struct ExperimentArgs {
-    /// The experiment: `synthetic` or `real` (built in), or any name with `--config FILE`.
+    /// The experiment: `synthetic`, `real`, `ocean`, `study` or `horizon` (built in), or any name with
+    /// `--config FILE`. A file with a `[study]` table is a study: every condition it lists
+    /// runs as an experiment under `DIR/<study>/<condition>/`, then the study's report.
     name: String,
     /// Number of seeds (seed indices 0..N).
     #[arg(long, value_name = "N")]
@@ -41,6 +46,10 @@ pub(crate) struct ExperimentArgs {
     /// The array of an .npz file or the variable of a NetCDF file.
     #[arg(long, value_name = "NAME")]
     array: Option<String>,
+    /// The index of a leading dimension of a NetCDF variable, e.g. `--select time=3`
+    /// (repeatable, one per dimension).
+    #[arg(long, value_name = "DIM=I", value_parser = parse_selection)]
+    select: Vec<(String, usize)>,
     /// A smoke run of under a minute: the experiment file's `[quick]` overrides.
     #[arg(long)]
     quick: bool,
@@ -84,6 +93,9 @@ pub(crate) fn run(root: &Path, args: ExperimentArgs) -> Result<()> {
             }
         },
     };
+    if StudyConfig::is_study(&text) {
+        return run_study_command(root, &args, &text, &origin);
+    }
     let mut config = ExperimentConfig::from_toml(&text, &origin, args.quick)?;
     if args.config.is_some() {
         config.experiment.name.clone_from(&args.name);
@@ -106,15 +118,10 @@ pub(crate) fn run(root: &Path, args: ExperimentArgs) -> Result<()> {
         samples: args.samples,
         field,
         array: args.array.clone(),
+        select: args.select.clone(),
     };
     config.apply(&overrides)?;
-    let options = RunOptions {
-        out_dir: args.out.clone(),
-        jobs: args.jobs,
-        shard: args.shard,
-        show_progress: !args.no_progress,
-        source_dir: root.to_path_buf(),
-    };
+    let options = run_options(root, &args);
     let trials = config.experiment.seeds as usize * config.planners.len();
     eprintln!(
         "experiment {}: {} planners x {} seeds = {trials} trials of {} samples{}",
@@ -140,6 +147,74 @@ pub(crate) fn run(root: &Path, args: ExperimentArgs) -> Result<()> {
         eprintln!("see {}", summary.experiment_dir.join("report.md").display());
     }
     Ok(())
+}
+
+/// The run options shared by experiments and studies.
+fn run_options(root: &Path, args: &ExperimentArgs) -> RunOptions {
+    RunOptions {
+        out_dir: args.out.clone(),
+        jobs: args.jobs,
+        shard: args.shard,
+        show_progress: !args.no_progress,
+        source_dir: root.to_path_buf(),
+    }
+}
+
+/// Runs a study file: every condition, then the study's report.
+fn run_study_command(root: &Path, args: &ExperimentArgs, text: &str, origin: &str) -> Result<()> {
+    if args.field.is_some() || args.array.is_some() || !args.select.is_empty() {
+        bail!(
+            "--field, --array and --select do not apply to a study: its conditions fix their worlds"
+        );
+    }
+    let mut study = StudyConfig::from_toml(text, origin, args.quick)?;
+    if args.config.is_some() {
+        study.study.name.clone_from(&args.name);
+    }
+    study.resolve_paths(root);
+    study.apply(&Overrides {
+        seeds: args.seeds,
+        samples: args.samples,
+        ..Overrides::default()
+    })?;
+    let total: usize = study
+        .conditions
+        .iter()
+        .map(|(_, c)| c.experiment.seeds as usize * c.planners.len())
+        .sum();
+    eprintln!(
+        "study {}: {} conditions, {total} trials{}",
+        study.study.name,
+        study.conditions.len(),
+        args.shard
+            .map(|shard| format!(", shard {shard}"))
+            .unwrap_or_default(),
+    );
+    let count = study.conditions.len();
+    let summary = run_study(&study, &run_options(root, args), |index, condition| {
+        eprintln!(
+            "condition {}/{count}: {} ({}: {})",
+            index + 1,
+            condition.name,
+            condition.factor,
+            condition.level
+        );
+    })?;
+    let run: usize = summary.conditions.iter().map(|c| c.trials_run).sum();
+    let skipped: usize = summary.conditions.iter().map(|c| c.trials_skipped).sum();
+    let seconds: f64 = summary.conditions.iter().map(|c| c.wall_time_seconds).sum();
+    eprintln!("{run} trials run, {skipped} already finished, {seconds:.1} s");
+    if args.shard.is_some() {
+        eprintln!("shard done: rerun without --shard once every shard has finished");
+    } else {
+        eprintln!("see {}", summary.study_dir.join("report.md").display());
+    }
+    Ok(())
+}
+
+/// Parses `--select DIM=I`.
+fn parse_selection(text: &str) -> Result<(String, usize), String> {
+    pmcts_sim::config::parse_selection(text).map_err(|error| error.to_string())
 }
 
 /// Runs `cargo xtask figures DIR`.

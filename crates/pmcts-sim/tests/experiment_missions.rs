@@ -7,8 +7,8 @@ mod common;
 use common::{files_without_manifests, options};
 use pmcts_sim::experiment::checkpoint_path;
 use pmcts_sim::experiment::{
-    ExperimentConfig, MissionTrials, Overrides, SUMMARY_HEADER, TrialProgress, TrialRunner,
-    TrialSpec, redraw, run_experiment,
+    ExperimentConfig, MissionTrials, Overrides, SUMMARY_HEADER, StudyConfig, TrialProgress,
+    TrialRunner, TrialSpec, redraw, run_experiment,
 };
 use pmcts_sim::{MissionOptions, MissionStatus, SimError, World, run_mission_with};
 use std::fs;
@@ -73,27 +73,48 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
         {
             let text = fs::read_to_string(&path).unwrap();
             let origin = path.display().to_string();
-            let full = ExperimentConfig::from_toml(&text, &origin, false).unwrap();
-            let quick = ExperimentConfig::from_toml(&text, &origin, true).unwrap();
-            assert_eq!(
-                full.experiment.name,
-                path.file_stem().unwrap().to_string_lossy(),
-                "{origin}"
-            );
-            assert!(
-                quick.mission.sample_budget < full.mission.sample_budget,
-                "{origin}: --quick must be shorter"
-            );
-            assert_eq!(
-                full.planner_labels(),
-                ["information_mcts", "ucb_mcts", "pareto_mcts"],
-                "{origin}"
-            );
-            names.push(full.experiment.name);
+            let configs = if StudyConfig::is_study(&text) {
+                // A study: every condition is an experiment of its own (tests/study.rs).
+                let full = StudyConfig::from_toml(&text, &origin, false).unwrap();
+                let quick = StudyConfig::from_toml(&text, &origin, true).unwrap();
+                assert_eq!(
+                    full.study.name,
+                    path.file_stem().unwrap().to_string_lossy(),
+                    "{origin}"
+                );
+                names.push(full.study.name.clone());
+                full.conditions
+                    .into_iter()
+                    .zip(quick.conditions)
+                    .map(|((condition, full), (_, quick))| (condition.name, full, quick))
+                    .collect()
+            } else {
+                let full = ExperimentConfig::from_toml(&text, &origin, false).unwrap();
+                let quick = ExperimentConfig::from_toml(&text, &origin, true).unwrap();
+                assert_eq!(
+                    full.experiment.name,
+                    path.file_stem().unwrap().to_string_lossy(),
+                    "{origin}"
+                );
+                names.push(full.experiment.name.clone());
+                vec![(full.experiment.name.clone(), full, quick)]
+            };
+            for (name, full, quick) in configs {
+                let origin = format!("{origin} ({name})");
+                assert!(
+                    quick.mission.sample_budget < full.mission.sample_budget,
+                    "{origin}: --quick must be shorter"
+                );
+                assert_eq!(
+                    full.planner_labels(),
+                    ["information_mcts", "ucb_mcts", "pareto_mcts"],
+                    "{origin}"
+                );
+            }
         }
     }
     names.sort();
-    assert_eq!(names, ["real", "synthetic"]);
+    assert_eq!(names, ["horizon", "ocean", "real", "study", "synthetic"]);
 }
 
 #[test]

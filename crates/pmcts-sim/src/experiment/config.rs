@@ -101,6 +101,8 @@ pub struct Overrides {
     pub field: Option<PathBuf>,
     /// `--array NAME`: the array of an `.npz` or the variable of a NetCDF file.
     pub array: Option<String>,
+    /// `--select DIM=I` (repeatable): the index of a leading dimension of a NetCDF variable.
+    pub select: Vec<(String, usize)>,
 }
 
 fn syntax_error(origin: &str, error: &toml::de::Error) -> SimError {
@@ -128,7 +130,7 @@ fn with_origin(origin: &str, error: SimError) -> SimError {
 }
 
 /// Merges `overrides` into `base`: tables key by key (recursively), every other value replaced.
-fn deep_merge(base: &mut toml::Table, overrides: &toml::Table) {
+pub(super) fn deep_merge(base: &mut toml::Table, overrides: &toml::Table) {
     for (key, value) in overrides {
         match (base.get_mut(key), value) {
             (Some(toml::Value::Table(inner)), toml::Value::Table(inner_overrides)) => {
@@ -281,12 +283,14 @@ impl ExperimentConfig {
                     // The array name and crop describe the configured file, not this one.
                     grid.path.clone_from(path);
                     grid.array = None;
+                    grid.select.clear();
                     grid.crop = None;
                 }
                 field @ FieldConfig::Synthetic(_) => {
                     *field = FieldConfig::Grid(GridConfig {
                         path: path.clone(),
                         array: None,
+                        select: Default::default(),
                         crop: None,
                         normalise: true,
                         flip_rows: false,
@@ -303,6 +307,18 @@ impl ExperimentConfig {
                         format!(
                             "`{array}` needs a grid field: give --field FILE or use an experiment with a grid world"
                         ),
+                    ));
+                }
+            }
+        }
+        if !overrides.select.is_empty() {
+            match &mut self.world.field {
+                FieldConfig::Grid(grid) => grid.select.extend(overrides.select.iter().cloned()),
+                FieldConfig::Synthetic(_) => {
+                    return Err(option_error(
+                        "--select",
+                        "needs a grid field: give --field FILE or use an experiment with a grid world"
+                            .to_owned(),
                     ));
                 }
             }
@@ -594,6 +610,7 @@ mod tests {
             samples: Some(120),
             field: Some(PathBuf::from("/data/field.npz")),
             array: Some("topo".to_owned()),
+            select: vec![("time".to_owned(), 2)],
         };
         config.apply(&overrides).unwrap();
         assert_eq!(

@@ -53,6 +53,7 @@ mod runner;
 pub mod seeding;
 pub mod spread;
 pub mod stats;
+mod study;
 mod tables;
 #[cfg(test)]
 mod test_support;
@@ -69,6 +70,10 @@ pub use report::{ReportContext, render as render_report, significant};
 pub use runner::{
     ExperimentPlan, RunOptions, RunSummary, Shard, TrialRunner, checkpoint_path, merge, redraw,
     run_plan,
+};
+pub use study::{
+    Condition, DIAGNOSTICS_FIGURE, DIFFERENCES_FIGURE, StudyConfig, StudySettings, StudySummary,
+    WorldDiagnostic, run_study, write_study_report,
 };
 pub use tables::{
     DECISIONS_HEADER, SUMMARY_HEADER, decisions_csv, record_at, recorded_sample_counts, summary_csv,

@@ -28,7 +28,7 @@ pub fn options(out_dir: &Path, jobs: usize) -> RunOptions {
     }
 }
 
-/// Every file under `dir` (relative path -> bytes), except manifests.
+/// Every file under `dir` (relative path -> bytes), except manifests (at any depth).
 pub fn files_without_manifests(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut files = BTreeMap::new();
     let mut stack = vec![dir.to_path_buf()];
@@ -43,7 +43,10 @@ pub fn files_without_manifests(dir: &Path) -> BTreeMap<String, Vec<u8>> {
                     .unwrap()
                     .to_string_lossy()
                     .into_owned();
-                if !relative.starts_with("manifest") {
+                let is_manifest = path
+                    .file_name()
+                    .is_some_and(|name| name.to_string_lossy().starts_with("manifest"));
+                if !is_manifest {
                     files.insert(relative, fs::read(&path).unwrap());
                 }
             }

@@ -1,0 +1,1139 @@
+//! A pre-registered study: one base experiment run under a fixed list of conditions, each a set
+//! of overrides, and one report that compares the planners condition by condition.
+//!
+//! A study file is an experiment file (`[experiment]`, `[world]`, `[mission]`, `[[planners]]`,
+//! `[quick]`) plus two more parts:
+//!
+//! ```toml
+//! [study]
+//! name = "study"              # output directory <out>/<name>/, one sub-directory per condition
+//! description = "..."
+//! reference = "default"       # the condition the per-world diagnostics use
+//! baseline = "information_mcts"   # the planners compared with `focus`, in order
+//! focus = "pareto_mcts"
+//!
+//! [[conditions]]
+//! name = "default"            # the condition's directory <out>/<study>/<name>/
+//! factor = "default"          # what it varies (conditions of one factor share it)
+//! level = "fixed horizon, broad, isotropic, 200 m, c = 1"
+//! registered = true           # false marks a condition added after the study was registered
+//! set = {}                    # merged over the base file, like [quick]
+//! ```
+//!
+//! Every condition is a whole experiment (`<out>/<study>/<condition>/` holds its trials,
+//! summary, figures and report), so a study resumes where it stopped and shards like any
+//! experiment; once every trial is there, [`write_study_report`] writes `<out>/<study>/`:
+//! `report.md`, `conditions.csv` (per condition and planner, each final metric's mean and 95%
+//! interval), `comparisons.csv` (per condition, the paired differences of the focus planner
+//! against each baseline), `world_diagnostics.csv`, and the figures `figures/differences.png`
+//! and `figures/world_diagnostics.png`.
+
+use super::config::{ExperimentConfig, deep_merge};
+use super::curves::{Metric, curve_grid, mean_curve};
+use super::figures::{PngBackend, figure_error, font, register_font};
+use super::report::significant;
+use super::runner::{RunOptions, RunSummary};
+use super::stats::{PairedComparison, Spread, student_t_two_sided_p};
+use super::trials::{TrialRecord, read_all, write_atomically};
+use crate::SimError;
+use crate::config::FieldConfig;
+use crate::world::World;
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::error::Error;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The `[study]` table.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudySettings {
+    /// Name of the study and of its output directory.
+    pub name: String,
+    /// What the study asks (the report's first paragraph).
+    #[serde(default)]
+    pub description: String,
+    /// The condition whose worlds the per-world diagnostics relate to the planners' results.
+    pub reference: String,
+    /// The planners the focus planner is compared with, in report order.
+    pub baselines: Vec<String>,
+    /// The planner whose differences against each baseline the study reports.
+    pub focus: String,
+}
+
+/// One condition of a study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Condition {
+    /// Name of the condition and of its directory.
+    pub name: String,
+    /// The factor it varies (`default` for the reference point).
+    pub factor: String,
+    /// The factor's level, in words.
+    pub level: String,
+    /// Whether the condition was part of the study as registered (false: added later, and
+    /// marked as such in the report).
+    #[serde(default = "registered_by_default")]
+    pub registered: bool,
+    /// Overrides merged over the base experiment (tables key by key).
+    #[serde(default)]
+    pub set: toml::Table,
+}
+
+fn registered_by_default() -> bool {
+    true
+}
+
+/// A parsed study: its settings and, per condition, the resolved experiment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StudyConfig {
+    /// The `[study]` table.
+    pub study: StudySettings,
+    /// The conditions with their experiments, in file order.
+    pub conditions: Vec<(Condition, ExperimentConfig)>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StudyParts {
+    study: StudySettings,
+    conditions: Vec<Condition>,
+}
+
+fn study_error(origin: &str, key: impl Into<String>, message: impl Into<String>) -> SimError {
+    SimError::ConfigValue {
+        origin: origin.to_owned(),
+        key: key.into(),
+        message: message.into(),
+    }
+}
+
+impl StudyConfig {
+    /// Whether `text` is a study file (it has a top-level `[study]` table) rather than a plain
+    /// experiment file. Invalid TOML is not a study (the experiment parser reports it).
+    #[must_use]
+    pub fn is_study(text: &str) -> bool {
+        toml::from_str::<toml::Table>(text).is_ok_and(|table| table.contains_key("study"))
+    }
+
+    /// Parses a study file; with `quick`, the base file's `[quick]` overrides apply to every
+    /// condition (after the condition's own overrides).
+    ///
+    /// # Errors
+    /// [`SimError::ConfigSyntax`] for invalid TOML or unknown keys, [`SimError::ConfigValue`]
+    /// for a bad value (naming `conditions[i]` and the key), a duplicate condition name, a
+    /// reference that names no condition, or planners that are not in every condition.
+    pub fn from_toml(text: &str, origin: &str, quick: bool) -> Result<Self, SimError> {
+        let syntax = |error: toml::de::Error| SimError::ConfigSyntax {
+            origin: origin.to_owned(),
+            message: error.to_string().trim_end().to_owned(),
+        };
+        let mut base: toml::Table = toml::from_str(text).map_err(syntax)?;
+        let mut parts = toml::Table::new();
+        for key in ["study", "conditions"] {
+            if let Some(value) = base.remove(key) {
+                parts.insert(key.to_owned(), value);
+            }
+        }
+        let parts: StudyParts = toml::Value::Table(parts).try_into().map_err(syntax)?;
+        if parts.conditions.is_empty() {
+            return Err(study_error(
+                origin,
+                "conditions",
+                "must list at least one condition",
+            ));
+        }
+        let mut conditions = Vec::with_capacity(parts.conditions.len());
+        for (index, condition) in parts.conditions.into_iter().enumerate() {
+            let key = format!("conditions[{index}]");
+            if !is_name(&condition.name) {
+                return Err(study_error(
+                    origin,
+                    format!("{key}.name"),
+                    format!(
+                        "must use only ASCII letters, digits, '_' and '-', got {:?}",
+                        condition.name
+                    ),
+                ));
+            }
+            if conditions
+                .iter()
+                .any(|(seen, _): &(Condition, ExperimentConfig)| seen.name == condition.name)
+            {
+                return Err(study_error(
+                    origin,
+                    format!("{key}.name"),
+                    format!("`{}` names an earlier condition too", condition.name),
+                ));
+            }
+            let mut table = base.clone();
+            deep_merge(&mut table, &condition.set);
+            let experiment = table
+                .entry("experiment")
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let toml::Value::Table(experiment) = experiment {
+                experiment.insert("name".to_owned(), condition.name.clone().into());
+            }
+            let text = toml::to_string(&table).map_err(|error| {
+                study_error(origin, key.clone(), format!("cannot be rendered: {error}"))
+            })?;
+            let condition_origin = format!("{origin}, condition `{}`", condition.name);
+            let config = ExperimentConfig::from_toml(&text, &condition_origin, quick)?;
+            conditions.push((condition, config));
+        }
+        let study = parts.study;
+        if !is_name(&study.name) {
+            return Err(study_error(
+                origin,
+                "study.name",
+                format!(
+                    "must use only ASCII letters, digits, '_' and '-', got {:?}",
+                    study.name
+                ),
+            ));
+        }
+        if !conditions.iter().any(|(c, _)| c.name == study.reference) {
+            return Err(study_error(
+                origin,
+                "study.reference",
+                format!("`{}` names no condition", study.reference),
+            ));
+        }
+        for (condition, config) in &conditions {
+            let labels = config.planner_labels();
+            for planner in study.baselines.iter().chain([&study.focus]) {
+                if !labels.contains(planner) {
+                    return Err(study_error(
+                        origin,
+                        "study.focus",
+                        format!(
+                            "planner `{planner}` is not among the planners of condition `{}` ({})",
+                            condition.name,
+                            labels.join(", ")
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(Self { study, conditions })
+    }
+
+    /// Makes relative grid paths absolute against `base`, in every condition.
+    pub fn resolve_paths(&mut self, base: &Path) {
+        for (_, config) in &mut self.conditions {
+            config.resolve_paths(base);
+        }
+    }
+
+    /// Applies command-line overrides to every condition.
+    ///
+    /// # Errors
+    /// As [`ExperimentConfig::apply`], for the first condition that rejects them.
+    pub fn apply(&mut self, overrides: &super::config::Overrides) -> Result<(), SimError> {
+        for (_, config) in &mut self.conditions {
+            config.apply(overrides)?;
+        }
+        Ok(())
+    }
+
+    /// The study's directory under `out`.
+    #[must_use]
+    pub fn dir(&self, out: &Path) -> PathBuf {
+        out.join(&self.study.name)
+    }
+}
+
+fn is_name(text: &str) -> bool {
+    !text.is_empty()
+        && text
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+}
+
+/// What a study run did, condition by condition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StudySummary {
+    /// The study's directory.
+    pub study_dir: PathBuf,
+    /// Each condition's run.
+    pub conditions: Vec<RunSummary>,
+    /// The study's own outputs (empty for a shard).
+    pub outputs: Vec<PathBuf>,
+}
+
+/// Runs every condition of a study as an experiment under `<out>/<study>/` (finished trials are
+/// skipped, `options.shard` applies to each condition), then, unless this is a shard, writes
+/// the study's report ([`write_study_report`]).
+///
+/// `on_condition` is called before each condition runs, with its index and name (for progress).
+///
+/// # Errors
+/// As [`super::run_experiment`] for each condition, and as [`write_study_report`].
+pub fn run_study(
+    config: &StudyConfig,
+    options: &RunOptions,
+    mut on_condition: impl FnMut(usize, &Condition),
+) -> Result<StudySummary, SimError> {
+    let study_dir = config.dir(&options.out_dir);
+    let condition_options = RunOptions {
+        out_dir: study_dir.clone(),
+        ..options.clone()
+    };
+    let mut conditions = Vec::with_capacity(config.conditions.len());
+    for (index, (condition, experiment)) in config.conditions.iter().enumerate() {
+        on_condition(index, condition);
+        conditions.push(super::run_experiment(experiment, &condition_options)?);
+    }
+    let outputs = if options.shard.is_some() {
+        Vec::new()
+    } else {
+        write_study_report(config, &study_dir)?
+    };
+    Ok(StudySummary {
+        study_dir,
+        conditions,
+        outputs,
+    })
+}
+
+/// The three final metrics the study reports.
+const METRICS: [Metric; 3] = [Metric::Rmse, Metric::HotspotRmse, Metric::HotspotFraction];
+
+/// One condition's results, read back from its trials.
+struct ConditionResults<'a> {
+    condition: &'a Condition,
+    /// Per planner label, the trials in seed order.
+    trials: BTreeMap<String, Vec<TrialRecord>>,
+}
+
+impl ConditionResults<'_> {
+    /// The final value of `metric` per seed of `planner` (NaN where the trial has no decision).
+    fn finals(&self, planner: &str, metric: Metric) -> Vec<f64> {
+        self.trials.get(planner).map_or_else(Vec::new, |trials| {
+            trials
+                .iter()
+                .map(|trial| {
+                    trial
+                        .outcome
+                        .decisions
+                        .last()
+                        .map_or(f64::NAN, |record| record.metric(metric))
+                })
+                .collect()
+        })
+    }
+
+    /// The mean number of samples per decision of each trial of `planner` (the mean length of
+    /// the primitives it chose, in samples; the last one may be cut at the budget).
+    fn samples_per_decision(&self, planner: &str) -> Vec<f64> {
+        self.trials.get(planner).map_or_else(Vec::new, |trials| {
+            trials
+                .iter()
+                .map(|trial| match trial.outcome.decisions.last() {
+                    Some(last) => last.samples as f64 / trial.outcome.decisions.len() as f64,
+                    None => f64::NAN,
+                })
+                .collect()
+        })
+    }
+
+    /// The first sample count (on the figures' curve grid) at which the focus planner's mean
+    /// RMSE is below the baseline's, and the count from which it stays below to the end.
+    fn crossings(&self, focus: &str, baseline: &str) -> (Option<usize>, Option<usize>) {
+        let decisions = |planner: &str| -> Vec<&[crate::record::DecisionRecord]> {
+            self.trials.get(planner).map_or_else(Vec::new, |trials| {
+                trials
+                    .iter()
+                    .map(|trial| trial.outcome.decisions.as_slice())
+                    .collect()
+            })
+        };
+        let (focus, baseline) = (decisions(focus), decisions(baseline));
+        let max_samples = focus
+            .iter()
+            .chain(&baseline)
+            .filter_map(|d| d.last().map(|r| r.samples))
+            .min()
+            .unwrap_or(0);
+        let grid = curve_grid(max_samples);
+        let a = mean_curve(&focus, Metric::Rmse, &grid);
+        let b = mean_curve(&baseline, Metric::Rmse, &grid);
+        let below: Vec<(usize, bool)> = a
+            .iter()
+            .filter_map(|p| {
+                b.iter()
+                    .find(|q| q.samples == p.samples)
+                    .map(|q| (p.samples, p.mean < q.mean))
+            })
+            .collect();
+        let first = below
+            .iter()
+            .find(|(_, is_below)| *is_below)
+            .map(|(s, _)| *s);
+        let stays = match below.iter().rposition(|(_, is_below)| !*is_below) {
+            None => below.first().map(|(s, _)| *s),
+            Some(last_above) => below.get(last_above + 1).map(|(s, _)| *s),
+        };
+        (first, stays)
+    }
+}
+
+fn read_condition<'a>(
+    study_dir: &Path,
+    condition: &'a Condition,
+    experiment: &ExperimentConfig,
+) -> Result<ConditionResults<'a>, SimError> {
+    let dir = study_dir.join(&condition.name);
+    let records = read_all(&dir)?;
+    let expected = experiment.experiment.seeds as usize * experiment.planners.len();
+    if records.len() < expected {
+        return Err(SimError::Merge {
+            path: dir,
+            message: format!(
+                "holds {} of the condition's {expected} trials; run the study (every shard) to the end first",
+                records.len()
+            ),
+        });
+    }
+    let mut trials: BTreeMap<String, Vec<TrialRecord>> = BTreeMap::new();
+    for record in records {
+        if record.spec.seed_index < experiment.experiment.seeds {
+            trials
+                .entry(record.spec.planner.clone())
+                .or_default()
+                .push(record);
+        }
+    }
+    for list in trials.values_mut() {
+        list.sort_by_key(|record| record.spec.seed_index);
+    }
+    Ok(ConditionResults { condition, trials })
+}
+
+/// Properties of one world of the reference condition, and the focus planner's final RMSE
+/// difference against the first baseline there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorldDiagnostic {
+    /// The seed index.
+    pub seed_index: u64,
+    /// Focus minus baseline final RMSE on this world.
+    pub rmse_difference: f64,
+    /// Fraction of evaluation cells above the midpoint of the field's range.
+    pub hotspot_area_fraction: f64,
+    /// Smallest distance between two source centres (metres; NaN for a grid world or a single
+    /// source).
+    pub source_separation: f64,
+    /// Largest minus smallest ground-truth value on the evaluation grid.
+    pub field_range: f64,
+}
+
+/// The diagnostics of the reference condition's worlds.
+fn world_diagnostics(
+    results: &ConditionResults<'_>,
+    experiment: &ExperimentConfig,
+    focus: &str,
+    baseline: &str,
+) -> Result<Vec<WorldDiagnostic>, SimError> {
+    let difference: Vec<f64> = results
+        .finals(baseline, Metric::Rmse)
+        .iter()
+        .zip(results.finals(focus, Metric::Rmse))
+        .map(|(b, f)| f - b)
+        .collect();
+    let Some(trials) = results.trials.get(focus) else {
+        return Ok(Vec::new());
+    };
+    let mut rows = Vec::with_capacity(trials.len());
+    for (trial, rmse_difference) in trials.iter().zip(difference) {
+        let truth: Vec<f64> = trial
+            .outcome
+            .ground_truth
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect();
+        let (low, high) = truth
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        let midpoint = 0.5 * (low + high);
+        let hotspot_area_fraction =
+            truth.iter().filter(|&&v| v > midpoint).count() as f64 / truth.len().max(1) as f64;
+        let source_separation = if matches!(experiment.world.field, FieldConfig::Synthetic(_)) {
+            let world = World::build(&experiment.world, trial.spec.world_seed)?;
+            let sources = world.sources().unwrap_or(&[]);
+            let mut closest = f64::NAN;
+            for (i, a) in sources.iter().enumerate() {
+                for b in &sources[i + 1..] {
+                    let distance = (a.centre_x - b.centre_x).hypot(a.centre_y - b.centre_y);
+                    closest = if closest.is_nan() {
+                        distance
+                    } else {
+                        closest.min(distance)
+                    };
+                }
+            }
+            closest
+        } else {
+            f64::NAN
+        };
+        rows.push(WorldDiagnostic {
+            seed_index: trial.spec.seed_index,
+            rmse_difference,
+            hotspot_area_fraction,
+            source_separation,
+            field_range: high - low,
+        });
+    }
+    Ok(rows)
+}
+
+/// Pearson's correlation of the finite pairs, with the two-sided p-value of `r = 0`.
+fn pearson(x: &[f64], y: &[f64]) -> (f64, f64, usize) {
+    let pairs: Vec<(f64, f64)> = x
+        .iter()
+        .zip(y)
+        .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .map(|(&a, &b)| (a, b))
+        .collect();
+    let n = pairs.len();
+    if n < 3 {
+        return (f64::NAN, f64::NAN, n);
+    }
+    let mean = |values: &mut dyn Iterator<Item = f64>| values.sum::<f64>() / n as f64;
+    let mx = mean(&mut pairs.iter().map(|p| p.0));
+    let my = mean(&mut pairs.iter().map(|p| p.1));
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for &(a, b) in &pairs {
+        sxy += (a - mx) * (b - my);
+        sxx += (a - mx) * (a - mx);
+        syy += (b - my) * (b - my);
+    }
+    if sxx <= 0.0 || syy <= 0.0 {
+        return (f64::NAN, f64::NAN, n);
+    }
+    let r = (sxy / (sxx * syy).sqrt()).clamp(-1.0, 1.0);
+    let degrees = (n - 2) as f64;
+    let p = if r.abs() >= 1.0 {
+        0.0
+    } else {
+        student_t_two_sided_p(r * (degrees / (1.0 - r * r)).sqrt(), degrees)
+    };
+    (r, p, n)
+}
+
+/// Ranks (1-based, ties averaged) of the finite values; NaN stays NaN.
+fn ranks(values: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..values.len())
+        .filter(|&i| values[i].is_finite())
+        .collect();
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+    let mut ranks = vec![f64::NAN; values.len()];
+    let mut start = 0;
+    while start < order.len() {
+        let mut end = start;
+        while end + 1 < order.len() && values[order[end + 1]] == values[order[start]] {
+            end += 1;
+        }
+        let rank = (start + end) as f64 / 2.0 + 1.0;
+        for &index in &order[start..=end] {
+            ranks[index] = rank;
+        }
+        start = end + 1;
+    }
+    ranks
+}
+
+/// Spearman's rank correlation: Pearson's on the ranks of the pairs where both are finite.
+fn spearman(x: &[f64], y: &[f64]) -> (f64, f64, usize) {
+    let keep: Vec<usize> = (0..x.len().min(y.len()))
+        .filter(|&i| x[i].is_finite() && y[i].is_finite())
+        .collect();
+    let xs: Vec<f64> = keep.iter().map(|&i| x[i]).collect();
+    let ys: Vec<f64> = keep.iter().map(|&i| y[i]).collect();
+    pearson(&ranks(&xs), &ranks(&ys))
+}
+
+fn interval(spread: &Spread) -> (f64, f64) {
+    (
+        spread.mean - spread.ci95_half_width,
+        spread.mean + spread.ci95_half_width,
+    )
+}
+
+fn p_text(value: f64) -> String {
+    if !value.is_finite() {
+        "n/a".to_owned()
+    } else if value < 1e-4 {
+        "< 0.0001".to_owned()
+    } else {
+        format!("{value:.4}")
+    }
+}
+
+fn samples_text(value: Option<usize>) -> String {
+    value.map_or_else(|| "never".to_owned(), |s| s.to_string())
+}
+
+/// One row of the study's comparison table.
+struct ComparisonRow {
+    condition: usize,
+    baseline: String,
+    metric: Metric,
+    comparison: PairedComparison,
+    first_below: Option<usize>,
+    stays_below: Option<usize>,
+}
+
+/// Writes the study's report, tables and figures into `study_dir` from the conditions' stored
+/// trials, and returns the files written.
+///
+/// # Errors
+/// [`SimError::Merge`] naming a condition directory that does not hold all its trials yet;
+/// I/O and figure errors naming the file.
+pub fn write_study_report(
+    config: &StudyConfig,
+    study_dir: &Path,
+) -> Result<Vec<PathBuf>, SimError> {
+    let focus = config.study.focus.as_str();
+    let mut results = Vec::with_capacity(config.conditions.len());
+    for (condition, experiment) in &config.conditions {
+        results.push(read_condition(study_dir, condition, experiment)?);
+    }
+
+    let mut conditions_csv = String::from(
+        "condition,factor,level,registered,planner,metric,seeds,mean,ci95_low,ci95_high\n",
+    );
+    let mut rows = Vec::new();
+    for (index, result) in results.iter().enumerate() {
+        let c = result.condition;
+        let (_, experiment) = &config.conditions[index];
+        for planner in experiment.planner_labels() {
+            for metric in METRICS {
+                let spread = Spread::of(&result.finals(&planner, metric));
+                let (low, high) = interval(&spread);
+                writeln!(
+                    conditions_csv,
+                    "{},{},\"{}\",{},{planner},{},{},{},{},{}",
+                    c.name,
+                    c.factor,
+                    c.level,
+                    c.registered,
+                    metric.name(),
+                    spread.count,
+                    spread.mean,
+                    low,
+                    high
+                )
+                .expect("writing to a String");
+            }
+            let spread = Spread::of(&result.samples_per_decision(&planner));
+            let (low, high) = interval(&spread);
+            writeln!(
+                conditions_csv,
+                "{},{},\"{}\",{},{planner},samples_per_decision,{},{},{},{}",
+                c.name, c.factor, c.level, c.registered, spread.count, spread.mean, low, high
+            )
+            .expect("writing to a String");
+        }
+        for baseline in &config.study.baselines {
+            let (first_below, stays_below) = result.crossings(focus, baseline);
+            for metric in METRICS {
+                rows.push(ComparisonRow {
+                    condition: index,
+                    baseline: baseline.clone(),
+                    metric,
+                    comparison: PairedComparison::of(
+                        &result.finals(baseline, metric),
+                        &result.finals(focus, metric),
+                    ),
+                    first_below,
+                    stays_below,
+                });
+            }
+        }
+    }
+    let mut comparisons_csv = String::from(
+        "condition,baseline,metric,pairs,mean_difference,ci95_low,ci95_high,t,t_p,focus_greater,focus_less,sign_p,rmse_first_below,rmse_below_from\n",
+    );
+    for row in &rows {
+        let d = &row.comparison;
+        let (low, high) = interval(&d.difference);
+        writeln!(
+            comparisons_csv,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            config.conditions[row.condition].0.name,
+            row.baseline,
+            row.metric.name(),
+            d.pairs,
+            d.difference.mean,
+            low,
+            high,
+            d.t_statistic,
+            d.t_p_value,
+            d.b_greater,
+            d.b_less,
+            d.sign_p_value,
+            samples_text(row.first_below),
+            samples_text(row.stays_below)
+        )
+        .expect("writing to a String");
+    }
+
+    let reference = results
+        .iter()
+        .position(|r| r.condition.name == config.study.reference)
+        .expect("checked when parsing");
+    let first_baseline = config.study.baselines.first().map_or("", String::as_str);
+    let diagnostics = world_diagnostics(
+        &results[reference],
+        &config.conditions[reference].1,
+        focus,
+        first_baseline,
+    )?;
+    let mut diagnostics_csv =
+        String::from("seed,rmse_difference,hotspot_area_fraction,source_separation,field_range\n");
+    for row in &diagnostics {
+        writeln!(
+            diagnostics_csv,
+            "{},{},{},{},{}",
+            row.seed_index,
+            row.rmse_difference,
+            row.hotspot_area_fraction,
+            row.source_separation,
+            row.field_range
+        )
+        .expect("writing to a String");
+    }
+
+    std::fs::create_dir_all(study_dir.join("figures"))
+        .map_err(|source| SimError::io(study_dir, source))?;
+    let mut written = Vec::new();
+    for (name, text) in [
+        ("conditions.csv", &conditions_csv),
+        ("comparisons.csv", &comparisons_csv),
+        ("world_diagnostics.csv", &diagnostics_csv),
+    ] {
+        let path = study_dir.join(name);
+        write_atomically(&path, text.as_bytes())?;
+        written.push(path);
+    }
+    register_font()?;
+    let figure = study_dir.join("figures").join(DIFFERENCES_FIGURE);
+    draw_differences(&figure, config, &rows).map_err(|e| figure_error(&figure, e.as_ref()))?;
+    written.push(figure);
+    let figure = study_dir.join("figures").join(DIAGNOSTICS_FIGURE);
+    draw_diagnostics(&figure, &diagnostics, focus, first_baseline)
+        .map_err(|e| figure_error(&figure, e.as_ref()))?;
+    written.push(figure);
+
+    let report = render_study(config, &results, &rows, &diagnostics);
+    let path = study_dir.join("report.md");
+    write_atomically(&path, report.as_bytes())?;
+    written.push(path);
+    Ok(written)
+}
+
+/// File name of the study's difference figure.
+pub const DIFFERENCES_FIGURE: &str = "differences.png";
+/// File name of the study's per-world diagnostics figure.
+pub const DIAGNOSTICS_FIGURE: &str = "world_diagnostics.png";
+
+fn condition_label(condition: &Condition) -> String {
+    if condition.registered {
+        condition.name.clone()
+    } else {
+        format!("{} (added later)", condition.name)
+    }
+}
+
+fn render_study(
+    config: &StudyConfig,
+    results: &[ConditionResults<'_>],
+    rows: &[ComparisonRow],
+    diagnostics: &[WorldDiagnostic],
+) -> String {
+    let focus = &config.study.focus;
+    let mut out = String::new();
+    let w = &mut out;
+    let seeds = config
+        .conditions
+        .first()
+        .map_or(0, |(_, e)| e.experiment.seeds);
+    let _ = writeln!(w, "# Study `{}`\n", config.study.name);
+    if !config.study.description.is_empty() {
+        let _ = writeln!(w, "{}\n", config.study.description.trim());
+    }
+    let _ = writeln!(
+        w,
+        "{} conditions, {seeds} seeds each; every condition is reported, favourable or not. \
+         Intervals are 95% Student-t intervals of the mean across seeds; differences are paired \
+         seed by seed (`{focus}` minus the baseline), with the paired t test and the exact sign \
+         test. Final values are at the end of the mission; \"samples per decision\" is the mean \
+         length, in samples, of the primitives a planner chose.\n",
+        config.conditions.len()
+    );
+    let _ = writeln!(w, "## Conditions\n");
+    let _ = writeln!(w, "| condition | factor | level | pre-registered |");
+    let _ = writeln!(w, "|---|---|---|---|");
+    for (condition, _) in &config.conditions {
+        let _ = writeln!(
+            w,
+            "| {} | {} | {} | {} |",
+            condition.name,
+            condition.factor,
+            condition.level,
+            if condition.registered {
+                "yes"
+            } else {
+                "no, added later"
+            }
+        );
+    }
+    let _ = writeln!(w, "\n## Final metrics per planner\n");
+    let _ = writeln!(
+        w,
+        "| condition | planner | RMSE | hotspot RMSE | hotspot-sample fraction | samples per decision |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|---|");
+    for (result, (_, experiment)) in results.iter().zip(&config.conditions) {
+        for planner in experiment.planner_labels() {
+            let cell = |values: Vec<f64>| {
+                let spread = Spread::of(&values);
+                let (low, high) = interval(&spread);
+                format!(
+                    "{} [{}, {}]",
+                    significant(spread.mean),
+                    significant(low),
+                    significant(high)
+                )
+            };
+            let mut cells: Vec<String> = METRICS
+                .iter()
+                .map(|&metric| cell(result.finals(&planner, metric)))
+                .collect();
+            cells.push(cell(result.samples_per_decision(&planner)));
+            let _ = writeln!(
+                w,
+                "| {} | {planner} | {} |",
+                condition_label(result.condition),
+                cells.join(" | ")
+            );
+        }
+    }
+    for baseline in &config.study.baselines {
+        let _ = writeln!(w, "\n## `{focus}` minus `{baseline}`\n");
+        let _ = writeln!(
+            w,
+            "Negative RMSE differences favour `{focus}`; positive hotspot-fraction differences do. \
+             \"RMSE first below\" is the first sample count at which `{focus}`'s mean RMSE is below \
+             `{baseline}`'s, \"below from\" the count from which it stays below to the end.\n"
+        );
+        let _ = writeln!(
+            w,
+            "| condition | metric | difference [95% interval] | t p | wins / losses | sign p | RMSE first below | below from |"
+        );
+        let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
+        for row in rows.iter().filter(|r| &r.baseline == baseline) {
+            // The crossings are of the RMSE curves: shown on the RMSE row only.
+            let crossing = |samples: Option<usize>| {
+                if row.metric == Metric::Rmse {
+                    samples_text(samples)
+                } else {
+                    String::new()
+                }
+            };
+            let d = &row.comparison;
+            let (low, high) = interval(&d.difference);
+            let (wins, losses) = if row.metric.higher_is_better() {
+                (d.b_greater, d.b_less)
+            } else {
+                (d.b_less, d.b_greater)
+            };
+            let _ = writeln!(
+                w,
+                "| {} | {} | {} [{}, {}] | {} | {wins} / {losses} | {} | {} | {} |",
+                condition_label(&config.conditions[row.condition].0),
+                row.metric.name(),
+                significant(d.difference.mean),
+                significant(low),
+                significant(high),
+                p_text(d.t_p_value),
+                p_text(d.sign_p_value),
+                crossing(row.first_below),
+                crossing(row.stays_below),
+            );
+        }
+    }
+    let _ = writeln!(
+        w,
+        "\n![final RMSE differences per condition](figures/{DIFFERENCES_FIGURE})\n"
+    );
+    let _ = writeln!(w, "## Which worlds favour `{focus}`\n");
+    let baseline = config.study.baselines.first().map_or("", String::as_str);
+    let _ = writeln!(
+        w,
+        "Condition `{}`: per seed, `{focus}` minus `{baseline}` final RMSE against properties of \
+         the world. Hotspot area fraction: the share of evaluation cells above the midpoint of \
+         the field's range; source separation: the smallest distance between two source \
+         centres; field range: largest minus smallest value on the grid.\n",
+        config.study.reference
+    );
+    let _ = writeln!(
+        w,
+        "| property | Pearson r (p) | Spearman rho (p) | worlds |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|");
+    let difference: Vec<f64> = diagnostics.iter().map(|d| d.rmse_difference).collect();
+    for (name, values) in diagnostic_properties(diagnostics) {
+        let (r, rp, n) = pearson(&values, &difference);
+        let (rho, rhop, _) = spearman(&values, &difference);
+        let _ = writeln!(
+            w,
+            "| {name} | {} ({}) | {} ({}) | {n} |",
+            significant(r),
+            p_text(rp),
+            significant(rho),
+            p_text(rhop)
+        );
+    }
+    let favoured = difference.iter().filter(|d| **d < 0.0).count();
+    let _ = writeln!(
+        w,
+        "\n`{focus}` has the lower final RMSE on {favoured} of {} worlds.\n",
+        difference.len()
+    );
+    let _ = writeln!(w, "![per-world diagnostics](figures/{DIAGNOSTICS_FIGURE})");
+    out
+}
+
+fn diagnostic_properties(diagnostics: &[WorldDiagnostic]) -> [(&'static str, Vec<f64>); 3] {
+    [
+        (
+            "hotspot area fraction",
+            diagnostics
+                .iter()
+                .map(|d| d.hotspot_area_fraction)
+                .collect(),
+        ),
+        (
+            "source separation (m)",
+            diagnostics.iter().map(|d| d.source_separation).collect(),
+        ),
+        (
+            "field range",
+            diagnostics.iter().map(|d| d.field_range).collect(),
+        ),
+    ]
+}
+
+type DrawResult = Result<(), Box<dyn Error>>;
+
+/// Per condition, the focus planner's final RMSE difference against each baseline with its
+/// 95% interval: one panel per baseline, one row per condition.
+fn draw_differences(path: &Path, config: &StudyConfig, rows: &[ComparisonRow]) -> DrawResult {
+    let n = config.conditions.len();
+    let baselines = &config.study.baselines;
+    let height = 140 + 44 * n as u32;
+    let root = PngBackend::new(path, (520 * baselines.len().max(1) as u32 + 240, height))
+        .into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(
+        &format!(
+            "final RMSE, {} minus baseline (mean and 95% interval over seeds)",
+            config.study.focus
+        ),
+        font(19),
+    )?;
+    let (labels_area, panels_area) = root.split_horizontally(240);
+    let panels = panels_area.split_evenly((1, baselines.len().max(1)));
+    for (baseline, area) in baselines.iter().zip(panels.iter()) {
+        let own: Vec<&ComparisonRow> = rows
+            .iter()
+            .filter(|r| &r.baseline == baseline && r.metric == Metric::Rmse)
+            .collect();
+        let extreme = own
+            .iter()
+            .flat_map(|r| {
+                let (low, high) = interval(&r.comparison.difference);
+                [low.abs(), high.abs(), r.comparison.difference.mean.abs()]
+            })
+            .filter(|v| v.is_finite())
+            .fold(0.0_f64, f64::max)
+            .max(1e-6)
+            * 1.1;
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("vs {baseline}"), font(17))
+            .margin(12)
+            .x_label_area_size(44)
+            .build_cartesian_2d(-extreme..extreme, -0.5..(n as f64 - 0.5))?;
+        chart
+            .configure_mesh()
+            .disable_y_mesh()
+            .disable_y_axis()
+            .x_labels(6)
+            .x_desc("difference in final RMSE (negative: focus planner better)")
+            .label_style(font(13))
+            .axis_desc_style(font(14))
+            .draw()?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, -0.5), (0.0, n as f64 - 0.5)],
+            BLACK.mix(0.6),
+        )))?;
+        for row in own {
+            let y = (n - 1 - row.condition) as f64;
+            let d = &row.comparison.difference;
+            let (low, high) = interval(d);
+            let colour = if high < 0.0 {
+                RGBColor(44, 160, 44)
+            } else if low > 0.0 {
+                RGBColor(214, 39, 40)
+            } else {
+                RGBColor(90, 90, 90)
+            };
+            if low.is_finite() && high.is_finite() {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(low, y), (high, y)],
+                    colour.stroke_width(3),
+                )))?;
+            }
+            if d.mean.is_finite() {
+                chart.draw_series(std::iter::once(Circle::new(
+                    (d.mean, y),
+                    6,
+                    colour.filled(),
+                )))?;
+            }
+        }
+    }
+    // Condition names, aligned with the rows of the panels' plotting areas.
+    let (_, label_height) = labels_area.dim_in_pixel();
+    let top = 12 + 17 + 12;
+    let bottom = label_height as i32 - 12 - 44;
+    let step = f64::from(bottom - top) / n as f64;
+    for (index, (condition, _)) in config.conditions.iter().enumerate() {
+        let y = top as f64 + step * (index as f64 + 0.5);
+        labels_area.draw(&Text::new(
+            condition_label(condition),
+            (12, y as i32 - 8),
+            font(15),
+        ))?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Per world of the reference condition, the RMSE difference against each property.
+fn draw_diagnostics(
+    path: &Path,
+    diagnostics: &[WorldDiagnostic],
+    focus: &str,
+    baseline: &str,
+) -> DrawResult {
+    let root = PngBackend::new(path, (1500, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(
+        &format!("final RMSE, {focus} minus {baseline}, per world"),
+        font(19),
+    )?;
+    let panels = root.split_evenly((1, 3));
+    let difference: Vec<f64> = diagnostics.iter().map(|d| d.rmse_difference).collect();
+    let extreme = difference
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0_f64, |m, v| m.max(v.abs()))
+        .max(1e-6)
+        * 1.1;
+    for ((name, values), area) in diagnostic_properties(diagnostics)
+        .into_iter()
+        .zip(panels.iter())
+    {
+        let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+        let (low, high) = finite
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        let (low, high) = if low < high {
+            let pad = 0.05 * (high - low);
+            (low - pad, high + pad)
+        } else if low.is_finite() {
+            (low - 1.0, low + 1.0)
+        } else {
+            (0.0, 1.0)
+        };
+        let (r, p, _) = pearson(&values, &difference);
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!("{name}: r = {}, p = {}", significant(r), p_text(p)),
+                font(16),
+            )
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(low..high, -extreme..extreme)?;
+        chart
+            .configure_mesh()
+            .x_desc(name)
+            .y_desc("RMSE difference")
+            .x_labels(6)
+            .y_labels(7)
+            .label_style(font(13))
+            .axis_desc_style(font(14))
+            .draw()?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(low, 0.0), (high, 0.0)],
+            BLACK.mix(0.6),
+        )))?;
+        chart.draw_series(
+            values
+                .iter()
+                .zip(&difference)
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .map(|(&x, &y)| {
+                    let colour = if y < 0.0 {
+                        RGBColor(44, 160, 44)
+                    } else {
+                        RGBColor(214, 39, 40)
+                    };
+                    Circle::new((x, y), 5, colour.filled())
+                }),
+        )?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranks_average_ties() {
+        assert_eq!(ranks(&[3.0, 1.0, 3.0, 2.0]), vec![3.5, 1.0, 3.5, 2.0]);
+        let with_nan = ranks(&[f64::NAN, 5.0, 4.0]);
+        assert!(with_nan[0].is_nan());
+        assert_eq!(&with_nan[1..], &[2.0, 1.0]);
+    }
+
+    #[test]
+    fn correlations_match_hand_computed_values() {
+        // x = 1..5, y = 2x + noise: Python's statistics.correlation gives 0.9970839152783122.
+        let x = [1.0, 2.0, 3.0, 4.0, 5.0];
+        let y = [2.1, 3.9, 6.2, 7.8, 10.5];
+        let (r, p, n) = pearson(&x, &y);
+        assert_eq!(n, 5);
+        assert!((r - 0.997_083_915_278_312_2).abs() < 1e-12, "{r}");
+        assert!(p < 0.01, "{p}");
+        // Monotone: Spearman's rho is exactly 1.
+        let (rho, _, _) = spearman(&x, &y);
+        assert!((rho - 1.0).abs() < 1e-12);
+        // Anti-correlated and with a NaN pair dropped.
+        let (r, _, n) = pearson(&[1.0, 2.0, f64::NAN, 4.0], &[4.0, 3.0, 0.0, 1.0]);
+        assert_eq!(n, 3);
+        assert!(r < -0.9);
+        assert!(pearson(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]).0.is_nan());
+    }
+}

@@ -1,0 +1,279 @@
+//! Studies: the checked-in study files parse, a tiny study runs every condition, writes its
+//! tables, figures and report, resumes without rerunning anything, and rejects bad files.
+
+mod common;
+
+use common::{files_without_manifests, options, scratch_dir};
+use pmcts_sim::SimError;
+use pmcts_sim::config::{FieldConfig, PlanningHorizon, ReturnsKind, SourceShapeKind};
+use pmcts_sim::experiment::{Overrides, Shard, StudyConfig, run_study};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+fn experiments_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments")
+}
+
+#[allow(clippy::result_large_err)] // SimError is large; a test helper returns it unboxed.
+fn parse(text: &str) -> Result<StudyConfig, SimError> {
+    StudyConfig::from_toml(text, "test-study.toml", false)
+}
+
+#[test]
+fn the_registered_study_has_its_seven_conditions_at_fifty_seeds() {
+    let text = fs::read_to_string(experiments_dir().join("study.toml")).unwrap();
+    assert!(StudyConfig::is_study(&text));
+    let study = StudyConfig::from_toml(&text, "experiments/study.toml", false).unwrap();
+    let names: Vec<&str> = study
+        .conditions
+        .iter()
+        .map(|(c, _)| c.name.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "default",
+            "horizon-old",
+            "spread-compact",
+            "shape-anisotropic",
+            "interval-100",
+            "exploration-0_3",
+            "compact-interval-100"
+        ]
+    );
+    assert!(study.conditions.iter().all(|(c, _)| c.registered));
+    let config = |name: &str| {
+        &study
+            .conditions
+            .iter()
+            .find(|(c, _)| c.name == name)
+            .unwrap()
+            .1
+    };
+    let default = config("default");
+    assert_eq!(default.experiment.seeds, 50);
+    assert_eq!(default.mission.search.horizon, PlanningHorizon::Samples(20));
+    assert_eq!(
+        config("horizon-old").mission.search.horizon,
+        PlanningHorizon::TreePlusRollout
+    );
+    assert_eq!(config("exploration-0_3").mission.search.exploration, 0.3);
+    assert_eq!(
+        config("interval-100").mission.robot.sampling_interval,
+        100.0
+    );
+    assert_eq!(config("interval-100").mission.sample_budget, 600);
+    let synthetic = |name: &str| match &config(name).world.field {
+        FieldConfig::Synthetic(synthetic) => synthetic.clone(),
+        FieldConfig::Grid(_) => panic!("{name} has a grid world"),
+    };
+    assert_eq!(synthetic("default").spread, [800.0, 2_000.0]);
+    assert_eq!(synthetic("spread-compact").spread, [300.0, 700.0]);
+    assert_eq!(
+        synthetic("shape-anisotropic").shape,
+        SourceShapeKind::Anisotropic
+    );
+    assert_eq!(synthetic("compact-interval-100").spread, [300.0, 700.0]);
+    assert_eq!(
+        config("compact-interval-100")
+            .mission
+            .robot
+            .sampling_interval,
+        100.0
+    );
+    // Every condition differs from the default only in what it names: the same worlds and
+    // planners, the same base seed.
+    for (condition, experiment) in &study.conditions {
+        assert_eq!(experiment.experiment.base_seed, 2019, "{}", condition.name);
+        assert_eq!(experiment.planners, default.planners, "{}", condition.name);
+    }
+
+    let text = fs::read_to_string(experiments_dir().join("horizon.toml")).unwrap();
+    let horizon = StudyConfig::from_toml(&text, "experiments/horizon.toml", false).unwrap();
+    let returns: Vec<(PlanningHorizon, ReturnsKind)> = horizon
+        .conditions
+        .iter()
+        .map(|(_, e)| (e.mission.search.horizon, e.mission.search.returns))
+        .collect();
+    assert_eq!(
+        returns,
+        [
+            (PlanningHorizon::TreePlusRollout, ReturnsKind::Total),
+            (PlanningHorizon::Primitives(4), ReturnsKind::Total),
+            (PlanningHorizon::Primitives(4), ReturnsKind::PerSample),
+            (PlanningHorizon::Samples(20), ReturnsKind::Total),
+        ]
+    );
+}
+
+/// A study of two conditions, two seeds and tiny missions.
+const TINY: &str = r#"
+[study]
+name = "tiny-study"
+reference = "base"
+baselines = ["information_mcts", "ucb_mcts"]
+focus = "pareto_mcts"
+
+[[conditions]]
+name = "base"
+factor = "default"
+level = "defaults"
+
+[[conditions]]
+name = "old-horizon"
+factor = "horizon"
+level = "tree + rollout"
+registered = false
+set = { mission = { search = { horizon = "tree_plus_rollout" } } }
+
+[experiment]
+name = "ignored"
+seeds = 2
+base_seed = 5
+summary_every = 10
+
+[mission]
+sample_budget = 24
+
+[mission.search]
+iterations = 30
+"#;
+
+#[test]
+fn a_tiny_study_writes_its_report_and_resumes_without_rerunning() {
+    let out = scratch_dir("study", "tiny");
+    let study = parse(TINY).unwrap();
+    let mut seen = Vec::new();
+    let summary = run_study(&study, &options(&out, 2), |index, condition| {
+        seen.push((index, condition.name.clone()));
+    })
+    .unwrap();
+    assert_eq!(
+        seen,
+        [(0, "base".to_owned()), (1, "old-horizon".to_owned())]
+    );
+    let dir = out.join("tiny-study");
+    assert_eq!(summary.study_dir, dir);
+    assert_eq!(
+        summary
+            .conditions
+            .iter()
+            .map(|c| c.trials_run)
+            .sum::<usize>(),
+        2 * 2 * 3
+    );
+    for name in [
+        "report.md",
+        "conditions.csv",
+        "comparisons.csv",
+        "world_diagnostics.csv",
+        "figures/differences.png",
+        "figures/world_diagnostics.png",
+        "base/summary.csv",
+        "old-horizon/report.md",
+    ] {
+        assert!(dir.join(name).is_file(), "{name} missing");
+    }
+    let conditions = fs::read_to_string(dir.join("conditions.csv")).unwrap();
+    // 2 conditions x 3 planners x (3 metrics + samples per decision), plus the header.
+    assert_eq!(conditions.lines().count(), 1 + 2 * 3 * 4);
+    assert!(
+        conditions.contains("old-horizon,horizon,\"tree + rollout\",false,pareto_mcts,rmse,2,")
+    );
+    let comparisons = fs::read_to_string(dir.join("comparisons.csv")).unwrap();
+    // 2 conditions x 2 baselines x 3 metrics.
+    assert_eq!(comparisons.lines().count(), 1 + 2 * 2 * 3);
+    let diagnostics = fs::read_to_string(dir.join("world_diagnostics.csv")).unwrap();
+    assert_eq!(diagnostics.lines().count(), 1 + 2);
+    for line in diagnostics.lines().skip(1) {
+        let fields: Vec<f64> = line.split(',').map(|f| f.parse().unwrap()).collect();
+        assert!(fields.iter().all(|v| v.is_finite()), "{line}");
+        assert!((0.0..=1.0).contains(&fields[2]), "{line}");
+        assert!(fields[3] > 0.0 && fields[4] > 0.0, "{line}");
+    }
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("old-horizon (added later)"), "{report}");
+    assert!(report.contains("| old-horizon | horizon | tree + rollout | no, added later |"));
+    assert!(report.contains("## `pareto_mcts` minus `ucb_mcts`"));
+
+    // A rerun finds every trial and writes the same bytes.
+    let before = files_without_manifests(&dir);
+    let again = run_study(&study, &options(&out, 1), |_, _| {}).unwrap();
+    assert_eq!(
+        again.conditions.iter().map(|c| c.trials_run).sum::<usize>(),
+        0
+    );
+    assert_eq!(files_without_manifests(&dir), before);
+}
+
+#[test]
+fn a_sharded_study_writes_no_report_until_every_shard_has_run() {
+    let out = scratch_dir("study", "shards");
+    let mut study = parse(TINY).unwrap();
+    study
+        .apply(&Overrides {
+            seeds: Some(1),
+            ..Overrides::default()
+        })
+        .unwrap();
+    let first = pmcts_sim::experiment::RunOptions {
+        shard: Some(Shard::new(0, 2).unwrap()),
+        ..options(&out, 1)
+    };
+    let summary = run_study(&study, &first, |_, _| {}).unwrap();
+    assert!(summary.outputs.is_empty());
+    assert!(!out.join("tiny-study/report.md").exists());
+    // Writing the report from half the trials is refused, naming the condition directory.
+    let error =
+        pmcts_sim::experiment::write_study_report(&study, &out.join("tiny-study")).unwrap_err();
+    assert!(error.to_string().contains("base"), "{error}");
+    let second = pmcts_sim::experiment::RunOptions {
+        shard: Some(Shard::new(1, 2).unwrap()),
+        ..options(&out, 1)
+    };
+    run_study(&study, &second, |_, _| {}).unwrap();
+    let whole = run_study(&study, &options(&out, 1), |_, _| {}).unwrap();
+    assert_eq!(
+        whole.conditions.iter().map(|c| c.trials_run).sum::<usize>(),
+        0
+    );
+    assert!(out.join("tiny-study/report.md").is_file());
+}
+
+#[test]
+fn bad_study_files_are_errors_naming_the_problem() {
+    let cases = [
+        (
+            TINY.replace("name = \"old-horizon\"", "name = \"base\""),
+            "earlier condition",
+        ),
+        (
+            TINY.replace("reference = \"base\"", "reference = \"nope\""),
+            "study.reference",
+        ),
+        (
+            TINY.replace("focus = \"pareto_mcts\"", "focus = \"lawnmower\""),
+            "lawnmower",
+        ),
+        (
+            TINY.replace("level = \"defaults\"", "level = \"defaults\"\ncolour = 1"),
+            "colour",
+        ),
+        (
+            TINY.replace(
+                "horizon = \"tree_plus_rollout\"",
+                "horizon = { primitives = 0 }",
+            ),
+            "horizon",
+        ),
+        (
+            TINY.replace("name = \"base\"\nfactor", "name = \"a b\"\nfactor"),
+            "conditions[0].name",
+        ),
+    ];
+    for (text, expected) in cases {
+        let error = parse(&text).unwrap_err();
+        assert!(error.to_string().contains(expected), "{expected}: {error}");
+    }
+    assert!(!StudyConfig::is_study("[experiment]\nname = \"x\"\n"));
+}
