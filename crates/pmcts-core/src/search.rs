@@ -732,8 +732,9 @@ impl<A: Clone> Search<A> {
         }
 
         // Simulation: a fixed horizon fills up what the tree path left.
-        let rollout_steps =
-            rollout_steps.map_or(self.config.rollout_depth, |steps| steps.saturating_sub(depth));
+        let rollout_steps = rollout_steps.map_or(self.config.rollout_depth, |steps| {
+            steps.saturating_sub(depth)
+        });
         for _ in 0..rollout_steps {
             if problem.is_terminal(&state) {
                 break;
