@@ -84,6 +84,24 @@ fn fixture(n_samples: usize) -> Fixture {
     }
 }
 
+impl Fixture {
+    /// The inputs of a decision at `n_samples` samples (the decision number a mission taking 7
+    /// samples per primitive would be at).
+    fn inputs(&self, workspace: Workspace, n_samples: usize) -> DecisionInputs<'_> {
+        DecisionInputs {
+            table: &self.table,
+            world: &self.world,
+            workspace,
+            posterior: &self.posterior,
+            mean: &self.mean,
+            std_dev: &self.std_dev,
+            samples_taken: n_samples,
+            sample_budget: self.mission.sample_budget,
+            decision: n_samples / 7,
+        }
+    }
+}
+
 fn decision(c: &mut Criterion) {
     let mut group = c.benchmark_group("sim/decision_1000_iterations");
     group.sample_size(20);
@@ -109,17 +127,7 @@ fn decision(c: &mut Criterion) {
             let mut planner =
                 Planner::new(planner_config, &fixture.mission, &fixture.world).expect("planner");
             let mut rng = ChaCha8Rng::seed_from_u64(3);
-            let inputs = DecisionInputs {
-                table: &fixture.table,
-                world: &fixture.world,
-                workspace,
-                posterior: &fixture.posterior,
-                mean: &fixture.mean,
-                std_dev: &fixture.std_dev,
-                samples_taken: n_samples,
-                sample_budget: fixture.mission.sample_budget,
-                decision: n_samples / 7,
-            };
+            let inputs = fixture.inputs(workspace, n_samples);
             let pose = Pose2::new(5_000.0, 5_000.0, 0.4);
             group.bench_function(
                 BenchmarkId::new(planner_config.label(), n_samples),
@@ -173,17 +181,7 @@ fn decision_horizons(c: &mut Criterion) {
         mission.search.returns = returns;
         let mut planner = Planner::new(&planner_config, &mission, &fixture.world).expect("planner");
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let inputs = DecisionInputs {
-            table: &fixture.table,
-            world: &fixture.world,
-            workspace,
-            posterior: &fixture.posterior,
-            mean: &fixture.mean,
-            std_dev: &fixture.std_dev,
-            samples_taken: 1000,
-            sample_budget: mission.sample_budget,
-            decision: 1000 / 7,
-        };
+        let inputs = fixture.inputs(workspace, 1000);
         let pose = Pose2::new(5_000.0, 5_000.0, 0.4);
         group.bench_function(label, |bencher| {
             bencher.iter(|| black_box(planner.decide(&inputs, pose, &mut rng).expect("decision")))

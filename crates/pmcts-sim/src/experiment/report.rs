@@ -46,7 +46,7 @@ pub fn significant(value: f64) -> String {
     format!("{value:.decimals$}")
 }
 
-fn p_value(value: f64) -> String {
+pub(super) fn p_value(value: f64) -> String {
     if !value.is_finite() {
         "n/a".to_owned()
     } else if value < 1e-4 {

@@ -31,7 +31,7 @@
 use super::config::{ExperimentConfig, deep_merge};
 use super::curves::{Metric, curve_grid, mean_curve};
 use super::figures::{PngBackend, figure_error, font, register_font};
-use super::report::significant;
+use super::report::{p_value, significant};
 use super::runner::{RunOptions, RunSummary};
 use super::stats::{PairedComparison, Spread, student_t_two_sided_p};
 use super::trials::{TrialRecord, read_all, write_atomically};
@@ -563,16 +563,6 @@ fn interval(spread: &Spread) -> (f64, f64) {
     )
 }
 
-fn p_text(value: f64) -> String {
-    if !value.is_finite() {
-        "n/a".to_owned()
-    } else if value < 1e-4 {
-        "< 0.0001".to_owned()
-    } else {
-        format!("{value:.4}")
-    }
-}
-
 fn samples_text(value: Option<usize>) -> String {
     value.map_or_else(|| "never".to_owned(), |s| s.to_string())
 }
@@ -860,8 +850,8 @@ fn render_study(
                 significant(d.difference.mean),
                 significant(low),
                 significant(high),
-                p_text(d.t_p_value),
-                p_text(d.sign_p_value),
+                p_value(d.t_p_value),
+                p_value(d.sign_p_value),
                 crossing(row.first_below),
                 crossing(row.stays_below),
             );
@@ -894,9 +884,9 @@ fn render_study(
             w,
             "| {name} | {} ({}) | {} ({}) | {n} |",
             significant(r),
-            p_text(rp),
+            p_value(rp),
             significant(rho),
-            p_text(rhop)
+            p_value(rhop)
         );
     }
     let favoured = difference.iter().filter(|d| **d < 0.0).count();
@@ -1067,7 +1057,7 @@ fn draw_diagnostics(
         let (r, p, _) = pearson(&values, &difference);
         let mut chart = ChartBuilder::on(area)
             .caption(
-                format!("{name}: r = {}, p = {}", significant(r), p_text(p)),
+                format!("{name}: r = {}, p = {}", significant(r), p_value(p)),
                 font(16),
             )
             .margin(14)
