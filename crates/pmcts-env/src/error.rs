@@ -15,23 +15,29 @@ pub type LoadError = Error;
 ///
 /// Errors of the loaders name the file; errors of in-memory operations (a bad crop window, an
 /// invalid configuration) have no path. `Display` prints `"<path>: <problem>"`.
+///
+/// The kind is boxed so that the error stays two words wide however much a variant carries
+/// (dimension lists, variable names): callers keep it inside their own error types.
 #[derive(Debug)]
 pub struct Error {
     path: Option<PathBuf>,
-    kind: ErrorKind,
+    kind: Box<ErrorKind>,
 }
 
 impl Error {
     /// An error with no file attached.
     pub fn new(kind: ErrorKind) -> Self {
-        Self { path: None, kind }
+        Self {
+            path: None,
+            kind: Box::new(kind),
+        }
     }
 
     /// An error about the file at `path`.
     pub fn with_path(path: impl Into<PathBuf>, kind: ErrorKind) -> Self {
         Self {
             path: Some(path.into()),
-            kind,
+            kind: Box::new(kind),
         }
     }
 
@@ -47,7 +53,7 @@ impl Error {
 
     /// Consumes the error and returns what went wrong.
     pub fn into_kind(self) -> ErrorKind {
-        self.kind
+        *self.kind
     }
 }
 
