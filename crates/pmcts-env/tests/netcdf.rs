@@ -891,6 +891,11 @@ fn netcdf4_curvilinear_grid_is_on_the_index_grid() {
             assert_eq!(grid.get(r, c), expected, "cell ({r}, {c})");
         }
     }
+    assert_curvilinear_index_grid(&grid, 5.0, 4.0);
+}
+
+/// A grid on `nav_lat`/`nav_lon` loaded on its index grid `[0, cols] x [0, rows]`, south first.
+fn assert_curvilinear_index_grid(grid: &GridField, cols: f64, rows: f64) {
     assert_eq!(
         grid.georeferencing(),
         &Georeferencing::Curvilinear {
@@ -902,7 +907,7 @@ fn netcdf4_curvilinear_grid_is_on_the_index_grid() {
     let extent = grid.extent();
     assert_eq!(
         (extent.x_min, extent.x_max, extent.y_min, extent.y_max),
-        (0.0, 5.0, 0.0, 4.0)
+        (0.0, cols, 0.0, rows)
     );
 }
 
@@ -1089,19 +1094,7 @@ fn nemo_sst_is_a_330_by_360_curvilinear_grid_with_masked_land() {
         assert_eq!(grid.get(160, 0), Some(29.142658233642578));
         // nav_lat(y, x) / nav_lon(y, x) are 2-D: the index grid, south (nav_lat[0, 0] =
         // -84.109) in row 0 and north (nav_lat[329, 180] > 0) in the last row.
-        assert_eq!(
-            grid.georeferencing(),
-            &Georeferencing::Curvilinear {
-                lat: "nav_lat".to_owned(),
-                lon: "nav_lon".to_owned()
-            }
-        );
-        assert_eq!(grid.row_order(), RowOrder::BottomToTop);
-        let extent = grid.extent();
-        assert_eq!(
-            (extent.x_min, extent.x_max, extent.y_min, extent.y_max),
-            (0.0, 360.0, 0.0, 330.0)
-        );
+        assert_curvilinear_index_grid(&grid, 360.0, 330.0);
     }
 }
 
