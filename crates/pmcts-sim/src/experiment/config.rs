@@ -143,7 +143,7 @@ pub(super) fn deep_merge(base: &mut toml::Table, overrides: &toml::Table) {
     }
 }
 
-fn is_label(text: &str) -> bool {
+pub(super) fn is_label(text: &str) -> bool {
     !text.is_empty()
         && text
             .chars()

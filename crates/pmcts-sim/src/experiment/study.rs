@@ -28,7 +28,7 @@
 //! against each baseline), `world_diagnostics.csv`, and the figures `figures/differences.png`
 //! and `figures/world_diagnostics.png`.
 
-use super::config::{ExperimentConfig, deep_merge};
+use super::config::{ExperimentConfig, deep_merge, is_label};
 use super::curves::{Metric, curve_grid, mean_curve};
 use super::figures::{PngBackend, figure_error, font, register_font};
 use super::report::{p_value, significant};
@@ -147,7 +147,7 @@ impl StudyConfig {
         let mut conditions = Vec::with_capacity(parts.conditions.len());
         for (index, condition) in parts.conditions.into_iter().enumerate() {
             let key = format!("conditions[{index}]");
-            if !is_name(&condition.name) {
+            if !is_label(&condition.name) {
                 return Err(study_error(
                     origin,
                     format!("{key}.name"),
@@ -183,7 +183,7 @@ impl StudyConfig {
             conditions.push((condition, config));
         }
         let study = parts.study;
-        if !is_name(&study.name) {
+        if !is_label(&study.name) {
             return Err(study_error(
                 origin,
                 "study.name",
@@ -242,13 +242,6 @@ impl StudyConfig {
     pub fn dir(&self, out: &Path) -> PathBuf {
         out.join(&self.study.name)
     }
-}
-
-fn is_name(text: &str) -> bool {
-    !text.is_empty()
-        && text
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
 /// What a study run did, condition by condition.
