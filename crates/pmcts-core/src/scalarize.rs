@@ -121,8 +121,16 @@ impl<P: Problem> Problem for Scalarized<P> {
         self.inner.begin_trajectory(root);
     }
 
+    fn begin_rollout(&mut self, state: &Self::State) {
+        self.inner.begin_rollout(state);
+    }
+
     fn is_terminal(&self, state: &Self::State) -> bool {
         self.inner.is_terminal(state)
+    }
+
+    fn step_cost(&self, state: &Self::State, action: &Self::Action) -> f64 {
+        self.inner.step_cost(state, action)
     }
 }
 

@@ -68,8 +68,15 @@ use rand_core::RngCore;
 ///
 /// `D` = [`n_objectives`](Problem::n_objectives) objectives, all maximised. The search calls
 /// [`begin_trajectory`](Problem::begin_trajectory) at the start of every iteration, then
-/// [`step`](Problem::step) along the tree path and the rollout in order, so `step` may keep
-/// per-trajectory state in `self` (for example sequential GP conditioning along a path).
+/// [`step`](Problem::step) along the tree path, then [`begin_rollout`](Problem::begin_rollout),
+/// then `step` along the rollout, in order, so `step` may keep per-trajectory state in `self`
+/// (for example sequential GP conditioning along a path).
+///
+/// Every tree step of an iteration is an edge of the search tree: the same sequence of actions
+/// from the root always reaches the same node, and the tree path of an iteration extends a path
+/// some earlier iteration took by at most one new edge. A problem whose step is expensive and
+/// deterministic may therefore cache per tree path what its steps computed (bounded in memory)
+/// and reuse it in later iterations; `begin_rollout` tells it where the cacheable part ends.
 pub trait Problem {
     /// A state of the problem (the search clones it along each trajectory).
     type State: Clone;
@@ -95,6 +102,13 @@ pub trait Problem {
     /// Called with the root state before each trajectory; resets per-trajectory state.
     fn begin_trajectory(&mut self, root: &Self::State) {
         let _ = root;
+    }
+
+    /// Called once per iteration after the tree path (selection and expansion) and before the
+    /// rollout, with the state the tree path reached, even when no rollout step follows. The
+    /// steps after it are random rollout steps, not tree edges. Default: nothing.
+    fn begin_rollout(&mut self, state: &Self::State) {
+        let _ = state;
     }
 
     /// Whether no action may be taken from `state`. Default: never terminal.
@@ -732,6 +746,7 @@ impl<A: Clone> Search<A> {
         }
 
         // Simulation: a fixed horizon fills up what the tree path left.
+        problem.begin_rollout(&state);
         let rollout_steps = rollout_steps.map_or(self.config.rollout_depth, |steps| {
             steps.saturating_sub(depth)
         });
