@@ -431,7 +431,7 @@ impl GridPosterior {
     }
 }
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 enum Candidate {
     Grid(usize),
     Point(usize),
@@ -484,6 +484,70 @@ pub struct SequentialConditioner<'a> {
     n_points: usize,
     solve: Vec<f64>,
     total: f64,
+    /// `totals[k]`: the total reduction after candidate `k` (so that a truncation restores the
+    /// running total bit for bit).
+    totals: Vec<f64>,
+}
+
+/// The candidates a [`SequentialConditioner`] added after a given prefix, saved so that the same
+/// prefix can later be extended by them again without recomputing them
+/// ([`SequentialConditioner::segment_from`], [`SequentialConditioner::extend_from_segment`]).
+///
+/// Replaying a segment gives bit for bit the state that adding its candidates again would give:
+/// a tree search can keep one segment per tree edge, truncate the conditioner to the common
+/// prefix of two paths ([`SequentialConditioner::truncate`]) and replay the rest. Memory: `k m`
+/// values for `k` candidates over `m` grid points (plus `n + m` per arbitrary point).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConditionerSegment {
+    /// Candidates before the segment.
+    start: usize,
+    /// Arbitrary points before the segment.
+    points_before: usize,
+    /// The running total before the segment.
+    total_before: f64,
+    m: usize,
+    candidates: Vec<Candidate>,
+    factor: Vec<f64>,
+    rows: Vec<f64>,
+    point_whitened: Vec<f64>,
+    point_cross: Vec<f64>,
+    point_coords: Vec<f64>,
+    totals: Vec<f64>,
+}
+
+impl ConditionerSegment {
+    /// Number of candidates in the segment.
+    pub fn len(&self) -> usize {
+        self.candidates.len()
+    }
+
+    /// True when the segment holds no candidate.
+    pub fn is_empty(&self) -> bool {
+        self.candidates.is_empty()
+    }
+
+    /// Number of candidates of the prefix the segment extends.
+    pub fn start(&self) -> usize {
+        self.start
+    }
+
+    /// The variance the segment's candidates remove given the prefix (target units).
+    pub fn reduction(&self) -> f64 {
+        self.totals
+            .last()
+            .map_or(0.0, |total| total - self.total_before)
+    }
+
+    /// Bytes the segment holds (its values; not counting the struct itself).
+    pub fn heap_bytes(&self) -> usize {
+        let values = self.factor.len()
+            + self.rows.len()
+            + self.point_whitened.len()
+            + self.point_cross.len()
+            + self.point_coords.len()
+            + self.totals.len();
+        values * size_of::<f64>() + self.candidates.len() * size_of::<Candidate>()
+    }
 }
 
 impl<'a> SequentialConditioner<'a> {
@@ -503,6 +567,7 @@ impl<'a> SequentialConditioner<'a> {
             n_points: 0,
             solve: Vec::with_capacity(capacity),
             total: 0.0,
+            totals: Vec::with_capacity(capacity),
         }
     }
 
@@ -523,6 +588,112 @@ impl<'a> SequentialConditioner<'a> {
         self.point_coords.clear();
         self.n_points = 0;
         self.total = 0.0;
+        self.totals.clear();
+    }
+
+    /// Keeps the first `len` candidates and drops the rest (no-op when `len >= self.len()`):
+    /// the state is then bit for bit the one after those `len` candidates. `O(1)` work. The
+    /// noise variance set for the next candidates ([`set_noise_variance`](Self::set_noise_variance))
+    /// is a setting, not part of that state, and stays as it is.
+    pub fn truncate(&mut self, len: usize) {
+        if len >= self.len() {
+            return;
+        }
+        if len == 0 {
+            self.reset();
+            return;
+        }
+        let points = self.candidates[..len]
+            .iter()
+            .filter(|candidate| matches!(candidate, Candidate::Point(_)))
+            .count();
+        let (n, m, dim) = (
+            self.posterior.n_conditioning(),
+            self.posterior.n_points(),
+            self.posterior.dim(),
+        );
+        self.candidates.truncate(len);
+        self.factor.truncate(len * (len + 1) / 2);
+        self.rows.truncate(len * m);
+        self.point_whitened.truncate(points * n);
+        self.point_cross.truncate(points * m);
+        self.point_coords.truncate(points * dim);
+        self.n_points = points;
+        self.totals.truncate(len);
+        self.total = self.totals[len - 1];
+    }
+
+    /// Saves the candidates from `start` on (`start <= self.len()`, else the segment is empty)
+    /// so that [`extend_from_segment`](Self::extend_from_segment) can replay them on the same
+    /// first `start` candidates. Copies `O((len - start) m)` values.
+    pub fn segment_from(&self, start: usize) -> ConditionerSegment {
+        let (n, m, dim) = (
+            self.posterior.n_conditioning(),
+            self.posterior.n_points(),
+            self.posterior.dim(),
+        );
+        let start = start.min(self.len());
+        let points_before = self.candidates[..start]
+            .iter()
+            .filter(|candidate| matches!(candidate, Candidate::Point(_)))
+            .count();
+        ConditionerSegment {
+            start,
+            points_before,
+            total_before: if start == 0 {
+                0.0
+            } else {
+                self.totals[start - 1]
+            },
+            m,
+            candidates: self.candidates[start..].to_vec(),
+            factor: self.factor[start * (start + 1) / 2..].to_vec(),
+            rows: self.rows[start * m..].to_vec(),
+            point_whitened: self.point_whitened[points_before * n..].to_vec(),
+            point_cross: self.point_cross[points_before * m..].to_vec(),
+            point_coords: self.point_coords[points_before * dim..].to_vec(),
+            totals: self.totals[start..].to_vec(),
+        }
+    }
+
+    /// Appends the candidates of `segment`, saved by [`segment_from`](Self::segment_from) on a
+    /// conditioner of the same posterior after the same first `segment.start()` candidates;
+    /// the state is then bit for bit the one adding those candidates again would give.
+    /// Copies `O(len m)` values instead of the `O(len j m)` work of adding them.
+    ///
+    /// # Errors
+    /// [`GpError::DimensionMismatch`] when this conditioner does not hold exactly
+    /// `segment.start()` candidates (and as many arbitrary points as the segment's prefix), or
+    /// when the segment was saved over a grid of another size. Whether the prefix holds the
+    /// same candidates is the caller's to keep; a running total that differs from the
+    /// segment's prefix total is reported as a mismatch too.
+    pub fn extend_from_segment(&mut self, segment: &ConditionerSegment) -> Result<(), GpError> {
+        GpError::check_length(segment.start, self.len())?;
+        GpError::check_length(segment.points_before, self.n_points)?;
+        GpError::check_length(segment.m, self.posterior.n_points())?;
+        if segment.total_before.to_bits() != self.total.to_bits() {
+            return Err(GpError::DimensionMismatch {
+                expected: segment.start,
+                found: self.len(),
+            });
+        }
+        self.candidates.extend_from_slice(&segment.candidates);
+        self.factor.extend_from_slice(&segment.factor);
+        self.rows.extend_from_slice(&segment.rows);
+        self.point_whitened
+            .extend_from_slice(&segment.point_whitened);
+        self.point_cross.extend_from_slice(&segment.point_cross);
+        self.point_coords.extend_from_slice(&segment.point_coords);
+        self.n_points += segment
+            .candidates
+            .iter()
+            .filter(|candidate| matches!(candidate, Candidate::Point(_)))
+            .count();
+        self.totals.extend_from_slice(&segment.totals);
+        if let Some(&total) = segment.totals.last() {
+            self.total = total;
+        }
+        Ok(())
     }
 
     /// Number of candidates added since the last reset.
@@ -672,6 +843,7 @@ impl<'a> SequentialConditioner<'a> {
         }
         let gain = norm2 * posterior.output_scale2();
         self.total += gain;
+        self.totals.push(self.total);
         Ok(gain)
     }
 

@@ -85,7 +85,7 @@ mod sparse;
 pub use error::{GpError, Hyperparameter};
 pub(crate) use exact::check_points;
 pub use exact::{ExactGp, FitOptions, Parallelism, PredictiveVariance};
-pub use grid::{GridPosterior, SequentialConditioner};
+pub use grid::{ConditionerSegment, GridPosterior, SequentialConditioner};
 pub use kernel::{Kernel, KernelKind};
 pub use model::{Model, ModelConfig, Regressor};
 pub use optimize::{HyperparameterFit, HyperparameterSearch};

@@ -1,8 +1,8 @@
 //! Grid posterior and sequential conditioning against refit-and-subtract.
 
 use pmcts_gp::{
-    ExactGp, FitOptions, GpError, GridPosterior, Kernel, KernelKind, PredictiveVariance,
-    SequentialConditioner,
+    ConditionerSegment, ExactGp, FitOptions, GpError, GridPosterior, Kernel, KernelKind,
+    PredictiveVariance, SequentialConditioner,
 };
 
 use super::{KINDS, fitted, grid, max_abs_diff, smooth_data};
@@ -254,4 +254,136 @@ fn empty_gp_grid_posterior_is_the_prior() {
     posterior.variances(&mut got_variance);
     assert!(max_abs_diff(&mean, &got_mean) < 1e-12);
     assert!(max_abs_diff(&variance, &got_variance) < 1e-12);
+}
+
+/// One candidate of a replay test: a grid cell with a noise variance, or an arbitrary point.
+#[derive(Clone, Copy)]
+enum Pick {
+    Grid(usize, f64),
+    Point([f64; 2]),
+}
+
+fn add(scratch: &mut SequentialConditioner<'_>, pick: Pick) -> f64 {
+    match pick {
+        Pick::Grid(cell, noise) => {
+            scratch.set_noise_variance(noise).unwrap();
+            scratch.add_grid_point(cell).unwrap()
+        }
+        Pick::Point(x) => {
+            scratch.set_noise_variance(0.01).unwrap();
+            scratch.add_point(&x).unwrap()
+        }
+    }
+}
+
+fn bits(values: &[f64]) -> Vec<u64> {
+    values.iter().map(|v| v.to_bits()).collect()
+}
+
+/// Truncating and replaying saved segments gives bit for bit the gains of adding the same
+/// candidates again, so a tree search that caches per-edge segments returns the same numbers.
+#[test]
+fn truncation_and_segments_replay_bit_for_bit() {
+    let points = grid(8);
+    let gp = fitted(KernelKind::Matern52, 43, 25, 0.02);
+    let posterior = GridPosterior::new(&gp, &points).unwrap();
+    let noise = posterior.noise_variance();
+    let picks = [
+        Pick::Grid(3, noise),
+        Pick::Grid(11, noise / 2.0),
+        Pick::Point([2.5, 3.25]),
+        Pick::Grid(3, noise),
+        Pick::Grid(40, noise / 3.0),
+        Pick::Point([6.0, 1.5]),
+        Pick::Grid(63, noise),
+    ];
+    let mut reference = SequentialConditioner::with_capacity(&posterior, 8);
+    let gains: Vec<f64> = picks.iter().map(|&p| add(&mut reference, p)).collect();
+    for split in 0..=picks.len() {
+        // Truncate, then add the rest again.
+        let mut scratch = reference.clone();
+        scratch.truncate(split);
+        assert_eq!(scratch.len(), split);
+        let expected_total = gains[..split].iter().fold(0.0, |t, g| t + g);
+        assert_eq!(
+            scratch.total_reduction().to_bits(),
+            expected_total.to_bits()
+        );
+        let again: Vec<f64> = picks[split..]
+            .iter()
+            .map(|&p| add(&mut scratch, p))
+            .collect();
+        assert_eq!(bits(&again), bits(&gains[split..]), "split {split}");
+        assert_eq!(
+            scratch.total_reduction().to_bits(),
+            reference.total_reduction().to_bits()
+        );
+        // Save the tail as a segment and replay it on a fresh prefix.
+        let segment: ConditionerSegment = reference.segment_from(split);
+        assert_eq!(
+            (segment.start(), segment.len()),
+            (split, picks.len() - split)
+        );
+        let tail: f64 = gains[split..].iter().sum();
+        assert!((segment.reduction() - tail).abs() < 1e-12);
+        assert!(segment.heap_bytes() >= segment.len() * posterior.n_points() * 8);
+        let mut replayed = SequentialConditioner::with_capacity(&posterior, 8);
+        for &pick in &picks[..split] {
+            add(&mut replayed, pick);
+        }
+        replayed.extend_from_segment(&segment).unwrap();
+        assert_eq!(replayed.len(), picks.len());
+        assert_eq!(
+            replayed.total_reduction().to_bits(),
+            reference.total_reduction().to_bits()
+        );
+        for cell in [0, 3, 17, 63] {
+            assert_eq!(
+                replayed.conditional_variance(cell).unwrap().to_bits(),
+                reference.conditional_variance(cell).unwrap().to_bits()
+            );
+        }
+        // The replayed state conditions further exactly as the original does.
+        let (mut a, mut b) = (reference.clone(), replayed);
+        for pick in [Pick::Grid(20, noise), Pick::Point([4.0, 4.0])] {
+            assert_eq!(add(&mut a, pick).to_bits(), add(&mut b, pick).to_bits());
+        }
+    }
+}
+
+#[test]
+fn a_segment_replays_only_on_its_own_prefix() {
+    let points = grid(5);
+    let gp = fitted(KernelKind::Rbf, 44, 12, 0.01);
+    let posterior = GridPosterior::new(&gp, &points).unwrap();
+    let mut scratch = SequentialConditioner::with_capacity(&posterior, 4);
+    scratch.add_grid_point(2).unwrap();
+    scratch.add_grid_point(7).unwrap();
+    let segment = scratch.segment_from(1);
+    // Wrong prefix length.
+    let mut empty = SequentialConditioner::with_capacity(&posterior, 4);
+    assert_eq!(
+        empty.extend_from_segment(&segment),
+        Err(GpError::DimensionMismatch {
+            expected: 1,
+            found: 0
+        })
+    );
+    assert!(empty.is_empty());
+    // Right length, other candidate: the running total tells.
+    empty.add_grid_point(9).unwrap();
+    assert!(empty.extend_from_segment(&segment).is_err());
+    assert_eq!(empty.len(), 1);
+    // Another grid size.
+    let other_points = grid(4);
+    let other = GridPosterior::new(&gp, &other_points).unwrap();
+    let mut foreign = SequentialConditioner::with_capacity(&other, 4);
+    foreign.add_grid_point(2).unwrap();
+    assert!(foreign.extend_from_segment(&segment).is_err());
+    // Truncating past the end is a no-op; to zero is a reset.
+    scratch.truncate(5);
+    assert_eq!(scratch.len(), 2);
+    scratch.truncate(0);
+    assert!(scratch.is_empty());
+    assert_eq!(scratch.total_reduction(), 0.0);
 }
