@@ -153,7 +153,18 @@ fn decision_horizons(c: &mut Criterion) {
         name: None,
         chooser: ParetoChooser::Uniform,
     };
+    // `_uncached`: the tree-path cache off, as every decision ran before it existed.
     let variants = [
+        (
+            "tree_plus_rollout_uncached",
+            PlanningHorizon::TreePlusRollout,
+            ReturnsKind::Total,
+        ),
+        (
+            "samples_20_uncached",
+            PlanningHorizon::Samples(20),
+            ReturnsKind::Total,
+        ),
         (
             "tree_plus_rollout",
             PlanningHorizon::TreePlusRollout,
@@ -180,6 +191,9 @@ fn decision_horizons(c: &mut Criterion) {
         mission.search.horizon = horizon;
         mission.search.returns = returns;
         let mut planner = Planner::new(&planner_config, &mission, &fixture.world).expect("planner");
+        if label.ends_with("_uncached") {
+            planner.set_path_cache_budget(0);
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let inputs = fixture.inputs(workspace, 1000);
         let pose = Pose2::new(5_000.0, 5_000.0, 0.4);

@@ -40,7 +40,7 @@ pub(crate) struct ExperimentArgs {
     /// Output root; results go to `DIR/<name>/`.
     #[arg(long, value_name = "DIR", default_value = "results")]
     out: PathBuf,
-    /// A real grid as the world's field (.npy, .npz, .csv, or .nc with NetCDF support).
+    /// A real grid as the world's field (.npy, .npz, .csv or .nc).
     #[arg(long, value_name = "FILE")]
     field: Option<PathBuf>,
     /// The array of an .npz file or the variable of a NetCDF file.

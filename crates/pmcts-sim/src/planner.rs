@@ -137,6 +137,7 @@ pub struct Planner {
     horizon: PlanningHorizon,
     search: Option<Search<usize>>,
     lawnmower: Option<Lawnmower>,
+    path_cache_bytes: usize,
 }
 
 impl Planner {
@@ -171,7 +172,14 @@ impl Planner {
             horizon: mission.search.horizon,
             search,
             lawnmower,
+            path_cache_bytes: crate::problem::DEFAULT_PATH_CACHE_BYTES,
         })
+    }
+
+    /// Sets the memory bound of each decision's tree-path cache (bytes; 0 turns it off; see
+    /// [`crate::problem`]). Choices do not depend on it, only the time a decision takes.
+    pub fn set_path_cache_budget(&mut self, bytes: usize) {
+        self.path_cache_bytes = bytes;
     }
 
     /// The planner's configuration.
@@ -268,6 +276,7 @@ impl Planner {
             PlannerConfig::Lawnmower { .. } => unreachable!("handled above"),
         };
         problem.set_reward(reward);
+        problem.set_path_cache_budget(self.path_cache_bytes);
         let informative_phase = matches!(
             &self.config,
             PlannerConfig::ParetoMcts {

@@ -273,3 +273,63 @@ proptest! {
         prop_assert_eq!(state.samples as usize, expected_samples);
     }
 }
+
+/// The tree-path cache changes only the time a search takes: with it on (the default) and off,
+/// every reward kind and horizon gives the same search result, bit for bit, and the cache is
+/// actually used (tree steps reused) within its memory bound.
+#[test]
+fn the_tree_path_cache_gives_bit_identical_searches() {
+    use pmcts_core::search::{Budget, Horizon, Search, SearchConfig};
+    use rand_chacha::ChaCha8Rng;
+    use rand_core::SeedableRng;
+
+    let fixture = fixture();
+    let root = PlanningState::root(Pose2::new(5_000.0, 5_000.0, 0.4));
+    let kinds = [
+        RewardKind::Pareto,
+        RewardKind::Information,
+        RewardKind::Ucb { beta_sqrt: 2.0 },
+        RewardKind::WeightedSum {
+            weights: [0.5, 0.5],
+            scales: [1.0, 10.0],
+        },
+    ];
+    for kind in kinds {
+        for (horizon, remaining) in [(Horizon::Fixed(64), 20), (Horizon::TreePlusRollout, 400)] {
+            let run = |budget: Option<usize>| {
+                let mut problem = fixture.problem(kind, remaining);
+                if let Some(bytes) = budget {
+                    problem.set_path_cache_budget(bytes);
+                }
+                let config = SearchConfig {
+                    budget: Budget::iterations(300),
+                    max_depth: Some(3),
+                    rollout_depth: 1,
+                    horizon,
+                    ..SearchConfig::default()
+                };
+                let mut search = Search::new(config, kind.n_objectives()).unwrap();
+                let result = search.run(&mut problem, &root, &mut ChaCha8Rng::seed_from_u64(9));
+                (format!("{result:?}"), problem.path_cache_stats())
+            };
+            let (plain, plain_stats) = run(Some(0));
+            let (cached, (hits, misses, bytes)) = run(None);
+            // A budget of two edges: the cache fills, then the rest is computed.
+            let (tight, (_, tight_misses, tight_bytes)) = run(Some(60_000));
+            assert_eq!(plain, cached, "{kind:?} {horizon:?}");
+            assert_eq!(plain, tight, "{kind:?} {horizon:?} with a tight budget");
+            assert_eq!(plain_stats, (0, 0, 0));
+            if matches!(kind, RewardKind::Ucb { .. }) {
+                // Nothing to condition, nothing cached.
+                assert_eq!((hits, misses, bytes), (0, 0, 0));
+            } else {
+                assert!(
+                    hits > misses,
+                    "{kind:?} {horizon:?}: {hits} hits, {misses} misses"
+                );
+                assert!(bytes > 0 && bytes <= pmcts_sim::problem::DEFAULT_PATH_CACHE_BYTES);
+                assert!(tight_bytes <= 60_000 && tight_misses > 0);
+            }
+        }
+    }
+}
