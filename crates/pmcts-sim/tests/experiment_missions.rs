@@ -317,3 +317,32 @@ fn the_real_experiment_runs_on_the_shared_grid() {
         );
     }
 }
+
+/// A field file that cannot be loaded is one error, naming the file, raised before any trial
+/// runs (not one failure per trial after they started); no trial file or checkpoint is left.
+#[test]
+fn a_bad_field_file_fails_once_before_any_trial() {
+    let root = scratch("bad-field");
+    let field = root.join("bad.csv");
+    fs::write(&field, "1,2,3\n4,five,6\n").unwrap();
+    let mut config = tiny_synthetic();
+    config
+        .apply(&Overrides {
+            field: Some(field.clone()),
+            ..Overrides::default()
+        })
+        .unwrap();
+    let error = run_experiment(&config, &options(&root.join("out"), 2)).unwrap_err();
+    assert!(
+        !matches!(error, SimError::Trials { .. } | SimError::Mission { .. }),
+        "reported per trial: {error:?}"
+    );
+    let message = error.to_string();
+    assert!(message.contains("bad.csv"), "{message}");
+    let experiment_dir = root.join("out").join(&config.experiment.name);
+    let trials: Vec<_> = fs::read_dir(experiment_dir.join("trials"))
+        .unwrap()
+        .collect();
+    assert!(trials.is_empty(), "{trials:?}");
+    assert!(!experiment_dir.join("checkpoints").exists());
+}

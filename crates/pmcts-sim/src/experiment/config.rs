@@ -28,7 +28,7 @@ use super::manifest::fnv1a64;
 use super::progress::TrialProgress;
 use super::runner::{ExperimentPlan, RunOptions, RunSummary, TrialRunner, run_plan};
 use super::tables::recorded_sample_counts;
-use super::trials::{TRIAL_FORMAT, TrialSpec};
+use super::trials::{TRIAL_CONTENT, TrialSpec};
 use crate::SimError;
 use crate::config::{FieldConfig, GridConfig, MissionConfig, PlannerConfig, WorldConfig};
 use crate::mission::{MissionOptions, MissionStatus, run_mission_with};
@@ -362,7 +362,7 @@ impl ExperimentConfig {
                 serde_json::Value::String(format!("fnv1a64:{:016x}", fnv1a64(&bytes)));
         }
         let hashed = serde_json::json!({
-            "trial_format": TRIAL_FORMAT,
+            "trial_format": TRIAL_CONTENT,
             "base_seed": self.experiment.base_seed,
             "world": world,
             "mission": serde_json::to_value(&self.mission).map_err(json_error)?,
@@ -414,6 +414,12 @@ impl<'a> MissionTrials<'a> {
 }
 
 impl TrialRunner for MissionTrials<'_> {
+    /// Builds the world of `first` (loading its field file, if any), so that a field that
+    /// cannot be loaded is reported once, before any trial runs.
+    fn prepare(&self, first: &TrialSpec) -> Result<(), SimError> {
+        World::build(&self.config.world, first.world_seed).map(drop)
+    }
+
     fn run_trial(
         &self,
         spec: &TrialSpec,

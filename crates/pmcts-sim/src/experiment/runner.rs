@@ -85,6 +85,17 @@ pub trait TrialRunner: Sync {
         checkpoint: &Path,
         progress: &TrialProgress,
     ) -> Result<MissionOutcome, SimError>;
+
+    /// Checks, once and before any trial runs, what every trial needs (for missions: that the
+    /// world, with its field file, builds), so that a bad input is reported once instead of by
+    /// every trial. `first` is the first trial that will run. Default: nothing to check.
+    ///
+    /// # Errors
+    /// What would make the trials fail, naming the input.
+    fn prepare(&self, first: &TrialSpec) -> Result<(), SimError> {
+        let _ = first;
+        Ok(())
+    }
 }
 
 /// Shard `index` of `count` (numbered from 0): the trials whose index is `index` modulo `count`.
@@ -193,6 +204,18 @@ pub fn checkpoint_path(experiment_dir: &Path, spec: &TrialSpec) -> PathBuf {
         .join(format!("{}.bin", spec.file_stem()))
 }
 
+/// Writes, syncs and removes a probe file in `dir`: an error naming `dir` if it is not writable
+/// (read-only, full, or not a directory).
+fn check_writable(dir: &Path) -> Result<(), SimError> {
+    let probe = dir.join(format!(".write-probe-{}", std::process::id()));
+    let result = std::fs::File::create(&probe).and_then(|mut file| {
+        std::io::Write::write_all(&mut file, b"probe")?;
+        file.sync_all()
+    });
+    let _ = std::fs::remove_file(&probe);
+    result.map_err(|source| SimError::io(dir, source))
+}
+
 /// Checks that a stored trial belongs to this plan and is the trial `spec`.
 fn check_stored(
     path: &Path,
@@ -274,6 +297,13 @@ pub fn run_plan<R: TrialRunner>(
     let trials_run = pending.len();
     std::fs::create_dir_all(trials::trials_dir(&experiment_dir))
         .map_err(|source| SimError::io(&experiment_dir, source))?;
+    // A read-only or full output directory, and an input every trial needs, are errors before
+    // any trial runs.
+    check_writable(&trials::trials_dir(&experiment_dir))?;
+    check_writable(&experiment_dir)?;
+    if let Some(first) = pending.first() {
+        runner.prepare(first)?;
+    }
 
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
@@ -706,4 +736,32 @@ pub fn redraw(experiment_dir: &Path) -> Result<Vec<PathBuf>, SimError> {
     let (outputs, figure_result) = write_outputs(experiment_dir, &manifest, &records)?;
     figure_result?;
     Ok(outputs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_writable;
+
+    #[test]
+    fn only_a_writable_directory_passes_the_probe() {
+        let dir = std::env::temp_dir().join(format!("pmcts-runner-probe-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        check_writable(&dir).unwrap();
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            0,
+            "the probe is removed"
+        );
+        // Not a directory, and missing: errors naming the path.
+        let file = dir.join("a-file");
+        std::fs::write(&file, b"x").unwrap();
+        for path in [file.clone(), dir.join("missing")] {
+            let error = check_writable(&path).unwrap_err();
+            assert!(
+                error.to_string().contains(&path.display().to_string()),
+                "{error}"
+            );
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
