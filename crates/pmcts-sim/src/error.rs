@@ -78,14 +78,32 @@ pub enum SimError {
         source: serde_json::Error,
     },
     /// A trial file of a layout version this build does not read.
-    #[error("{}: trial file format {found}, this build reads format {expected}", path.display())]
+    #[error(
+        "{}: trial file format {found}, this build reads formats 1 and {expected}",
+        path.display()
+    )]
     TrialFormat {
         /// The file.
         path: PathBuf,
         /// The version found in the file.
         found: u32,
-        /// The version this build writes and reads.
+        /// The version this build writes.
         expected: u32,
+    },
+    /// A trial file whose content does not match its checksum: it was altered or damaged after
+    /// it was written. It is never used; delete it to run the trial again.
+    #[error(
+        "{}: trial file checksum {found} does not match its content ({computed}): the file was \
+         altered or damaged; delete it to run the trial again",
+        path.display()
+    )]
+    TrialChecksum {
+        /// The file.
+        path: PathBuf,
+        /// The checksum stored in the file (`none` when missing).
+        found: String,
+        /// The checksum of the content as read.
+        computed: String,
     },
     /// An experiment configuration is not valid TOML or has unknown keys or wrong types.
     #[error("configuration {origin}: {message}")]

@@ -7,8 +7,8 @@ mod common;
 use common::{files_without_manifests, options};
 use pmcts_sim::SimError;
 use pmcts_sim::experiment::{
-    ExperimentPlan, SUMMARY_HEADER, Shard, TrialProgress, TrialRunner, TrialSpec, merge, redraw,
-    run_plan,
+    ExperimentPlan, SUMMARY_HEADER, Shard, TrialProgress, TrialRecord, TrialRunner, TrialSpec,
+    merge, redraw, run_plan,
 };
 use pmcts_sim::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
 use rand_chacha::ChaCha8Rng;
@@ -371,7 +371,7 @@ fn merge_refuses_shards_of_different_configurations_or_conflicting_trials() {
     .unwrap_err();
     assert!(matches!(error, SimError::Merge { .. }), "{error}");
 
-    // The same configuration, but one trial edited: the duplicate differs.
+    // The same configuration, but one trial edited by hand: its checksum no longer matches.
     let copy = run_plan(&plan(1), &WalkRunner::new(60), &options(&root.join("c"), 1)).unwrap();
     let trial = copy.experiment_dir.join("trials/ucb_mcts-seed0000.json");
     let text = fs::read_to_string(&trial).unwrap();
@@ -379,8 +379,22 @@ fn merge_refuses_shards_of_different_configurations_or_conflicting_trials() {
     assert_ne!(edited, text);
     fs::write(&trial, edited).unwrap();
     let error = merge(
-        &[first.experiment_dir, copy.experiment_dir],
+        &[first.experiment_dir.clone(), copy.experiment_dir.clone()],
         &root.join("out2"),
+        Path::new("."),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&error, SimError::TrialChecksum { path, .. } if *path == trial),
+        "{error}"
+    );
+    // Rewritten with a valid checksum (another run's different result): the duplicate differs.
+    let mut record = TrialRecord::from_json(text.as_bytes(), &trial).unwrap();
+    record.outcome.decisions[0].rmse += 1.0;
+    fs::write(&trial, record.to_json(&trial).unwrap()).unwrap();
+    let error = merge(
+        &[first.experiment_dir, copy.experiment_dir],
+        &root.join("out3"),
         Path::new("."),
     )
     .unwrap_err();
@@ -391,7 +405,7 @@ fn merge_refuses_shards_of_different_configurations_or_conflicting_trials() {
     assert!(
         merge(
             &[root.join("nothing-here")],
-            &root.join("out3"),
+            &root.join("out4"),
             Path::new(".")
         )
         .is_err()

@@ -15,8 +15,26 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Version of the trial-file layout; files of another version are rejected.
-pub const TRIAL_FORMAT: u32 = 1;
+/// Version of the trial-file layout written today. Format 2 carries a checksum; files of
+/// format 1 (no checksum) are still read; any other version is rejected.
+pub const TRIAL_FORMAT: u32 = 2;
+
+/// The last layout without a checksum, still read.
+const TRIAL_FORMAT_UNCHECKED: u32 = 1;
+
+/// Version of what a trial file holds (its fields and their meaning), part of the configuration
+/// hash. The checksum of format 2 did not change it, so trials of format 1 keep their hash and
+/// resume; bump it when a field changes.
+pub(crate) const TRIAL_CONTENT: u32 = 1;
+
+/// `fnv1a64:<16 hex digits>` of the compact JSON of everything in the file but the checksum.
+///
+/// The check re-serialises what was parsed, so it covers the file's content, not its layout: any
+/// change of a value, a key or the structure is a mismatch, whitespace is not.
+fn checksum(stored: &StoredTrial) -> Result<String, serde_json::Error> {
+    let bytes = serde_json::to_vec(stored)?;
+    Ok(format!("fnv1a64:{:016x}", super::manifest::fnv1a64(&bytes)))
+}
 
 /// One trial of an experiment: a planner on a seed index, with its derived seeds.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -63,17 +81,20 @@ impl TrialRecord {
     /// # Errors
     /// [`SimError::Json`] if serialisation fails (it does not for well-formed records).
     pub fn to_json(&self, path: &Path) -> Result<Vec<u8>, SimError> {
-        let stored = StoredTrial {
+        let json_error = |source| SimError::Json {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mut stored = StoredTrial {
             format: TRIAL_FORMAT,
+            checksum: None,
             experiment: self.experiment.clone(),
             config_hash: self.config_hash.clone(),
             spec: self.spec.clone(),
             outcome: StoredOutcome::from(&self.outcome),
         };
-        let mut bytes = serde_json::to_vec_pretty(&stored).map_err(|source| SimError::Json {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        stored.checksum = Some(checksum(&stored).map_err(json_error)?);
+        let mut bytes = serde_json::to_vec_pretty(&stored).map_err(json_error)?;
         bytes.push(b'\n');
         Ok(bytes)
     }
@@ -81,20 +102,41 @@ impl TrialRecord {
     /// Parses a record written by [`TrialRecord::to_json`]; `path` names the file in errors.
     ///
     /// # Errors
-    /// [`SimError::Json`] for malformed files, [`SimError::TrialFormat`] for another
-    /// layout version.
+    /// [`SimError::Json`] for malformed (for example truncated) files,
+    /// [`SimError::TrialFormat`] for another layout version, [`SimError::TrialChecksum`] for a
+    /// file whose content does not match its checksum (altered or damaged).
     pub fn from_json(bytes: &[u8], path: &Path) -> Result<Self, SimError> {
-        let stored: StoredTrial =
-            serde_json::from_slice(bytes).map_err(|source| SimError::Json {
-                path: path.to_path_buf(),
-                source,
-            })?;
-        if stored.format != TRIAL_FORMAT {
-            return Err(SimError::TrialFormat {
-                path: path.to_path_buf(),
-                found: stored.format,
-                expected: TRIAL_FORMAT,
-            });
+        let json_error = |source| SimError::Json {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mut stored: StoredTrial = serde_json::from_slice(bytes).map_err(json_error)?;
+        match stored.format {
+            TRIAL_FORMAT => {
+                let Some(found) = stored.checksum.take() else {
+                    return Err(SimError::TrialChecksum {
+                        path: path.to_path_buf(),
+                        found: "none".to_owned(),
+                        computed: checksum(&stored).map_err(json_error)?,
+                    });
+                };
+                let computed = checksum(&stored).map_err(json_error)?;
+                if found != computed {
+                    return Err(SimError::TrialChecksum {
+                        path: path.to_path_buf(),
+                        found,
+                        computed,
+                    });
+                }
+            }
+            TRIAL_FORMAT_UNCHECKED if stored.checksum.is_none() => {}
+            found => {
+                return Err(SimError::TrialFormat {
+                    path: path.to_path_buf(),
+                    found,
+                    expected: TRIAL_FORMAT,
+                });
+            }
         }
         Ok(Self {
             experiment: stored.experiment,
@@ -183,6 +225,9 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
 #[serde(deny_unknown_fields)]
 struct StoredTrial {
     format: u32,
+    /// Absent in format 1; in format 2, `None` only while the checksum is computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    checksum: Option<String>,
     experiment: String,
     config_hash: String,
     spec: TrialSpec,
@@ -488,21 +533,82 @@ mod tests {
             outcome: synthetic_outcome("ucb_mcts", 2, 20, 5, 2),
         };
         let text = String::from_utf8(record.to_json(path).unwrap()).unwrap();
-        let future = text.replacen("\"format\": 1", "\"format\": 99", 1);
+        assert!(text.contains("\"checksum\": \"fnv1a64:"), "{text}");
+        let future = text.replacen("\"format\": 2", "\"format\": 99", 1);
         let error = TrialRecord::from_json(future.as_bytes(), path).unwrap_err();
         assert!(matches!(
             error,
             SimError::TrialFormat {
                 found: 99,
-                expected: 1,
+                expected: 2,
                 ..
             }
         ));
-        let extra = text.replacen("\"format\": 1", "\"format\": 1, \"surprise\": 0", 1);
+        let extra = text.replacen("\"format\": 2", "\"format\": 2, \"surprise\": 0", 1);
         assert!(TrialRecord::from_json(extra.as_bytes(), path).is_err());
         let bad_float = text.replacen("\"x_min\": 0.0", "\"x_min\": \"zero\"", 1);
         assert_ne!(bad_float, text);
         assert!(TrialRecord::from_json(bad_float.as_bytes(), path).is_err());
+        // Truncated anywhere: an error naming the file, never a record.
+        for cut in [1, text.len() / 3, text.len() / 2, text.len() - 3] {
+            let error = TrialRecord::from_json(&text.as_bytes()[..cut], path).unwrap_err();
+            assert!(
+                error.to_string().contains("results/x/trials/a.json"),
+                "{error}"
+            );
+        }
+    }
+
+    /// Any change of a value is caught by the checksum, whatever digit it hits; changes that
+    /// keep every value (whitespace, a digit past a float's precision) are not errors.
+    #[test]
+    fn altered_files_fail_their_checksum() {
+        let path = Path::new("results/x/trials/a.json");
+        let record = TrialRecord {
+            experiment: "synthetic".to_owned(),
+            config_hash: "ab".to_owned(),
+            spec: spec(),
+            outcome: synthetic_outcome("ucb_mcts", 2, 20, 5, 2),
+        };
+        let bytes = record.to_json(path).unwrap();
+        let mut altered_values = 0;
+        for (position, &byte) in bytes.iter().enumerate() {
+            if !byte.is_ascii_digit() {
+                continue;
+            }
+            let mut altered = bytes.clone();
+            altered[position] = if byte == b'9' { b'0' } else { byte + 1 };
+            match TrialRecord::from_json(&altered, path) {
+                // Only a digit past a float's precision, which leaves every value as it was.
+                Ok(read) => assert!(read == record, "digit {position} changed a value unnoticed"),
+                Err(SimError::TrialChecksum { .. }) => altered_values += 1,
+                // A digit of the format or the checksum itself, or one that breaks a number.
+                Err(_) => {}
+            }
+        }
+        assert!(altered_values > 100, "{altered_values}");
+        let text = String::from_utf8(bytes.clone()).unwrap();
+        let reflowed = text.replace(": ", ":  ").replace(",\n", " ,\n");
+        assert_eq!(
+            TrialRecord::from_json(reflowed.as_bytes(), path).unwrap(),
+            record
+        );
+        // A format-2 file without its checksum is not trusted.
+        let stripped: String = text
+            .lines()
+            .filter(|line| !line.contains("\"checksum\""))
+            .collect::<Vec<_>>()
+            .join("\n");
+        assert!(matches!(
+            TrialRecord::from_json(stripped.as_bytes(), path),
+            Err(SimError::TrialChecksum { found, .. }) if found == "none"
+        ));
+        // Format 1, written before checksums, is still read.
+        let legacy = stripped.replacen("\"format\": 2", "\"format\": 1", 1);
+        assert_eq!(
+            TrialRecord::from_json(legacy.as_bytes(), path).unwrap(),
+            record
+        );
     }
 
     #[test]
