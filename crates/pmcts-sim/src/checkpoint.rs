@@ -10,8 +10,10 @@
 //! different mission.
 //!
 //! Format: `bincode::serde::encode_to_vec` with `bincode::config::standard()`, behind a
-//! format version. Writes go to `<file>.tmp` first and are then renamed over the checkpoint, so
-//! an interrupt never leaves a torn file.
+//! format version, followed by the FNV-1a (64 bit, little endian) of those bytes: a truncated,
+//! damaged or altered checkpoint is an error naming the file, never decoded into a state.
+//! Writes go to `<file>.tmp` first and are then renamed over the checkpoint, so an interrupt
+//! never leaves a torn file.
 
 use std::fs;
 use std::io::Write;
@@ -21,8 +23,21 @@ use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 
-/// Bumped whenever the layout of [`Checkpoint`] changes.
-pub(crate) const FORMAT_VERSION: u32 = 1;
+/// Bumped whenever the layout of [`Checkpoint`] changes (2: the checksum trailer).
+pub(crate) const FORMAT_VERSION: u32 = 2;
+
+/// Bytes of the checksum after the encoded checkpoint.
+const CHECKSUM_BYTES: usize = 8;
+
+/// The most bytes the decoder lets a checkpoint's length prefixes claim (1 GiB): a damaged
+/// header cannot make it allocate more.
+const LIMIT: usize = 1 << 30;
+
+fn checksum(bytes: &[u8]) -> [u8; CHECKSUM_BYTES] {
+    let mut hash = Fnv1a::new();
+    hash.write(bytes);
+    hash.finish().to_le_bytes()
+}
 
 /// A stored mission state with its guard.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -53,6 +68,7 @@ pub(crate) fn save<S: Serialize>(path: &Path, checkpoint: &Checkpoint<S>) -> Res
             reason: format!("cannot encode: {error}"),
         },
     )?;
+    let bytes = seal(bytes);
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         fs::create_dir_all(parent).map_err(io_error(parent))?;
     }
@@ -81,24 +97,58 @@ pub(crate) fn load<S: for<'de> Deserialize<'de>>(
             });
         }
     };
+    decode(&bytes, path, fingerprint).map(Some)
+}
+
+/// Decodes and checks the bytes of a checkpoint file; `path` names it in errors.
+pub(crate) fn decode<S: for<'de> Deserialize<'de>>(
+    bytes: &[u8],
+    path: &Path,
+    fingerprint: u64,
+) -> Result<Checkpoint<S>, SimError> {
     let corrupt = |reason: String| SimError::Checkpoint {
         path: path.to_owned(),
         reason,
     };
+    let version_error = |found: u32| {
+        corrupt(format!(
+            "format version {found} is not the supported {FORMAT_VERSION}; delete it to \
+             restart the trial"
+        ))
+    };
+    let Some(body_len) = bytes.len().checked_sub(CHECKSUM_BYTES) else {
+        return Err(corrupt(format!(
+            "truncated: {} bytes, shorter than its checksum; delete it to restart the trial",
+            bytes.len()
+        )));
+    };
+    let (body, stored_sum) = bytes.split_at(body_len);
+    if checksum(body) != stored_sum {
+        // Name an older format plainly; anything else is damage.
+        if let Ok((found, _)) =
+            bincode::decode_from_slice::<u32, _>(bytes, bincode::config::standard())
+            && found != FORMAT_VERSION
+            && found < 16
+        {
+            return Err(version_error(found));
+        }
+        return Err(corrupt(
+            "checksum mismatch: the file is truncated, damaged or altered; delete it to \
+             restart the trial"
+                .to_owned(),
+        ));
+    }
     let (checkpoint, read): (Checkpoint<S>, usize) =
-        bincode::serde::decode_from_slice(&bytes, bincode::config::standard())
+        bincode::serde::decode_from_slice(body, bincode::config::standard().with_limit::<LIMIT>())
             .map_err(|error| corrupt(format!("cannot decode: {error}")))?;
-    if read != bytes.len() {
+    if read != body.len() {
         return Err(corrupt(format!(
             "{} trailing bytes after the checkpoint",
-            bytes.len() - read
+            body.len() - read
         )));
     }
     if checkpoint.format_version != FORMAT_VERSION {
-        return Err(corrupt(format!(
-            "format version {} is not the supported {FORMAT_VERSION}",
-            checkpoint.format_version
-        )));
+        return Err(version_error(checkpoint.format_version));
     }
     if checkpoint.fingerprint != fingerprint {
         return Err(corrupt(format!(
@@ -107,7 +157,14 @@ pub(crate) fn load<S: for<'de> Deserialize<'de>>(
             checkpoint.fingerprint
         )));
     }
-    Ok(Some(checkpoint))
+    Ok(checkpoint)
+}
+
+/// Appends the checksum a checkpoint file ends with (for tests and fuzzing of the decoder).
+pub(crate) fn seal(mut body: Vec<u8>) -> Vec<u8> {
+    let sum = checksum(&body);
+    body.extend_from_slice(&sum);
+    body
 }
 
 /// Removes the checkpoint at `path` (and a stale temporary file), if present.
@@ -193,6 +250,47 @@ mod tests {
         remove(&path).unwrap();
         assert!(!path.exists());
         remove(&path).unwrap();
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Every truncation and every single-bit flip of a checkpoint is an error naming the file,
+    /// never a decoded state.
+    #[test]
+    fn truncated_and_flipped_checkpoints_are_rejected() {
+        let dir = scratch_dir("corrupt");
+        let path = dir.join("mission.bin");
+        let checkpoint = Checkpoint {
+            format_version: FORMAT_VERSION,
+            fingerprint: 11,
+            state: (0..40).map(f64::from).collect::<Vec<f64>>(),
+        };
+        save(&path, &checkpoint).unwrap();
+        let good = fs::read(&path).unwrap();
+        let check = |bytes: &[u8], what: &str| {
+            fs::write(&path, bytes).unwrap();
+            let error = load::<Vec<f64>>(&path, 11).expect_err(what).to_string();
+            assert!(error.contains("mission.bin"), "{what}: {error}");
+        };
+        for cut in 0..good.len() {
+            check(&good[..cut], &format!("truncated to {cut}"));
+        }
+        for bit in 0..good.len() * 8 {
+            let mut flipped = good.clone();
+            flipped[bit / 8] ^= 1 << (bit % 8);
+            check(&flipped, &format!("bit {bit} flipped"));
+        }
+        // A checkpoint of the previous format (no checksum) is named as such.
+        let old = Checkpoint {
+            format_version: 1,
+            fingerprint: 11,
+            state: vec![1.0_f64],
+        };
+        let bytes = bincode::serde::encode_to_vec(&old, bincode::config::standard()).unwrap();
+        fs::write(&path, &bytes).unwrap();
+        let error = load::<Vec<f64>>(&path, 11).unwrap_err().to_string();
+        assert!(error.contains("format version 1"), "{error}");
+        fs::write(&path, &good).unwrap();
+        assert_eq!(load::<Vec<f64>>(&path, 11).unwrap().unwrap(), checkpoint);
         fs::remove_dir_all(&dir).unwrap();
     }
 

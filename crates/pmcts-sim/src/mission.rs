@@ -539,3 +539,17 @@ fn fingerprint(config: &MissionConfig, planner: &PlannerConfig, world: &World, s
     }
     hash.finish()
 }
+
+/// Decodes `bytes` as a mission checkpoint file, as a resumed mission would (the fuzz target of
+/// `cargo xtask fuzz checkpoint`). With `sealed`, the bytes are taken as the checkpoint's body
+/// and given their valid checksum first, so that the decoder behind the checksum is reached.
+#[doc(hidden)]
+pub fn fuzz_checkpoint(bytes: &[u8], sealed: bool) -> Result<(), SimError> {
+    let path = Path::new("<fuzz input>");
+    let bytes = if sealed {
+        checkpoint::seal(bytes.to_vec())
+    } else {
+        bytes.to_vec()
+    };
+    checkpoint::decode::<MissionState>(&bytes, path, 0).map(drop)
+}
