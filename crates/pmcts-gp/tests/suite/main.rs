@@ -1,6 +1,7 @@
 //! Integration tests of pmcts-gp: golden values from scikit-learn, finite-difference gradient
 //! checks, incremental updates against refits, grid variance reduction, sparse models.
 
+mod abuse;
 mod exact;
 mod golden;
 mod gradients;
