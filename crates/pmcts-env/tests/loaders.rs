@@ -7,7 +7,7 @@ use std::path::Path;
 use npyz::Order;
 use pmcts_env::{Error, ErrorKind, Field, GridField, GridFormat, RowOrder, load_grid};
 use proptest::prelude::*;
-use support::{TempDir, npz_entry, write_npy, write_npz};
+use support::{NpzEntry, TempDir, npz_entry, write_npy, write_npz};
 
 /// Loads a file that must fail, and checks that the error names the file.
 fn load_error(path: &Path, array: Option<&str>) -> Error {
@@ -183,6 +183,38 @@ fn npy_hand_written_header_is_read() {
     let grid = load_grid(&path, None).unwrap();
     // Fortran order: column 0 is (1, -2), column 1 is (3, -4).
     assert_eq!(grid.values(), &[1.0, 3.0, -2.0, -4.0]);
+}
+
+/// Found by `cargo xtask fuzz load_npy`: a version-3 header claiming 4 GiB made npyz allocate
+/// that much before reading. Headers above 1 MiB are now an error, in `.npy` and in `.npz`.
+#[test]
+fn a_header_claiming_gigabytes_is_an_error_not_an_allocation() {
+    let dir = TempDir::new("npy-huge-header");
+    let mut bytes = b"\x93NUMPY\x03\x00".to_vec();
+    bytes.extend_from_slice(&0xffff_ff76_u32.to_le_bytes());
+    bytes.extend_from_slice(&[0xff; 72]);
+    bytes.extend_from_slice(b"{'descr': '<f8', 'fortran_order': False, 'shape': (100, 100), }\n");
+    let path = dir.path("huge-header.npy");
+    std::fs::write(&path, &bytes).unwrap();
+    let error = load_error(&path, None);
+    assert!(
+        matches!(error.kind(), ErrorKind::Format { message, .. } if message.contains("4294967158")),
+        "{error}"
+    );
+    let path = dir.path("huge-header.npz");
+    let entries = [NpzEntry {
+        name: "grid".to_owned(),
+        bytes,
+    }];
+    for deflated in [true, false] {
+        write_npz(&path, &entries, deflated);
+        let error = load_error(&path, Some("grid"));
+        assert!(matches!(error.kind(), ErrorKind::Format { .. }), "{error}");
+    }
+    // A version-1 header of an ordinary size still loads.
+    let path = dir.path("ordinary.npy");
+    std::fs::write(&path, raw_npy("<f8", false, "(1, 2)", &[0; 16])).unwrap();
+    assert_eq!(load_grid(&path, None).unwrap().values(), &[0.0, 0.0]);
 }
 
 // ---------------------------------------------------------------- .npz round trips

@@ -25,7 +25,7 @@ pub(super) fn load_npy(path: &Path, file_len: u64) -> Result<GridField, ErrorKin
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let array = Array::open(BufReader::new(file), &name, NPY)?;
+    let array = Array::open(guarded(BufReader::new(file), NPY)?, &name, NPY)?;
     let shape = array.grid_shape()?;
     let values = array.read(file_len, shape)?;
     RawGrid {
@@ -85,7 +85,7 @@ pub(super) fn load_npz(path: &Path, wanted: Option<&str>) -> Result<GridField, E
     let (rows, cols, values) = {
         let zip_entry = archive.by_name(&chosen.1).map_err(zip_error)?;
         let size = zip_entry.size();
-        let array = Array::open(zip_entry, &chosen.0, NPZ)?;
+        let array = Array::open(guarded(zip_entry, NPZ)?, &chosen.0, NPZ)?;
         let shape = array.grid_shape()?;
         let values = array.read(size, shape)?;
         (shape.0, shape.1, values)
@@ -121,7 +121,7 @@ fn entry_shape<R: Read + Seek>(
     entry: &str,
 ) -> Result<Vec<usize>, ErrorKind> {
     let zip_entry = archive.by_name(entry).map_err(zip_error)?;
-    Ok(Array::open(zip_entry, array, NPZ)?.shape)
+    Ok(Array::open(guarded(zip_entry, NPZ)?, array, NPZ)?.shape)
 }
 
 /// The first 1-D array among `names` whose length is `len`, read as `f64`.
@@ -137,7 +137,7 @@ fn find_coordinate<R: Read + Seek>(
         };
         let zip_entry = archive.by_name(entry).map_err(zip_error)?;
         let size = zip_entry.size();
-        let coordinate = Array::open(zip_entry, array, NPZ)?;
+        let coordinate = Array::open(guarded(zip_entry, NPZ)?, array, NPZ)?;
         if coordinate.shape != [len] || coordinate.element.is_none() {
             continue;
         }
@@ -212,6 +212,46 @@ struct Array<R: Read> {
     format: &'static str,
     shape: Vec<usize>,
     element: Option<Element>,
+}
+
+/// The largest `.npy` header read (1 MiB; NumPy itself writes headers of a few hundred bytes
+/// and refuses to read more than 10,000 by default).
+const MAX_HEADER_BYTES: u64 = 1 << 20;
+
+/// Reads the preamble of an `.npy` stream (magic string, version, header length) and rejects a
+/// header length above [`MAX_HEADER_BYTES`] before npyz allocates a buffer of that size; returns
+/// a reader that yields the whole stream again.
+fn guarded<R: Read>(
+    mut reader: R,
+    format: &'static str,
+) -> Result<std::io::Chain<std::io::Cursor<Vec<u8>>, R>, ErrorKind> {
+    let mut preamble = Vec::with_capacity(12);
+    (&mut reader)
+        .take(12)
+        .read_to_end(&mut preamble)
+        .map_err(|error| format_error(format, &error))?;
+    if preamble.len() >= 10 && preamble.starts_with(b"\x93NUMPY") {
+        let header_len = match preamble[6] {
+            1 => Some(u64::from(u16::from_le_bytes([preamble[8], preamble[9]]))),
+            _ if preamble.len() >= 12 => Some(u64::from(u32::from_le_bytes([
+                preamble[8],
+                preamble[9],
+                preamble[10],
+                preamble[11],
+            ]))),
+            _ => None,
+        };
+        if let Some(header_len) = header_len.filter(|&len| len > MAX_HEADER_BYTES) {
+            return Err(ErrorKind::Format {
+                format,
+                message: format!(
+                    "the array header claims {header_len} bytes, more than the {MAX_HEADER_BYTES} \
+                     read"
+                ),
+            });
+        }
+    }
+    Ok(std::io::Cursor::new(preamble).chain(reader))
 }
 
 impl<R: Read> Array<R> {
