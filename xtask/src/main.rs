@@ -4,6 +4,7 @@
 
 mod ci;
 mod experiment;
+mod fuzz;
 mod merge;
 mod tidy;
 
@@ -33,6 +34,8 @@ enum Command {
     Experiment(experiment::ExperimentArgs),
     /// Join the shard directories of an experiment and write its tables, figures and report.
     Merge(merge::MergeArgs),
+    /// Fuzz an input parser with cargo-fuzz (nightly toolchain; not part of CI).
+    Fuzz(fuzz::FuzzArgs),
     /// Redraw the tables, figures and report of an experiment directory from its stored trials.
     Figures {
         /// The experiment directory (`<out>/<name>`).
@@ -49,6 +52,7 @@ fn main() -> Result<()> {
         Command::Bench { filter } => ci::bench(&root, filter.as_deref()),
         Command::Experiment(args) => experiment::run(&root, args),
         Command::Merge(args) => merge::run(&root, &args),
+        Command::Fuzz(args) => fuzz::run(&root, &args),
         Command::Figures { dir } => experiment::figures(&dir),
     }
 }

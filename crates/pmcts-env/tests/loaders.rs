@@ -456,7 +456,7 @@ fn corrupt_files_are_format_errors() {
     let path = dir.path("bad-entry.npz");
     write_npz(
         &path,
-        &[support::NpzEntry {
+        &[NpzEntry {
             name: "grid".to_owned(),
             bytes: b"not numpy".to_vec(),
         }],

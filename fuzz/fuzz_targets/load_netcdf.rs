@@ -1,0 +1,7 @@
+//! `load_grid` on arbitrary bytes as a .nc file.
+#![no_main]
+
+#[path = "grid_file.rs"]
+mod grid_file;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| grid_file::load(data, "nc"));
