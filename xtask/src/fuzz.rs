@@ -57,6 +57,7 @@ n_sources = 2
 
 [mission]
 sample_budget = 30
+checkpoint_every = 1
 
 [mission.search]
 iterations = 30
