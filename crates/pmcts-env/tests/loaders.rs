@@ -186,9 +186,9 @@ fn npy_hand_written_header_is_read() {
 }
 
 /// Found by `cargo xtask fuzz load_npy`: a version-3 header claiming 4 GiB made npyz allocate
-/// that much before reading. Headers above 1 MiB are now an error, in `.npy` and in `.npz`.
+/// that much before reading. Headers above 64 KiB are now an error, in `.npy` and in `.npz`.
 #[test]
-fn a_header_claiming_gigabytes_is_an_error_not_an_allocation() {
+fn oversized_and_deeply_nested_headers_are_errors() {
     let dir = TempDir::new("npy-huge-header");
     let mut bytes = b"\x93NUMPY\x03\x00".to_vec();
     bytes.extend_from_slice(&0xffff_ff76_u32.to_le_bytes());
@@ -211,6 +211,19 @@ fn a_header_claiming_gigabytes_is_an_error_not_an_allocation() {
         let error = load_error(&path, Some("grid"));
         assert!(matches!(error.kind(), ErrorKind::Format { .. }), "{error}");
     }
+    // Found by the same target: brackets nested 120 deep made npyz's header parser backtrack
+    // for more than 20 s on a 265-byte file.
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    let header = format!("{}'descr': '<f8', 'shape': (2, 2), }}\n", "{".repeat(120));
+    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(header.as_bytes());
+    let path = dir.path("nested-header.npy");
+    std::fs::write(&path, &bytes).unwrap();
+    let error = load_error(&path, None);
+    assert!(
+        matches!(error.kind(), ErrorKind::Format { message, .. } if message.contains("121 deep")),
+        "{error}"
+    );
     // A version-1 header of an ordinary size still loads.
     let path = dir.path("ordinary.npy");
     std::fs::write(&path, raw_npy("<f8", false, "(1, 2)", &[0; 16])).unwrap();

@@ -214,44 +214,78 @@ struct Array<R: Read> {
     element: Option<Element>,
 }
 
-/// The largest `.npy` header read (1 MiB; NumPy itself writes headers of a few hundred bytes
+/// The largest `.npy` header read (64 KiB; NumPy itself writes headers of a few hundred bytes
 /// and refuses to read more than 10,000 by default).
-const MAX_HEADER_BYTES: u64 = 1 << 20;
+const MAX_HEADER_BYTES: u64 = 1 << 16;
 
-/// Reads the preamble of an `.npy` stream (magic string, version, header length) and rejects a
-/// header length above [`MAX_HEADER_BYTES`] before npyz allocates a buffer of that size; returns
-/// a reader that yields the whole stream again.
+/// The deepest nesting of brackets accepted in a header: the dictionary, a list of fields and a
+/// field's tuple. Plain arrays, the only ones read, nest two deep (`{... 'shape': (3, 4)}`).
+const MAX_HEADER_NESTING: usize = 3;
+
+/// Reads the preamble and header of an `.npy` stream and checks them before npyz parses them:
+/// a header length above [`MAX_HEADER_BYTES`] would make npyz allocate that much, and brackets
+/// nested deeper than [`MAX_HEADER_NESTING`] make its parser backtrack for minutes (both found by
+/// fuzzing). Returns a reader that yields the whole stream again.
 fn guarded<R: Read>(
     mut reader: R,
     format: &'static str,
 ) -> Result<std::io::Chain<std::io::Cursor<Vec<u8>>, R>, ErrorKind> {
-    let mut preamble = Vec::with_capacity(12);
+    let mut head = Vec::with_capacity(128);
     (&mut reader)
         .take(12)
-        .read_to_end(&mut preamble)
+        .read_to_end(&mut head)
         .map_err(|error| format_error(format, &error))?;
-    if preamble.len() >= 10 && preamble.starts_with(b"\x93NUMPY") {
-        let header_len = match preamble[6] {
-            1 => Some(u64::from(u16::from_le_bytes([preamble[8], preamble[9]]))),
-            _ if preamble.len() >= 12 => Some(u64::from(u32::from_le_bytes([
-                preamble[8],
-                preamble[9],
-                preamble[10],
-                preamble[11],
-            ]))),
-            _ => None,
+    if head.len() >= 10 && head.starts_with(b"\x93NUMPY") {
+        let (header_len, start) = match head[6] {
+            1 => (Some(u64::from(u16::from_le_bytes([head[8], head[9]]))), 10),
+            _ if head.len() >= 12 => (
+                Some(u64::from(u32::from_le_bytes([
+                    head[8], head[9], head[10], head[11],
+                ]))),
+                12,
+            ),
+            _ => (None, head.len()),
         };
-        if let Some(header_len) = header_len.filter(|&len| len > MAX_HEADER_BYTES) {
-            return Err(ErrorKind::Format {
-                format,
-                message: format!(
-                    "the array header claims {header_len} bytes, more than the {MAX_HEADER_BYTES} \
-                     read"
-                ),
-            });
+        if let Some(header_len) = header_len {
+            if header_len > MAX_HEADER_BYTES {
+                return Err(ErrorKind::Format {
+                    format,
+                    message: format!(
+                        "the array header claims {header_len} bytes, more than the \
+                         {MAX_HEADER_BYTES} read"
+                    ),
+                });
+            }
+            let wanted = start as u64 + header_len - head.len() as u64;
+            (&mut reader)
+                .take(wanted)
+                .read_to_end(&mut head)
+                .map_err(|error| format_error(format, &error))?;
+            let header = head.get(start..).unwrap_or_default();
+            let mut depth = 0usize;
+            let mut deepest = 0usize;
+            for &byte in header {
+                match byte {
+                    b'{' | b'(' | b'[' => {
+                        depth += 1;
+                        deepest = deepest.max(depth);
+                    }
+                    b'}' | b')' | b']' => depth = depth.saturating_sub(1),
+                    _ => {}
+                }
+            }
+            if deepest > MAX_HEADER_NESTING {
+                return Err(ErrorKind::Format {
+                    format,
+                    message: format!(
+                        "the array header nests brackets {deepest} deep, more than the \
+                         {MAX_HEADER_NESTING} of any array NumPy writes"
+                    ),
+                });
+            }
         }
     }
-    Ok(std::io::Cursor::new(preamble).chain(reader))
+    Ok(std::io::Cursor::new(head).chain(reader))
 }
 
 impl<R: Read> Array<R> {
