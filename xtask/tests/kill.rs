@@ -150,12 +150,31 @@ fn an_experiment_killed_at_random_moments_finishes_with_the_same_bytes() {
         assert!(attempts < 60, "only {kills} kills in {attempts} attempts");
         let started = Instant::now();
         let mut child = command(&config, &killed_out).spawn().unwrap();
-        // Kill `k` at a random moment of the `k`-th eighth of an uninterrupted run's length, so
-        // that the kills cover start-up, the trials and their checkpoints, the summary and the
-        // figures (a rerun that finishes first is started afresh and killed at that moment).
+        // Kill `k` by progress, not by the clock (machines differ): once at least
+        // `[0, 1, 2, 3, 4, 5, 6, 6][k]` trial files exist (kill 7: once the summary is written),
+        // plus a random delay, so that the kills land at start-up, inside trials and their
+        // checkpoint writes, between trials, in the summary and in the figures.
         let uniform = (next(&mut state) >> 11) as f64 / (1u64 << 53) as f64;
-        let fraction = (f64::from(kills) + uniform) / 8.0;
-        let deadline = Instant::now() + duration.mul_f64(fraction);
+        let experiment_dir = killed_out.join("killed");
+        let wanted = [0, 1, 2, 3, 4, 5, 6, 6][kills as usize];
+        let reached = |dir: &Path| {
+            let stored = fs::read_dir(dir.join("trials")).map_or(0, |entries| {
+                entries
+                    .filter_map(Result::ok)
+                    .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+                    .count()
+            });
+            stored >= wanted && (kills < 7 || dir.join("summary.csv").exists())
+        };
+        let progress_deadline = Instant::now() + duration * 20;
+        while !reached(&experiment_dir)
+            && Instant::now() < progress_deadline
+            && child.try_wait().unwrap().is_none()
+        {
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let delay = if kills == 7 { 0.3 } else { 0.05 } * uniform;
+        let deadline = Instant::now() + duration.mul_f64(delay);
         let finished = exited_before(&mut child, deadline);
         if !finished {
             child.kill().unwrap(); // SIGKILL
