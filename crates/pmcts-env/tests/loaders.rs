@@ -224,6 +224,18 @@ fn oversized_and_deeply_nested_headers_are_errors() {
         matches!(error.kind(), ErrorKind::Format { message, .. } if message.contains("121 deep")),
         "{error}"
     );
+    // Found by the same target in the check itself: a version-1 header shorter than the
+    // 12 bytes read ahead (here 0 bytes, in a 17-byte file) overflowed a subtraction.
+    let path = dir.path("short-header.npy");
+    std::fs::write(
+        &path,
+        b"\x93NUMPY\x01\x7b\x00\x00\x10\xa6\x83\x55\x25\xe7\x40",
+    )
+    .unwrap();
+    assert!(matches!(
+        load_error(&path, None).kind(),
+        ErrorKind::Format { .. }
+    ));
     // A version-1 header of an ordinary size still loads.
     let path = dir.path("ordinary.npy");
     std::fs::write(&path, raw_npy("<f8", false, "(1, 2)", &[0; 16])).unwrap();

@@ -256,12 +256,13 @@ fn guarded<R: Read>(
                     ),
                 });
             }
-            let wanted = start as u64 + header_len - head.len() as u64;
+            let end = start as u64 + header_len;
             (&mut reader)
-                .take(wanted)
+                .take(end.saturating_sub(head.len() as u64))
                 .read_to_end(&mut head)
                 .map_err(|error| format_error(format, &error))?;
-            let header = head.get(start..).unwrap_or_default();
+            let end = usize::try_from(end).unwrap_or(usize::MAX).min(head.len());
+            let header = head.get(start..end).unwrap_or_default();
             let mut depth = 0usize;
             let mut deepest = 0usize;
             for &byte in header {
