@@ -290,8 +290,6 @@ struct PathCache {
     /// Whether this iteration is still on cached edges (false after a rollout step or a step
     /// that was computed).
     on_cache: bool,
-    /// Whether the conditioner holds this iteration's path (after the first computed step).
-    synced: bool,
     hits: u64,
     misses: u64,
 }
@@ -307,7 +305,6 @@ impl PathCache {
             materialized: Vec::new(),
             path: Vec::new(),
             on_cache: false,
-            synced: false,
             hits: 0,
             misses: 0,
         }
@@ -321,7 +318,6 @@ impl PathCache {
         self.materialized.clear();
         self.path.clear();
         self.on_cache = false;
-        self.synced = false;
     }
 
     fn child(&self, action: usize) -> Option<u32> {
@@ -358,7 +354,6 @@ impl PathCache {
         }
         self.materialized.clear();
         self.materialized.extend_from_slice(&self.path);
-        self.synced = true;
     }
 
     /// Keeps a computed tree step as a child of the path's last edge, if the budget allows.
@@ -600,7 +595,6 @@ impl Problem for InformativePlanning<'_> {
         // The conditioner keeps what it holds until a step has to be computed (`sync`).
         self.cache.path.clear();
         self.cache.on_cache = true;
-        self.cache.synced = false;
     }
 
     fn begin_rollout(&mut self, _state: &PlanningState) {
