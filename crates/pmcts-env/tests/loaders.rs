@@ -185,6 +185,18 @@ fn npy_hand_written_header_is_read() {
     assert_eq!(grid.values(), &[1.0, 3.0, -2.0, -4.0]);
 }
 
+/// Writes `bytes` as `name` in `dir` and checks that loading it is a format error whose message
+/// mentions `expected`.
+fn format_error_mentions(dir: &TempDir, name: &str, bytes: &[u8], expected: &str) {
+    let path = dir.path(name);
+    std::fs::write(&path, bytes).unwrap();
+    let error = load_error(&path, None);
+    assert!(
+        matches!(error.kind(), ErrorKind::Format { message, .. } if message.contains(expected)),
+        "{error}"
+    );
+}
+
 /// Found by `cargo xtask fuzz load_npy`: a version-3 header claiming 4 GiB made npyz allocate
 /// that much before reading. Headers above 64 KiB are now an error, in `.npy` and in `.npz`.
 #[test]
@@ -194,13 +206,7 @@ fn oversized_and_deeply_nested_headers_are_errors() {
     bytes.extend_from_slice(&0xffff_ff76_u32.to_le_bytes());
     bytes.extend_from_slice(&[0xff; 72]);
     bytes.extend_from_slice(b"{'descr': '<f8', 'fortran_order': False, 'shape': (100, 100), }\n");
-    let path = dir.path("huge-header.npy");
-    std::fs::write(&path, &bytes).unwrap();
-    let error = load_error(&path, None);
-    assert!(
-        matches!(error.kind(), ErrorKind::Format { message, .. } if message.contains("4294967158")),
-        "{error}"
-    );
+    format_error_mentions(&dir, "huge-header.npy", &bytes, "4294967158");
     let path = dir.path("huge-header.npz");
     let entries = [NpzEntry {
         name: "grid".to_owned(),
@@ -217,13 +223,7 @@ fn oversized_and_deeply_nested_headers_are_errors() {
     let header = format!("{}'descr': '<f8', 'shape': (2, 2), }}\n", "{".repeat(120));
     bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
     bytes.extend_from_slice(header.as_bytes());
-    let path = dir.path("nested-header.npy");
-    std::fs::write(&path, &bytes).unwrap();
-    let error = load_error(&path, None);
-    assert!(
-        matches!(error.kind(), ErrorKind::Format { message, .. } if message.contains("121 deep")),
-        "{error}"
-    );
+    format_error_mentions(&dir, "nested-header.npy", &bytes, "121 deep");
     // Found by the same target in the check itself: a version-1 header shorter than the
     // 12 bytes read ahead (here 0 bytes, in a 17-byte file) overflowed a subtraction.
     let path = dir.path("short-header.npy");

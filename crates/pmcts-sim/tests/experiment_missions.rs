@@ -18,22 +18,6 @@ fn experiments_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments")
 }
 
-/// The shared data directory, or `None` (with a notice) when it is missing outside CI.
-fn shared_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared"));
-    if dir.exists() {
-        return Some(dir);
-    }
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("{} is missing in CI", dir.display());
-    }
-    eprintln!(
-        "notice: {} not found; skipping the real-grid experiment test",
-        dir.display()
-    );
-    None
-}
-
 /// The error that `error` reports through [`std::error::Error::source`], as a `SimError`.
 fn mission_cause(error: &SimError) -> &SimError {
     std::error::Error::source(error)
@@ -279,7 +263,9 @@ fn a_trial_that_cannot_start_names_the_trial_and_keeps_the_cause() {
 
 #[test]
 fn the_real_experiment_runs_on_the_shared_grid() {
-    let Some(shared) = shared_dir() else { return };
+    let Some(data) = common::shared_data() else {
+        return;
+    };
     let text = fs::read_to_string(experiments_dir().join("real.toml")).unwrap();
     let mut config = ExperimentConfig::from_toml(&text, "experiments/real.toml", true).unwrap();
     config.resolve_paths(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."));
@@ -291,7 +277,7 @@ fn the_real_experiment_runs_on_the_shared_grid() {
             ..Overrides::default()
         })
         .unwrap();
-    let expected = shared.join("data/topobathy.npz");
+    let expected = data.join("topobathy.npz");
     match &config.world.field {
         pmcts_sim::config::FieldConfig::Grid(grid) => {
             assert_eq!(

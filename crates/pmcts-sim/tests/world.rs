@@ -1,26 +1,11 @@
 //! Worlds: seeded synthetic sources, real grids from the shared data, and their errors.
 
+mod common;
+
 use std::path::PathBuf;
 
 use pmcts_sim::config::{CropConfig, FieldConfig, GridConfig, SyntheticConfig, WorldConfig};
 use pmcts_sim::{SimError, World};
-
-/// The shared data directory, or `None` (with a notice) when it is missing outside CI.
-fn shared_data() -> Option<PathBuf> {
-    let shared = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared"));
-    let data = shared.join("data");
-    if data.is_dir() {
-        return Some(data);
-    }
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("the shared data directory {} is missing", data.display());
-    }
-    eprintln!(
-        "notice: {} is missing; skipping the real-grid tests",
-        data.display()
-    );
-    None
-}
 
 fn grid_world(path: PathBuf, array: Option<&str>) -> WorldConfig {
     WorldConfig {
@@ -105,7 +90,9 @@ fn the_evaluation_grid_and_extent_are_configurable() {
 
 #[test]
 fn real_grids_are_downsampled_normalised_and_stretched() {
-    let Some(data) = shared_data() else { return };
+    let Some(data) = common::shared_data() else {
+        return;
+    };
     let world = World::build(&grid_world(data.join("topobathy.npz"), Some("topo")), 0).unwrap();
     assert!(world.sources().is_none());
     let truth = world.ground_truth();
@@ -150,7 +137,9 @@ fn grid_errors_name_the_file_or_key() {
         "{error}"
     );
 
-    let Some(data) = shared_data() else { return };
+    let Some(data) = common::shared_data() else {
+        return;
+    };
     let error =
         World::build(&grid_world(data.join("topobathy.npz"), Some("depth")), 0).unwrap_err();
     assert!(error.to_string().contains("depth"), "{error}");
@@ -229,7 +218,9 @@ fn missions_on_a_masked_grid_never_sample_masked_cells() {
 
 #[test]
 fn a_short_mission_runs_on_the_real_grid() {
-    let Some(data) = shared_data() else { return };
+    let Some(data) = common::shared_data() else {
+        return;
+    };
     let world = World::build(&grid_world(data.join("topobathy.npz"), Some("topo")), 0).unwrap();
     let mut mission = pmcts_sim::config::MissionConfig {
         sample_budget: 40,
@@ -248,7 +239,9 @@ fn a_short_mission_runs_on_the_real_grid() {
 
 #[test]
 fn the_ocean_experiment_keeps_the_robot_on_water_and_scores_ocean_cells_only() {
-    let Some(data) = shared_data() else { return };
+    let Some(data) = common::shared_data() else {
+        return;
+    };
     let path = PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../experiments/ocean.toml"

@@ -1,4 +1,7 @@
-//! Helpers shared by the experiment tests: scratch directories, run options, output files.
+//! Helpers shared by the sim tests: scratch directories, run options, output files, shared data.
+
+// Each test binary that includes this module uses only some of its helpers.
+#![allow(dead_code)]
 
 use pmcts_sim::experiment::RunOptions;
 use std::collections::BTreeMap;
@@ -53,4 +56,21 @@ pub fn files_without_manifests(dir: &Path) -> BTreeMap<String, Vec<u8>> {
         }
     }
     files
+}
+
+/// The shared data directory (`../shared/data` beside the repository), or `None` (with a
+/// printed notice) when it is missing outside CI; in CI (`CI=true`) its absence fails the test.
+pub fn shared_data() -> Option<PathBuf> {
+    let data = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")).join("data");
+    if data.is_dir() {
+        return Some(data);
+    }
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!(
+            "the shared data directory {} is missing in CI",
+            data.display()
+        );
+    }
+    eprintln!("notice: {} is missing; skipping the test", data.display());
+    None
 }
