@@ -1,5 +1,20 @@
-//! Posterior over a fixed evaluation grid ([`GridPosterior`]) and the cheap sequential
-//! conditioning scratch used inside the tree search ([`SequentialConditioner`]).
+//! Posterior over a fixed evaluation grid ([`GridPosterior`]), the cheap sequential
+//! conditioning scratch used inside the tree search ([`SequentialConditioner`]), and fast
+//! posterior means and variances at arbitrary points for maps ([`PointPredictor`]).
+//!
+//! A [`GridPosterior`] has two back ends behind one interface. The **exact** one
+//! ([`GridPosterior::new`]) keeps the Cholesky factor of every sample it is conditioned on, so
+//! an observation off the grid costs `O(n^2 + n m + m^2)` and grows with the number of samples
+//! `n`. The **sparse** one ([`GridPosterior::from_sparse`]) is the VFE posterior of a
+//! [`SparseGp`](crate::SparseGp) and absorbs each sample through the `M` inducing variables
+//! (the streaming DTC update), at `O(M^2 + M m + m^2)` whatever `n` is: the one for long
+//! missions. Both keep the full `m x m` grid covariance, which is all the
+//! [`SequentialConditioner`] reads, so the planner does not know which one it scores against.
+//!
+//! [`PointPredictor`] ([`GridPosterior::predictor`]) evaluates the posterior mean (and
+//! variance) of either back end at arbitrary points, `O(n)` or `O(M)` per point for the
+//! mean, for maps far larger than the grid. The crate docs show the sparse back end, an
+//! observation and a map in one example.
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -13,19 +28,32 @@ use crate::exact::{ExactGp, check_noise, check_points};
 use crate::kernel::Kernel;
 use crate::linalg::{GrowableLower, solve_lower_vector};
 
-/// The posterior mean and full covariance of the GP over `m` fixed evaluation points (a grid),
+mod inducing;
+mod predictor;
+
+use inducing::InducingConditioning;
+pub use predictor::PointPredictor;
+
+/// The posterior mean and full covariance of a GP over `m` fixed evaluation points (a grid),
 /// kept current as samples arrive by rank-one downdates instead of refits.
 ///
-/// Built from an [`ExactGp`] in `O(n^2 m + n m^2)` (rebuild it when the hyperparameters
-/// change). Each observation then costs `O(m^2)` at a grid point ([`GridPosterior::observe_grid`])
-/// or `O(n^2 + n m + m^2)` at an arbitrary point ([`GridPosterior::observe_point`]). After
-/// observing the same samples, the mean and variances equal those of the refitted GP (to
-/// rounding). Means and variances are reported in target units (the GP's output
-/// standardisation is undone); noise variances passed in are in the GP's own units (those of
-/// [`ExactGp::noise_variance`]).
+/// Two back ends:
+/// - **exact**, from an [`ExactGp`] ([`GridPosterior::new`]) in `O(n^2 m + n m^2)`. Each
+///   observation then costs `O(m^2 + n)` at a grid point ([`GridPosterior::observe_grid`]) or
+///   `O(n^2 + n m + m^2)` at an arbitrary point ([`GridPosterior::observe_point`]); after
+///   observing the same samples, the mean and variances equal those of the refitted GP (to
+///   rounding). Internally it keeps the Cholesky factor `L` of the conditioning set (training
+///   samples plus observations), `W = L^-1 K(X, G)` and `Sigma = K(G, G) - W^T W`.
+/// - **sparse**, from a [`SparseGp`](crate::SparseGp) with `M` inducing points
+///   ([`GridPosterior::from_sparse`]) in `O(m M^2 + m^2 M)`. Each observation, on or off the
+///   grid, costs `O(M^2 + M m + m^2)`, independent of the number of samples; after observing
+///   the same samples it equals the sparse GP refitted on them with the same inducing points.
 ///
-/// Internally it keeps the Cholesky factor `L` of the conditioning set (training samples plus
-/// observations), `W = L^-1 K(X, G)` and `Sigma = K(G, G) - W^T W`.
+/// Rebuild it when the hyperparameters change. Means and variances are reported in target
+/// units (the GP's output standardisation, fixed when the posterior is built, is undone);
+/// noise variances passed in are in the GP's own units (those of
+/// [`ExactGp::noise_variance`]). [`GridPosterior::predictor`] gives the posterior mean and
+/// variance at arbitrary points, for maps.
 ///
 /// ```
 /// use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
@@ -51,19 +79,33 @@ pub struct GridPosterior {
     grid: Vec<f64>,
     scaled_grid: Vec<f64>,
     m: usize,
-    points: Vec<f64>,
-    factor: GrowableLower,
-    /// `W^T`, `m x n` column-major: column `i` is row `i` of `W = L^-1 K(X, G)`; the
-    /// storage holds spare zero columns past `n`.
-    cross: Vec<f64>,
-    /// `Sigma`, `m x m` column-major, both triangles.
+    /// `Sigma`, `m x m` column-major, both triangles (latent, standardised units).
     covariance: Vec<f64>,
     /// Latent posterior mean on the grid (standardised units).
     mean: Vec<f64>,
-    /// `L^-1 y~`.
-    whitened: Vec<f64>,
     y_offset: f64,
     y_scale: f64,
+    /// What the grid is conditioned on, and how new samples enter.
+    conditioning: Conditioning,
+}
+
+/// The back end of a [`GridPosterior`].
+#[derive(Clone, Debug)]
+enum Conditioning {
+    /// Exact GP: every sample is kept.
+    Exact {
+        /// The conditioning inputs `X` (training samples plus observations), row-major.
+        points: Vec<f64>,
+        /// `L`, the Cholesky factor of the noisy kernel matrix of `X`.
+        factor: GrowableLower,
+        /// `W^T`, `m x n` column-major: column `i` is row `i` of `W = L^-1 K(X, G)`; the
+        /// storage holds spare zero columns past `n`.
+        cross: Vec<f64>,
+        /// `L^-1 y~`.
+        whitened: Vec<f64>,
+    },
+    /// Sparse GP (VFE): samples enter through the inducing variables.
+    Sparse(InducingConditioning),
 }
 
 impl GridPosterior {
@@ -120,11 +162,7 @@ impl GridPosterior {
                     .sum();
             }
         }
-        for j in 0..m {
-            for i in 0..j {
-                covariance[i + j * m] = covariance[j + i * m];
-            }
-        }
+        mirror_lower(&mut covariance, m);
         // Room for a few decisions' worth of observations before anything is moved; the
         // spare columns are allocated (not just reserved) so that clones keep them.
         const SPARE: usize = 64;
@@ -145,14 +183,16 @@ impl GridPosterior {
             grid: grid.to_vec(),
             scaled_grid,
             m,
-            points: gp.inputs().to_vec(),
-            factor,
-            cross,
             covariance,
             mean,
-            whitened: gp.whitened_targets().to_vec(),
             y_offset,
             y_scale,
+            conditioning: Conditioning::Exact {
+                points: gp.inputs().to_vec(),
+                factor,
+                cross,
+                whitened: gp.whitened_targets().to_vec(),
+            },
         })
     }
 
@@ -161,9 +201,26 @@ impl GridPosterior {
         self.m
     }
 
-    /// Number of conditioning samples (training samples plus observations).
+    /// Number of samples the posterior is conditioned on: the GP's samples plus the
+    /// observations since (for both back ends).
     pub fn n_conditioning(&self) -> usize {
-        self.whitened.len()
+        match &self.conditioning {
+            Conditioning::Exact { whitened, .. } => whitened.len(),
+            Conditioning::Sparse(sparse) => sparse.n_samples,
+        }
+    }
+
+    /// Number of inducing points `M` of the sparse back end; `None` for the exact one.
+    pub fn n_inducing(&self) -> Option<usize> {
+        match &self.conditioning {
+            Conditioning::Exact { .. } => None,
+            Conditioning::Sparse(sparse) => Some(sparse.n_inducing),
+        }
+    }
+
+    /// True for the sparse back end ([`GridPosterior::from_sparse`]).
+    pub fn is_sparse(&self) -> bool {
+        matches!(self.conditioning, Conditioning::Sparse(_))
     }
 
     /// Input dimension.
@@ -176,7 +233,8 @@ impl GridPosterior {
         &self.grid
     }
 
-    /// The default noise variance of observations (GP noise plus jitter, GP units).
+    /// The default noise variance of observations (GP units): the exact GP's noise plus its
+    /// jitter, or the sparse GP's noise (whose jitter is on `K(Z, Z)` instead).
     pub fn noise_variance(&self) -> f64 {
         self.noise_variance
     }
@@ -259,7 +317,9 @@ impl GridPosterior {
     }
 
     /// Observes `value` at evaluation point `index` with noise variance `noise_variance`
-    /// (GP units): a rank-one downdate of the grid covariance, `O(m^2 + n)`.
+    /// (GP units): a rank-one downdate of the grid covariance, `O(m^2 + n)` exact or
+    /// `O(M^2 + M m + m^2)` sparse (the sparse back end observes at the point's coordinates,
+    /// as [`GridPosterior::observe_point`] does, and needs `noise_variance > 0`).
     pub fn observe_grid_with_noise(
         &mut self,
         index: usize,
@@ -271,20 +331,36 @@ impl GridPosterior {
         if !value.is_finite() {
             return Err(GpError::NonFiniteTarget { index: 0 });
         }
-        let n = self.n_conditioning();
-        let m = self.m;
-        let whitened_row: Vec<f64> = (0..n).map(|i| self.cross[index + i * m]).collect();
-        let cross_column = self.column(index).to_vec();
-        let prior_variance = self.covariance_entry(index, index);
         let point = self.grid[index * self.dim..(index + 1) * self.dim].to_vec();
-        self.append(
-            &point,
-            &whitened_row,
-            cross_column,
-            prior_variance,
-            value,
-            noise_variance,
-        )
+        match &self.conditioning {
+            Conditioning::Exact { cross, .. } => {
+                let n = self.n_conditioning();
+                let m = self.m;
+                let whitened_row: Vec<f64> = (0..n).map(|i| cross[index + i * m]).collect();
+                let cross_column = self.column(index).to_vec();
+                let prior_variance = self.covariance_entry(index, index);
+                self.append(
+                    &point,
+                    &whitened_row,
+                    cross_column,
+                    prior_variance,
+                    value,
+                    noise_variance,
+                )
+            }
+            Conditioning::Sparse(sparse) => {
+                let whitened = sparse.grid_column(index).to_vec();
+                let (cross_column, variance) = self.inducing_observation(sparse, &whitened);
+                self.append(
+                    &point,
+                    &whitened,
+                    cross_column,
+                    variance,
+                    value,
+                    noise_variance,
+                )
+            }
+        }
     }
 
     /// Observes `value` at an arbitrary point `x` (`dim` values) with the default noise.
@@ -292,8 +368,9 @@ impl GridPosterior {
         self.observe_point_with_noise(x, value, self.noise_variance)
     }
 
-    /// Observes `value` at an arbitrary point with noise variance `noise_variance`:
-    /// `O(n^2 + n m + m^2)`.
+    /// Observes `value` at an arbitrary point with noise variance `noise_variance` (GP
+    /// units): `O(n^2 + n m + m^2)` exact, `O(M^2 + M m + m^2)` sparse (which needs
+    /// `noise_variance > 0`).
     pub fn observe_point_with_noise(
         &mut self,
         x: &[f64],
@@ -306,36 +383,61 @@ impl GridPosterior {
         if !value.is_finite() {
             return Err(GpError::NonFiniteTarget { index: 0 });
         }
-        let mut whitened_row = vec![0.0; self.n_conditioning()];
-        let mut cross_column = vec![0.0; self.m];
-        let variance = self.posterior_at(x, &mut whitened_row, &mut cross_column);
-        self.append(
-            x,
-            &whitened_row,
-            cross_column,
-            variance,
-            value,
-            noise_variance,
-        )
+        match &self.conditioning {
+            Conditioning::Exact { .. } => {
+                let mut whitened_row = vec![0.0; self.n_conditioning()];
+                let mut cross_column = vec![0.0; self.m];
+                let variance = self.posterior_at(x, &mut whitened_row, &mut cross_column);
+                self.append(
+                    x,
+                    &whitened_row,
+                    cross_column,
+                    variance,
+                    value,
+                    noise_variance,
+                )
+            }
+            Conditioning::Sparse(sparse) => {
+                let mut whitened = vec![0.0; sparse.n_inducing];
+                self.whiten_inducing(sparse, x, &mut whitened);
+                let (cross_column, variance) = self.inducing_observation(sparse, &whitened);
+                self.append(x, &whitened, cross_column, variance, value, noise_variance)
+            }
+        }
     }
 
-    /// For an arbitrary point `x`: writes `v = L^-1 k(X, x)` and `Sigma(G, x)`, returns the
-    /// posterior variance at `x` (GP units).
-    pub(crate) fn posterior_at(
-        &self,
-        x: &[f64],
-        whitened_row: &mut [f64],
-        cross_column: &mut [f64],
-    ) -> f64 {
+    /// Length of the row [`GridPosterior::posterior_at`] writes: `n` (exact) or `2 M`
+    /// (sparse).
+    pub(crate) fn point_row_len(&self) -> usize {
+        match &self.conditioning {
+            Conditioning::Exact { .. } => self.n_conditioning(),
+            Conditioning::Sparse(sparse) => 2 * sparse.n_inducing,
+        }
+    }
+
+    /// For an arbitrary point `x`: writes its row (`point_row_len()` values: `L^-1 k(X, x)`
+    /// exact, `[a, L_B^-1 a]` with `a = L_uu^-1 k(Z, x)` sparse) and `Sigma(G, x)`, returns
+    /// the posterior variance at `x` (GP units). Exact `O(n^2 + n m)`, sparse `O(M^2 + M m)`.
+    pub(crate) fn posterior_at(&self, x: &[f64], row: &mut [f64], cross_column: &mut [f64]) -> f64 {
+        let (points, factor, cross) = match &self.conditioning {
+            Conditioning::Exact {
+                points,
+                factor,
+                cross,
+                ..
+            } => (points, factor, cross),
+            Conditioning::Sparse(sparse) => {
+                return self.inducing_posterior_at(sparse, x, row, cross_column);
+            }
+        };
+        let whitened_row = row;
         let n = self.n_conditioning();
         let dim = self.dim;
         for (i, v) in whitened_row.iter_mut().enumerate() {
-            *v = self
-                .kernel
-                .evaluate(&self.points[i * dim..(i + 1) * dim], x);
+            *v = self.kernel.evaluate(&points[i * dim..(i + 1) * dim], x);
         }
         if n > 0 {
-            solve_lower_vector(self.factor.view(), whitened_row, self.par);
+            solve_lower_vector(factor.view(), whitened_row, self.par);
         }
         let scaled_x = self.kernel.scaled_columns(x, dim);
         self.kernel.fill_matrix_scaled(
@@ -353,7 +455,7 @@ impl GridPosterior {
             matmul(
                 MatMut::from_column_major_slice_mut(cross_column, self.m, 1),
                 Accum::Add,
-                MatRef::from_column_major_slice(&self.cross[..self.m * n], self.m, n),
+                MatRef::from_column_major_slice(&cross[..self.m * n], self.m, n),
                 MatRef::from_column_major_slice(whitened_row, n, 1),
                 -1.0,
                 self.par,
@@ -363,18 +465,39 @@ impl GridPosterior {
         self.kernel.signal_variance() - explained
     }
 
-    pub(crate) fn kernel(&self) -> &Kernel {
-        &self.kernel
+    /// Posterior covariance (GP units) of two arbitrary points from their coordinates and
+    /// the rows [`GridPosterior::posterior_at`] wrote for them.
+    pub(crate) fn point_covariance(
+        &self,
+        x_a: &[f64],
+        row_a: &[f64],
+        x_b: &[f64],
+        row_b: &[f64],
+    ) -> f64 {
+        let prior = self.kernel.evaluate(x_a, x_b);
+        match &self.conditioning {
+            Conditioning::Exact { .. } => prior - crate::math::dot(row_a, row_b),
+            Conditioning::Sparse(sparse) => {
+                let (whitened_a, restored_a) = row_a.split_at(sparse.n_inducing);
+                let (whitened_b, restored_b) = row_b.split_at(sparse.n_inducing);
+                prior - crate::math::dot(whitened_a, whitened_b)
+                    + crate::math::dot(restored_a, restored_b)
+            }
+        }
     }
 
     pub(crate) fn output_scale2(&self) -> f64 {
         self.scale2()
     }
 
+    /// Conditions on `value` at `x`, given the sample's `row` (exact: `L^-1 k(X, x)`; sparse:
+    /// `a = L_uu^-1 k(Z, x)`), `cross_column = cov(f_G, f(x))` as the back end sees it and
+    /// `variance` (the predictive variance of `f(x)` before noise). On error the posterior
+    /// is unchanged.
     fn append(
         &mut self,
         x: &[f64],
-        whitened_row: &[f64],
+        row: &[f64],
         mut cross_column: Vec<f64>,
         variance: f64,
         value: f64,
@@ -387,11 +510,16 @@ impl GridPosterior {
             return Err(GpError::NotPositiveDefinite { pivot: n });
         }
         let pivot = crate::math::sqrt(pivot2);
-        let predicted: f64 = whitened_row
-            .iter()
-            .zip(&self.whitened)
-            .map(|(a, b)| a * b)
-            .sum();
+        let predicted: f64 = match &mut self.conditioning {
+            Conditioning::Exact { whitened, .. } => {
+                row.iter().zip(whitened.iter()).map(|(a, b)| a * b).sum()
+            }
+            Conditioning::Sparse(sparse) => {
+                // Factor B + a a^T / noise aside first, so that a failure changes nothing.
+                sparse.prepare_update(row, noise_variance)?;
+                crate::math::dot(row, &sparse.whitened_mean)
+            }
+        };
         let standardised = (value - self.y_offset) / self.y_scale;
         let z = (standardised - predicted) / pivot;
         for c in cross_column.iter_mut() {
@@ -410,24 +538,45 @@ impl GridPosterior {
         for (mu, &w) in self.mean.iter_mut().zip(&cross_column) {
             *mu += w * z;
         }
-        self.factor.reserve(n + 1);
-        let (data, stride) = self.factor.raw_mut();
-        for (i, &v) in whitened_row.iter().enumerate() {
-            data[n + i * stride] = v;
+        match &mut self.conditioning {
+            Conditioning::Exact {
+                points,
+                factor,
+                cross,
+                whitened,
+            } => {
+                factor.reserve(n + 1);
+                let (data, stride) = factor.raw_mut();
+                for (i, &v) in row.iter().enumerate() {
+                    data[n + i * stride] = v;
+                }
+                data[n + n * stride] = pivot;
+                for i in 0..n {
+                    data[i + n * stride] = 0.0;
+                }
+                factor.set_order(n + 1);
+                if cross.len() < (n + 1) * m {
+                    let columns = (n + 1).max(n + n / 8 + 16);
+                    cross.resize(columns * m, 0.0);
+                }
+                cross[n * m..(n + 1) * m].copy_from_slice(&cross_column);
+                whitened.push(z);
+                points.extend_from_slice(x);
+            }
+            Conditioning::Sparse(sparse) => {
+                sparse.commit_update(row, standardised, noise_variance, self.par);
+            }
         }
-        data[n + n * stride] = pivot;
-        for i in 0..n {
-            data[i + n * stride] = 0.0;
-        }
-        self.factor.set_order(n + 1);
-        if self.cross.len() < (n + 1) * m {
-            let columns = (n + 1).max(n + n / 8 + 16);
-            self.cross.resize(columns * m, 0.0);
-        }
-        self.cross[n * m..(n + 1) * m].copy_from_slice(&cross_column);
-        self.whitened.push(z);
-        self.points.extend_from_slice(x);
         Ok(())
+    }
+}
+
+/// Copies the lower triangle of the `m x m` column-major `matrix` into its upper triangle.
+fn mirror_lower(matrix: &mut [f64], m: usize) {
+    for j in 0..m {
+        for i in 0..j {
+            matrix[i + j * m] = matrix[j + i * m];
+        }
     }
 }
 
@@ -444,10 +593,15 @@ enum Candidate {
 /// `Sigma - Sigma(G, C) (Sigma(C, C) + N)^-1 Sigma(C, G)`. The scratch keeps the Cholesky
 /// factor `R` of the noisy `j x j` block and `U = R^-1 Sigma(C, G)` row by row, so adding
 /// candidate `j` costs `O(j m)` for a grid index and `O(n^2 + n m + j m)` for an arbitrary
-/// point, and returns `||u_j||^2`: the variance it removes, summed over the `m` grid points
-/// (target units). The returns of one sequence add up to the total reduction of the set.
-/// [`SequentialConditioner::reset`] empties it without freeing memory; repeated candidates
-/// are fine while the noise is positive.
+/// point (`O(M^2 + M m + j m)` on a sparse posterior), and returns `||u_j||^2`: the variance
+/// it removes, summed over the `m` grid points (target units). The returns of one sequence add
+/// up to the total reduction of the set. [`SequentialConditioner::reset`] empties it without
+/// freeing memory; repeated candidates are fine while the noise is positive.
+///
+/// On a sparse posterior the candidates condition the VFE posterior process itself
+/// (`Sigma(G, x)` includes the part of `k` the inducing points do not explain), whereas
+/// [`GridPosterior::observe_point`] later absorbs the real sample through the inducing
+/// variables only; the two agree when the inducing points cover the candidates well.
 ///
 /// ```
 /// use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind, SequentialConditioner};
@@ -475,7 +629,8 @@ pub struct SequentialConditioner<'a> {
     factor: Vec<f64>,
     /// Rows `u_j` of `U`, `m` values each.
     rows: Vec<f64>,
-    /// Per arbitrary point: `L^-1 k(X, x)` (`n` values).
+    /// Per arbitrary point: the row [`GridPosterior::posterior_at`] writes, `L^-1 k(X, x)`
+    /// (`n` values, exact) or `[a, L_B^-1 a]` with `a = L_uu^-1 k(Z, x)` (`2 M`, sparse).
     point_whitened: Vec<f64>,
     /// Per arbitrary point: `Sigma(G, x)` (`m` values).
     point_cross: Vec<f64>,
@@ -496,7 +651,8 @@ pub struct SequentialConditioner<'a> {
 /// Replaying a segment gives bit for bit the state that adding its candidates again would give:
 /// a tree search can keep one segment per tree edge, truncate the conditioner to the common
 /// prefix of two paths ([`SequentialConditioner::truncate`]) and replay the rest. Memory: `k m`
-/// values for `k` candidates over `m` grid points (plus `n + m` per arbitrary point).
+/// values for `k` candidates over `m` grid points (plus `n + m` per arbitrary point, or
+/// `2 M + m` on a sparse posterior).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ConditionerSegment {
     /// Candidates before the segment.
@@ -608,7 +764,7 @@ impl<'a> SequentialConditioner<'a> {
             .filter(|candidate| matches!(candidate, Candidate::Point(_)))
             .count();
         let (n, m, dim) = (
-            self.posterior.n_conditioning(),
+            self.posterior.point_row_len(),
             self.posterior.n_points(),
             self.posterior.dim(),
         );
@@ -628,7 +784,7 @@ impl<'a> SequentialConditioner<'a> {
     /// first `start` candidates. Copies `O((len - start) m)` values.
     pub fn segment_from(&self, start: usize) -> ConditionerSegment {
         let (n, m, dim) = (
-            self.posterior.n_conditioning(),
+            self.posterior.point_row_len(),
             self.posterior.n_points(),
             self.posterior.dim(),
         );
@@ -740,13 +896,15 @@ impl<'a> SequentialConditioner<'a> {
     }
 
     /// Adds an arbitrary point `x` (`dim` values) as a candidate; returns the grid variance it
-    /// removes. Costs `O(n^2 + n m + j (n + m))`.
+    /// removes. Costs `O(n^2 + n m + j (n + m))` (exact) or `O(M^2 + M m + j (M + m))`
+    /// (sparse posterior).
     pub fn add_point(&mut self, x: &[f64]) -> Result<f64, GpError> {
         let posterior = self.posterior;
         let dim = posterior.dim();
         GpError::check_length(dim, x.len())?;
         check_points(x, dim)?;
-        let n = posterior.n_conditioning();
+        // Row length: `n` exact, `2 M` sparse.
+        let n = posterior.point_row_len();
         let m = posterior.n_points();
         let slot = self.n_points;
         self.point_whitened.resize((slot + 1) * n, 0.0);
@@ -760,17 +918,15 @@ impl<'a> SequentialConditioner<'a> {
         };
         let j = self.len();
         self.solve.clear();
-        let kernel = posterior.kernel();
         for candidate in &self.candidates {
             let s = match *candidate {
                 Candidate::Grid(g) => self.point_cross[slot * m + g],
-                Candidate::Point(other) => {
-                    let prior =
-                        kernel.evaluate(&self.point_coords[other * dim..(other + 1) * dim], x);
-                    let a = &self.point_whitened[other * n..(other + 1) * n];
-                    let b = &self.point_whitened[slot * n..(slot + 1) * n];
-                    prior - crate::math::dot(a, b)
-                }
+                Candidate::Point(other) => posterior.point_covariance(
+                    &self.point_coords[other * dim..(other + 1) * dim],
+                    &self.point_whitened[other * n..(other + 1) * n],
+                    x,
+                    &self.point_whitened[slot * n..(slot + 1) * n],
+                ),
             };
             self.solve.push(s);
         }

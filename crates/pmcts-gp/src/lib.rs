@@ -17,7 +17,13 @@
 //!   downdates, and to [`SequentialConditioner`], which scores candidate trajectories one
 //!   sample at a time in `O(j m)` per step.
 //! - [`SparseGp`]: VFE / SGPR (Titsias 2009) for missions with tens of thousands of samples,
-//!   streaming at `O(M^2)` per sample.
+//!   streaming at `O(M^2)` per sample. [`GridPosterior::from_sparse`] gives the planner's grid
+//!   posterior a sparse back end: built from the sparse GP's factors in `O(m M^2 + m^2 M)`, it
+//!   absorbs each new sample through the `M` inducing variables in `O(M^2 + M m + m^2)`,
+//!   however many samples came before (the exact back end's cost grows with `n`).
+//! - [`PointPredictor`] ([`GridPosterior::predictor`]): the posterior mean (and variance) at
+//!   arbitrary points for maps, from weights made once; `O(n)` (exact) or `O(M)` (sparse) per
+//!   point for the mean, in blocks, and `Sync` so that threads can share it.
 //! - [`Regressor`], [`ModelConfig`] and [`Model`]: one interface over both back ends.
 //!
 //! Dense linear algebra is faer's (re-exported as [`faer`]), single-threaded unless
@@ -57,6 +63,35 @@
 //! assert_eq!(gp.n_samples(), 5);
 //! ```
 //!
+//! # Example: a long mission
+//!
+//! ```
+//! use pmcts_gp::{FitOptions, GridPosterior, Kernel, KernelKind, SparseGp};
+//! let kernel = Kernel::isotropic(KernelKind::Matern52, 1.0, 2.0).unwrap();
+//! // 200 samples summarised by 30 inducing points on a 6 x 5 lattice.
+//! let x: Vec<f64> = (0..200).flat_map(|i| [(i % 20) as f64 * 0.5, (i / 20) as f64]).collect();
+//! let y: Vec<f64> = x.chunks(2).map(|p| (0.5 * p[0]).sin() + 0.1 * p[1]).collect();
+//! let inducing: Vec<f64> =
+//!     (0..30).flat_map(|i| [(i % 6) as f64 * 2.0, (i / 6) as f64 * 2.25]).collect();
+//! let gp = SparseGp::with_inducing(kernel, 0.01, &x, 2, &y, &inducing,
+//!                                  FitOptions::default()).unwrap();
+//! // The planner's grid posterior, with the sparse back end.
+//! let grid: Vec<f64> = (0..100).flat_map(|i| [(i % 10) as f64, (i / 10) as f64]).collect();
+//! let mut posterior = GridPosterior::from_sparse(&gp, &grid).unwrap();
+//! assert_eq!(posterior.n_inducing(), Some(30));
+//! // A new sample costs O(M^2 + M m + m^2), however many came before.
+//! let before = posterior.total_variance();
+//! posterior.observe_point(&[4.2, 9.5], (0.5f64 * 4.2).sin() + 0.95).unwrap();
+//! assert!(posterior.total_variance() < before);
+//! assert_eq!(posterior.n_conditioning(), 201);
+//! // A map: the posterior mean at arbitrary points, O(M) each.
+//! let map: Vec<f64> =
+//!     (0..36).flat_map(|i| [(i % 6) as f64 * 1.7, (i / 6) as f64 * 1.7]).collect();
+//! let mut mean = vec![0.0; 36];
+//! posterior.predictor().mean(&map, &mut mean).unwrap();
+//! assert!((mean[7] - ((0.5f64 * 1.7).sin() + 0.17)).abs() < 0.05);
+//! ```
+//!
 //! # Features
 //!
 //! - `std` (default): `std::error::Error` for [`GpError`] and the platform's float functions
@@ -85,7 +120,7 @@ mod sparse;
 pub use error::{GpError, Hyperparameter};
 pub(crate) use exact::check_points;
 pub use exact::{ExactGp, FitOptions, Parallelism, PredictiveVariance};
-pub use grid::{ConditionerSegment, GridPosterior, SequentialConditioner};
+pub use grid::{ConditionerSegment, GridPosterior, PointPredictor, SequentialConditioner};
 pub use kernel::{Kernel, KernelKind};
 pub use model::{Model, ModelConfig, Regressor};
 pub use optimize::{HyperparameterFit, HyperparameterSearch};

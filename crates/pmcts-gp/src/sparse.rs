@@ -377,8 +377,34 @@ impl SparseGp {
         Ok(gp)
     }
 
-    fn par(&self) -> Par {
+    pub(crate) fn par(&self) -> Par {
         self.options.parallelism.to_par()
+    }
+
+    /// Cholesky factor `L` of `K(Z, Z) + jitter I`.
+    pub(crate) fn kuu_factor(&self) -> MatRef<'_, f64> {
+        self.kuu_factor.as_ref()
+    }
+
+    /// Cholesky factor of `B = I + A A^T / noise`, `A = L^-1 K(Z, X)`.
+    pub(crate) fn b_factor(&self) -> MatRef<'_, f64> {
+        self.b_factor.as_ref()
+    }
+
+    /// `c = L_B^-1 A y~ / noise`: the posterior mean of the whitened inducing variables
+    /// `v = L^-1 u` is `L_B^-T c`.
+    pub(crate) fn whitened_data(&self) -> &[f64] {
+        &self.c
+    }
+
+    /// Mean weights `L^-T L_B^-T c`: the latent mean at `x` is `K(x, Z)` times them.
+    pub(crate) fn mean_weights(&self) -> &[f64] {
+        &self.mean_weights
+    }
+
+    /// `(offset, scale)` of the target standardisation (as [`crate::ExactGp::output_transform`]).
+    pub(crate) fn output_transform(&self) -> (f64, f64) {
+        (self.y_offset, self.y_scale)
     }
 
     /// Recomputes everything from the stored data (after a hyperparameter change).

@@ -1,12 +1,15 @@
 //! Integration tests of pmcts-gp: golden values from scikit-learn, finite-difference gradient
-//! checks, incremental updates against refits, grid variance reduction, sparse models.
+//! checks, incremental updates against refits, grid variance reduction, sparse models, the
+//! sparse grid posterior and point predictions for maps.
 
 mod abuse;
 mod exact;
 mod golden;
 mod gradients;
 mod grid;
+mod predictor;
 mod sparse;
+mod sparse_grid;
 
 use pmcts_gp::{ExactGp, FitOptions, Kernel, KernelKind};
 use rand_chacha::ChaCha8Rng;
