@@ -67,7 +67,8 @@ fn fixture(n_samples: usize) -> Fixture {
         FitOptions::default(),
     )
     .expect("GP fit");
-    let posterior = GridPosterior::new(&gp, &world.grid().centres()).expect("grid posterior");
+    let posterior =
+        GridPosterior::new(&gp, &world.planning_grid().centres()).expect("grid posterior");
     let mut mean = vec![0.0; posterior.n_points()];
     let mut std_dev = vec![0.0; posterior.n_points()];
     posterior.means(&mut mean);
@@ -209,7 +210,7 @@ fn model_updates(c: &mut Criterion) {
     group.sample_size(10);
     for n_samples in SAMPLE_COUNTS {
         let fixture = fixture(n_samples);
-        let grid = fixture.world.grid().centres();
+        let grid = fixture.world.planning_grid().centres();
         let gp_config = &fixture.mission.gp;
         // The rebuild after a refit: fit the GP and compute the grid posterior.
         group.bench_function(

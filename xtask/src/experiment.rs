@@ -22,14 +22,17 @@ const BUILT_IN: &[(&str, &str)] = &[
     ("ocean", include_str!("../../experiments/ocean.toml")),
     ("study", include_str!("../../experiments/study.toml")),
     ("horizon", include_str!("../../experiments/horizon.toml")),
+    ("large", include_str!("../../experiments/large.toml")),
+    ("sparse", include_str!("../../experiments/sparse.toml")),
 ];
 
 /// Arguments of `cargo xtask experiment`.
 #[derive(Debug, Args)]
 pub(crate) struct ExperimentArgs {
-    /// The experiment: `synthetic`, `real`, `ocean`, `study` or `horizon` (built in), or any name with
-    /// `--config FILE`. A file with a `[study]` table is a study: every condition it lists
-    /// runs as an experiment under `DIR/<study>/<condition>/`, then the study's report.
+    /// The experiment: `synthetic`, `real`, `ocean`, `large`, `study`, `horizon` or `sparse`
+    /// (built in), or any name with `--config FILE`. A file with a `[study]` table is a study: every
+    /// condition it lists runs as an experiment under `DIR/<study>/<condition>/`, then the
+    /// study's report.
     name: String,
     /// Number of seeds (seed indices 0..N).
     #[arg(long, value_name = "N")]

@@ -48,8 +48,8 @@ summary_every = 10
 [world]
 width = 10000.0
 height = 10000.0
-evaluation_rows = 10
-evaluation_cols = 10
+planning_rows = 10
+planning_cols = 10
 
 [world.field]
 kind = "synthetic"

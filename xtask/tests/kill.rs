@@ -22,8 +22,8 @@ figure_seed = 0
 [world]
 width = 10000.0
 height = 10000.0
-evaluation_rows = 20
-evaluation_cols = 20
+planning_rows = 20
+planning_cols = 20
 
 [world.field]
 kind = "synthetic"

@@ -23,8 +23,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 
-/// Bumped whenever the layout of [`Checkpoint`] changes (2: the checksum trailer).
-pub(crate) const FORMAT_VERSION: u32 = 2;
+/// Bumped whenever the layout of [`Checkpoint`] changes (2: the checksum trailer; 3: the sparse
+/// model's inducing points and their random stream).
+pub(crate) const FORMAT_VERSION: u32 = 3;
 
 /// Bytes of the checksum after the encoded checkpoint.
 const CHECKSUM_BYTES: usize = 8;

@@ -42,7 +42,14 @@ pub use pmcts_env::parse_selection;
 // World
 // ---------------------------------------------------------------------------------------------
 
-/// The world: its extent, the evaluation grid, and the field the robot measures.
+/// The world: its extent, the two grids, and the field the robot measures.
+///
+/// Two grids cover the world's extent. The **planning grid** is where the planner scores
+/// variance reduction: the mission keeps the GP's full covariance over it (`8 m^2` bytes for `m`
+/// cells), so it stays small. The **estimation grid** is where the map and every metric are
+/// computed (the posterior mean at each cell against the ground truth); it may be as large as
+/// the field itself, since only the mean is evaluated there, at the metric points of the mission
+/// ([`MissionConfig::metrics_every`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WorldConfig {
@@ -50,12 +57,21 @@ pub struct WorldConfig {
     pub width: f64,
     /// Extent along y (metres). Paper: 10 km.
     pub height: f64,
-    /// Rows (along y) of the evaluation grid on which metrics and rewards are computed. 30 is
-    /// the paper's grid for its real-data run (Section V-B); for the synthetic world the paper
-    /// gives none, and using the same grid is this project's choice.
-    pub evaluation_rows: usize,
-    /// Columns (along x) of the evaluation grid.
-    pub evaluation_cols: usize,
+    /// Rows (along y) of the planning grid. 30 is the paper's grid for its real-data run
+    /// (Section V-B); for the synthetic world the paper gives none, and using the same grid is
+    /// this project's choice.
+    pub planning_rows: usize,
+    /// Columns (along x) of the planning grid.
+    pub planning_cols: usize,
+    /// Largest planning covariance (`8 rows^2 cols^2` bytes), in MiB. Default 1024 (a planning
+    /// grid of up to 11,585 cells, e.g. 100 x 100); project's choice, to fail before a mission
+    /// starts rather than run out of memory in one.
+    pub planning_memory_limit_mb: usize,
+    /// The estimation grid: `"native"` (default: a grid field's own cells, after any crop; a
+    /// synthetic field, which has no resolution of its own, is estimated on the planning grid)
+    /// or `{ rows = R, cols = C }`, onto which a grid field is down-sampled by whole blocks (the
+    /// paper's real-data run: 30 x 30).
+    pub estimation_grid: EstimationGrid,
     /// The ground-truth field.
     pub field: FieldConfig,
 }
@@ -65,10 +81,86 @@ impl Default for WorldConfig {
         WorldConfig {
             width: 10_000.0,
             height: 10_000.0,
-            evaluation_rows: 30,
-            evaluation_cols: 30,
+            planning_rows: 30,
+            planning_cols: 30,
+            planning_memory_limit_mb: 1024,
+            estimation_grid: EstimationGrid::Native,
             field: FieldConfig::default(),
         }
+    }
+}
+
+/// The estimation grid of a world (see [`WorldConfig::estimation_grid`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum EstimationGrid {
+    /// A grid field's own cells; the planning grid for a synthetic field.
+    #[default]
+    Native,
+    /// `rows x cols` cells over the world's extent.
+    Cells {
+        /// Rows (along y).
+        rows: usize,
+        /// Columns (along x).
+        cols: usize,
+    },
+}
+
+impl Serialize for EstimationGrid {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        match self {
+            EstimationGrid::Native => serializer.serialize_str("native"),
+            EstimationGrid::Cells { rows, cols } => {
+                let mut table = serializer.serialize_struct("EstimationGrid", 2)?;
+                table.serialize_field("rows", rows)?;
+                table.serialize_field("cols", cols)?;
+                table.end()
+            }
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for EstimationGrid {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        const EXPECTED: &str = "\"native\" or a table { rows = R, cols = C }";
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = EstimationGrid;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(EXPECTED)
+            }
+            fn visit_str<E: serde::de::Error>(self, value: &str) -> Result<EstimationGrid, E> {
+                if value == "native" {
+                    Ok(EstimationGrid::Native)
+                } else {
+                    Err(E::invalid_value(
+                        serde::de::Unexpected::Str(value),
+                        &EXPECTED,
+                    ))
+                }
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<EstimationGrid, A::Error> {
+                let (mut rows, mut cols) = (None, None);
+                while let Some(key) = map.next_key::<String>()? {
+                    match key.as_str() {
+                        "rows" => rows = Some(map.next_value::<usize>()?),
+                        "cols" => cols = Some(map.next_value::<usize>()?),
+                        other => {
+                            return Err(serde::de::Error::unknown_field(other, &["rows", "cols"]));
+                        }
+                    }
+                }
+                match (rows, cols) {
+                    (Some(rows), Some(cols)) => Ok(EstimationGrid::Cells { rows, cols }),
+                    (None, _) => Err(serde::de::Error::missing_field("rows")),
+                    (_, None) => Err(serde::de::Error::missing_field("cols")),
+                }
+            }
+        }
+        deserializer.deserialize_any(Visitor)
     }
 }
 
@@ -78,8 +170,8 @@ impl Default for WorldConfig {
 pub enum FieldConfig {
     /// Random Gaussian sources (the paper's synthetic world), drawn from the world seed.
     Synthetic(SyntheticConfig),
-    /// A real grid from a file, cropped, down-sampled to the evaluation grid and stretched over
-    /// the world's extent.
+    /// A real grid from a file, cropped, down-sampled to the estimation grid if one is given, and
+    /// stretched over the world's extent.
     Grid(GridConfig),
 }
 
@@ -164,7 +256,7 @@ pub struct GridConfig {
     #[serde(default = "default_true")]
     pub normalise: bool,
     /// Flip the rows so that row 0 of the stored array becomes the north edge. Default: false
-    /// (row 0 of the stored array is the south edge, as in the evaluation grid).
+    /// (row 0 of the stored array is the south edge, as in the world's grids).
     #[serde(default)]
     pub flip_rows: bool,
 }
@@ -183,6 +275,9 @@ pub struct CropConfig {
     pub cols: usize,
 }
 
+/// The most cells an estimation grid may have (4096 x 4096).
+pub const MAX_ESTIMATION_CELLS: usize = 1 << 24;
+
 fn default_true() -> bool {
     true
 }
@@ -197,18 +292,40 @@ impl WorldConfig {
     pub fn validate_at(&self, prefix: &str) -> Result<(), SimError> {
         positive(prefix, "width", self.width)?;
         positive(prefix, "height", self.height)?;
-        at_least(prefix, "evaluation_rows", self.evaluation_rows, 2)?;
-        at_least(prefix, "evaluation_cols", self.evaluation_cols, 2)?;
-        let cells = self.evaluation_rows * self.evaluation_cols;
-        if cells > 10_000 {
+        at_least(prefix, "planning_rows", self.planning_rows, 2)?;
+        at_least(prefix, "planning_cols", self.planning_cols, 2)?;
+        at_least(
+            prefix,
+            "planning_memory_limit_mb",
+            self.planning_memory_limit_mb,
+            1,
+        )?;
+        let cells = self.planning_rows.saturating_mul(self.planning_cols);
+        let bytes = cells.saturating_mul(cells).saturating_mul(8);
+        let limit = self.planning_memory_limit_mb.saturating_mul(1 << 20);
+        if bytes > limit {
             return Err(SimError::config(
-                format!("{prefix}.evaluation_rows"),
+                format!("{prefix}.planning_rows"),
                 format!(
-                    "times {prefix}.evaluation_cols must be <= 10000 (the planner keeps a dense \
-                     covariance over the grid), got {} x {}",
-                    self.evaluation_rows, self.evaluation_cols
+                    "times {prefix}.planning_cols gives a planning covariance of {} MiB ({} x {} \
+                     cells, 8 bytes per cell pair), over {prefix}.planning_memory_limit_mb = {}",
+                    bytes.div_ceil(1 << 20),
+                    self.planning_rows,
+                    self.planning_cols,
+                    self.planning_memory_limit_mb
                 ),
             ));
+        }
+        if let EstimationGrid::Cells { rows, cols } = self.estimation_grid {
+            let key = format!("{prefix}.estimation_grid");
+            at_least(&key, "rows", rows, 2)?;
+            at_least(&key, "cols", cols, 2)?;
+            if rows.saturating_mul(cols) > MAX_ESTIMATION_CELLS {
+                return Err(SimError::config(
+                    key,
+                    format!("must have at most {MAX_ESTIMATION_CELLS} cells, got {rows} x {cols}"),
+                ));
+            }
         }
         match &self.field {
             FieldConfig::Synthetic(synthetic) => {
@@ -288,6 +405,13 @@ pub struct MissionConfig {
     /// Write a checkpoint every this many decisions (when a checkpoint path is given).
     /// Project's choice.
     pub checkpoint_every: usize,
+    /// Compute the map and the metrics on the estimation grid after the decision at which the
+    /// sample count reaches each multiple of this many samples, and after the last decision
+    /// (other decision records then hold NaN metrics). 0 (default): after every decision when
+    /// the estimation grid is the planning grid (the mean is then at hand), else every
+    /// `sample_budget / 50` samples (at least 1), since a map over a large estimation grid
+    /// costs `O(n)` (exact) or `O(M)` (sparse) per cell.
+    pub metrics_every: usize,
 }
 
 impl Default for MissionConfig {
@@ -300,6 +424,7 @@ impl Default for MissionConfig {
             gp: GpConfig::default(),
             search: SearchSettings::default(),
             checkpoint_every: 10,
+            metrics_every: 0,
         }
     }
 }
@@ -447,6 +572,52 @@ pub struct GpConfig {
     pub signal_variance_bounds: [f64; 2],
     /// Bounds of the noise variance during refitting.
     pub noise_variance_bounds: [f64; 2],
+    /// Which GP the mission keeps: `"exact"`, `"sparse"` or `"auto"` (default). See
+    /// [`GpModelKind`].
+    pub model: GpModelKind,
+    /// Inducing points `M` of the sparse model, chosen by k-means++ from the samples (seeded
+    /// from the trial) and chosen afresh at every refit. Default 1000: the sparse map of a
+    /// 2,000-sample mission is within a few percent of the exact one (docs/experiments.md,
+    /// "Large missions"). Must not exceed `mission.sample_budget`.
+    pub inducing_points: usize,
+    /// With `model = "auto"`: the exact GP up to this many samples, the sparse one above.
+    /// Default 2000: an exact update then costs at most about 10 ms (docs/performance.md).
+    pub sparse_above: usize,
+    /// The hyperparameter search of a refit uses at most this many samples, evenly spaced over
+    /// the mission (all of them below), so that a refit costs `O(refit_max_samples^3)` however
+    /// long the mission. Default 1000.
+    pub refit_max_samples: usize,
+    /// Once the model holds more than `refit_max_samples` samples, a refit (every
+    /// `refit_every` decisions) waits until the samples have grown by this factor since the
+    /// last rebuild, so that rebuilding from all `n` samples (`O(n M^2)` sparse, `O(n^3)`
+    /// exact) costs a bounded amount per sample. Default 1.1; must be >= 1.
+    pub refit_growth: f64,
+}
+
+/// Which GP a mission keeps (see [`GpConfig::model`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GpModelKind {
+    /// The exact GP throughout: `O(n^2)` per sample and `O(n^3)` per refit.
+    Exact,
+    /// The sparse VFE GP with `inducing_points` inducing points once the mission holds more
+    /// samples than that (below, VFE with every sample as an inducing point is the exact GP, so
+    /// the exact GP is kept): `O(M^2)` per sample.
+    Sparse,
+    /// The exact GP up to `sparse_above` samples, then the sparse one (default).
+    #[default]
+    Auto,
+}
+
+impl GpConfig {
+    /// Whether a model over `n` samples is the sparse one.
+    pub fn is_sparse_at(&self, n: usize) -> bool {
+        match self.model {
+            GpModelKind::Exact => false,
+            GpModelKind::Sparse => n > self.inducing_points,
+            GpModelKind::Auto => n > self.sparse_above.max(self.inducing_points),
+        }
+    }
 }
 
 impl Default for GpConfig {
@@ -464,6 +635,11 @@ impl Default for GpConfig {
             length_scale_bounds: [200.0, 5_000.0],
             signal_variance_bounds: [1e-3, 10.0],
             noise_variance_bounds: [1e-5, 0.1],
+            model: GpModelKind::Auto,
+            inducing_points: 1000,
+            sparse_above: 2000,
+            refit_max_samples: 1000,
+            refit_growth: 1.1,
         }
     }
 }
@@ -646,6 +822,24 @@ impl MissionConfig {
         if self.gp.refit_every > 0 {
             at_least(&gp, "refit_max_iterations", self.gp.refit_max_iterations, 1)?;
         }
+        at_least(&gp, "inducing_points", self.gp.inducing_points, 1)?;
+        at_least(&gp, "refit_max_samples", self.gp.refit_max_samples, 2)?;
+        if !(self.gp.refit_growth.is_finite() && self.gp.refit_growth >= 1.0) {
+            return Err(SimError::config(
+                format!("{gp}.refit_growth"),
+                format!("must be finite and >= 1, got {}", self.gp.refit_growth),
+            ));
+        }
+        if self.gp.model == GpModelKind::Sparse && self.gp.inducing_points > self.sample_budget {
+            return Err(SimError::config(
+                format!("{gp}.inducing_points"),
+                format!(
+                    "must be <= {prefix}.sample_budget ({}) with model = \"sparse\" (more \
+                     inducing points than the mission has samples), got {}",
+                    self.sample_budget, self.gp.inducing_points
+                ),
+            ));
+        }
 
         let search = format!("{prefix}.search");
         at_least(&search, "iterations", self.search.iterations, 1)?;
@@ -690,7 +884,7 @@ impl MissionConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum PlannerConfig {
-    /// Information MCTS: D = 1, the exact variance reduction over the evaluation grid.
+    /// Information MCTS: D = 1, the exact variance reduction over the planning grid.
     InformationMcts {
         /// Label in the outputs (default `information_mcts`).
         #[serde(default)]
@@ -698,7 +892,7 @@ pub enum PlannerConfig {
     },
     /// UCB MCTS: D = 1, `sum over samples of mu(x) + sqrt(beta_t) sigma(x)` with the GP-UCB
     /// schedule `beta_t = 2 ln(|G| t^2 pi^2 / (6 delta))` (Srinivas et al. 2010), `|G|` the
-    /// evaluation-grid size and `t` the decision number from 1, times `beta_scale`.
+    /// planning-grid size and `t` the decision number from 1, times `beta_scale`.
     UcbMcts {
         /// Label in the outputs (default `ucb_mcts`).
         #[serde(default)]

@@ -8,10 +8,12 @@
 //!
 //! * [`config`]: every parameter as serde structs read from TOML, validated with errors that
 //!   name the key;
-//! * [`World`]: the ground truth (random Gaussian sources or a real grid) on the evaluation grid;
+//! * [`World`]: the ground truth (random Gaussian sources or a real grid), its planning grid and
+//!   its estimation grid;
 //! * [`problem::InformativePlanning`]: the pmcts-core `Problem` of one decision, with the exact
 //!   variance reduction and the hotspot value as objectives;
 //! * [`planner`]: Information MCTS, UCB MCTS, Pareto MCTS, weighted-sum MCTS and a lawnmower;
+//! * [`map`]: full-resolution maps of the GP on any grid, blocked and in parallel;
 //! * [`run_mission`]: the loop, with checkpoints ([`MissionOptions`]), producing a
 //!   [`record::MissionOutcome`];
 //! * [`experiment`]: many missions in parallel, their tables, figures and report.
@@ -22,7 +24,7 @@
 //!
 //! **Central design decision: the GP is frozen per decision and conditioned, never refitted, in
 //! the tree.** Each decision starts from the grid posterior (mean and full covariance over the
-//! evaluation grid), kept current by one rank-one update per real sample; inside the search a
+//! planning grid, from the exact or the sparse GP), kept current by one rank-one update per real sample; inside the search a
 //! trajectory's samples are snapped to grid cells and conditioned on one by one, so the exact
 //! variance reduction of a trajectory costs `O(k^2 m)` for `k` samples and `m` cells, with no
 //! factorisation of the training data. Hyperparameters are refitted between decisions only.
@@ -56,6 +58,7 @@ mod checkpoint;
 pub mod config;
 mod error;
 pub mod experiment;
+pub mod map;
 pub mod mission;
 pub mod planner;
 pub mod problem;
@@ -64,4 +67,5 @@ pub mod world;
 
 pub use error::SimError;
 pub use mission::{MissionOptions, MissionStatus, run_mission, run_mission_with};
+pub use record::GridSpec;
 pub use world::World;

@@ -7,17 +7,23 @@
 //! 2. the robot drives it and measures the field (with the sensor's noise) every sampling
 //!    interval of arc length along it, stopping at the sample budget; readings at masked points
 //!    are dropped;
-//! 3. each reading updates the GP's posterior over the evaluation grid incrementally (a rank-one
-//!    update, [`GridPosterior::observe_point`]); every `gp.refit_every` decisions the
-//!    hyperparameters are refitted by marginal likelihood (bounded L-BFGS with seeded restarts)
-//!    and the posterior is rebuilt from all samples;
-//! 4. RMSE, MAE, hotspot RMSE, hotspot MAE and the hotspot-sample fraction of the GP mean
-//!    against the ground truth are recorded ([`DecisionRecord`]);
+//! 3. each reading updates the GP's posterior over the planning grid incrementally (a rank-one
+//!    update, [`GridPosterior::observe_point`]: `O(n^2 + n m + m^2)` for the exact GP,
+//!    `O(M^2 + M m + m^2)` for the sparse one); every `gp.refit_every` decisions the
+//!    hyperparameters are refitted by marginal likelihood (bounded L-BFGS with seeded restarts,
+//!    on at most `gp.refit_max_samples` samples) and the posterior is rebuilt from all samples,
+//!    exact or sparse as `gp.model` says (with inducing points chosen afresh); past
+//!    `gp.refit_max_samples` samples, refits wait for the samples to grow by `gp.refit_growth`,
+//!    which bounds the rebuilding cost per sample;
+//! 4. at the metric points (`metrics_every`), the map (the GP mean on the estimation grid,
+//!    [`crate::map`]) is scored against the ground truth: RMSE, MAE, hotspot RMSE, hotspot MAE
+//!    and the hotspot-sample fraction ([`DecisionRecord`]; NaN between metric points);
 //! 5. every `checkpoint_every` decisions the state is checkpointed (when a path is given).
 //!
 //! **Determinism.** Every random choice flows from the trial seed: ChaCha8 streams of
 //! `ChaCha8Rng::seed_from_u64(seed)` for the world (stream 0, [`World::build`]), the search
-//! (stream 1), the sensor noise (stream 2) and the hyperparameter restarts (stream 3). The
+//! (stream 1), the sensor noise (stream 2), the hyperparameter restarts (stream 3) and the
+//! inducing points (stream 4). The
 //! search has an iteration budget only (no wall clock), so the same seed gives the same
 //! outcome, bit for bit, and a resumed mission equals an uninterrupted one.
 
@@ -25,7 +31,8 @@ use std::path::Path;
 
 use pmcts_env::Sensor;
 use pmcts_gp::{
-    ExactGp, FitOptions, GridPosterior, HyperparameterSearch, Kernel, KernelKind as GpKernelKind,
+    ExactGp, FitOptions, GridPosterior, HyperparameterSearch, InducingSelection, Kernel,
+    KernelKind as GpKernelKind, SparseGp, select_inducing_points,
 };
 use pmcts_motion::{DubinsPath, Pose2, Workspace};
 use rand_chacha::ChaCha8Rng;
@@ -43,6 +50,7 @@ use crate::world::World;
 const PLANNING_STREAM: u64 = 1;
 const SENSOR_STREAM: u64 = 2;
 const REFIT_STREAM: u64 = 3;
+const INDUCING_STREAM: u64 = 4;
 
 /// Options of [`run_mission_with`].
 #[derive(Clone, Copy, Default)]
@@ -140,6 +148,7 @@ pub fn run_mission_with(
         ));
     }
     let grid = world.grid();
+    let planning = world.planning_grid();
     let workspace = Workspace::new(grid.x_min, grid.x_max, grid.y_min, grid.y_max)
         .map_err(|error| SimError::config("world", error.to_string()))?;
     for (key, value, low, high) in [
@@ -171,20 +180,23 @@ pub fn run_mission_with(
         planner.set_lawnmower_state(lawnmower);
     }
 
-    let grid_points = grid.centres();
+    let grid_points = planning.centres();
     let mut model = Model::rebuild(
         &config.gp,
         state.hyperparameters,
         &state.samples[..state.model_base],
+        &state.inducing,
         &grid_points,
     )?;
     for sample in &state.samples[state.model_base..] {
         model.observe(sample)?;
     }
 
-    let n_cells = grid.len();
+    let mut map = crate::map::EstimationMap::new(world);
+    let n_cells = planning.len();
     let mut mean = vec![0.0; n_cells];
     let mut std_dev = vec![0.0; n_cells];
+    let metrics_every = metrics_every(config, world);
     let mut sample_poses = Vec::new();
     let mut path_poses = Vec::new();
     let interval = config.robot.sampling_interval;
@@ -217,6 +229,7 @@ pub fn run_mission_with(
         };
 
         // Drive and sample.
+        let samples_before = state.samples.len();
         sample_poses.clear();
         table
             .library()
@@ -251,26 +264,54 @@ pub fn run_mission_with(
         state.decision += 1;
         state.non_finite_returns += choice.non_finite_returns;
 
-        // Refit the hyperparameters.
+        // Refit the hyperparameters, or switch to the sparse model.
         let gp = &config.gp;
-        if gp.refit_every > 0
+        let n = state.samples.len();
+        let refit_due = gp.refit_every > 0
             && state.decision % gp.refit_every == 0
-            && state.samples.len() >= gp.refit_min_samples.max(2)
-        {
-            let refitted = refit(
+            && n >= gp.refit_min_samples.max(2)
+            && (n <= gp.refit_max_samples || n as f64 >= gp.refit_growth * state.model_base as f64);
+        let switch_due = gp.is_sparse_at(n) && state.inducing.is_empty();
+        if refit_due || switch_due {
+            if refit_due {
+                state.hyperparameters = refit(
+                    gp,
+                    state.hyperparameters,
+                    &state.samples,
+                    &mut state.refit_rng,
+                )?;
+            }
+            state.model_base = n;
+            state.inducing = if gp.is_sparse_at(n) {
+                inducing_points(
+                    gp,
+                    state.hyperparameters,
+                    &state.samples,
+                    &mut state.inducing_rng,
+                )?
+            } else {
+                Vec::new()
+            };
+            model = Model::rebuild(
                 gp,
                 state.hyperparameters,
                 &state.samples,
-                &mut state.refit_rng,
+                &state.inducing,
+                &grid_points,
             )?;
-            state.hyperparameters = refitted;
-            state.model_base = state.samples.len();
-            model = Model::rebuild(gp, refitted, &state.samples, &grid_points)?;
         }
 
         // Record.
-        model.posterior.means(&mut mean);
-        let record = record(world, &state, &mean)?;
+        let last = state.samples.len() >= budget || state.decision >= max_decisions;
+        let scored = last
+            || metrics_every == 0
+            || state.samples.len() / metrics_every > samples_before / metrics_every;
+        let record = if scored {
+            map.update(&model.posterior)?;
+            record(world, &state, Some(map.mean()))?
+        } else {
+            record(world, &state, None)?
+        };
         if let Some(callback) = options.on_decision {
             callback(&record);
         }
@@ -295,7 +336,7 @@ pub fn run_mission_with(
     if let Some(path) = options.checkpoint {
         checkpoint::remove(path)?;
     }
-    model.posterior.means(&mut mean);
+    map.update(&model.posterior)?;
     Ok(MissionStatus::Finished(MissionOutcome {
         planner: planner_config.label().to_owned(),
         seed,
@@ -304,8 +345,20 @@ pub fn run_mission_with(
         path: state.path,
         grid,
         ground_truth: world.ground_truth().to_vec(),
-        final_mean: mean,
+        final_mean: map.into_mean(),
     }))
+}
+
+/// The sample interval between metric points (0: every decision); see
+/// [`MissionConfig::metrics_every`].
+fn metrics_every(config: &MissionConfig, world: &World) -> usize {
+    if config.metrics_every > 0 {
+        config.metrics_every
+    } else if world.grid() == world.planning_grid() {
+        0
+    } else {
+        (config.sample_budget / 50).max(1)
+    }
 }
 
 /// GP hyperparameters in natural units.
@@ -329,9 +382,13 @@ struct MissionState {
     hyperparameters: Hyperparameters,
     /// The grid posterior was last rebuilt from `samples[..model_base]`.
     model_base: usize,
+    /// The inducing points of the sparse model since that rebuild, `[x, y]`; empty for the
+    /// exact model.
+    inducing: Vec<[f64; 2]>,
     planning_rng: ChaCha8Rng,
     sensor_rng: ChaCha8Rng,
     refit_rng: ChaCha8Rng,
+    inducing_rng: ChaCha8Rng,
     lawnmower: Option<LawnmowerState>,
     non_finite_returns: u64,
 }
@@ -357,9 +414,11 @@ impl MissionState {
                 noise_variance: config.gp.noise_variance,
             },
             model_base: 0,
+            inducing: Vec::new(),
             planning_rng: stream(seed, PLANNING_STREAM),
             sensor_rng: stream(seed, SENSOR_STREAM),
             refit_rng: stream(seed, REFIT_STREAM),
+            inducing_rng: stream(seed, INDUCING_STREAM),
             lawnmower: None,
             non_finite_returns: 0,
         }
@@ -370,7 +429,7 @@ impl MissionState {
     }
 }
 
-/// The GP posterior over the evaluation grid, kept current sample by sample.
+/// The GP posterior over the planning grid, kept current sample by sample.
 struct Model {
     posterior: GridPosterior,
 }
@@ -391,20 +450,28 @@ fn fit_options(config: &GpConfig) -> FitOptions {
     }
 }
 
+fn kernel(config: &GpConfig, hyperparameters: Hyperparameters) -> Result<Kernel, SimError> {
+    Ok(Kernel::isotropic(
+        gp_kernel_kind(config.kernel),
+        hyperparameters.signal_variance,
+        hyperparameters.length_scale,
+    )?)
+}
+
+fn inputs_and_targets(samples: &[Sample]) -> (Vec<f64>, Vec<f64>) {
+    let inputs = samples.iter().flat_map(|s| [s.x, s.y]).collect();
+    let targets = samples.iter().map(|s| s.value).collect();
+    (inputs, targets)
+}
+
 fn exact_gp(
     config: &GpConfig,
     hyperparameters: Hyperparameters,
     samples: &[Sample],
 ) -> Result<ExactGp, SimError> {
-    let kernel = Kernel::isotropic(
-        gp_kernel_kind(config.kernel),
-        hyperparameters.signal_variance,
-        hyperparameters.length_scale,
-    )?;
-    let inputs: Vec<f64> = samples.iter().flat_map(|s| [s.x, s.y]).collect();
-    let targets: Vec<f64> = samples.iter().map(|s| s.value).collect();
+    let (inputs, targets) = inputs_and_targets(samples);
     Ok(ExactGp::fit(
-        kernel,
+        kernel(config, hyperparameters)?,
         hyperparameters.noise_variance,
         &inputs,
         2,
@@ -413,19 +480,65 @@ fn exact_gp(
     )?)
 }
 
+/// `gp.inducing_points` inducing points chosen by k-means++ (in the kernel's scaled
+/// coordinates) among the samples' positions.
+fn inducing_points(
+    config: &GpConfig,
+    hyperparameters: Hyperparameters,
+    samples: &[Sample],
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<[f64; 2]>, SimError> {
+    let (inputs, _) = inputs_and_targets(samples);
+    let chosen = select_inducing_points(
+        &kernel(config, hyperparameters)?,
+        &inputs,
+        2,
+        config.inducing_points,
+        InducingSelection::KMeansPlusPlus {
+            lloyd_iterations: 0,
+        },
+        rng,
+    )?;
+    Ok(chosen.chunks_exact(2).map(|p| [p[0], p[1]]).collect())
+}
+
+/// At most `limit` of `samples`, evenly spaced (all of them when there are no more).
+fn evenly_spaced(samples: &[Sample], limit: usize) -> Vec<Sample> {
+    let n = samples.len();
+    if n <= limit {
+        return samples.to_vec();
+    }
+    (0..limit).map(|i| samples[i * n / limit]).collect()
+}
+
 impl Model {
     /// The posterior of the GP fitted to `samples` with `hyperparameters`; the one way a model
     /// is built, so that a resumed mission rebuilds exactly what the original run had.
+    /// The exact model when `inducing` is empty, else the sparse one on those points.
     fn rebuild(
         config: &GpConfig,
         hyperparameters: Hyperparameters,
         samples: &[Sample],
+        inducing: &[[f64; 2]],
         grid_points: &[f64],
     ) -> Result<Model, SimError> {
-        let gp = exact_gp(config, hyperparameters, samples)?;
-        Ok(Model {
-            posterior: GridPosterior::new(&gp, grid_points)?,
-        })
+        let posterior = if inducing.is_empty() {
+            GridPosterior::new(&exact_gp(config, hyperparameters, samples)?, grid_points)?
+        } else {
+            let (inputs, targets) = inputs_and_targets(samples);
+            let inducing: Vec<f64> = inducing.iter().flatten().copied().collect();
+            let gp = SparseGp::with_inducing(
+                kernel(config, hyperparameters)?,
+                hyperparameters.noise_variance,
+                &inputs,
+                2,
+                &targets,
+                &inducing,
+                fit_options(config),
+            )?;
+            GridPosterior::from_sparse(&gp, grid_points)?
+        };
+        Ok(Model { posterior })
     }
 
     fn observe(&mut self, sample: &Sample) -> Result<(), SimError> {
@@ -435,15 +548,23 @@ impl Model {
     }
 }
 
-/// Maximum-likelihood hyperparameters from `current` and seeded restarts; keeps `current` if
-/// every start fails.
+/// Maximum-likelihood hyperparameters from `current` and seeded restarts, on at most
+/// `refit_max_samples` of the samples (evenly spaced); keeps `current` if every start fails.
 fn refit(
     config: &GpConfig,
     current: Hyperparameters,
     samples: &[Sample],
     rng: &mut ChaCha8Rng,
 ) -> Result<Hyperparameters, SimError> {
-    let mut gp = exact_gp(config, current, samples)?;
+    let mut gp = if samples.len() <= config.refit_max_samples {
+        exact_gp(config, current, samples)?
+    } else {
+        exact_gp(
+            config,
+            current,
+            &evenly_spaced(samples, config.refit_max_samples),
+        )?
+    };
     let search = HyperparameterSearch {
         restarts: config.refit_restarts,
         signal_variance_bounds: (
@@ -468,20 +589,36 @@ fn refit(
     }
 }
 
-/// The metrics after a decision.
-fn record(world: &World, state: &MissionState, mean: &[f64]) -> Result<DecisionRecord, SimError> {
+/// The record of a decision, with the metrics of the map `mean` on the estimation grid (NaN
+/// without one).
+fn record(
+    world: &World,
+    state: &MissionState,
+    mean: Option<&[f64]>,
+) -> Result<DecisionRecord, SimError> {
     let grid = world.grid();
     let scorer = world.scorer();
-    let cells: Vec<usize> = state
-        .samples
-        .iter()
-        .map(|sample| grid.cell_of(sample.x, sample.y))
-        .collect();
-    let metrics = if cells.is_empty() {
-        scorer.metrics_with_fraction(mean, 0.0)
-    } else {
-        scorer.metrics(mean, &cells)
-    }?;
+    let metrics = match mean {
+        None => pmcts_eval::Metrics {
+            rmse: f64::NAN,
+            mae: f64::NAN,
+            hotspot_rmse: f64::NAN,
+            hotspot_mae: f64::NAN,
+            hotspot_fraction: f64::NAN,
+        },
+        Some(mean) => {
+            let cells: Vec<usize> = state
+                .samples
+                .iter()
+                .map(|sample| grid.cell_of(sample.x, sample.y))
+                .collect();
+            if cells.is_empty() {
+                scorer.metrics_with_fraction(mean, 0.0)
+            } else {
+                scorer.metrics(mean, &cells)
+            }?
+        }
+    };
     Ok(DecisionRecord {
         decision: state.decision - 1,
         samples: state.samples.len(),
@@ -528,12 +665,13 @@ fn fingerprint(config: &MissionConfig, planner: &PlannerConfig, world: &World, s
     let text = serde_json::to_string(&(config, planner)).unwrap_or_default();
     hash.write(text.as_bytes());
     hash.write(&seed.to_le_bytes());
-    let grid = world.grid();
-    for value in [grid.x_min, grid.x_max, grid.y_min, grid.y_max] {
-        hash.write(&value.to_bits().to_le_bytes());
+    for grid in [world.grid(), world.planning_grid()] {
+        for value in [grid.x_min, grid.x_max, grid.y_min, grid.y_max] {
+            hash.write(&value.to_bits().to_le_bytes());
+        }
+        hash.write(&(grid.rows as u64).to_le_bytes());
+        hash.write(&(grid.cols as u64).to_le_bytes());
     }
-    hash.write(&(grid.rows as u64).to_le_bytes());
-    hash.write(&(grid.cols as u64).to_le_bytes());
     for value in world.ground_truth() {
         hash.write(&value.to_bits().to_le_bytes());
     }

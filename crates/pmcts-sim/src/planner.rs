@@ -15,7 +15,7 @@
 //! **UCB MCTS schedule.** `beta_t = 2 ln(|G| t^2 pi^2 / (6 delta))` (Srinivas, Krause, Kakade
 //! and Seeger, "Gaussian Process Optimization in the Bandit Setting: No Regret and Experimental
 //! Design", ICML 2010, Theorem 1 for a finite decision set), with `|G|` the number of
-//! evaluation-grid cells, `t` the decision number counted from 1 (mission time: it grows with
+//! planning-grid cells, `t` the decision number counted from 1 (mission time: it grows with
 //! every replanning step, as in the UCB replanning of Sun et al. 2017 that the paper extends to
 //! MCTS) and `delta` the planner's confidence parameter; an optional `beta_scale` multiplies it.
 //!
@@ -90,11 +90,11 @@ pub fn search_config(settings: &SearchSettings) -> SearchConfig {
 pub struct DecisionInputs<'a> {
     /// The primitives of the mission's robot.
     pub table: &'a PrimitiveTable,
-    /// The world (for the workspace mask and the evaluation grid).
+    /// The world (for the workspace mask and the planning grid).
     pub world: &'a World,
     /// The workspace.
     pub workspace: Workspace,
-    /// The GP frozen at this decision, over the evaluation grid.
+    /// The GP frozen at this decision, over the planning grid.
     pub posterior: &'a GridPosterior,
     /// Its predictive mean per cell.
     pub mean: &'a [f64],

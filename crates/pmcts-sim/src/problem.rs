@@ -11,8 +11,8 @@
 //!   and, for a world with a mask, is observable.
 //! * **Rewards**, computed on the GP frozen at the start of the decision
 //!   ([`GridPosterior`]); no GP refit ever happens in the tree:
-//!   1. *variance reduction*: `sum over evaluation cells g of [var(g) - var(g | samples of the
-//!      trajectory)]`, exact for samples at evaluation-grid cell centres;
+//!   1. *variance reduction*: `sum over planning cells g of [var(g) - var(g | samples of the
+//!      trajectory)]`, exact for samples at planning-grid cell centres;
 //!   2. *hotspot value*: the sum of the predicted GP mean at the trajectory's samples;
 //!   3. *UCB value* (UCB MCTS): `sum over the samples of mu(x) + sqrt(beta_t) sigma(x)`, with
 //!      `sigma` the frozen GP's standard deviation and `beta_t` from [`crate::planner::gp_ucb_beta`].
@@ -39,8 +39,8 @@
 //!
 //! Per mission, the primitives are solved once in the robot frame ([`PrimitiveTable`]); a step
 //! only rotates and translates their sample offsets. Per decision, the grid posterior (mean,
-//! standard deviation and full covariance over the evaluation grid) is computed once by the
-//! mission. **Samples are snapped to the evaluation-grid cell that contains them**, so a sample
+//! standard deviation and full covariance over the planning grid) is computed once by the
+//! mission. **Samples are snapped to the planning-grid cell that contains them**, so a sample
 //! costs one column update of `O(j m)` (`j` samples so far in the trajectory, `m` grid cells)
 //! instead of a cross-covariance with all training samples (`O(n m)` with `n` in the
 //! thousands). With the paper's 333 m cells and a 200 m sampling interval the snap moves a sample
@@ -412,7 +412,7 @@ pub struct InformativePlanning<'a> {
 impl<'a> InformativePlanning<'a> {
     /// The problem of one decision.
     ///
-    /// `posterior` is the GP frozen at the decision over `world`'s evaluation grid, `mean` and
+    /// `posterior` is the GP frozen at the decision over `world`'s planning grid, `mean` and
     /// `std_dev` its predictive mean and standard deviation per cell (precomputed by the
     /// caller), `samples_remaining` the most samples a trajectory may take (the mission's
     /// remaining sample budget, or less for a horizon counted in samples).
@@ -427,7 +427,7 @@ impl<'a> InformativePlanning<'a> {
         reward: RewardKind,
         samples_remaining: usize,
     ) -> InformativePlanning<'a> {
-        let grid = world.grid();
+        let grid = world.planning_grid();
         debug_assert_eq!(posterior.n_points(), grid.len());
         debug_assert_eq!(mean.len(), grid.len());
         debug_assert_eq!(std_dev.len(), grid.len());

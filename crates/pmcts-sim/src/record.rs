@@ -13,9 +13,9 @@ pub struct DecisionRecord {
     pub decision: usize,
     /// Total number of samples the robot has taken so far.
     pub samples: usize,
-    /// Root mean square error of the GP mean against the ground truth on the evaluation grid.
+    /// Root mean square error of the GP mean against the ground truth on the estimation grid.
     pub rmse: f64,
-    /// Mean absolute error on the evaluation grid.
+    /// Mean absolute error on the estimation grid.
     pub mae: f64,
     /// RMSE restricted to the hotspot cells (ground truth above its median).
     pub hotspot_rmse: f64,
@@ -56,7 +56,7 @@ pub struct Sample {
     pub value: f64,
 }
 
-/// The evaluation grid: `rows x cols` cell centres over a rectangle, stored row-major with row 0
+/// A grid (the planning or the estimation grid): `rows x cols` cell centres over a rectangle, stored row-major with row 0
 /// at `y_min` (south) and column 0 at `x_min` (west).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GridSpec {
@@ -87,10 +87,10 @@ pub struct MissionOutcome {
     pub samples: Vec<Sample>,
     /// The executed path, densely sampled, as `[x, y, theta]` poses.
     pub path: Vec<[f64; 3]>,
-    /// The evaluation grid.
+    /// The estimation grid.
     pub grid: GridSpec,
-    /// Ground truth on the evaluation grid, row-major; NaN marks a masked cell.
+    /// Ground truth on the estimation grid, row-major; NaN marks a masked cell.
     pub ground_truth: Vec<f64>,
-    /// The GP predictive mean on the evaluation grid at the end of the mission, row-major.
+    /// The GP predictive mean on the estimation grid at the end of the mission, row-major.
     pub final_mean: Vec<f64>,
 }

@@ -1,4 +1,4 @@
-//! The world a mission runs in: the ground-truth field, its evaluation grid and hotspot mask.
+//! The world a mission runs in: the ground-truth field, its two grids and the hotspot mask.
 //!
 //! A [`World`] is built once per trial from a [`WorldConfig`] and a seed, and then shared,
 //! read-only, by every planner of that trial, so that the planners of one seed face the same
@@ -7,12 +7,15 @@
 //! * **Synthetic**: random Gaussian sources over `[0, width] x [0, height]`
 //!   ([`pmcts_env::GaussianSourcesConfig::sample`]), drawn from the world seed;
 //! * **Grid**: a real grid loaded through [`pmcts_env::load_grid`], optionally cropped,
-//!   down-sampled by whole blocks to (about) the evaluation grid's size, normalised to `[0, 1]`
-//!   and stretched over the same extent as the synthetic world. The robot then measures the
-//!   bilinear interpolation of the down-sampled grid.
+//!   down-sampled by whole blocks to (about) an explicit estimation grid's size (kept at its
+//!   own resolution with `estimation_grid = "native"`), normalised to `[0, 1]` and stretched
+//!   over the world's extent. The robot then measures the bilinear interpolation of that grid.
 //!
-//! The ground truth is the field at the evaluation grid's cell centres ([`GridSpec`]: row 0 in
-//! the south). NaN marks a masked cell; it is never a hotspot and is left out of every metric.
+//! Both grids ([`GridSpec`]: row 0 in the south) cover the world's extent. The **planning
+//! grid** is where the planner scores variance reduction; the **estimation grid**
+//! ([`World::grid`]) is where the map and the metrics are computed: the ground truth is the
+//! field at its cell centres. NaN marks a masked cell; it is never a hotspot and is left out of
+//! every metric.
 
 use pmcts_env::{
     Extent, Field, GaussianSource, GaussianSources, GaussianSourcesConfig, GridField, LoadOptions,
@@ -23,7 +26,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 
 use crate::SimError;
-use crate::config::{FieldConfig, GridConfig, SourceShapeKind, WorldConfig};
+use crate::config::{EstimationGrid, FieldConfig, GridConfig, SourceShapeKind, WorldConfig};
 use crate::record::GridSpec;
 
 /// The ChaCha stream the world is drawn from (the mission uses other streams of the same seed).
@@ -103,12 +106,14 @@ enum WorldField {
     Grid(GridField),
 }
 
-/// The ground truth of one trial: the field, the evaluation grid, the truth on that grid and the
-/// hotspot mask (cells strictly above the median of the observable truth).
+/// The ground truth of one trial: the field, the planning and estimation grids, the truth on
+/// the estimation grid and its hotspot mask (cells strictly above the median of the observable
+/// truth).
 #[derive(Clone, Debug)]
 pub struct World {
     field: WorldField,
     grid: GridSpec,
+    planning: GridSpec,
     truth: GroundTruth,
 }
 
@@ -117,9 +122,10 @@ impl World {
     /// `seed` (ChaCha8, stream 0); a grid world does not depend on the seed.
     ///
     /// # Errors
-    /// [`SimError::InvalidConfig`] for a value out of range or a field without hotspots on the
-    /// evaluation grid (constant), [`SimError::LoadGrid`] when the grid file cannot be read,
-    /// [`SimError::Field`] when cropping or down-sampling fails.
+    /// [`SimError::InvalidConfig`] for a value out of range, an estimation grid finer than the
+    /// grid field, or a field without hotspots on the estimation grid (constant),
+    /// [`SimError::LoadGrid`] when the grid file cannot be read, [`SimError::Field`] when
+    /// cropping or down-sampling fails.
     pub fn build(config: &WorldConfig, seed: u64) -> Result<World, SimError> {
         config.validate()?;
         let extent = Extent {
@@ -156,17 +162,26 @@ impl World {
             }
             FieldConfig::Grid(grid) => WorldField::Grid(load_world_grid(grid, config, extent)?),
         };
-        let grid = GridSpec::over(
-            config.evaluation_rows,
-            config.evaluation_cols,
+        let planning = GridSpec::over(
+            config.planning_rows,
+            config.planning_cols,
             config.width,
             config.height,
         );
-        World::from_field(field, grid, "world.field")
+        let grid = match (config.estimation_grid, &field) {
+            (EstimationGrid::Cells { rows, cols }, _) => {
+                GridSpec::over(rows, cols, config.width, config.height)
+            }
+            (EstimationGrid::Native, WorldField::Grid(grid)) => {
+                GridSpec::over(grid.rows(), grid.cols(), config.width, config.height)
+            }
+            (EstimationGrid::Native, WorldField::Sources(_)) => planning,
+        };
+        World::from_field(field, grid, planning, "world.field")
     }
 
     /// A world over an explicit set of Gaussian sources (for tests and examples), with a
-    /// `rows x cols` evaluation grid over the sources' extent.
+    /// `rows x cols` grid over the sources' extent as both its planning and estimation grid.
     ///
     /// # Errors
     /// [`SimError::InvalidConfig`] for fewer than 2 rows or columns, or a field with no
@@ -178,8 +193,8 @@ impl World {
     ) -> Result<World, SimError> {
         if rows < 2 || cols < 2 {
             return Err(SimError::config(
-                "world.evaluation_rows",
-                format!("and world.evaluation_cols must be >= 2, got {rows} x {cols}"),
+                "world.planning_rows",
+                format!("and world.planning_cols must be >= 2, got {rows} x {cols}"),
             ));
         }
         let extent = sources.extent();
@@ -191,10 +206,15 @@ impl World {
             y_min: extent.y_min,
             y_max: extent.y_max,
         };
-        World::from_field(WorldField::Sources(sources), grid, "world.field")
+        World::from_field(WorldField::Sources(sources), grid, grid, "world.field")
     }
 
-    fn from_field(field: WorldField, grid: GridSpec, key: &str) -> Result<World, SimError> {
+    fn from_field(
+        field: WorldField,
+        grid: GridSpec,
+        planning: GridSpec,
+        key: &str,
+    ) -> Result<World, SimError> {
         let centres = grid.centres();
         let mut ground_truth = vec![0.0; grid.len()];
         match &field {
@@ -205,11 +225,16 @@ impl World {
             SimError::config(
                 key,
                 format!(
-                    "gives a ground truth that cannot be scored on the evaluation grid: {error}"
+                    "gives a ground truth that cannot be scored on the estimation grid: {error}"
                 ),
             )
         })?;
-        Ok(World { field, grid, truth })
+        Ok(World {
+            field,
+            grid,
+            planning,
+            truth,
+        })
     }
 
     /// The field the robot measures.
@@ -228,17 +253,22 @@ impl World {
         }
     }
 
-    /// The evaluation grid.
+    /// The estimation grid: where the map and the metrics are computed.
     pub fn grid(&self) -> GridSpec {
         self.grid
     }
 
-    /// The ground truth at the evaluation grid's cell centres, row-major; NaN = masked.
+    /// The planning grid: where the planner scores variance reduction.
+    pub fn planning_grid(&self) -> GridSpec {
+        self.planning
+    }
+
+    /// The ground truth at the estimation grid's cell centres, row-major; NaN = masked.
     pub fn ground_truth(&self) -> &[f64] {
         self.truth.values()
     }
 
-    /// Hotspot cells of the evaluation grid (ground truth strictly above its median).
+    /// Hotspot cells of the estimation grid (ground truth strictly above its median).
     pub fn hotspots(&self) -> &[bool] {
         self.truth.hotspot_mask()
     }
@@ -290,12 +320,38 @@ fn load_world_grid(
     if config.flip_rows {
         grid.flip_rows();
     }
-    let block_rows = (grid.rows() / world.evaluation_rows).max(1);
-    let block_cols = (grid.cols() / world.evaluation_cols).max(1);
-    if block_rows > 1 || block_cols > 1 {
-        grid = grid
-            .downsample(block_rows, block_cols)
-            .map_err(field_error("world.field"))?;
+    if let EstimationGrid::Cells { rows, cols } = world.estimation_grid {
+        if rows > grid.rows() || cols > grid.cols() {
+            return Err(SimError::config(
+                "world.estimation_grid",
+                format!(
+                    "must not be finer than the field {} ({} x {} cells after any crop), got \
+                     {rows} x {cols}",
+                    config.path.display(),
+                    grid.rows(),
+                    grid.cols()
+                ),
+            ));
+        }
+        let block_rows = (grid.rows() / rows).max(1);
+        let block_cols = (grid.cols() / cols).max(1);
+        if block_rows > 1 || block_cols > 1 {
+            grid = grid
+                .downsample(block_rows, block_cols)
+                .map_err(field_error("world.field"))?;
+        }
+    } else if grid.rows() * grid.cols() > crate::config::MAX_ESTIMATION_CELLS {
+        return Err(SimError::config(
+            "world.estimation_grid",
+            format!(
+                "\"native\" gives {} x {} cells from {}, over the {} allowed; give \
+                 {{ rows, cols }} to down-sample",
+                grid.rows(),
+                grid.cols(),
+                config.path.display(),
+                crate::config::MAX_ESTIMATION_CELLS
+            ),
+        ));
     }
     if config.normalise {
         grid.normalise_min_max();

@@ -2,7 +2,8 @@
 
 use pmcts_sim::SimError;
 use pmcts_sim::config::{
-    FieldConfig, GridConfig, MissionConfig, ParetoChooser, PlannerConfig, WorldConfig,
+    EstimationGrid, FieldConfig, GridConfig, MissionConfig, ParetoChooser, PlannerConfig,
+    WorldConfig,
 };
 
 fn invalid_key(error: SimError) -> (String, String) {
@@ -16,7 +17,8 @@ fn invalid_key(error: SimError) -> (String, String) {
 fn defaults_follow_the_paper() {
     let world = WorldConfig::default();
     assert_eq!((world.width, world.height), (10_000.0, 10_000.0));
-    assert_eq!((world.evaluation_rows, world.evaluation_cols), (30, 30));
+    assert_eq!((world.planning_rows, world.planning_cols), (30, 30));
+    assert_eq!(world.estimation_grid, EstimationGrid::Native);
     match &world.field {
         FieldConfig::Synthetic(synthetic) => assert_eq!(synthetic.n_sources, 3),
         other => panic!("default field should be synthetic, got {other:?}"),
@@ -259,12 +261,35 @@ fn world_validation_names_the_key_and_value() {
     let cases: &[(Edit, &str, &str)] = &[
         (|w| w.width = 0.0, "world.width", "got 0"),
         (|w| w.height = f64::NAN, "world.height", "got NaN"),
-        (|w| w.evaluation_rows = 1, "world.evaluation_rows", "got 1"),
-        (|w| w.evaluation_cols = 0, "world.evaluation_cols", "got 0"),
+        (|w| w.planning_rows = 1, "world.planning_rows", "got 1"),
+        (|w| w.planning_cols = 0, "world.planning_cols", "got 0"),
         (
-            |w| (w.evaluation_rows, w.evaluation_cols) = (200, 200),
-            "world.evaluation_rows",
-            "200 x 200",
+            |w| (w.planning_rows, w.planning_cols) = (120, 120),
+            "world.planning_rows",
+            "1583 MiB (120 x 120 cells",
+        ),
+        (
+            |w| {
+                (w.planning_rows, w.planning_cols) = (80, 80);
+                w.planning_memory_limit_mb = 300;
+            },
+            "world.planning_rows",
+            "over world.planning_memory_limit_mb = 300",
+        ),
+        (
+            |w| w.estimation_grid = EstimationGrid::Cells { rows: 1, cols: 5 },
+            "world.estimation_grid.rows",
+            "got 1",
+        ),
+        (
+            |w| {
+                w.estimation_grid = EstimationGrid::Cells {
+                    rows: 5000,
+                    cols: 5000,
+                }
+            },
+            "world.estimation_grid",
+            "5000 x 5000",
         ),
         (
             |w| {

@@ -89,16 +89,26 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
                     quick.mission.sample_budget < full.mission.sample_budget,
                     "{origin}: --quick must be shorter"
                 );
-                assert_eq!(
-                    full.planner_labels(),
-                    ["information_mcts", "ucb_mcts", "pareto_mcts"],
-                    "{origin}"
+                // The paper's planners, in the paper's order (a study of the model alone, such
+                // as `sparse`, may run Pareto MCTS only).
+                let labels = full.planner_labels();
+                let paper = ["information_mcts", "ucb_mcts", "pareto_mcts"];
+                assert!(labels.iter().any(|label| label == "pareto_mcts"), "{origin}");
+                assert!(
+                    paper
+                        .iter()
+                        .filter(|label| labels.iter().any(|l| l == *label))
+                        .eq(labels.iter()),
+                    "{origin}: {labels:?}"
                 );
             }
         }
     }
     names.sort();
-    assert_eq!(names, ["horizon", "ocean", "real", "study", "synthetic"]);
+    assert_eq!(
+        names,
+        ["horizon", "large", "ocean", "real", "sparse", "study", "synthetic"]
+    );
 }
 
 #[test]

@@ -4,7 +4,9 @@ mod common;
 
 use std::path::PathBuf;
 
-use pmcts_sim::config::{CropConfig, FieldConfig, GridConfig, SyntheticConfig, WorldConfig};
+use pmcts_sim::config::{
+    CropConfig, EstimationGrid, FieldConfig, GridConfig, SyntheticConfig, WorldConfig,
+};
 use pmcts_sim::{SimError, World};
 
 fn grid_world(path: PathBuf, array: Option<&str>) -> WorldConfig {
@@ -64,8 +66,8 @@ fn the_evaluation_grid_and_extent_are_configurable() {
     let config = WorldConfig {
         width: 4_000.0,
         height: 2_000.0,
-        evaluation_rows: 10,
-        evaluation_cols: 20,
+        planning_rows: 10,
+        planning_cols: 20,
         field: FieldConfig::Synthetic(SyntheticConfig {
             n_sources: 1,
             amplitude: [1.0, 1.0],
@@ -73,6 +75,7 @@ fn the_evaluation_grid_and_extent_are_configurable() {
             margin: 500.0,
             ..SyntheticConfig::default()
         }),
+        ..WorldConfig::default()
     };
     let world = World::build(&config, 1).unwrap();
     let grid = world.grid();
@@ -93,8 +96,11 @@ fn real_grids_are_downsampled_normalised_and_stretched() {
     let Some(data) = common::shared_data() else {
         return;
     };
-    let world = World::build(&grid_world(data.join("topobathy.npz"), Some("topo")), 0).unwrap();
+    let mut config = grid_world(data.join("topobathy.npz"), Some("topo"));
+    config.estimation_grid = EstimationGrid::Cells { rows: 30, cols: 30 };
+    let world = World::build(&config, 0).unwrap();
     assert!(world.sources().is_none());
+    assert_eq!(world.grid(), world.planning_grid());
     let truth = world.ground_truth();
     assert_eq!(truth.len(), 900);
     let (low, high) = truth
@@ -110,8 +116,9 @@ fn real_grids_are_downsampled_normalised_and_stretched() {
     );
     assert_eq!(world.field().extent().x_max, 10_000.0);
 
-    // A crop and a grid that is not a multiple of the evaluation grid (100 x 100 -> 33 x 33).
+    // A crop and a grid that is not a multiple of the estimation grid (100 x 100 -> 33 x 33).
     let mut config = grid_world(data.join("helens.npy"), None);
+    config.estimation_grid = EstimationGrid::Cells { rows: 30, cols: 30 };
     if let FieldConfig::Grid(grid) = &mut config.field {
         grid.crop = Some(CropConfig {
             row: 0,
@@ -122,6 +129,51 @@ fn real_grids_are_downsampled_normalised_and_stretched() {
     }
     let world = World::build(&config, 0).unwrap();
     assert!(world.ground_truth().iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn the_native_estimation_grid_is_the_fields_own_and_the_planning_grid_stays_small() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let config = grid_world(data.join("topobathy.npz"), Some("topo"));
+    let world = World::build(&config, 0).unwrap();
+    let (grid, planning) = (world.grid(), world.planning_grid());
+    assert_eq!((grid.rows, grid.cols), (91, 120));
+    assert_eq!((planning.rows, planning.cols), (30, 30));
+    for spec in [grid, planning] {
+        assert_eq!((spec.x_max, spec.y_max), (10_000.0, 10_000.0));
+    }
+    // Each estimation cell holds the stored value (normalised): the field at its centre.
+    let truth = world.ground_truth();
+    assert_eq!(truth.len(), 91 * 120);
+    for cell in [0, 119, 120, 5_000, 91 * 120 - 1] {
+        let (x, y) = grid.centre(cell);
+        assert!((truth[cell] - world.field().value(x, y)).abs() < 1e-12);
+    }
+    let (low, high) = truth
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
+    assert!(low.abs() < 1e-12 && (high - 1.0).abs() < 1e-12);
+
+    // An estimation grid finer than the field is a configuration error naming the key.
+    let mut config = grid_world(data.join("topobathy.npz"), Some("topo"));
+    config.estimation_grid = EstimationGrid::Cells {
+        rows: 100,
+        cols: 100,
+    };
+    match World::build(&config, 0).unwrap_err() {
+        SimError::InvalidConfig { key, reason } => {
+            assert_eq!(key, "world.estimation_grid");
+            assert!(
+                reason.contains("91 x 120") && reason.contains("100 x 100"),
+                "{reason}"
+            );
+        }
+        other => panic!("expected InvalidConfig, got {other:?}"),
+    }
 }
 
 #[test]
@@ -260,7 +312,7 @@ fn the_ocean_experiment_keeps_the_robot_on_water_and_scores_ocean_cells_only() {
     assert_eq!(truth.len(), 900);
     let land = truth.iter().filter(|v| !v.is_finite()).count();
     // 359 of the crop's 900 cells are land (netCDF4-python on the same file).
-    assert_eq!(land, 359, "land cells on the evaluation grid");
+    assert_eq!(land, 359, "land cells on the estimation grid");
     let land_fraction = land as f64 / truth.len() as f64;
     assert!((0.2..=0.5).contains(&land_fraction), "{land_fraction}");
     // Hotspots are ocean cells only, and the robot starts on water.

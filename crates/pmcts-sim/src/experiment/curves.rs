@@ -27,20 +27,20 @@ pub struct CurvePoint {
     pub high: f64,
 }
 
-/// The metric after `samples` samples, interpolated linearly between the bracketing decisions;
-/// `None` outside the recorded range or where a bracketing value is not finite.
+/// The metric after `samples` samples, interpolated linearly between the bracketing decisions
+/// that hold a value of it; `None` outside that range. Decisions whose value is not finite
+/// (between the metric points of a mission on a large estimation grid, see
+/// `MissionConfig::metrics_every`) are passed over.
 #[must_use]
 pub fn interpolate(decisions: &[DecisionRecord], metric: Metric, samples: usize) -> Option<f64> {
+    let valid = |record: &&DecisionRecord| record.metric(metric).is_finite();
     let after = decisions.partition_point(|record| record.samples < samples);
-    let upper = decisions.get(after)?;
+    let upper = decisions[after..].iter().find(valid)?;
     if upper.samples == samples {
-        return Some(upper.metric(metric)).filter(|value| value.is_finite());
+        return Some(upper.metric(metric));
     }
-    let lower = decisions.get(after.checked_sub(1)?)?;
+    let lower = decisions[..after].iter().rev().find(valid)?;
     let (low_value, high_value) = (lower.metric(metric), upper.metric(metric));
-    if !(low_value.is_finite() && high_value.is_finite()) {
-        return None;
-    }
     let weight = (samples - lower.samples) as f64 / (upper.samples - lower.samples) as f64;
     Some(low_value + weight * (high_value - low_value))
 }
@@ -126,10 +126,20 @@ mod tests {
             );
         }
         assert_eq!(interpolate(&trial, Metric::Mae, 15), Some(1.0));
+        // A decision without a value (between metric points) is passed over.
         let mut with_nan = trial.clone();
         with_nan[1].rmse = f64::NAN;
-        assert_eq!(interpolate(&with_nan, Metric::Rmse, 15), None);
+        assert_relative_eq!(
+            interpolate(&with_nan, Metric::Rmse, 15).unwrap(),
+            1.0 + 5.0 / 30.0
+        );
+        assert_eq!(
+            interpolate(&with_nan, Metric::Rmse, 20),
+            Some(1.0 + 1.0 / 3.0)
+        );
         assert_eq!(interpolate(&with_nan, Metric::Rmse, 40), Some(2.0));
+        with_nan[2].rmse = f64::INFINITY;
+        assert_eq!(interpolate(&with_nan, Metric::Rmse, 15), None);
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! estimate (the paper's Fig. 6 and 9), the error curves with a 95% band across seeds (Fig. 7 and
 //! 10), and the hotspot-sample fraction (Fig. 11).
 //!
-//! Fields are drawn cell by cell on the evaluation grid with a blue (low) to red (high) colour
+//! Fields are drawn cell by cell on the estimation grid with a blue (low) to red (high) colour
 //! scale fixed by the ground truth's range, so that truth and estimate are comparable; cells
 //! masked in the ground truth are grey in both panels. Coordinates are shown in kilometres.
 //!
@@ -793,7 +793,7 @@ fn draw_curves(
             )
         } else {
             format!(
-                "errors on the evaluation grid, log scale (mean and 95% interval of the mean over {seeds} seeds)"
+                "errors on the estimation grid, log scale (mean and 95% interval of the mean over {seeds} seeds)"
             )
         };
         let root = root.titled(&title, font(21))?;

@@ -412,12 +412,12 @@ pub struct WorldDiagnostic {
     pub seed_index: u64,
     /// Focus minus baseline final RMSE on this world.
     pub rmse_difference: f64,
-    /// Fraction of evaluation cells above the midpoint of the field's range.
+    /// Fraction of estimation cells above the midpoint of the field's range.
     pub hotspot_area_fraction: f64,
     /// Smallest distance between two source centres (metres; NaN for a grid world or a single
     /// source).
     pub source_separation: f64,
-    /// Largest minus smallest ground-truth value on the evaluation grid.
+    /// Largest minus smallest ground-truth value on the estimation grid.
     pub field_range: f64,
 }
 
@@ -859,7 +859,7 @@ fn render_study(
     let _ = writeln!(
         w,
         "Condition `{}`: per seed, `{focus}` minus `{baseline}` final RMSE against properties of \
-         the world. Hotspot area fraction: the share of evaluation cells above the midpoint of \
+         the world. Hotspot area fraction: the share of estimation cells above the midpoint of \
          the field's range; source separation: the smallest distance between two source \
          centres; field range: largest minus smallest value on the grid.\n",
         config.study.reference

@@ -1,0 +1,345 @@
+//! How the mission's costs grow: per sample update and per decision against the number of
+//! samples `n` (exact and sparse GP), per decision against the planning grid, the
+//! full-resolution map, and one whole 10,000-sample mission.
+//!
+//! Not a criterion benchmark: its fixtures (an exact GP of 20,000 samples takes minutes to
+//! factorise) are built once and each quantity is timed over repeated runs with
+//! `std::time::Instant`; the output is a Markdown table with the fitted growth exponents.
+//!
+//! ```text
+//! cargo bench -p pmcts-benches --bench scale                 # the cost tables (~10 min)
+//! cargo bench -p pmcts-benches --bench scale -- mission      # one 10,000-sample mission
+//! cargo bench -p pmcts-benches --bench scale -- quick        # n up to 2,000 only
+//! ```
+//!
+//! Figures in `docs/performance.md`.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Instant;
+
+use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind, SparseGp};
+use pmcts_motion::{Pose2, Workspace};
+use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig, WorldConfig};
+use pmcts_sim::experiment::ExperimentConfig;
+use pmcts_sim::map::posterior_map;
+use pmcts_sim::planner::{DecisionInputs, Planner};
+use pmcts_sim::problem::PrimitiveTable;
+use pmcts_sim::{GridSpec, World, run_mission};
+use rand_chacha::ChaCha8Rng;
+use rand_core::{RngCore, SeedableRng};
+
+const EXTENT: f64 = 20_000.0;
+const INDUCING: usize = 1_000;
+
+fn uniform(rng: &mut ChaCha8Rng) -> f64 {
+    (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// `n` noisy samples of a smooth field along a seeded random walk over the 20 km world (a
+/// robot's track rather than scattered points, as in a mission).
+fn samples(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    let (mut x, mut y, mut heading) = (1_000.0, 1_000.0, 0.7_f64);
+    let mut inputs = Vec::with_capacity(2 * n);
+    let mut targets = Vec::with_capacity(n);
+    for _ in 0..n {
+        heading += 0.6 * (uniform(&mut rng) - 0.5);
+        x += 200.0 * heading.cos();
+        y += 200.0 * heading.sin();
+        if !(0.0..EXTENT).contains(&x) || !(0.0..EXTENT).contains(&y) {
+            heading += std::f64::consts::PI;
+            x = x.clamp(0.0, EXTENT - 1.0);
+            y = y.clamp(0.0, EXTENT - 1.0);
+        }
+        inputs.extend([x, y]);
+        let value = (x / 2_300.0).sin() * (y / 3_100.0).cos() + 0.3 * (x * y / 4e7).sin();
+        targets.push(value + 0.05 * (uniform(&mut rng) - 0.5));
+    }
+    (inputs, targets)
+}
+
+fn kernel() -> Kernel {
+    let gp = MissionConfig::default().gp;
+    Kernel::isotropic(KernelKind::Rbf, gp.signal_variance, gp.length_scale).expect("kernel")
+}
+
+fn noise() -> f64 {
+    MissionConfig::default().gp.noise_variance
+}
+
+fn inducing_of(inputs: &[f64]) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    pmcts_gp::select_inducing_points(
+        &kernel(),
+        inputs,
+        2,
+        INDUCING,
+        pmcts_gp::InducingSelection::KMeansPlusPlus {
+            lloyd_iterations: 0,
+        },
+        &mut rng,
+    )
+    .expect("inducing points")
+}
+
+fn posterior(inputs: &[f64], targets: &[f64], sparse: bool, grid: &GridSpec) -> GridPosterior {
+    let centres = grid.centres();
+    if sparse {
+        let gp = SparseGp::with_inducing(
+            kernel(),
+            noise(),
+            inputs,
+            2,
+            targets,
+            &inducing_of(inputs),
+            FitOptions::default(),
+        )
+        .expect("sparse GP");
+        GridPosterior::from_sparse(&gp, &centres).expect("sparse posterior")
+    } else {
+        let gp = ExactGp::fit(kernel(), noise(), inputs, 2, targets, FitOptions::default())
+            .expect("exact GP");
+        GridPosterior::new(&gp, &centres).expect("exact posterior")
+    }
+}
+
+/// Seconds per call of `f`, the median of `runs` runs.
+fn seconds(runs: usize, mut f: impl FnMut()) -> f64 {
+    let mut times: Vec<f64> = (0..runs)
+        .map(|_| {
+            let started = Instant::now();
+            f();
+            started.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[runs / 2]
+}
+
+/// Seconds per sample update: `count` observations along the track's continuation, after one
+/// untimed observation (which grows the buffers).
+fn update_seconds(posterior: &GridPosterior, count: usize) -> f64 {
+    let mut posterior = posterior.clone();
+    posterior
+        .observe_point(&[EXTENT / 2.0, EXTENT / 2.0], 0.1)
+        .expect("observe");
+    let started = Instant::now();
+    for i in 0..count {
+        let t = i as f64 / count as f64;
+        let point = [5_000.0 + 8_000.0 * t, 15_000.0 - 6_000.0 * t];
+        posterior.observe_point(&point, 0.2).expect("observe");
+    }
+    black_box(&posterior);
+    started.elapsed().as_secs_f64() / count as f64
+}
+
+/// Seconds per Pareto MCTS decision (500 iterations) on `posterior` over `world`'s planning
+/// grid, the median of 7.
+fn decision_seconds(world: &World, posterior: &GridPosterior, n: usize) -> f64 {
+    let mut mission = MissionConfig {
+        sample_budget: n + 1_000,
+        ..MissionConfig::default()
+    };
+    mission.search.iterations = 500;
+    let table = PrimitiveTable::new(&mission).expect("primitives");
+    let planner_config = PlannerConfig::ParetoMcts {
+        name: None,
+        chooser: ParetoChooser::Uniform,
+    };
+    let mut planner = Planner::new(&planner_config, &mission, world).expect("planner");
+    let mut mean = vec![0.0; posterior.n_points()];
+    let mut std_dev = vec![0.0; posterior.n_points()];
+    let workspace = Workspace::new(0.0, EXTENT, 0.0, EXTENT).expect("workspace");
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let pose = Pose2::new(EXTENT / 2.0, EXTENT / 2.0, 0.4);
+    seconds(7, || {
+        // What a mission does per decision: the planning grid's mean and deviation, then the
+        // search.
+        posterior.means(&mut mean);
+        posterior.std_devs(&mut std_dev);
+        let inputs = DecisionInputs {
+            table: &table,
+            world,
+            workspace,
+            posterior,
+            mean: &mean,
+            std_dev: &std_dev,
+            samples_taken: n,
+            sample_budget: mission.sample_budget,
+            decision: n / 5,
+        };
+        black_box(planner.decide(&inputs, pose, &mut rng).expect("decision"));
+    })
+}
+
+fn world(planning: usize) -> World {
+    World::build(
+        &WorldConfig {
+            width: EXTENT,
+            height: EXTENT,
+            planning_rows: planning,
+            planning_cols: planning,
+            ..WorldConfig::default()
+        },
+        7,
+    )
+    .expect("world")
+}
+
+/// The least-squares slope of `ln y` against `ln x`.
+fn exponent(points: &[(f64, f64)]) -> f64 {
+    let logs: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (x.ln(), y.ln())).collect();
+    let count = logs.len() as f64;
+    let (mx, my) = (
+        logs.iter().map(|p| p.0).sum::<f64>() / count,
+        logs.iter().map(|p| p.1).sum::<f64>() / count,
+    );
+    let sxy: f64 = logs.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = logs.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+    sxy / sxx
+}
+
+fn cost_tables(sample_counts: &[usize]) {
+    let planning = world(30);
+    let grid = planning.planning_grid();
+    println!("## Cost against the number of samples n (30 x 30 planning grid, M = {INDUCING})\n");
+    println!("| n | model | build (s) | update per sample (ms) | decision (ms) |");
+    println!("|---:|---|---:|---:|---:|");
+    let mut series: [Vec<(f64, f64, f64)>; 2] = [Vec::new(), Vec::new()];
+    for &n in sample_counts {
+        let (inputs, targets) = samples(n);
+        for (index, sparse) in [false, true].into_iter().enumerate() {
+            let started = Instant::now();
+            let posterior = posterior(&inputs, &targets, sparse, &grid);
+            let build = started.elapsed().as_secs_f64();
+            let updates = if sparse { 50 } else { 20 };
+            let update = update_seconds(&posterior, updates);
+            let decision = decision_seconds(&planning, &posterior, n);
+            let label = if sparse { "sparse" } else { "exact" };
+            println!(
+                "| {n} | {label} | {build:.2} | {:.3} | {:.1} |",
+                1e3 * update,
+                1e3 * decision
+            );
+            series[index].push((n as f64, update, decision));
+        }
+    }
+    println!();
+    for (index, label) in ["exact", "sparse"].into_iter().enumerate() {
+        let update: Vec<(f64, f64)> = series[index].iter().map(|p| (p.0, p.1)).collect();
+        let decision: Vec<(f64, f64)> = series[index].iter().map(|p| (p.0, p.2)).collect();
+        println!(
+            "{label}: update ~ n^{:.2}, decision ~ n^{:.2}",
+            exponent(&update),
+            exponent(&decision)
+        );
+    }
+
+    println!("\n## Decision against the planning grid (n = 1000, exact)\n");
+    println!("| planning grid | cells m | decision (ms) | update per sample (ms) |");
+    println!("|---|---:|---:|---:|");
+    let (inputs, targets) = samples(1_000);
+    let mut by_grid = Vec::new();
+    for side in [30, 50, 80] {
+        let planning = world(side);
+        let posterior = posterior(&inputs, &targets, false, &planning.planning_grid());
+        let decision = decision_seconds(&planning, &posterior, 1_000);
+        let update = update_seconds(&posterior, 20);
+        println!(
+            "| {side} x {side} | {} | {:.1} | {:.3} |",
+            side * side,
+            1e3 * decision,
+            1e3 * update
+        );
+        by_grid.push(((side * side) as f64, decision, update));
+    }
+    let decision: Vec<(f64, f64)> = by_grid.iter().map(|p| (p.0, p.1)).collect();
+    let update: Vec<(f64, f64)> = by_grid.iter().map(|p| (p.0, p.2)).collect();
+    println!(
+        "\ndecision ~ m^{:.2}, update ~ m^{:.2}",
+        exponent(&decision),
+        exponent(&update)
+    );
+}
+
+fn maps() {
+    println!("\n## Full-resolution map (360 x 360 = 129,600 cells)\n");
+    println!("| model | centres | mean (s) | mean and std (s) |");
+    println!("|---|---:|---:|---:|");
+    let planning = world(30).planning_grid();
+    let fine = GridSpec::over(360, 360, EXTENT, EXTENT);
+    let points = fine.centres();
+    let mut mean = vec![0.0; fine.len()];
+    let mut std_dev = vec![0.0; fine.len()];
+    for (n, sparse) in [(10_000, true), (2_000, false)] {
+        let (inputs, targets) = samples(n);
+        let posterior = posterior(&inputs, &targets, sparse, &planning);
+        let mean_only = seconds(3, || {
+            posterior_map(&posterior, &points, &mut mean, None).expect("map");
+        });
+        let with_std = seconds(1, || {
+            posterior_map(&posterior, &points, &mut mean, Some(&mut std_dev)).expect("map");
+        });
+        let label = if sparse {
+            format!("sparse, n = {n}")
+        } else {
+            format!("exact, n = {n}")
+        };
+        let centres = if sparse { INDUCING } else { n };
+        println!("| {label} | {centres} | {mean_only:.3} | {with_std:.2} |");
+    }
+}
+
+/// One 10,000-sample Pareto MCTS mission on the `large` experiment's world.
+fn mission() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let path = root.join("experiments/large.toml");
+    let text = std::fs::read_to_string(&path).expect("experiments/large.toml");
+    let mut config =
+        ExperimentConfig::from_toml(&text, "experiments/large.toml", false).expect("config");
+    config.resolve_paths(&root);
+    let world = World::build(&config.world, 0).expect("the large world (needs ../shared/data)");
+    let planner = PlannerConfig::ParetoMcts {
+        name: None,
+        chooser: ParetoChooser::Uniform,
+    };
+    let started = Instant::now();
+    let outcome = run_mission(&config.mission, &planner, &world, 2019, None).expect("mission");
+    let wall = started.elapsed().as_secs_f64();
+    let last = outcome.decisions.last().expect("decisions");
+    let peak = std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|status| {
+            status
+                .lines()
+                .find(|line| line.starts_with("VmHWM:"))
+                .map(|line| line.trim_start_matches("VmHWM:").trim().to_owned())
+        })
+        .unwrap_or_else(|| "unknown".to_owned());
+    println!(
+        "one mission: {} samples, {} decisions, {} estimation cells, final RMSE {:.4}, wall \
+         {wall:.1} s, peak resident memory {peak}",
+        last.samples,
+        outcome.decisions.len(),
+        outcome.ground_truth.len(),
+        last.rmse
+    );
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; the first other argument picks the part.
+    let part = std::env::args()
+        .skip(1)
+        .find(|argument| !argument.starts_with('-'))
+        .unwrap_or_default();
+    match part.as_str() {
+        "mission" => mission(),
+        "quick" => cost_tables(&[1_000, 2_000]),
+        "map" => maps(),
+        _ => {
+            cost_tables(&[1_000, 2_000, 5_000, 10_000, 20_000]);
+            maps();
+        }
+    }
+}

@@ -1,0 +1,301 @@
+//! Missions beyond the paper's scale: a planning grid apart from the estimation grid, the sparse
+//! GP in the loop, bounded refits, metrics at metric points only, and full-resolution maps.
+
+use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind, PredictiveVariance};
+use pmcts_sim::config::{
+    EstimationGrid, GpModelKind, MissionConfig, ParetoChooser, PlannerConfig, WorldConfig,
+};
+use pmcts_sim::map::posterior_map;
+use pmcts_sim::{GridSpec, MissionOptions, MissionStatus, SimError, World, run_mission};
+
+/// A synthetic world estimated on a 50 x 50 grid and planned on a 20 x 20 one.
+fn two_grid_world(seed: u64) -> World {
+    let config = WorldConfig {
+        planning_rows: 20,
+        planning_cols: 20,
+        estimation_grid: EstimationGrid::Cells { rows: 50, cols: 50 },
+        ..WorldConfig::default()
+    };
+    World::build(&config, seed).unwrap()
+}
+
+/// 150 samples, sparse above 60 samples with 40 inducing points, refits every 3 decisions.
+fn sparse_mission() -> MissionConfig {
+    let mut mission = MissionConfig {
+        sample_budget: 150,
+        checkpoint_every: 3,
+        metrics_every: 25,
+        ..MissionConfig::default()
+    };
+    mission.search.iterations = 40;
+    mission.gp.model = GpModelKind::Sparse;
+    mission.gp.inducing_points = 40;
+    mission.gp.refit_every = 3;
+    mission.gp.refit_min_samples = 10;
+    mission.gp.refit_max_iterations = 10;
+    mission.gp.refit_max_samples = 80;
+    mission
+}
+
+/// Outcomes compared in full, NaN metrics included (NaN != NaN under `PartialEq`): `Debug`
+/// prints every float exactly.
+fn same(a: &pmcts_sim::record::MissionOutcome, b: &pmcts_sim::record::MissionOutcome) -> bool {
+    format!("{a:?}") == format!("{b:?}")
+}
+
+fn pareto() -> PlannerConfig {
+    PlannerConfig::ParetoMcts {
+        name: None,
+        chooser: ParetoChooser::Uniform,
+    }
+}
+
+#[test]
+fn the_planning_and_estimation_grids_are_apart() {
+    let world = two_grid_world(3);
+    assert_eq!((world.grid().rows, world.grid().cols), (50, 50));
+    let planning = world.planning_grid();
+    assert_eq!((planning.rows, planning.cols), (20, 20));
+    assert_eq!(world.ground_truth().len(), 2_500);
+
+    let mut mission = sparse_mission();
+    mission.gp.model = GpModelKind::Exact;
+    let outcome = run_mission(&mission, &pareto(), &world, 3, None).unwrap();
+    // The outcome and its metrics are on the estimation grid.
+    assert_eq!(outcome.grid, world.grid());
+    assert_eq!(outcome.final_mean.len(), 2_500);
+    assert!(outcome.final_mean.iter().all(|v| v.is_finite()));
+    let last = outcome.decisions.last().unwrap();
+    let first_scored = outcome
+        .decisions
+        .iter()
+        .find(|record| record.rmse.is_finite())
+        .unwrap();
+    assert!(last.rmse < first_scored.rmse);
+}
+
+#[test]
+fn metrics_are_computed_at_the_metric_points_and_at_the_end_only() {
+    let world = two_grid_world(4);
+    let mission = sparse_mission();
+    let outcome = run_mission(&mission, &pareto(), &world, 4, None).unwrap();
+    let mut previous = 0;
+    let mut scored = 0;
+    for (index, record) in outcome.decisions.iter().enumerate() {
+        let last = index + 1 == outcome.decisions.len();
+        let crossed = record.samples / 25 > previous / 25;
+        previous = record.samples;
+        let values = [
+            record.rmse,
+            record.mae,
+            record.hotspot_rmse,
+            record.hotspot_mae,
+            record.hotspot_fraction,
+        ];
+        if crossed || last {
+            scored += 1;
+            assert!(values.iter().all(|v| v.is_finite()), "{record:?}");
+        } else {
+            assert!(values.iter().all(|v| v.is_nan()), "{record:?}");
+        }
+    }
+    assert_eq!(scored, 150 / 25, "one metric point per 25 samples");
+    // The final metrics score the final map.
+    let truth = world.scorer();
+    let cells: Vec<usize> = outcome
+        .samples
+        .iter()
+        .map(|s| world.grid().cell_of(s.x, s.y))
+        .collect();
+    let metrics = truth.metrics(&outcome.final_mean, &cells).unwrap();
+    let last = outcome.decisions.last().unwrap();
+    assert_eq!(metrics.rmse, last.rmse);
+    assert_eq!(metrics.hotspot_fraction, last.hotspot_fraction);
+}
+
+#[test]
+fn a_sparse_mission_is_deterministic_and_resumes_exactly() {
+    let world = two_grid_world(5);
+    let mission = sparse_mission();
+    let planner = pareto();
+    let first = run_mission(&mission, &planner, &world, 9, None).unwrap();
+    let again = run_mission(&mission, &planner, &world, 9, None).unwrap();
+    assert!(same(&first, &again));
+    assert!(first.decisions.iter().any(|record| record.rmse.is_nan()));
+
+    let dir = std::env::temp_dir().join(format!("pmcts-sim-scale-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("sparse.ckpt");
+    let _ = std::fs::remove_file(&path);
+    // Stop late enough that the checkpoint holds a sparse model (more than 40 samples).
+    let stop = MissionOptions {
+        checkpoint: Some(&path),
+        stop_after_decisions: Some(16),
+        on_decision: None,
+    };
+    let status = pmcts_sim::run_mission_with(&mission, &planner, &world, 9, &stop).unwrap();
+    assert_eq!(status, MissionStatus::Stopped { decisions: 16 });
+    assert!(path.exists());
+    let resume = MissionOptions {
+        checkpoint: Some(&path),
+        ..MissionOptions::default()
+    };
+    let MissionStatus::Finished(resumed) =
+        pmcts_sim::run_mission_with(&mission, &planner, &world, 9, &resume).unwrap()
+    else {
+        panic!("the resumed mission must finish");
+    };
+    assert!(
+        first.decisions[14].samples > 40,
+        "the stop is in the sparse part"
+    );
+    assert!(same(&resumed, &first));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sparse_with_more_inducing_points_than_samples_is_the_exact_mission() {
+    // Below M samples VFE with every sample as an inducing point is the exact GP, so the
+    // mission keeps the exact one: the outcomes are the same, bit for bit.
+    let world = two_grid_world(6);
+    let mut mission = sparse_mission();
+    mission.gp.inducing_points = mission.sample_budget;
+    let sparse = run_mission(&mission, &pareto(), &world, 2, None).unwrap();
+    mission.gp.model = GpModelKind::Exact;
+    let exact = run_mission(&mission, &pareto(), &world, 2, None).unwrap();
+    assert!(same(&sparse, &exact));
+    // With fewer inducing points the model does change.
+    mission.gp.model = GpModelKind::Sparse;
+    mission.gp.inducing_points = 40;
+    let smaller = run_mission(&mission, &pareto(), &world, 2, None).unwrap();
+    assert_ne!(smaller.final_mean, exact.final_mean);
+}
+
+#[test]
+fn a_sparse_mission_maps_about_as_well_as_the_exact_one() {
+    // Over three seeds, the final RMSE of the sparse loop (100 inducing points for 150
+    // samples) stays near the exact loop's; a sparse model that stopped learning between
+    // refits, or a broken streaming update, would not.
+    let (mut sparse_total, mut exact_total) = (0.0, 0.0);
+    for seed in 1..=3 {
+        let world = two_grid_world(seed);
+        let mut mission = sparse_mission();
+        mission.gp.inducing_points = 100;
+        let sparse = run_mission(&mission, &pareto(), &world, seed, None).unwrap();
+        mission.gp.model = GpModelKind::Exact;
+        let exact = run_mission(&mission, &pareto(), &world, seed, None).unwrap();
+        sparse_total += sparse.decisions.last().unwrap().rmse;
+        exact_total += exact.decisions.last().unwrap().rmse;
+    }
+    println!(
+        "mean final RMSE: sparse {} exact {}",
+        sparse_total / 3.0,
+        exact_total / 3.0
+    );
+    assert!(
+        (sparse_total - exact_total).abs() <= 0.2 * exact_total,
+        "sparse {sparse_total} vs exact {exact_total} (sums over 3 seeds)"
+    );
+}
+
+#[test]
+fn the_gp_keys_are_checked_before_a_mission_starts() {
+    let world = two_grid_world(1);
+    type Edit = fn(&mut MissionConfig);
+    let cases: &[(Edit, &str, &str)] = &[
+        (
+            |m| m.gp.inducing_points = 151,
+            "mission.gp.inducing_points",
+            "must be <= mission.sample_budget (150)",
+        ),
+        (
+            |m| m.gp.inducing_points = 0,
+            "mission.gp.inducing_points",
+            "got 0",
+        ),
+        (
+            |m| m.gp.refit_growth = 0.9,
+            "mission.gp.refit_growth",
+            "got 0.9",
+        ),
+        (
+            |m| m.gp.refit_max_samples = 1,
+            "mission.gp.refit_max_samples",
+            "got 1",
+        ),
+    ];
+    for (edit, key, message) in cases {
+        let mut mission = sparse_mission();
+        edit(&mut mission);
+        match run_mission(&mission, &pareto(), &world, 1, None).unwrap_err() {
+            SimError::InvalidConfig { key: found, reason } => {
+                assert_eq!(found, *key);
+                assert!(reason.contains(message), "{key}: {reason}");
+            }
+            other => panic!("{key}: expected InvalidConfig, got {other:?}"),
+        }
+    }
+    // More inducing points than samples is fine for "auto": it never switches.
+    let mut mission = sparse_mission();
+    mission.gp.model = GpModelKind::Auto;
+    mission.gp.inducing_points = 1_000;
+    assert!(run_mission(&mission, &pareto(), &world, 1, None).is_ok());
+}
+
+#[test]
+fn a_posterior_map_equals_the_gp_prediction_at_any_thread_count() {
+    let kernel = Kernel::isotropic(KernelKind::Matern52, 0.5, 900.0).unwrap();
+    let inputs: Vec<f64> = (0..60)
+        .flat_map(|i| {
+            let t = i as f64 / 60.0;
+            [
+                5_000.0 + 3_000.0 * (6.0 * t).cos(),
+                5_000.0 + 3_000.0 * (6.0 * t).sin(),
+            ]
+        })
+        .collect();
+    let targets: Vec<f64> = inputs
+        .chunks(2)
+        .map(|p| (p[0] / 1_500.0).sin() * (p[1] / 2_000.0).cos())
+        .collect();
+    let gp = ExactGp::fit(kernel, 0.01, &inputs, 2, &targets, FitOptions::default()).unwrap();
+    let planning = GridSpec::over(10, 10, 10_000.0, 10_000.0);
+    let posterior = GridPosterior::new(&gp, &planning.centres()).unwrap();
+    // 1,850 cells: several blocks, the last one partial.
+    let fine = GridSpec::over(37, 50, 10_000.0, 10_000.0);
+    let points = fine.centres();
+    let n = fine.len();
+    let (mut mean, mut std_dev) = (vec![0.0; n], vec![0.0; n]);
+    posterior_map(&posterior, &points, &mut mean, Some(&mut std_dev)).unwrap();
+    let (mut expected_mean, mut expected_variance) = (vec![0.0; n], vec![0.0; n]);
+    gp.predict(
+        &points,
+        &mut expected_mean,
+        &mut expected_variance,
+        PredictiveVariance::Latent,
+    )
+    .unwrap();
+    for cell in 0..n {
+        assert!(
+            (mean[cell] - expected_mean[cell]).abs() < 1e-9,
+            "cell {cell}"
+        );
+        let expected_std = expected_variance[cell].max(0.0).sqrt();
+        assert!((std_dev[cell] - expected_std).abs() < 1e-6, "cell {cell}");
+    }
+    // The same bits on one thread.
+    let single = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let mut one_thread = vec![0.0; n];
+    single
+        .install(|| posterior_map(&posterior, &points, &mut one_thread, None))
+        .unwrap();
+    assert_eq!(
+        one_thread.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        mean.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+    // Mismatched lengths are errors.
+    assert!(posterior_map(&posterior, &points[..3], &mut mean, None).is_err());
+}
