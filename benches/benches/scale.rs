@@ -147,7 +147,7 @@ fn decision_seconds(world: &World, posterior: &GridPosterior, n: usize) -> f64 {
         name: None,
         chooser: ParetoChooser::Uniform,
     };
-    let mut planner = Planner::new(&planner_config, &mission, world).expect("planner");
+    let mut planner = Planner::new(&planner_config, &mission, world.grid()).expect("planner");
     let mut mean = vec![0.0; posterior.n_points()];
     let mut std_dev = vec![0.0; posterior.n_points()];
     let workspace = Workspace::new(0.0, EXTENT, 0.0, EXTENT).expect("workspace");
@@ -160,7 +160,7 @@ fn decision_seconds(world: &World, posterior: &GridPosterior, n: usize) -> f64 {
         posterior.std_devs(&mut std_dev);
         let inputs = DecisionInputs {
             table: &table,
-            world,
+            surroundings: world.surroundings(),
             workspace,
             posterior,
             mean: &mean,

@@ -91,7 +91,7 @@ impl Fixture {
     fn inputs(&self, workspace: Workspace, n_samples: usize) -> DecisionInputs<'_> {
         DecisionInputs {
             table: &self.table,
-            world: &self.world,
+            surroundings: self.world.surroundings(),
             workspace,
             posterior: &self.posterior,
             mean: &self.mean,
@@ -125,8 +125,8 @@ fn decision(c: &mut Criterion) {
             if n_samples != 1000 && !matches!(planner_config, PlannerConfig::ParetoMcts { .. }) {
                 continue;
             }
-            let mut planner =
-                Planner::new(planner_config, &fixture.mission, &fixture.world).expect("planner");
+            let mut planner = Planner::new(planner_config, &fixture.mission, fixture.world.grid())
+                .expect("planner");
             let mut rng = ChaCha8Rng::seed_from_u64(3);
             let inputs = fixture.inputs(workspace, n_samples);
             let pose = Pose2::new(5_000.0, 5_000.0, 0.4);
@@ -191,7 +191,8 @@ fn decision_horizons(c: &mut Criterion) {
         let mut mission = fixture.mission.clone();
         mission.search.horizon = horizon;
         mission.search.returns = returns;
-        let mut planner = Planner::new(&planner_config, &mission, &fixture.world).expect("planner");
+        let mut planner =
+            Planner::new(&planner_config, &mission, fixture.world.grid()).expect("planner");
         if label.ends_with("_uncached") {
             planner.set_path_cache_budget(0);
         }

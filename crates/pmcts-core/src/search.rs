@@ -539,6 +539,22 @@ impl<A: Clone> Search<A> {
         &self.config
     }
 
+    /// Changes the budget of the next searches (an online planner's per-call iteration or
+    /// wall-time budget); the tree is kept.
+    ///
+    /// # Errors
+    /// [`ConfigError::ZeroIterations`] or [`ConfigError::ZeroTime`], leaving the budget as it
+    /// was.
+    pub fn set_budget(&mut self, budget: Budget) -> Result<(), ConfigError> {
+        let config = SearchConfig {
+            budget,
+            ..self.config
+        };
+        config.validate()?;
+        self.config = config;
+        Ok(())
+    }
+
     /// The number of objectives `D`.
     pub fn n_objectives(&self) -> usize {
         self.n_objectives

@@ -351,3 +351,26 @@ fn invalid_configurations_are_rejected() {
             .contains("max_iterations")
     );
 }
+
+#[test]
+fn the_budget_can_be_changed_between_searches_and_is_validated() {
+    let mut problem = OneShot {
+        rewards: vec![vec![1.0, 0.0], vec![0.0, 1.0], vec![0.5, 0.5]],
+    };
+    let mut search = Search::new(config(40), 2).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    assert_eq!(search.run(&mut problem, &false, &mut rng).iterations, 40);
+    search.set_budget(Budget::iterations(7)).unwrap();
+    search.reset();
+    assert_eq!(search.run(&mut problem, &false, &mut rng).iterations, 7);
+    assert_eq!(
+        search.set_budget(Budget::iterations(0)),
+        Err(ConfigError::ZeroIterations)
+    );
+    assert_eq!(
+        search.set_budget(Budget::iterations_and_time(5, Duration::ZERO)),
+        Err(ConfigError::ZeroTime)
+    );
+    // A rejected budget leaves the previous one.
+    assert_eq!(search.config().budget, Budget::iterations(7));
+}

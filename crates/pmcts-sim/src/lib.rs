@@ -14,6 +14,8 @@
 //!   variance reduction and the hotspot value as objectives;
 //! * [`planner`]: Information MCTS, UCB MCTS, Pareto MCTS, weighted-sum MCTS and a lawnmower;
 //! * [`map`]: full-resolution maps of the GP on any grid, blocked and in parallel;
+//! * [`online::OnlinePlanner`]: the planner as a robot's control loop drives it (samples in,
+//!   "where next?" out), on which the mission loop is built;
 //! * [`run_mission`]: the loop, with checkpoints ([`MissionOptions`]), producing a
 //!   [`record::MissionOutcome`];
 //! * [`experiment`]: many missions in parallel, their tables, figures and report.
@@ -60,6 +62,7 @@ mod error;
 pub mod experiment;
 pub mod map;
 pub mod mission;
+pub mod online;
 pub mod planner;
 pub mod problem;
 pub mod record;

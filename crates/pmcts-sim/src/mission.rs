@@ -30,27 +30,18 @@
 use std::path::Path;
 
 use pmcts_env::Sensor;
-use pmcts_gp::{
-    ExactGp, FitOptions, GridPosterior, HyperparameterSearch, InducingSelection, Kernel,
-    KernelKind as GpKernelKind, SparseGp, select_inducing_points,
-};
-use pmcts_motion::{DubinsPath, Pose2, Workspace};
+use pmcts_motion::{DubinsPath, Pose2};
 use rand_chacha::ChaCha8Rng;
-use rand_core::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 use crate::checkpoint::{self, Checkpoint, FORMAT_VERSION, Fnv1a};
-use crate::config::{GpConfig, KernelKind, MissionConfig, PlannerConfig};
-use crate::planner::{DecisionInputs, LawnmowerState, Planner};
-use crate::problem::PrimitiveTable;
+use crate::config::{MissionConfig, PlannerConfig};
+use crate::online::{OnlinePlanner, PlannerState, stream};
 use crate::record::{DecisionRecord, MissionOutcome, Sample};
 use crate::world::World;
 
-const PLANNING_STREAM: u64 = 1;
 const SENSOR_STREAM: u64 = 2;
-const REFIT_STREAM: u64 = 3;
-const INDUCING_STREAM: u64 = 4;
 
 /// Options of [`run_mission_with`].
 #[derive(Clone, Copy, Default)]
@@ -148,9 +139,6 @@ pub fn run_mission_with(
         ));
     }
     let grid = world.grid();
-    let planning = world.planning_grid();
-    let workspace = Workspace::new(grid.x_min, grid.x_max, grid.y_min, grid.y_max)
-        .map_err(|error| SimError::config("world", error.to_string()))?;
     for (key, value, low, high) in [
         ("mission.start.x", config.start.x, grid.x_min, grid.x_max),
         ("mission.start.y", config.start.y, grid.y_min, grid.y_max),
@@ -164,154 +152,84 @@ pub fn run_mission_with(
     }
     let sensor = Sensor::new(config.sensor.noise_std)
         .map_err(|error| SimError::config("mission.sensor.noise_std", error.to_string()))?;
-    let table = PrimitiveTable::new(config)?;
-    let mut planner = Planner::new(planner_config, config, world)?;
     let fingerprint = fingerprint(config, planner_config, world, seed);
 
     let resumed = match options.checkpoint {
         Some(path) => checkpoint::load::<MissionState>(path, fingerprint)?,
         None => None,
     };
-    let mut state = match resumed {
-        Some(checkpoint) => checkpoint.state,
-        None => MissionState::start(config, seed),
+    let (mut state, planner_state) = match resumed {
+        Some(checkpoint) => {
+            let MissionState { progress, planner } = checkpoint.state;
+            (progress, planner)
+        }
+        None => (
+            MissionProgress::start(config, seed),
+            PlannerState::start(config, seed),
+        ),
     };
-    if let Some(lawnmower) = state.lawnmower {
-        planner.set_lawnmower_state(lawnmower);
-    }
-
-    let grid_points = planning.centres();
-    let mut model = Model::rebuild(
-        &config.gp,
-        state.hyperparameters,
-        &state.samples[..state.model_base],
-        &state.inducing,
-        &grid_points,
-    )?;
-    for sample in &state.samples[state.model_base..] {
-        model.observe(sample)?;
-    }
+    let mut online =
+        OnlinePlanner::resume(config, planner_config, world.surroundings(), planner_state)?;
 
     let mut map = crate::map::EstimationMap::new(world);
-    let n_cells = planning.len();
-    let mut mean = vec![0.0; n_cells];
-    let mut std_dev = vec![0.0; n_cells];
     let metrics_every = metrics_every(config, world);
-    let mut sample_poses = Vec::new();
     let mut path_poses = Vec::new();
     let interval = config.robot.sampling_interval;
     let budget = config.sample_budget;
     let max_decisions = budget.saturating_mul(10);
     let mut decisions_this_call = 0;
 
-    while state.samples.len() < budget && state.decision < max_decisions {
+    while online.samples().len() < budget && online.state().decisions() < max_decisions {
         if options.stop_after_decisions == Some(decisions_this_call) {
             return Ok(MissionStatus::Stopped {
-                decisions: state.decision,
+                decisions: online.state().decisions(),
             });
         }
-        model.posterior.means(&mut mean);
-        model.posterior.std_devs(&mut std_dev);
-        let pose = state.pose();
-        let choice = {
-            let inputs = DecisionInputs {
-                table: &table,
-                world,
-                workspace,
-                posterior: &model.posterior,
-                mean: &mean,
-                std_dev: &std_dev,
-                samples_taken: state.samples.len(),
-                sample_budget: budget,
-                decision: state.decision,
-            };
-            planner.decide(&inputs, pose, &mut state.planning_rng)?
-        };
+        let plan = online.plan(state.pose())?;
 
         // Drive and sample.
-        let samples_before = state.samples.len();
-        sample_poses.clear();
-        table
-            .library()
-            .robot()
-            .sample_along(&choice.path, &mut sample_poses);
-        let remaining = budget - state.samples.len();
+        let samples_before = online.samples().len();
+        let mut sample_poses = plan.waypoints;
+        let remaining = budget - samples_before;
         let driven = if sample_poses.len() > remaining {
             sample_poses.truncate(remaining);
-            choice
-                .path
+            plan.path
                 .truncate(remaining as f64 * interval)
-                .unwrap_or(choice.path)
+                .unwrap_or(plan.path)
         } else {
-            choice.path
+            plan.path
         };
         for at in &sample_poses {
             let value = sensor.measure(world.field(), at.x, at.y, &mut state.sensor_rng);
             if value.is_finite() {
-                let sample = Sample {
+                online.observe_sample(Sample {
                     x: at.x,
                     y: at.y,
                     value,
-                };
-                model.observe(&sample)?;
-                state.samples.push(sample);
+                })?;
             }
         }
         append_path(&driven, interval, &mut path_poses, &mut state.path);
         let end = driven.end();
         state.position = [end.x, end.y, wrap_angle(end.theta)];
-        state.lawnmower = planner.lawnmower_state();
-        state.decision += 1;
-        state.non_finite_returns += choice.non_finite_returns;
 
-        // Refit the hyperparameters, or switch to the sparse model.
-        let gp = &config.gp;
-        let n = state.samples.len();
-        let refit_due = gp.refit_every > 0
-            && state.decision % gp.refit_every == 0
-            && n >= gp.refit_min_samples.max(2)
-            && (n <= gp.refit_max_samples || n as f64 >= gp.refit_growth * state.model_base as f64);
-        let switch_due = gp.is_sparse_at(n) && state.inducing.is_empty();
-        if refit_due || switch_due {
-            if refit_due {
-                state.hyperparameters = refit(
-                    gp,
-                    state.hyperparameters,
-                    &state.samples,
-                    &mut state.refit_rng,
-                )?;
-            }
-            state.model_base = n;
-            state.inducing = if gp.is_sparse_at(n) {
-                inducing_points(
-                    gp,
-                    state.hyperparameters,
-                    &state.samples,
-                    &mut state.inducing_rng,
-                )?
-            } else {
-                Vec::new()
-            };
-            model = Model::rebuild(
-                gp,
-                state.hyperparameters,
-                &state.samples,
-                &state.inducing,
-                &grid_points,
-            )?;
-        }
+        // Refit the hyperparameters, or switch to the sparse model, when due.
+        online.update_model()?;
 
         // Record.
-        let last = state.samples.len() >= budget || state.decision >= max_decisions;
+        let decision = online.state().decisions();
+        let samples = online.samples();
+        let last = samples.len() >= budget || decision >= max_decisions;
         let scored = last
             || metrics_every == 0
-            || state.samples.len() / metrics_every > samples_before / metrics_every;
-        let record = if scored {
-            map.update(&model.posterior)?;
-            record(world, &state, Some(map.mean()))?
+            || samples.len() / metrics_every > samples_before / metrics_every;
+        let mean = if scored {
+            map.update(online.posterior())?;
+            Some(map.mean())
         } else {
-            record(world, &state, None)?
+            None
         };
+        let record = record(world, decision - 1, samples, state.position, mean)?;
         if let Some(callback) = options.on_decision {
             callback(&record);
         }
@@ -319,15 +237,18 @@ pub fn run_mission_with(
         decisions_this_call += 1;
 
         if let Some(path) = options.checkpoint
-            && state.decision % config.checkpoint_every == 0
-            && state.samples.len() < budget
+            && decision % config.checkpoint_every == 0
+            && online.samples().len() < budget
         {
             checkpoint::save(
                 path,
                 &Checkpoint {
                     format_version: FORMAT_VERSION,
                     fingerprint,
-                    state: state.clone(),
+                    state: MissionState {
+                        progress: state.clone(),
+                        planner: online.state().clone(),
+                    },
                 },
             )?;
         }
@@ -336,12 +257,12 @@ pub fn run_mission_with(
     if let Some(path) = options.checkpoint {
         checkpoint::remove(path)?;
     }
-    map.update(&model.posterior)?;
+    map.update(online.posterior())?;
     Ok(MissionStatus::Finished(MissionOutcome {
         planner: planner_config.label().to_owned(),
         seed,
         decisions: state.decisions,
-        samples: state.samples,
+        samples: online.samples().to_vec(),
         path: state.path,
         grid,
         ground_truth: world.ground_truth().to_vec(),
@@ -361,66 +282,31 @@ fn metrics_every(config: &MissionConfig, world: &World) -> usize {
     }
 }
 
-/// GP hyperparameters in natural units.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-struct Hyperparameters {
-    signal_variance: f64,
-    length_scale: f64,
-    noise_variance: f64,
+/// The mission's own progress (the planner's state is the [`OnlinePlanner`]'s).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct MissionProgress {
+    /// Robot pose `[x, y, theta]`.
+    position: [f64; 3],
+    decisions: Vec<DecisionRecord>,
+    path: Vec<[f64; 3]>,
+    sensor_rng: ChaCha8Rng,
 }
 
 /// Everything that changes during a mission (the body of a checkpoint).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct MissionState {
-    /// Decisions done.
-    decision: usize,
-    /// Robot pose `[x, y, theta]`.
-    position: [f64; 3],
-    samples: Vec<Sample>,
-    decisions: Vec<DecisionRecord>,
-    path: Vec<[f64; 3]>,
-    hyperparameters: Hyperparameters,
-    /// The grid posterior was last rebuilt from `samples[..model_base]`.
-    model_base: usize,
-    /// The inducing points of the sparse model since that rebuild, `[x, y]`; empty for the
-    /// exact model.
-    inducing: Vec<[f64; 2]>,
-    planning_rng: ChaCha8Rng,
-    sensor_rng: ChaCha8Rng,
-    refit_rng: ChaCha8Rng,
-    inducing_rng: ChaCha8Rng,
-    lawnmower: Option<LawnmowerState>,
-    non_finite_returns: u64,
+    progress: MissionProgress,
+    planner: PlannerState,
 }
 
-fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(stream);
-    rng
-}
-
-impl MissionState {
-    fn start(config: &MissionConfig, seed: u64) -> MissionState {
+impl MissionProgress {
+    fn start(config: &MissionConfig, seed: u64) -> MissionProgress {
         let start = config.start;
-        MissionState {
-            decision: 0,
+        MissionProgress {
             position: [start.x, start.y, wrap_angle(start.theta)],
-            samples: Vec::with_capacity(config.sample_budget),
             decisions: Vec::new(),
             path: vec![[start.x, start.y, wrap_angle(start.theta)]],
-            hyperparameters: Hyperparameters {
-                signal_variance: config.gp.signal_variance,
-                length_scale: config.gp.length_scale,
-                noise_variance: config.gp.noise_variance,
-            },
-            model_base: 0,
-            inducing: Vec::new(),
-            planning_rng: stream(seed, PLANNING_STREAM),
             sensor_rng: stream(seed, SENSOR_STREAM),
-            refit_rng: stream(seed, REFIT_STREAM),
-            inducing_rng: stream(seed, INDUCING_STREAM),
-            lawnmower: None,
-            non_finite_returns: 0,
         }
     }
 
@@ -429,171 +315,13 @@ impl MissionState {
     }
 }
 
-/// The GP posterior over the planning grid, kept current sample by sample.
-struct Model {
-    posterior: GridPosterior,
-}
-
-fn gp_kernel_kind(kind: KernelKind) -> GpKernelKind {
-    match kind {
-        KernelKind::Rbf => GpKernelKind::Rbf,
-        KernelKind::Matern12 => GpKernelKind::Matern12,
-        KernelKind::Matern32 => GpKernelKind::Matern32,
-        KernelKind::Matern52 => GpKernelKind::Matern52,
-    }
-}
-
-fn fit_options(config: &GpConfig) -> FitOptions {
-    FitOptions {
-        normalize_output: config.normalize_output,
-        ..FitOptions::default()
-    }
-}
-
-fn kernel(config: &GpConfig, hyperparameters: Hyperparameters) -> Result<Kernel, SimError> {
-    Ok(Kernel::isotropic(
-        gp_kernel_kind(config.kernel),
-        hyperparameters.signal_variance,
-        hyperparameters.length_scale,
-    )?)
-}
-
-fn inputs_and_targets(samples: &[Sample]) -> (Vec<f64>, Vec<f64>) {
-    let inputs = samples.iter().flat_map(|s| [s.x, s.y]).collect();
-    let targets = samples.iter().map(|s| s.value).collect();
-    (inputs, targets)
-}
-
-fn exact_gp(
-    config: &GpConfig,
-    hyperparameters: Hyperparameters,
-    samples: &[Sample],
-) -> Result<ExactGp, SimError> {
-    let (inputs, targets) = inputs_and_targets(samples);
-    Ok(ExactGp::fit(
-        kernel(config, hyperparameters)?,
-        hyperparameters.noise_variance,
-        &inputs,
-        2,
-        &targets,
-        fit_options(config),
-    )?)
-}
-
-/// `gp.inducing_points` inducing points chosen by k-means++ (in the kernel's scaled
-/// coordinates) among the samples' positions.
-fn inducing_points(
-    config: &GpConfig,
-    hyperparameters: Hyperparameters,
-    samples: &[Sample],
-    rng: &mut ChaCha8Rng,
-) -> Result<Vec<[f64; 2]>, SimError> {
-    let (inputs, _) = inputs_and_targets(samples);
-    let chosen = select_inducing_points(
-        &kernel(config, hyperparameters)?,
-        &inputs,
-        2,
-        config.inducing_points,
-        InducingSelection::KMeansPlusPlus {
-            lloyd_iterations: 0,
-        },
-        rng,
-    )?;
-    Ok(chosen.chunks_exact(2).map(|p| [p[0], p[1]]).collect())
-}
-
-/// At most `limit` of `samples`, evenly spaced (all of them when there are no more).
-fn evenly_spaced(samples: &[Sample], limit: usize) -> Vec<Sample> {
-    let n = samples.len();
-    if n <= limit {
-        return samples.to_vec();
-    }
-    (0..limit).map(|i| samples[i * n / limit]).collect()
-}
-
-impl Model {
-    /// The posterior of the GP fitted to `samples` with `hyperparameters`; the one way a model
-    /// is built, so that a resumed mission rebuilds exactly what the original run had.
-    /// The exact model when `inducing` is empty, else the sparse one on those points.
-    fn rebuild(
-        config: &GpConfig,
-        hyperparameters: Hyperparameters,
-        samples: &[Sample],
-        inducing: &[[f64; 2]],
-        grid_points: &[f64],
-    ) -> Result<Model, SimError> {
-        let posterior = if inducing.is_empty() {
-            GridPosterior::new(&exact_gp(config, hyperparameters, samples)?, grid_points)?
-        } else {
-            let (inputs, targets) = inputs_and_targets(samples);
-            let inducing: Vec<f64> = inducing.iter().flatten().copied().collect();
-            let gp = SparseGp::with_inducing(
-                kernel(config, hyperparameters)?,
-                hyperparameters.noise_variance,
-                &inputs,
-                2,
-                &targets,
-                &inducing,
-                fit_options(config),
-            )?;
-            GridPosterior::from_sparse(&gp, grid_points)?
-        };
-        Ok(Model { posterior })
-    }
-
-    fn observe(&mut self, sample: &Sample) -> Result<(), SimError> {
-        Ok(self
-            .posterior
-            .observe_point(&[sample.x, sample.y], sample.value)?)
-    }
-}
-
-/// Maximum-likelihood hyperparameters from `current` and seeded restarts, on at most
-/// `refit_max_samples` of the samples (evenly spaced); keeps `current` if every start fails.
-fn refit(
-    config: &GpConfig,
-    current: Hyperparameters,
-    samples: &[Sample],
-    rng: &mut ChaCha8Rng,
-) -> Result<Hyperparameters, SimError> {
-    let mut gp = if samples.len() <= config.refit_max_samples {
-        exact_gp(config, current, samples)?
-    } else {
-        exact_gp(
-            config,
-            current,
-            &evenly_spaced(samples, config.refit_max_samples),
-        )?
-    };
-    let search = HyperparameterSearch {
-        restarts: config.refit_restarts,
-        signal_variance_bounds: (
-            config.signal_variance_bounds[0],
-            config.signal_variance_bounds[1],
-        ),
-        length_scale_bounds: (config.length_scale_bounds[0], config.length_scale_bounds[1]),
-        noise_variance_bounds: (
-            config.noise_variance_bounds[0],
-            config.noise_variance_bounds[1],
-        ),
-        max_iterations: config.refit_max_iterations,
-        ..HyperparameterSearch::default()
-    };
-    match gp.fit_hyperparameters(rng, &search) {
-        Ok(_) => Ok(Hyperparameters {
-            signal_variance: gp.kernel().signal_variance(),
-            length_scale: gp.kernel().length_scales()[0],
-            noise_variance: gp.noise_variance(),
-        }),
-        Err(_) => Ok(current),
-    }
-}
-
-/// The record of a decision, with the metrics of the map `mean` on the estimation grid (NaN
-/// without one).
+/// The record of decision `decision`, with the metrics of the map `mean` on the estimation grid
+/// (NaN without one).
 fn record(
     world: &World,
-    state: &MissionState,
+    decision: usize,
+    samples: &[Sample],
+    position: [f64; 3],
     mean: Option<&[f64]>,
 ) -> Result<DecisionRecord, SimError> {
     let grid = world.grid();
@@ -607,8 +335,7 @@ fn record(
             hotspot_fraction: f64::NAN,
         },
         Some(mean) => {
-            let cells: Vec<usize> = state
-                .samples
+            let cells: Vec<usize> = samples
                 .iter()
                 .map(|sample| grid.cell_of(sample.x, sample.y))
                 .collect();
@@ -620,16 +347,16 @@ fn record(
         }
     };
     Ok(DecisionRecord {
-        decision: state.decision - 1,
-        samples: state.samples.len(),
+        decision,
+        samples: samples.len(),
         rmse: metrics.rmse,
         mae: metrics.mae,
         hotspot_rmse: metrics.hotspot_rmse,
         hotspot_mae: metrics.hotspot_mae,
         hotspot_fraction: metrics.hotspot_fraction,
-        x: state.position[0],
-        y: state.position[1],
-        theta: state.position[2],
+        x: position[0],
+        y: position[1],
+        theta: position[2],
     })
 }
 

@@ -26,7 +26,8 @@ use std::f64::consts::PI;
 
 use pmcts_core::chooser::{Candidates, ChildChooser, PreferObjective, Uniform};
 use pmcts_core::search::{
-    Budget, Horizon, NoClock, Normalization, ReturnScaling, Search, SearchConfig, UniformRollout,
+    Budget, ChildStats, Horizon, NoClock, Normalization, ReturnScaling, Search, SearchConfig,
+    StdClock, UniformRollout,
 };
 use pmcts_gp::GridPosterior;
 use pmcts_motion::{DubinsPath, Pose2, Workspace, dubins};
@@ -38,7 +39,86 @@ use crate::config::{
     MissionConfig, ParetoChooser, PlannerConfig, PlanningHorizon, ReturnsKind, SearchSettings,
 };
 use crate::problem::{InformativePlanning, PlanningState, PrimitiveTable, RewardKind};
+use crate::record::GridSpec;
 use crate::world::World;
+
+/// Points the robot must keep off (land, a no-go zone): a primitive that crosses one is not
+/// admissible. A grid [`World`] with masked cells is one; [`CellMask`] is one a robot's operator
+/// gives.
+pub trait Mask: Sync + std::fmt::Debug {
+    /// Whether the robot may be at, and sample, `(x, y)`.
+    fn allows(&self, x: f64, y: f64) -> bool;
+}
+
+impl Mask for World {
+    fn allows(&self, x: f64, y: f64) -> bool {
+        self.is_observable(x, y)
+    }
+}
+
+/// A mask given cell by cell on a grid: `allowed[cell]` for the row-major cells of `grid` (row
+/// 0 in the south). A point outside the grid takes its nearest edge cell.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellMask {
+    grid: GridSpec,
+    allowed: Vec<bool>,
+}
+
+impl CellMask {
+    /// The mask of `allowed` (one flag per cell of `grid`, row-major).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] (key `mask`) when the lengths differ or no cell is allowed.
+    pub fn new(grid: GridSpec, allowed: Vec<bool>) -> Result<CellMask, SimError> {
+        if allowed.len() != grid.len() {
+            return Err(SimError::config(
+                "mask",
+                format!(
+                    "must hold one flag per cell of its {} x {} grid ({}), got {}",
+                    grid.rows,
+                    grid.cols,
+                    grid.len(),
+                    allowed.len()
+                ),
+            ));
+        }
+        if !allowed.iter().any(|&a| a) {
+            return Err(SimError::config("mask", "allows no cell"));
+        }
+        Ok(CellMask { grid, allowed })
+    }
+
+    /// The grid of the mask.
+    pub fn grid(&self) -> GridSpec {
+        self.grid
+    }
+}
+
+impl Mask for CellMask {
+    fn allows(&self, x: f64, y: f64) -> bool {
+        self.allowed[self.grid.cell_of(x, y)]
+    }
+}
+
+/// What a decision knows of the robot's surroundings: the planning grid (whose extent is the
+/// workspace's) and the points to keep off.
+#[derive(Clone, Copy, Debug)]
+pub struct Surroundings<'a> {
+    /// The planning grid: where variance reduction is scored.
+    pub planning: GridSpec,
+    /// Points the robot must keep off, if any.
+    pub mask: Option<&'a dyn Mask>,
+}
+
+impl World {
+    /// The planning grid and, for a grid with masked cells, the mask.
+    pub fn surroundings(&self) -> Surroundings<'_> {
+        Surroundings {
+            planning: self.planning_grid(),
+            mask: self.has_mask().then_some(self as &dyn Mask),
+        }
+    }
+}
 
 /// The GP-UCB exploration weight `beta_t = 2 ln(n_cells t^2 pi^2 / (6 delta))` of Srinivas et
 /// al. (2010), Theorem 1, for a finite decision set of `n_cells` points at time `t >= 1`.
@@ -90,8 +170,8 @@ pub fn search_config(settings: &SearchSettings) -> SearchConfig {
 pub struct DecisionInputs<'a> {
     /// The primitives of the mission's robot.
     pub table: &'a PrimitiveTable,
-    /// The world (for the workspace mask and the planning grid).
-    pub world: &'a World,
+    /// The planning grid and the mask.
+    pub surroundings: Surroundings<'a>,
     /// The workspace.
     pub workspace: Workspace,
     /// The GP frozen at this decision, over the planning grid.
@@ -119,6 +199,13 @@ pub struct Choice {
     pub iterations: u64,
     /// Trajectories whose return was not finite (see pmcts-core).
     pub non_finite_returns: u64,
+    /// The root's children that the search tried: primitive index, visits and mean return
+    /// vector (raw, per objective of the planner: `[variance reduction, hotspot value]` for
+    /// Pareto MCTS). Empty for the lawnmower.
+    pub root: Vec<ChildStats<usize>>,
+    /// Indices into `root` of its Pareto set (the children whose mean returns are
+    /// non-dominated).
+    pub pareto_front: Vec<usize>,
 }
 
 /// The state of a lawnmower sweep, part of a mission checkpoint.
@@ -141,21 +228,22 @@ pub struct Planner {
 }
 
 impl Planner {
-    /// A planner for `config` with the mission's search budget.
+    /// A planner for `config` with the mission's search budget, over the workspace spanned by
+    /// `extent` (the lawnmower lays its lanes over it).
     ///
     /// # Errors
     /// [`SimError::InvalidConfig`] when the planner or search settings are invalid.
     pub fn new(
         config: &PlannerConfig,
         mission: &MissionConfig,
-        world: &World,
+        extent: GridSpec,
     ) -> Result<Planner, SimError> {
         config.validate()?;
         let (search, lawnmower) = match config {
             PlannerConfig::Lawnmower { spacing, .. } => (
                 None,
                 Some(Lawnmower::new(
-                    world,
+                    extent,
                     *spacing,
                     mission.robot.turning_radius,
                 )),
@@ -180,6 +268,21 @@ impl Planner {
     /// [`crate::problem`]). Choices do not depend on it, only the time a decision takes.
     pub fn set_path_cache_budget(&mut self, bytes: usize) {
         self.path_cache_bytes = bytes;
+    }
+
+    /// Sets the search budget of the next decisions (iterations, optionally a wall-time limit;
+    /// with a time limit the choice depends on the machine's speed). No effect on the
+    /// lawnmower.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] (key `budget`) for zero iterations or a zero time limit.
+    pub fn set_budget(&mut self, budget: Budget) -> Result<(), SimError> {
+        match self.search.as_mut() {
+            Some(search) => search
+                .set_budget(budget)
+                .map_err(|error| SimError::config("budget", error.to_string())),
+            None => Ok(()),
+        }
     }
 
     /// The planner's configuration.
@@ -221,6 +324,8 @@ impl Planner {
                 primitive: None,
                 iterations: 0,
                 non_finite_returns: 0,
+                root: Vec::new(),
+                pareto_front: Vec::new(),
             });
         }
         let Some(search) = self.search.as_mut() else {
@@ -235,7 +340,7 @@ impl Planner {
         }
         let mut problem = InformativePlanning::new(
             table,
-            inputs.world,
+            inputs.surroundings,
             inputs.workspace,
             inputs.posterior,
             inputs.mean,
@@ -290,14 +395,27 @@ impl Planner {
             PlanningChooser::Uniform(Uniform)
         };
         let root = PlanningState::root(pose);
-        let result = search.run_with(
-            &mut problem,
-            &root,
-            &mut chooser,
-            &mut UniformRollout,
-            &NoClock,
-            rng,
-        );
+        // A wall-time budget needs the system clock; an iteration budget alone never reads it,
+        // so that the same seed gives the same choice.
+        let result = if search.config().budget.max_time.is_some() {
+            search.run_with(
+                &mut problem,
+                &root,
+                &mut chooser,
+                &mut UniformRollout,
+                &StdClock::default(),
+                rng,
+            )
+        } else {
+            search.run_with(
+                &mut problem,
+                &root,
+                &mut chooser,
+                &mut UniformRollout,
+                &NoClock,
+                rng,
+            )
+        };
         let chosen = if informative_phase {
             result.best_in_front_by(0).or(result.best)
         } else {
@@ -332,6 +450,8 @@ impl Planner {
             primitive: Some(primitive),
             iterations: result.iterations,
             non_finite_returns: result.non_finite_returns,
+            root: result.children,
+            pareto_front: result.pareto_front,
         })
     }
 }
@@ -383,8 +503,7 @@ struct Lawnmower {
 }
 
 impl Lawnmower {
-    fn new(world: &World, spacing: f64, turning_radius: f64) -> Lawnmower {
-        let grid = world.grid();
+    fn new(grid: GridSpec, spacing: f64, turning_radius: f64) -> Lawnmower {
         let width = grid.x_max - grid.x_min;
         let height = grid.y_max - grid.y_min;
         let margin = (2.0 * turning_radius).min(0.25 * width);
@@ -481,7 +600,7 @@ mod tests {
     #[test]
     fn the_lawnmower_sweeps_lanes_back_and_forth() {
         let world = World::build(&WorldConfig::default(), 0).unwrap();
-        let mut lawnmower = Lawnmower::new(&world, 2_000.0, 250.0);
+        let mut lawnmower = Lawnmower::new(world.grid(), 2_000.0, 250.0);
         // 10 km / 2 km = 5 lanes, two waypoints each, centred: y = 1000, 3000, ..., 9000.
         assert_eq!(lawnmower.waypoints.len(), 10);
         let ys: Vec<f64> = lawnmower.waypoints.iter().step_by(2).map(|w| w.y).collect();

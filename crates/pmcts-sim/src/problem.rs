@@ -68,8 +68,8 @@ use pmcts_motion::{Pose2, PrimitiveLibrary, PrimitiveSet, Robot, Workspace};
 
 use crate::SimError;
 use crate::config::MissionConfig;
+use crate::planner::{Mask, Surroundings};
 use crate::record::GridSpec;
-use crate::world::World;
 
 /// The robot's state inside the search tree.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -182,21 +182,20 @@ impl PrimitiveTable {
             .unwrap_or(0)
     }
 
-    /// Whether primitive `index` from `pose` stays in `workspace` (and observable in `world`
-    /// when `world` has a mask).
+    /// Whether primitive `index` from `pose` stays in `workspace` (and off the points `mask`
+    /// forbids, when there is one).
     pub fn is_admissible(
         &self,
         pose: Pose2,
         index: usize,
         workspace: &Workspace,
-        world: &World,
+        mask: Option<&dyn Mask>,
     ) -> bool {
         let (sin_theta, cos_theta) = pose.theta.sin_cos();
-        let check_mask = world.has_mask();
         self.shapes[index].checks.iter().all(|local| {
             let x = pose.x + cos_theta * local.x - sin_theta * local.y;
             let y = pose.y + sin_theta * local.x + cos_theta * local.y;
-            workspace.contains(x, y) && (!check_mask || world.is_observable(x, y))
+            workspace.contains(x, y) && mask.is_none_or(|mask| mask.allows(x, y))
         })
     }
 
@@ -393,7 +392,7 @@ impl PathCache {
 #[derive(Debug)]
 pub struct InformativePlanning<'a> {
     table: &'a PrimitiveTable,
-    world: &'a World,
+    mask: Option<&'a dyn Mask>,
     workspace: Workspace,
     grid: GridSpec,
     reward: RewardKind,
@@ -412,14 +411,15 @@ pub struct InformativePlanning<'a> {
 impl<'a> InformativePlanning<'a> {
     /// The problem of one decision.
     ///
-    /// `posterior` is the GP frozen at the decision over `world`'s planning grid, `mean` and
+    /// `posterior` is the GP frozen at the decision over the planning grid of `surroundings`,
+    /// `mean` and
     /// `std_dev` its predictive mean and standard deviation per cell (precomputed by the
     /// caller), `samples_remaining` the most samples a trajectory may take (the mission's
     /// remaining sample budget, or less for a horizon counted in samples).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         table: &'a PrimitiveTable,
-        world: &'a World,
+        surroundings: Surroundings<'a>,
         workspace: Workspace,
         posterior: &'a GridPosterior,
         mean: &'a [f64],
@@ -427,14 +427,14 @@ impl<'a> InformativePlanning<'a> {
         reward: RewardKind,
         samples_remaining: usize,
     ) -> InformativePlanning<'a> {
-        let grid = world.planning_grid();
+        let grid = surroundings.planning;
         debug_assert_eq!(posterior.n_points(), grid.len());
         debug_assert_eq!(mean.len(), grid.len());
         debug_assert_eq!(std_dev.len(), grid.len());
         let capacity = 8 * table.max_samples_per_primitive().max(1);
         InformativePlanning {
             table,
-            world,
+            mask: surroundings.mask,
             workspace,
             grid,
             reward,
@@ -485,7 +485,7 @@ impl<'a> InformativePlanning<'a> {
         for index in 0..self.table.len() {
             if self
                 .table
-                .is_admissible(pose, index, &self.workspace, self.world)
+                .is_admissible(pose, index, &self.workspace, self.mask)
             {
                 out.push(index);
             }

@@ -93,7 +93,10 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
                 // as `sparse`, may run Pareto MCTS only).
                 let labels = full.planner_labels();
                 let paper = ["information_mcts", "ucb_mcts", "pareto_mcts"];
-                assert!(labels.iter().any(|label| label == "pareto_mcts"), "{origin}");
+                assert!(
+                    labels.iter().any(|label| label == "pareto_mcts"),
+                    "{origin}"
+                );
                 assert!(
                     paper
                         .iter()
@@ -107,7 +110,15 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
     names.sort();
     assert_eq!(
         names,
-        ["horizon", "large", "ocean", "real", "sparse", "study", "synthetic"]
+        [
+            "horizon",
+            "large",
+            "ocean",
+            "real",
+            "sparse",
+            "study",
+            "synthetic"
+        ]
     );
 }
 

@@ -39,7 +39,7 @@ fn posterior(world: &World) -> GridPosterior {
         .map(|&(x, y)| world.field().value(x, y))
         .collect();
     let gp = ExactGp::fit(kernel, 0.0025, &inputs, 2, &targets, FitOptions::default()).unwrap();
-    GridPosterior::new(&gp, &world.grid().centres()).unwrap()
+    GridPosterior::new(&gp, &world.planning_grid().centres()).unwrap()
 }
 
 fn workspace() -> Workspace {
@@ -58,8 +58,8 @@ fn fixture() -> Fixture {
     let world = world();
     let table = PrimitiveTable::new(&MissionConfig::default()).unwrap();
     let posterior = posterior(&world);
-    let mut mean = vec![0.0; world.grid().len()];
-    let mut std_dev = vec![0.0; world.grid().len()];
+    let mut mean = vec![0.0; world.planning_grid().len()];
+    let mut std_dev = vec![0.0; world.planning_grid().len()];
     posterior.means(&mut mean);
     posterior.std_devs(&mut std_dev);
     Fixture {
@@ -75,7 +75,7 @@ impl Fixture {
     fn problem(&self, reward: RewardKind, remaining: usize) -> InformativePlanning<'_> {
         InformativePlanning::new(
             &self.table,
-            &self.world,
+            self.world.surroundings(),
             workspace(),
             &self.posterior,
             &self.mean,
@@ -88,7 +88,7 @@ impl Fixture {
     /// The world sample points of `actions` from `pose`, as the robot would drive them.
     fn sample_cells(&self, pose: Pose2, actions: &[usize], remaining: usize) -> Vec<usize> {
         let robot = *self.table.library().robot();
-        let grid = self.world.grid();
+        let grid = self.world.planning_grid();
         let mut pose = pose;
         let mut cells = Vec::new();
         for &action in actions {

@@ -1,0 +1,724 @@
+//! The planner as a robot's control loop uses it: samples in, "where next?" out.
+//!
+//! An [`OnlinePlanner`] owns the GP model and the search of one robot. Its loop is the one a
+//! field robot runs, with its own vehicle or simulator in place of pmcts's world:
+//!
+//! 1. [`OnlinePlanner::observe`] adds the samples the robot took (points and values);
+//! 2. [`OnlinePlanner::plan`] returns the primitive to drive from the robot's pose, its
+//!    waypoints at the sampling interval, the root's Pareto set (each tried primitive with its
+//!    mean return vector and visits) and the time the search took, under the mission's
+//!    iteration budget or one set with [`OnlinePlanner::set_budget`] (optionally with a
+//!    wall-time limit);
+//! 3. [`OnlinePlanner::estimate`] gives the current map (mean, and standard deviation on
+//!    request) on any grid.
+//!
+//! Between decisions, the model is refitted on the schedule of [`GpConfig`] (every
+//! `refit_every` decisions, exact or sparse as `model` says; see [`crate::mission`]), and
+//! [`OnlinePlanner::update_model`] applies it; `plan` does so itself when the caller has not.
+//! The mission loop of [`crate::run_mission`] is this planner driven by a simulated world and
+//! sensor, so the two share one code path.
+//!
+//! Every random choice flows from the seed (ChaCha8 streams 1, 3 and 4 of
+//! `ChaCha8Rng::seed_from_u64(seed)`: search, refit restarts, inducing points); with an
+//! iteration budget the same seed and samples give the same plans, bit for bit.
+//!
+//! ```
+//! use pmcts_motion::Pose2;
+//! use pmcts_sim::config::{MissionConfig, PlannerConfig};
+//! use pmcts_sim::online::OnlinePlanner;
+//! use pmcts_sim::GridSpec;
+//!
+//! let mut mission = MissionConfig::default();
+//! mission.search.iterations = 100;
+//! let planner = PlannerConfig::ParetoMcts { name: None, chooser: Default::default() };
+//! // A 10 km x 10 km area planned on a 30 x 30 grid, no mask.
+//! let area = GridSpec::over(30, 30, 10_000.0, 10_000.0);
+//! let mut online = OnlinePlanner::new(&mission, &planner, area, None, 7)?;
+//! let mut pose = Pose2::new(1_000.0, 1_000.0, 0.8);
+//! for _ in 0..3 {
+//!     let plan = online.plan(pose)?;
+//!     // Drive `plan.path`; here the "field" is a function of the waypoints.
+//!     let points: Vec<[f64; 2]> = plan.waypoints.iter().map(|p| [p.x, p.y]).collect();
+//!     let values: Vec<f64> = points.iter().map(|p| (p[0] / 2_000.0).sin() * (p[1] / 3_000.0).cos()).collect();
+//!     online.observe(&points, &values)?;
+//!     pose = plan.path.end();
+//!     assert!(!plan.pareto_front.is_empty());
+//! }
+//! let map = online.estimate(GridSpec::over(60, 60, 10_000.0, 10_000.0), false)?;
+//! assert_eq!(map.mean.len(), 3_600);
+//! # Ok::<(), pmcts_sim::SimError>(())
+//! ```
+
+use std::time::{Duration, Instant};
+
+use pmcts_core::search::{Budget, ChildStats};
+use pmcts_gp::{
+    ExactGp, FitOptions, GridPosterior, HyperparameterSearch, InducingSelection, Kernel,
+    KernelKind as GpKernelKind, SparseGp, select_inducing_points,
+};
+use pmcts_motion::{DubinsPath, Pose2, Workspace};
+use rand_chacha::ChaCha8Rng;
+use rand_core::SeedableRng;
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+use crate::config::{GpConfig, KernelKind, MissionConfig, PlannerConfig};
+use crate::planner::{DecisionInputs, LawnmowerState, Mask, Planner, Surroundings};
+use crate::problem::PrimitiveTable;
+use crate::record::{GridSpec, Sample};
+
+pub(crate) const PLANNING_STREAM: u64 = 1;
+pub(crate) const REFIT_STREAM: u64 = 3;
+pub(crate) const INDUCING_STREAM: u64 = 4;
+
+/// The ChaCha8 stream `stream` of `seed`.
+pub(crate) fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    rng
+}
+
+/// GP hyperparameters in natural units.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Hyperparameters {
+    /// Signal variance of the kernel.
+    pub signal_variance: f64,
+    /// Length scale (metres).
+    pub length_scale: f64,
+    /// Noise variance.
+    pub noise_variance: f64,
+}
+
+/// Everything of an [`OnlinePlanner`] that changes as it runs (part of a mission checkpoint):
+/// restoring it with [`OnlinePlanner::resume`] gives the planner back exactly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannerState {
+    /// Decisions made.
+    decision: usize,
+    /// Every sample observed, in order.
+    samples: Vec<Sample>,
+    hyperparameters: Hyperparameters,
+    /// The grid posterior was last rebuilt from `samples[..model_base]`.
+    model_base: usize,
+    /// The inducing points of the sparse model since that rebuild, `[x, y]`; empty for the
+    /// exact model.
+    inducing: Vec<[f64; 2]>,
+    /// A decision was made since the last model update.
+    update_pending: bool,
+    planning_rng: ChaCha8Rng,
+    refit_rng: ChaCha8Rng,
+    inducing_rng: ChaCha8Rng,
+    lawnmower: Option<LawnmowerState>,
+    non_finite_returns: u64,
+}
+
+impl PlannerState {
+    pub(crate) fn start(config: &MissionConfig, seed: u64) -> PlannerState {
+        PlannerState {
+            decision: 0,
+            samples: Vec::with_capacity(config.sample_budget),
+            hyperparameters: Hyperparameters {
+                signal_variance: config.gp.signal_variance,
+                length_scale: config.gp.length_scale,
+                noise_variance: config.gp.noise_variance,
+            },
+            model_base: 0,
+            inducing: Vec::new(),
+            update_pending: false,
+            planning_rng: stream(seed, PLANNING_STREAM),
+            refit_rng: stream(seed, REFIT_STREAM),
+            inducing_rng: stream(seed, INDUCING_STREAM),
+            lawnmower: None,
+            non_finite_returns: 0,
+        }
+    }
+
+    /// Decisions made so far.
+    pub fn decisions(&self) -> usize {
+        self.decision
+    }
+
+    /// The samples observed so far.
+    pub fn samples(&self) -> &[Sample] {
+        &self.samples
+    }
+
+    /// The current hyperparameters.
+    pub fn hyperparameters(&self) -> Hyperparameters {
+        self.hyperparameters
+    }
+
+    /// Trajectories with a non-finite return, summed over the decisions.
+    pub fn non_finite_returns(&self) -> u64 {
+        self.non_finite_returns
+    }
+}
+
+/// What [`OnlinePlanner::plan`] chose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The chosen primitive's index in the robot's library (`None` for the lawnmower).
+    pub primitive: Option<usize>,
+    /// The path to drive, from the pose given to `plan`.
+    pub path: DubinsPath,
+    /// Where the robot samples along it: every sampling interval of arc length.
+    pub waypoints: Vec<Pose2>,
+    /// The root's children the search tried: primitive index, visits and mean return vector
+    /// (raw; `[variance reduction, hotspot value]` for Pareto MCTS).
+    pub root: Vec<ChildStats<usize>>,
+    /// Indices into `root` of the root's Pareto set.
+    pub pareto_front: Vec<usize>,
+    /// Search iterations run.
+    pub iterations: u64,
+    /// Trajectories whose return was not finite.
+    pub non_finite_returns: u64,
+    /// Wall time of the decision (model update, if pending, included).
+    pub elapsed: Duration,
+}
+
+/// A map of the current estimate (see [`OnlinePlanner::estimate`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Estimate {
+    /// The grid.
+    pub grid: GridSpec,
+    /// Posterior mean per cell, row-major.
+    pub mean: Vec<f64>,
+    /// Posterior (latent) standard deviation per cell, when asked for.
+    pub std_dev: Option<Vec<f64>>,
+}
+
+/// The mask an online planner holds: none, borrowed (a simulated world) or its own.
+#[derive(Debug)]
+enum HeldMask<'m> {
+    None,
+    Borrowed(&'m dyn Mask),
+    Owned(Box<dyn Mask + Send>),
+}
+
+impl HeldMask<'_> {
+    fn get(&self) -> Option<&dyn Mask> {
+        match self {
+            HeldMask::None => None,
+            HeldMask::Borrowed(mask) => Some(*mask),
+            HeldMask::Owned(mask) => Some(mask.as_ref()),
+        }
+    }
+}
+
+/// The planner of one robot: its GP model, its search and its samples. See the
+/// [module docs](self).
+#[derive(Debug)]
+pub struct OnlinePlanner<'m> {
+    config: MissionConfig,
+    planning: GridSpec,
+    mask: HeldMask<'m>,
+    workspace: Workspace,
+    table: PrimitiveTable,
+    planner: Planner,
+    state: PlannerState,
+    model: Model,
+    grid_points: Vec<f64>,
+    mean: Vec<f64>,
+    std_dev: Vec<f64>,
+}
+
+impl OnlinePlanner<'static> {
+    /// A planner for `planner` with the robot, GP and search of `mission`, over the workspace
+    /// spanned by the planning grid `area` (variance reduction is scored on its cells), keeping
+    /// off the points `mask` forbids, with every random choice drawn from `seed`.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] naming the key of an invalid mission or planner setting or
+    /// an empty area; [`SimError::Model`] if the prior cannot be built.
+    pub fn new(
+        mission: &MissionConfig,
+        planner: &PlannerConfig,
+        area: GridSpec,
+        mask: Option<Box<dyn Mask + Send>>,
+        seed: u64,
+    ) -> Result<OnlinePlanner<'static>, SimError> {
+        let mask = match mask {
+            Some(mask) => HeldMask::Owned(mask),
+            None => HeldMask::None,
+        };
+        OnlinePlanner::build(
+            mission,
+            planner,
+            area,
+            mask,
+            PlannerState::start(mission, seed),
+        )
+    }
+}
+
+impl<'m> OnlinePlanner<'m> {
+    /// A planner over `surroundings` (a simulated world's planning grid and mask), started
+    /// afresh from `seed`.
+    ///
+    /// # Errors
+    /// As [`OnlinePlanner::new`].
+    pub fn in_surroundings(
+        mission: &MissionConfig,
+        planner: &PlannerConfig,
+        surroundings: Surroundings<'m>,
+        seed: u64,
+    ) -> Result<OnlinePlanner<'m>, SimError> {
+        OnlinePlanner::resume(
+            mission,
+            planner,
+            surroundings,
+            PlannerState::start(mission, seed),
+        )
+    }
+
+    /// A planner over `surroundings` restored from `state` (taken with
+    /// [`OnlinePlanner::state`] from a planner of the same mission and planner configuration):
+    /// the model is rebuilt exactly as it was.
+    ///
+    /// # Errors
+    /// As [`OnlinePlanner::new`].
+    pub fn resume(
+        mission: &MissionConfig,
+        planner: &PlannerConfig,
+        surroundings: Surroundings<'m>,
+        state: PlannerState,
+    ) -> Result<OnlinePlanner<'m>, SimError> {
+        let mask = match surroundings.mask {
+            Some(mask) => HeldMask::Borrowed(mask),
+            None => HeldMask::None,
+        };
+        OnlinePlanner::build(mission, planner, surroundings.planning, mask, state)
+    }
+
+    fn build(
+        mission: &MissionConfig,
+        planner_config: &PlannerConfig,
+        area: GridSpec,
+        mask: HeldMask<'m>,
+        state: PlannerState,
+    ) -> Result<OnlinePlanner<'m>, SimError> {
+        mission.validate()?;
+        planner_config.validate()?;
+        if area.rows < 2 || area.cols < 2 {
+            return Err(SimError::config(
+                "area",
+                format!(
+                    "must have at least 2 x 2 cells, got {} x {}",
+                    area.rows, area.cols
+                ),
+            ));
+        }
+        let workspace = Workspace::new(area.x_min, area.x_max, area.y_min, area.y_max)
+            .map_err(|error| SimError::config("area", error.to_string()))?;
+        let table = PrimitiveTable::new(mission)?;
+        let mut planner = Planner::new(planner_config, mission, area)?;
+        if let Some(lawnmower) = state.lawnmower {
+            planner.set_lawnmower_state(lawnmower);
+        }
+        let grid_points = area.centres();
+        let mut model = Model::rebuild(
+            &mission.gp,
+            state.hyperparameters,
+            &state.samples[..state.model_base],
+            &state.inducing,
+            &grid_points,
+        )?;
+        for sample in &state.samples[state.model_base..] {
+            model.observe(sample)?;
+        }
+        let cells = area.len();
+        Ok(OnlinePlanner {
+            config: mission.clone(),
+            planning: area,
+            mask,
+            workspace,
+            table,
+            planner,
+            state,
+            model,
+            grid_points,
+            mean: vec![0.0; cells],
+            std_dev: vec![0.0; cells],
+        })
+    }
+
+    /// Adds samples: `points[i]` (`[x, y]`, metres) measured `values[i]`. Each updates the
+    /// model at once (a rank-one update, no refit).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] (key `observe`) for mismatched lengths or a non-finite point
+    /// or value, before any sample is added; [`SimError::Model`] if the update fails.
+    pub fn observe(&mut self, points: &[[f64; 2]], values: &[f64]) -> Result<(), SimError> {
+        if points.len() != values.len() {
+            return Err(SimError::config(
+                "observe",
+                format!(
+                    "needs one value per point, got {} points and {} values",
+                    points.len(),
+                    values.len()
+                ),
+            ));
+        }
+        if let Some(index) = points
+            .iter()
+            .zip(values)
+            .position(|(p, v)| !(p[0].is_finite() && p[1].is_finite() && v.is_finite()))
+        {
+            return Err(SimError::config(
+                "observe",
+                format!(
+                    "sample {index} is not finite: ({}, {}) = {}",
+                    points[index][0], points[index][1], values[index]
+                ),
+            ));
+        }
+        for (point, &value) in points.iter().zip(values) {
+            self.observe_sample(Sample {
+                x: point[0],
+                y: point[1],
+                value,
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Adds one sample (finite by construction of the caller).
+    pub(crate) fn observe_sample(&mut self, sample: Sample) -> Result<(), SimError> {
+        self.model.observe(&sample)?;
+        self.state.samples.push(sample);
+        Ok(())
+    }
+
+    /// Sets the search budget of the next plans (see [`Planner::set_budget`]).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] for zero iterations or a zero time limit.
+    pub fn set_budget(&mut self, budget: Budget) -> Result<(), SimError> {
+        self.planner.set_budget(budget)
+    }
+
+    /// Refits the model if a refit is due after the last decision (and switches to the sparse
+    /// model once the samples call for it); a no-op when already done since that decision.
+    /// [`OnlinePlanner::plan`] calls it first; call it yourself to see the refitted model
+    /// before the next plan (as the mission loop does before scoring its map).
+    ///
+    /// # Errors
+    /// [`SimError::Model`] if the rebuilt model cannot be factorised.
+    pub fn update_model(&mut self) -> Result<(), SimError> {
+        if !self.state.update_pending {
+            return Ok(());
+        }
+        self.state.update_pending = false;
+        let gp = &self.config.gp;
+        let state = &mut self.state;
+        let n = state.samples.len();
+        let refit_due = gp.refit_every > 0
+            && state.decision.is_multiple_of(gp.refit_every)
+            && n >= gp.refit_min_samples.max(2)
+            && (n <= gp.refit_max_samples || n as f64 >= gp.refit_growth * state.model_base as f64);
+        let switch_due = gp.is_sparse_at(n) && state.inducing.is_empty();
+        if refit_due || switch_due {
+            if refit_due {
+                state.hyperparameters = refit(
+                    gp,
+                    state.hyperparameters,
+                    &state.samples,
+                    &mut state.refit_rng,
+                )?;
+            }
+            state.model_base = n;
+            state.inducing = if gp.is_sparse_at(n) {
+                inducing_points(
+                    gp,
+                    state.hyperparameters,
+                    &state.samples,
+                    &mut state.inducing_rng,
+                )?
+            } else {
+                Vec::new()
+            };
+            self.model = Model::rebuild(
+                gp,
+                state.hyperparameters,
+                &state.samples,
+                &state.inducing,
+                &self.grid_points,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Chooses the primitive to drive from `pose` (after any due model update).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] for a non-finite pose; [`SimError::Model`] if a due refit
+    /// fails.
+    pub fn plan(&mut self, pose: Pose2) -> Result<Plan, SimError> {
+        let started = Instant::now();
+        self.update_model()?;
+        self.model.posterior.means(&mut self.mean);
+        self.model.posterior.std_devs(&mut self.std_dev);
+        let inputs = DecisionInputs {
+            table: &self.table,
+            surroundings: Surroundings {
+                planning: self.planning,
+                mask: self.mask.get(),
+            },
+            workspace: self.workspace,
+            posterior: &self.model.posterior,
+            mean: &self.mean,
+            std_dev: &self.std_dev,
+            samples_taken: self.state.samples.len(),
+            sample_budget: self.config.sample_budget,
+            decision: self.state.decision,
+        };
+        let choice = self
+            .planner
+            .decide(&inputs, pose, &mut self.state.planning_rng)?;
+        self.state.lawnmower = self.planner.lawnmower_state();
+        self.state.decision += 1;
+        self.state.update_pending = true;
+        self.state.non_finite_returns += choice.non_finite_returns;
+        let mut waypoints = Vec::new();
+        self.table
+            .library()
+            .robot()
+            .sample_along(&choice.path, &mut waypoints);
+        Ok(Plan {
+            primitive: choice.primitive,
+            path: choice.path,
+            waypoints,
+            root: choice.root,
+            pareto_front: choice.pareto_front,
+            iterations: choice.iterations,
+            non_finite_returns: choice.non_finite_returns,
+            elapsed: started.elapsed(),
+        })
+    }
+
+    /// The current estimate on `grid`: the posterior mean, and the latent standard deviation
+    /// with `with_std_dev`, at every cell centre (`O(n)` or `O(M)` per cell for the mean,
+    /// `O(n^2)` or `O(M^2)` for the deviation; see [`crate::map`]).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] (key `grid`) for an empty grid; [`SimError::Model`] on a
+    /// failed prediction.
+    pub fn estimate(&self, grid: GridSpec, with_std_dev: bool) -> Result<Estimate, SimError> {
+        if grid.is_empty() || !(grid.x_min < grid.x_max && grid.y_min < grid.y_max) {
+            return Err(SimError::config(
+                "grid",
+                format!(
+                    "must have cells and a positive extent, got {} x {} over [{}, {}] x [{}, {}]",
+                    grid.rows, grid.cols, grid.x_min, grid.x_max, grid.y_min, grid.y_max
+                ),
+            ));
+        }
+        let mut mean = vec![0.0; grid.len()];
+        let mut std_dev = with_std_dev.then(|| vec![0.0; grid.len()]);
+        if grid == self.planning {
+            // The planning posterior's own numbers, which the planner sees.
+            self.model.posterior.means(&mut mean);
+            if let Some(std_dev) = &mut std_dev {
+                self.model.posterior.std_devs(std_dev);
+            }
+        } else {
+            crate::map::posterior_map(
+                &self.model.posterior,
+                &grid.centres(),
+                &mut mean,
+                std_dev.as_deref_mut(),
+            )?;
+        }
+        Ok(Estimate {
+            grid,
+            mean,
+            std_dev,
+        })
+    }
+
+    /// The planning grid.
+    pub fn planning_grid(&self) -> GridSpec {
+        self.planning
+    }
+
+    /// The samples observed so far.
+    pub fn samples(&self) -> &[Sample] {
+        &self.state.samples
+    }
+
+    /// The planner's state, to checkpoint it ([`OnlinePlanner::resume`]).
+    pub fn state(&self) -> &PlannerState {
+        &self.state
+    }
+
+    /// The GP posterior over the planning grid.
+    pub fn posterior(&self) -> &GridPosterior {
+        &self.model.posterior
+    }
+
+    /// The robot's motion primitives.
+    pub fn primitives(&self) -> &PrimitiveTable {
+        &self.table
+    }
+}
+
+/// The GP posterior over the planning grid, kept current sample by sample.
+#[derive(Debug)]
+struct Model {
+    posterior: GridPosterior,
+}
+
+fn gp_kernel_kind(kind: KernelKind) -> GpKernelKind {
+    match kind {
+        KernelKind::Rbf => GpKernelKind::Rbf,
+        KernelKind::Matern12 => GpKernelKind::Matern12,
+        KernelKind::Matern32 => GpKernelKind::Matern32,
+        KernelKind::Matern52 => GpKernelKind::Matern52,
+    }
+}
+
+fn fit_options(config: &GpConfig) -> FitOptions {
+    FitOptions {
+        normalize_output: config.normalize_output,
+        ..FitOptions::default()
+    }
+}
+
+fn kernel(config: &GpConfig, hyperparameters: Hyperparameters) -> Result<Kernel, SimError> {
+    Ok(Kernel::isotropic(
+        gp_kernel_kind(config.kernel),
+        hyperparameters.signal_variance,
+        hyperparameters.length_scale,
+    )?)
+}
+
+fn inputs_and_targets(samples: &[Sample]) -> (Vec<f64>, Vec<f64>) {
+    let inputs = samples.iter().flat_map(|s| [s.x, s.y]).collect();
+    let targets = samples.iter().map(|s| s.value).collect();
+    (inputs, targets)
+}
+
+fn exact_gp(
+    config: &GpConfig,
+    hyperparameters: Hyperparameters,
+    samples: &[Sample],
+) -> Result<ExactGp, SimError> {
+    let (inputs, targets) = inputs_and_targets(samples);
+    Ok(ExactGp::fit(
+        kernel(config, hyperparameters)?,
+        hyperparameters.noise_variance,
+        &inputs,
+        2,
+        &targets,
+        fit_options(config),
+    )?)
+}
+
+/// `gp.inducing_points` inducing points chosen by k-means++ (in the kernel's scaled
+/// coordinates) among the samples' positions.
+fn inducing_points(
+    config: &GpConfig,
+    hyperparameters: Hyperparameters,
+    samples: &[Sample],
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<[f64; 2]>, SimError> {
+    let (inputs, _) = inputs_and_targets(samples);
+    let chosen = select_inducing_points(
+        &kernel(config, hyperparameters)?,
+        &inputs,
+        2,
+        config.inducing_points,
+        InducingSelection::KMeansPlusPlus {
+            lloyd_iterations: 0,
+        },
+        rng,
+    )?;
+    Ok(chosen.chunks_exact(2).map(|p| [p[0], p[1]]).collect())
+}
+
+/// At most `limit` of `samples`, evenly spaced (all of them when there are no more).
+fn evenly_spaced(samples: &[Sample], limit: usize) -> Vec<Sample> {
+    let n = samples.len();
+    if n <= limit {
+        return samples.to_vec();
+    }
+    (0..limit).map(|i| samples[i * n / limit]).collect()
+}
+
+impl Model {
+    /// The posterior of the GP fitted to `samples` with `hyperparameters`; the one way a model
+    /// is built, so that a resumed mission rebuilds exactly what the original run had.
+    /// The exact model when `inducing` is empty, else the sparse one on those points.
+    fn rebuild(
+        config: &GpConfig,
+        hyperparameters: Hyperparameters,
+        samples: &[Sample],
+        inducing: &[[f64; 2]],
+        grid_points: &[f64],
+    ) -> Result<Model, SimError> {
+        let posterior = if inducing.is_empty() {
+            GridPosterior::new(&exact_gp(config, hyperparameters, samples)?, grid_points)?
+        } else {
+            let (inputs, targets) = inputs_and_targets(samples);
+            let inducing: Vec<f64> = inducing.iter().flatten().copied().collect();
+            let gp = SparseGp::with_inducing(
+                kernel(config, hyperparameters)?,
+                hyperparameters.noise_variance,
+                &inputs,
+                2,
+                &targets,
+                &inducing,
+                fit_options(config),
+            )?;
+            GridPosterior::from_sparse(&gp, grid_points)?
+        };
+        Ok(Model { posterior })
+    }
+
+    fn observe(&mut self, sample: &Sample) -> Result<(), SimError> {
+        Ok(self
+            .posterior
+            .observe_point(&[sample.x, sample.y], sample.value)?)
+    }
+}
+
+/// Maximum-likelihood hyperparameters from `current` and seeded restarts, on at most
+/// `refit_max_samples` of the samples (evenly spaced); keeps `current` if every start fails.
+fn refit(
+    config: &GpConfig,
+    current: Hyperparameters,
+    samples: &[Sample],
+    rng: &mut ChaCha8Rng,
+) -> Result<Hyperparameters, SimError> {
+    let mut gp = if samples.len() <= config.refit_max_samples {
+        exact_gp(config, current, samples)?
+    } else {
+        exact_gp(
+            config,
+            current,
+            &evenly_spaced(samples, config.refit_max_samples),
+        )?
+    };
+    let search = HyperparameterSearch {
+        restarts: config.refit_restarts,
+        signal_variance_bounds: (
+            config.signal_variance_bounds[0],
+            config.signal_variance_bounds[1],
+        ),
+        length_scale_bounds: (config.length_scale_bounds[0], config.length_scale_bounds[1]),
+        noise_variance_bounds: (
+            config.noise_variance_bounds[0],
+            config.noise_variance_bounds[1],
+        ),
+        max_iterations: config.refit_max_iterations,
+        ..HyperparameterSearch::default()
+    };
+    match gp.fit_hyperparameters(rng, &search) {
+        Ok(_) => Ok(Hyperparameters {
+            signal_variance: gp.kernel().signal_variance(),
+            length_scale: gp.kernel().length_scales()[0],
+            noise_variance: gp.noise_variance(),
+        }),
+        Err(_) => Ok(current),
+    }
+}

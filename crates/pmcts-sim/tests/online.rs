@@ -1,0 +1,220 @@
+//! The online planner: a robot's loop of observe and plan, with its own field, mask and budget.
+
+use std::time::Duration;
+
+use pmcts_core::search::Budget;
+use pmcts_motion::Pose2;
+use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig};
+use pmcts_sim::online::OnlinePlanner;
+use pmcts_sim::planner::CellMask;
+use pmcts_sim::{GridSpec, SimError};
+
+fn mission() -> MissionConfig {
+    let mut mission = MissionConfig::default();
+    mission.search.iterations = 120;
+    mission.gp.refit_every = 2;
+    mission.gp.refit_min_samples = 8;
+    mission.gp.refit_max_iterations = 10;
+    mission
+}
+
+fn pareto() -> PlannerConfig {
+    PlannerConfig::ParetoMcts {
+        name: None,
+        chooser: ParetoChooser::Uniform,
+    }
+}
+
+fn area() -> GridSpec {
+    GridSpec::over(30, 30, 10_000.0, 10_000.0)
+}
+
+/// The user's field: a bump in the north-east.
+fn field(x: f64, y: f64) -> f64 {
+    (-((x - 7_000.0).powi(2) + (y - 7_500.0).powi(2)) / (2.0 * 1_500.0_f64.powi(2))).exp()
+}
+
+/// Drives `decisions` plans, observing the field at every waypoint; returns the plans' paths
+/// and primitives.
+fn drive(online: &mut OnlinePlanner<'_>, decisions: usize) -> Vec<(Option<usize>, Vec<[f64; 2]>)> {
+    let mut pose = Pose2::new(1_000.0, 1_000.0, 0.8);
+    let mut driven = Vec::new();
+    for _ in 0..decisions {
+        let plan = online.plan(pose).unwrap();
+        let points: Vec<[f64; 2]> = plan.waypoints.iter().map(|p| [p.x, p.y]).collect();
+        let values: Vec<f64> = points.iter().map(|p| field(p[0], p[1])).collect();
+        online.observe(&points, &values).unwrap();
+        pose = plan.path.end();
+        driven.push((plan.primitive, points));
+    }
+    driven
+}
+
+#[test]
+fn a_plan_has_waypoints_a_pareto_set_and_a_time() {
+    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), None, 3).unwrap();
+    let pose = Pose2::new(1_000.0, 1_000.0, 0.8);
+    let plan = online.plan(pose).unwrap();
+    let primitive = plan.primitive.unwrap();
+    assert_eq!(plan.iterations, 120);
+    assert!(plan.elapsed > Duration::ZERO);
+    // Waypoints every 200 m of arc length along the path.
+    let interval = mission().robot.sampling_interval;
+    assert_eq!(
+        plan.waypoints.len(),
+        (plan.path.length() / interval).floor() as usize
+    );
+    for (k, waypoint) in plan.waypoints.iter().enumerate() {
+        let expected = plan.path.sample((k + 1) as f64 * interval);
+        assert!((waypoint.x - expected.x).abs() < 1e-9 && (waypoint.y - expected.y).abs() < 1e-9);
+    }
+    // The root's Pareto set: valid, non-dominated indices, the visits add up, the chosen
+    // primitive among the root's children.
+    assert!(!plan.pareto_front.is_empty());
+    let visits: u64 = plan.root.iter().map(|child| child.n_visits).sum();
+    assert_eq!(visits, plan.iterations);
+    for &i in &plan.pareto_front {
+        let a = &plan.root[i].mean_return;
+        assert_eq!(a.len(), 2);
+        for b in plan.root.iter().map(|child| &child.mean_return) {
+            let dominates = b[0] >= a[0] && b[1] >= a[1] && (b[0] > a[0] || b[1] > a[1]);
+            assert!(!dominates, "{a:?} in the front is dominated by {b:?}");
+        }
+    }
+    assert!(plan.root.iter().any(|child| child.action == primitive));
+}
+
+#[test]
+fn the_same_seed_and_samples_give_the_same_plans_and_the_map_learns_the_field() {
+    let mut first = OnlinePlanner::new(&mission(), &pareto(), area(), None, 5).unwrap();
+    let mut second = OnlinePlanner::new(&mission(), &pareto(), area(), None, 5).unwrap();
+    let a = drive(&mut first, 6);
+    let b = drive(&mut second, 6);
+    assert_eq!(a, b);
+    assert_eq!(
+        first.samples().len(),
+        a.iter().map(|(_, p)| p.len()).sum::<usize>()
+    );
+
+    // The estimate on a finer grid than the planning grid, with its deviation.
+    let fine = GridSpec::over(60, 60, 10_000.0, 10_000.0);
+    let estimate = first.estimate(fine, true).unwrap();
+    let std_dev = estimate.std_dev.unwrap();
+    assert_eq!((estimate.mean.len(), std_dev.len()), (3_600, 3_600));
+    let sample = first.samples()[first.samples().len() / 2];
+    let cell = fine.cell_of(sample.x, sample.y);
+    assert!((estimate.mean[cell] - field(sample.x, sample.y)).abs() < 0.1);
+    let far = fine.cell_of(9_900.0, 100.0);
+    assert!(std_dev[cell] < std_dev[far]);
+    // On the planning grid it is the planning posterior's own mean.
+    let planning = first.estimate(area(), false).unwrap();
+    let mut own = vec![0.0; area().len()];
+    first.posterior().means(&mut own);
+    assert_eq!(planning.mean, own);
+}
+
+#[test]
+fn a_restored_state_plans_as_the_original() {
+    let mut original = OnlinePlanner::new(&mission(), &pareto(), area(), None, 8).unwrap();
+    drive(&mut original, 5);
+    let state = original.state().clone();
+    let mut restored = OnlinePlanner::resume(
+        &mission(),
+        &pareto(),
+        pmcts_sim::planner::Surroundings {
+            planning: area(),
+            mask: None,
+        },
+        state,
+    )
+    .unwrap();
+    let pose = Pose2::new(5_000.0, 5_000.0, 0.0);
+    let (a, b) = (original.plan(pose).unwrap(), restored.plan(pose).unwrap());
+    assert_eq!((a.primitive, &a.root), (b.primitive, &b.root));
+}
+
+#[test]
+fn a_mask_keeps_the_robot_off_forbidden_cells() {
+    // The western third is forbidden.
+    let grid = GridSpec::over(30, 30, 10_000.0, 10_000.0);
+    let allowed: Vec<bool> = (0..grid.len()).map(|cell| cell % 30 >= 10).collect();
+    let mask = CellMask::new(grid, allowed).unwrap();
+    let mut online =
+        OnlinePlanner::new(&mission(), &pareto(), area(), Some(Box::new(mask)), 2).unwrap();
+    let mut pose = Pose2::new(5_000.0, 1_000.0, 1.2);
+    for _ in 0..6 {
+        let plan = online.plan(pose).unwrap();
+        for waypoint in &plan.waypoints {
+            assert!(
+                waypoint.x >= 10_000.0 / 3.0 - 1e-9,
+                "({}, {})",
+                waypoint.x,
+                waypoint.y
+            );
+        }
+        let points: Vec<[f64; 2]> = plan.waypoints.iter().map(|p| [p.x, p.y]).collect();
+        let values: Vec<f64> = points.iter().map(|p| field(p[0], p[1])).collect();
+        online.observe(&points, &values).unwrap();
+        pose = plan.path.end();
+    }
+    assert!(CellMask::new(grid, vec![true; 3]).is_err());
+    assert!(CellMask::new(grid, vec![false; grid.len()]).is_err());
+}
+
+#[test]
+fn bad_samples_and_budgets_are_errors_that_change_nothing() {
+    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), None, 1).unwrap();
+    let key = |error: SimError| match error {
+        SimError::InvalidConfig { key, reason } => (key, reason),
+        other => panic!("expected InvalidConfig, got {other:?}"),
+    };
+    let (k, reason) = key(online.observe(&[[1.0, 2.0]], &[]).unwrap_err());
+    assert_eq!(k, "observe");
+    assert!(reason.contains("1 points and 0 values"), "{reason}");
+    let (_, reason) = key(online
+        .observe(&[[1.0, 2.0], [f64::NAN, 3.0]], &[0.1, 0.2])
+        .unwrap_err());
+    assert!(reason.contains("sample 1"), "{reason}");
+    let (_, reason) = key(online.observe(&[[1.0, 2.0]], &[f64::INFINITY]).unwrap_err());
+    assert!(reason.contains("sample 0"), "{reason}");
+    assert!(online.samples().is_empty(), "nothing was added");
+
+    assert_eq!(
+        key(online.set_budget(Budget::iterations(0)).unwrap_err()).0,
+        "budget"
+    );
+    assert!(
+        online
+            .estimate(GridSpec::over(0, 5, 1.0, 1.0), false)
+            .is_err()
+    );
+    let (k, _) = key(OnlinePlanner::new(
+        &mission(),
+        &pareto(),
+        GridSpec::over(1, 30, 1.0, 1.0),
+        None,
+        1,
+    )
+    .unwrap_err());
+    assert_eq!(k, "area");
+    let mut bad = mission();
+    bad.sample_budget = 0;
+    assert_eq!(
+        key(OnlinePlanner::new(&bad, &pareto(), area(), None, 1).unwrap_err()).0,
+        "mission.sample_budget"
+    );
+}
+
+#[test]
+fn a_wall_time_budget_stops_the_search_early() {
+    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), None, 4).unwrap();
+    online
+        .set_budget(Budget::iterations_and_time(
+            100_000_000,
+            Duration::from_millis(30),
+        ))
+        .unwrap();
+    let plan = online.plan(Pose2::new(1_000.0, 1_000.0, 0.8)).unwrap();
+    assert!(plan.iterations > 0 && plan.iterations < 100_000_000);
+    assert!(plan.primitive.is_some());
+}
