@@ -18,10 +18,10 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
 
+use pmcts_experiment::ExperimentConfig;
 use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind, SparseGp};
 use pmcts_motion::{Pose2, Workspace};
 use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig, WorldConfig};
-use pmcts_sim::experiment::ExperimentConfig;
 use pmcts_sim::map::posterior_map;
 use pmcts_sim::planner::{DecisionInputs, Planner};
 use pmcts_sim::problem::PrimitiveTable;

@@ -1,7 +1,7 @@
 //! The experiment configuration parser (TOML, validation, `[quick]` overrides) on arbitrary text.
 #![no_main]
 
-use pmcts_sim::experiment::ExperimentConfig;
+use pmcts_experiment::ExperimentConfig;
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     if let Ok(text) = std::str::from_utf8(data) {

@@ -6,10 +6,10 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use pmcts_sim::SimError;
-use pmcts_sim::experiment::{
+use pmcts_experiment::{
     ExperimentConfig, Overrides, RunOptions, Shard, StudyConfig, redraw, run_experiment, run_study,
 };
+use pmcts_sim::SimError;
 use std::path::{Path, PathBuf};
 
 /// The built-in experiments: name and file contents.

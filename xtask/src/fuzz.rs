@@ -8,7 +8,7 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use pmcts_sim::experiment::{ExperimentConfig, RunOptions, run_experiment};
+use pmcts_experiment::{ExperimentConfig, RunOptions, run_experiment};
 use pmcts_sim::{MissionOptions, World, run_mission_with};
 use std::fs;
 use std::path::{Path, PathBuf};

@@ -18,7 +18,7 @@ pub(crate) struct MergeArgs {
 
 /// Runs `cargo xtask merge`.
 pub(crate) fn run(root: &Path, args: &MergeArgs) -> Result<()> {
-    let summary = pmcts_sim::experiment::merge(&args.dirs, &args.out, root)?;
+    let summary = pmcts_experiment::merge(&args.dirs, &args.out, root)?;
     eprintln!(
         "merged {} trials from {} directories into {}",
         summary.trials_skipped,

@@ -207,7 +207,7 @@ pub enum SimError {
 
 impl SimError {
     /// A [`SimError::InvalidConfig`] for `key` with the given reason.
-    pub(crate) fn config(key: impl Into<String>, reason: impl Into<String>) -> Self {
+    pub fn config(key: impl Into<String>, reason: impl Into<String>) -> Self {
         SimError::InvalidConfig {
             key: key.into(),
             reason: reason.into(),
@@ -215,7 +215,7 @@ impl SimError {
     }
 
     /// A [`SimError::Io`] on `path`.
-    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
         SimError::Io {
             path: path.to_path_buf(),
             source,

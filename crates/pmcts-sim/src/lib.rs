@@ -1,5 +1,5 @@
-//! Closed-loop informative planning with Pareto MCTS: the robot, its GP model, the planners,
-//! missions, and the paper's experiments.
+//! Closed-loop informative planning with Pareto MCTS: the robot, its GP model, the planners, an
+//! online planner for a robot's control loop, and missions.
 //!
 //! A robot explores an unknown scalar field (the paper's Section V): at every decision it plans
 //! over its Dubins motion primitives with Monte Carlo tree search on its current Gaussian-process
@@ -18,7 +18,10 @@
 //!   "where next?" out), on which the mission loop is built;
 //! * [`run_mission`]: the loop, with checkpoints ([`MissionOptions`]), producing a
 //!   [`record::MissionOutcome`];
-//! * [`experiment`]: many missions in parallel, their tables, figures and report.
+//!
+//! The experiment harness (many missions in parallel, their tables, figures and reports) is the
+//! crate `pmcts-experiment`; a robot integration needs only this crate, which draws nothing and
+//! runs single-threaded without its default feature `parallel` (rayon, for large maps).
 //!
 //! Every fallible function, from a configuration check to an experiment run, returns the one
 //! error type [`SimError`]; a failed trial ([`SimError::Mission`]) keeps the mission's error as
@@ -59,7 +62,6 @@
 mod checkpoint;
 pub mod config;
 mod error;
-pub mod experiment;
 pub mod map;
 pub mod mission;
 pub mod online;

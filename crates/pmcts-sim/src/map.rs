@@ -7,8 +7,9 @@
 //! GP (a kernel expansion over its `n` samples) and `O(M)` for the sparse one (over its `M`
 //! inducing points); the standard deviation costs `O(n^2)` / `O(M^2)` per cell. The cells are
 //! split into fixed blocks of [`BLOCK`] cells, each evaluated with one kernel block and one
-//! matrix product, and the blocks run on the rayon thread pool. Block boundaries do not depend
-//! on the number of threads, so a map is the same, bit for bit, at any thread count.
+//! matrix product, and the blocks run on the rayon thread pool (with the default feature
+//! `parallel`; one after the other without it). Block boundaries do not depend on the number of
+//! threads, so a map is the same, bit for bit, at any thread count and with either build.
 //!
 //! ```
 //! use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
@@ -28,6 +29,7 @@
 //! ```
 
 use pmcts_gp::{GpError, GridPosterior};
+#[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
 use crate::SimError;
@@ -55,28 +57,48 @@ pub fn posterior_map(
         });
     }
     let predictor = posterior.predictor();
-    let point_blocks = points.par_chunks(2 * BLOCK);
-    match std_dev {
-        None => point_blocks
-            .zip(mean.par_chunks_mut(BLOCK))
-            .try_for_each(|(points, mean)| predictor.mean(points, mean)),
+    if let Some(std_dev) = &std_dev
+        && std_dev.len() != n
+    {
+        return Err(GpError::DimensionMismatch {
+            expected: n,
+            found: std_dev.len(),
+        });
+    }
+    let block = |(points, mean, std_dev): (&[f64], &mut [f64], Option<&mut [f64]>)| match std_dev {
+        None => predictor.mean(points, mean),
         Some(std_dev) => {
-            if std_dev.len() != n {
-                return Err(GpError::DimensionMismatch {
-                    expected: n,
-                    found: std_dev.len(),
-                });
+            predictor.mean_and_variance(points, mean, std_dev)?;
+            for value in std_dev.iter_mut() {
+                *value = value.max(0.0).sqrt();
             }
-            point_blocks
+            Ok(())
+        }
+    };
+    #[cfg(feature = "parallel")]
+    {
+        let point_blocks = points.par_chunks(2 * BLOCK);
+        match std_dev {
+            None => point_blocks
+                .zip(mean.par_chunks_mut(BLOCK))
+                .try_for_each(|(points, mean)| block((points, mean, None))),
+            Some(std_dev) => point_blocks
                 .zip(mean.par_chunks_mut(BLOCK))
                 .zip(std_dev.par_chunks_mut(BLOCK))
-                .try_for_each(|((points, mean), std_dev)| {
-                    predictor.mean_and_variance(points, mean, std_dev)?;
-                    for value in std_dev.iter_mut() {
-                        *value = value.max(0.0).sqrt();
-                    }
-                    Ok(())
-                })
+                .try_for_each(|((points, mean), std_dev)| block((points, mean, Some(std_dev)))),
+        }
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        let point_blocks = points.chunks(2 * BLOCK);
+        match std_dev {
+            None => point_blocks
+                .zip(mean.chunks_mut(BLOCK))
+                .try_for_each(|(points, mean)| block((points, mean, None))),
+            Some(std_dev) => point_blocks
+                .zip(mean.chunks_mut(BLOCK))
+                .zip(std_dev.chunks_mut(BLOCK))
+                .try_for_each(|((points, mean), std_dev)| block((points, mean, Some(std_dev)))),
         }
     }
 }

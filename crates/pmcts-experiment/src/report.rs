@@ -355,8 +355,8 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::test_support::{decision, synthetic_outcome};
-    use crate::experiment::trials::TrialSpec;
+    use crate::test_support::{decision, synthetic_outcome};
+    use crate::trials::TrialSpec;
 
     #[test]
     fn significant_digits_adapt_to_magnitude() {

@@ -5,8 +5,8 @@
 mod common;
 
 use common::{files_without_manifests, options};
-use pmcts_sim::experiment::checkpoint_path;
-use pmcts_sim::experiment::{
+use pmcts_experiment::checkpoint_path;
+use pmcts_experiment::{
     ExperimentConfig, MissionTrials, Overrides, SUMMARY_HEADER, StudyConfig, TrialProgress,
     TrialRunner, TrialSpec, redraw, run_experiment,
 };

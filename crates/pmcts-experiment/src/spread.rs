@@ -8,7 +8,7 @@
 //! rectangle. Rectangles that are wholly masked cannot be sampled, so on a masked real grid
 //! neither number reaches 1.
 
-use crate::record::{GridSpec, Sample};
+use pmcts_sim::record::{GridSpec, Sample};
 
 /// Rectangles per side used by the report.
 pub const REPORT_BLOCKS: usize = 10;

@@ -29,11 +29,11 @@ use super::progress::TrialProgress;
 use super::runner::{ExperimentPlan, RunOptions, RunSummary, TrialRunner, run_plan};
 use super::tables::recorded_sample_counts;
 use super::trials::{TRIAL_CONTENT, TrialSpec};
-use crate::SimError;
-use crate::config::{FieldConfig, GridConfig, MissionConfig, PlannerConfig, WorldConfig};
-use crate::mission::{MissionOptions, MissionStatus, run_mission_with};
-use crate::record::{DecisionRecord, MissionOutcome};
-use crate::world::World;
+use pmcts_sim::SimError;
+use pmcts_sim::config::{FieldConfig, GridConfig, MissionConfig, PlannerConfig, WorldConfig};
+use pmcts_sim::mission::{MissionOptions, MissionStatus, run_mission_with};
+use pmcts_sim::record::{DecisionRecord, MissionOutcome};
+use pmcts_sim::world::World;
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -720,7 +720,7 @@ mod tests {
 
     #[test]
     fn grid_files_enter_the_hash_by_content_not_by_path() {
-        let dir = crate::experiment::test_support::temporary_dir("hash-grid");
+        let dir = crate::test_support::temporary_dir("hash-grid");
         let (first, second, third) = (dir.join("a.npy"), dir.join("b.npy"), dir.join("c.npy"));
         std::fs::write(&first, b"same bytes").unwrap();
         std::fs::write(&second, b"same bytes").unwrap();

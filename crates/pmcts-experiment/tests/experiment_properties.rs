@@ -2,8 +2,8 @@
 //! round-trip every float bit for bit, seeds never collide, recorded counts and curves are
 //! well-formed, and the statistics stay in range.
 
-use pmcts_sim::experiment::stats::{PairedComparison, Spread, sign_test_p, student_t_quantile};
-use pmcts_sim::experiment::{
+use pmcts_experiment::stats::{PairedComparison, Spread, sign_test_p, student_t_quantile};
+use pmcts_experiment::{
     Metric, TrialRecord, TrialSpec, curve_grid, interpolate, mean_curve, recorded_sample_counts,
     seeding,
 };

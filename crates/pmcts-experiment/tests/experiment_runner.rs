@@ -5,11 +5,11 @@
 mod common;
 
 use common::{files_without_manifests, options};
-use pmcts_sim::SimError;
-use pmcts_sim::experiment::{
+use pmcts_experiment::{
     ExperimentPlan, SUMMARY_HEADER, Shard, TrialProgress, TrialRecord, TrialRunner, TrialSpec,
     merge, redraw, run_plan,
 };
+use pmcts_sim::SimError;
 use pmcts_sim::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};

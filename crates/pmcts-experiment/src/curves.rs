@@ -10,7 +10,7 @@
 //! a subset of the seeds.
 
 use super::stats::Spread;
-use crate::record::DecisionRecord;
+use pmcts_sim::record::DecisionRecord;
 
 pub use pmcts_eval::Metric;
 
@@ -94,8 +94,8 @@ pub fn mean_curve(trials: &[&[DecisionRecord]], metric: Metric, grid: &[usize]) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::stats::student_t_quantile;
-    use crate::experiment::test_support::decision;
+    use crate::stats::student_t_quantile;
+    use crate::test_support::decision;
     use approx::assert_relative_eq;
 
     fn decisions(points: &[(usize, f64)]) -> Vec<DecisionRecord> {

@@ -35,10 +35,10 @@ use super::report::{p_value, significant};
 use super::runner::{RunOptions, RunSummary};
 use super::stats::{PairedComparison, Spread, student_t_two_sided_p};
 use super::trials::{TrialRecord, read_all, write_atomically};
-use crate::SimError;
-use crate::config::FieldConfig;
-use crate::world::World;
 use plotters::prelude::*;
+use pmcts_sim::SimError;
+use pmcts_sim::config::FieldConfig;
+use pmcts_sim::world::World;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::error::Error;
@@ -334,7 +334,7 @@ impl ConditionResults<'_> {
     /// The first sample count (on the figures' curve grid) at which the focus planner's mean
     /// RMSE is below the baseline's, and the count from which it stays below to the end.
     fn crossings(&self, focus: &str, baseline: &str) -> (Option<usize>, Option<usize>) {
-        let decisions = |planner: &str| -> Vec<&[crate::record::DecisionRecord]> {
+        let decisions = |planner: &str| -> Vec<&[pmcts_sim::record::DecisionRecord]> {
             self.trials.get(planner).map_or_else(Vec::new, |trials| {
                 trials
                     .iter()

@@ -27,14 +27,14 @@
 
 use super::curves::{CurvePoint, Metric, curve_grid, mean_curve};
 use super::trials::{TrialRecord, write_atomically};
-use crate::SimError;
-use crate::record::{DecisionRecord, MissionOutcome};
 use plotters::coord::Shift;
 use plotters::coord::combinators::BindKeyPoints;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters_backend::{BackendColor, BackendCoord, BackendTextStyle, DrawingErrorKind};
+use pmcts_sim::SimError;
+use pmcts_sim::record::{DecisionRecord, MissionOutcome};
 use resvg::tiny_skia;
 use resvg::usvg;
 use resvg::usvg::fontdb;
@@ -1032,8 +1032,8 @@ fn significant_label(value: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::test_support::{synthetic_outcome, temporary_dir};
-    use crate::experiment::trials::TrialSpec;
+    use crate::test_support::{synthetic_outcome, temporary_dir};
+    use crate::trials::TrialSpec;
 
     #[test]
     fn field_colours_run_from_blue_to_red_and_grey_for_nan() {

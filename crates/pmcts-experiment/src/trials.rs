@@ -6,8 +6,8 @@
 //! for NaN and the strings `"inf"` / `"-inf"` for infinities. The file is written to a temporary
 //! name in the same directory, synced and renamed, so a reader never sees half a trial.
 
-use crate::SimError;
-use crate::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
+use pmcts_sim::SimError;
+use pmcts_sim::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
 use serde::de::{self, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
@@ -471,7 +471,7 @@ impl<'de> Deserialize<'de> for JsonFloat {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::test_support::{synthetic_outcome, temporary_dir};
+    use crate::test_support::{synthetic_outcome, temporary_dir};
 
     fn spec() -> TrialSpec {
         TrialSpec {

@@ -4,9 +4,9 @@
 mod common;
 
 use common::{files_without_manifests, options, scratch_dir};
+use pmcts_experiment::{Overrides, Shard, StudyConfig, run_study};
 use pmcts_sim::SimError;
 use pmcts_sim::config::{FieldConfig, PlanningHorizon, ReturnsKind, SourceShapeKind};
-use pmcts_sim::experiment::{Overrides, Shard, StudyConfig, run_study};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -216,7 +216,7 @@ fn a_sharded_study_writes_no_report_until_every_shard_has_run() {
             ..Overrides::default()
         })
         .unwrap();
-    let first = pmcts_sim::experiment::RunOptions {
+    let first = pmcts_experiment::RunOptions {
         shard: Some(Shard::new(0, 2).unwrap()),
         ..options(&out, 1)
     };
@@ -224,10 +224,9 @@ fn a_sharded_study_writes_no_report_until_every_shard_has_run() {
     assert!(summary.outputs.is_empty());
     assert!(!out.join("tiny-study/report.md").exists());
     // Writing the report from half the trials is refused, naming the condition directory.
-    let error =
-        pmcts_sim::experiment::write_study_report(&study, &out.join("tiny-study")).unwrap_err();
+    let error = pmcts_experiment::write_study_report(&study, &out.join("tiny-study")).unwrap_err();
     assert!(error.to_string().contains("base"), "{error}");
-    let second = pmcts_sim::experiment::RunOptions {
+    let second = pmcts_experiment::RunOptions {
         shard: Some(Shard::new(1, 2).unwrap()),
         ..options(&out, 1)
     };

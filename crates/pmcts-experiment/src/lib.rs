@@ -1,5 +1,6 @@
-//! Experiments: many missions (planners x seeds) run in parallel, stored trial by trial, and
-//! summarised into CSV tables, PNG figures and a Markdown report.
+//! The experiment harness of pmcts: many missions (planners x seeds) of `pmcts-sim` run in
+//! parallel, stored trial by trial, and summarised into CSV tables, PNG figures and a Markdown
+//! report; and pre-registered studies (one experiment under a list of conditions).
 //!
 //! An experiment is a checked-in TOML file (see `experiments/` and `docs/experiments.md`). Its
 //! trials are every planner on every seed index `k` in `0..seeds`; trial `t = k * n_planners + p`
@@ -21,7 +22,7 @@
 //! Only the manifest differs between two runs of the same configuration.
 //!
 //! ```
-//! use pmcts_sim::experiment::{ExperimentPlan, seeding};
+//! use pmcts_experiment::{ExperimentPlan, seeding};
 //!
 //! let plan = ExperimentPlan {
 //!     name: "demo".to_owned(),
@@ -42,6 +43,8 @@
 //! assert_eq!(trials[3].world_seed, trials[2].world_seed);
 //! assert_eq!(trials[3].trial_seed, seeding::trial_seed(7, 3));
 //! ```
+
+#![deny(missing_docs)]
 
 mod config;
 mod curves;

@@ -1,7 +1,7 @@
 //! Shared helpers of the experiment module's unit tests: synthetic mission outcomes and scratch
 //! directories.
 
-use crate::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
+use pmcts_sim::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use std::path::PathBuf;

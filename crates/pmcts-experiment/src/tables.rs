@@ -8,7 +8,7 @@
 //! undefined metric), so the same records always give the same bytes.
 
 use super::trials::TrialRecord;
-use crate::record::DecisionRecord;
+use pmcts_sim::record::DecisionRecord;
 use std::fmt::Write as _;
 
 /// The header of `summary.csv` (part of the public contract).
@@ -99,8 +99,8 @@ pub fn decisions_csv(decisions: &[DecisionRecord]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::test_support::{decision, synthetic_outcome};
-    use crate::experiment::trials::TrialSpec;
+    use crate::test_support::{decision, synthetic_outcome};
+    use crate::trials::TrialSpec;
 
     #[test]
     fn recorded_counts_end_at_the_budget() {
