@@ -293,7 +293,9 @@ impl ExactGp {
         } else {
             jitter * 10.0
         };
-        if next > self.options.max_jitter * scale * (1.0 + 1e-12) {
+        // A scale that overflowed to infinity makes every jitter infinite: stop rather than
+        // escalate forever.
+        if !next.is_finite() || next > self.options.max_jitter * scale * (1.0 + 1e-12) {
             Err(GpError::NotPositiveDefinite { pivot })
         } else {
             Ok(next)

@@ -179,3 +179,19 @@ fn duplicated_points_report_the_jitter_they_needed() {
         "{variance:?}"
     );
 }
+
+#[test]
+fn variances_whose_sum_overflows_are_an_error_not_a_hang() {
+    // signal variance + noise variance overflows to infinity: the jitter escalation used to
+    // loop forever on an infinite scale.
+    let kernel = Kernel::isotropic(pmcts_gp::KernelKind::Rbf, 1e308, 1.0).unwrap();
+    let result = ExactGp::fit(
+        kernel,
+        1e308,
+        &[0.0, 0.0, 1.0, 1.0],
+        2,
+        &[0.1, 0.2],
+        FitOptions::default(),
+    );
+    assert!(result.is_err(), "{result:?}");
+}
