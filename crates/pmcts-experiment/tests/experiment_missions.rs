@@ -325,6 +325,40 @@ fn the_real_experiment_runs_on_the_shared_grid() {
     }
 }
 
+/// `experiment large --quick` as CI runs it: the full-resolution SRTM grid (129,600 estimation
+/// cells) with a 30 x 30 planning grid, the GP switching to the sparse model mid-mission, maps
+/// and metrics at the metric points only.
+#[test]
+fn the_large_experiment_runs_quick_on_the_full_resolution_grid() {
+    let Some(_data) = common::shared_data() else {
+        return;
+    };
+    let text = fs::read_to_string(experiments_dir().join("large.toml")).unwrap();
+    let mut config = ExperimentConfig::from_toml(&text, "experiments/large.toml", true).unwrap();
+    config.resolve_paths(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."));
+    assert!(config.mission.gp.is_sparse_at(config.mission.sample_budget));
+    let root = scratch("large");
+    let summary = run_experiment(&config, &options(&root, 2)).unwrap();
+    assert_eq!(summary.trials_run, 3);
+    let trials = pmcts_experiment::read_trials(&summary.experiment_dir).unwrap();
+    for trial in &trials {
+        let outcome = &trial.outcome;
+        assert_eq!((outcome.grid.rows, outcome.grid.cols), (360, 360));
+        assert_eq!(outcome.final_mean.len(), 129_600);
+        assert_eq!(outcome.samples.len(), 600);
+        let scored = outcome
+            .decisions
+            .iter()
+            .filter(|d| d.rmse.is_finite())
+            .count();
+        assert_eq!(scored, 600 / 100, "{}: metric points", outcome.planner);
+        let last = outcome.decisions.last().unwrap();
+        assert!(last.rmse.is_finite() && last.rmse < 0.5);
+    }
+    let csv = fs::read_to_string(summary.experiment_dir.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 3 * 3, "{csv}");
+}
+
 /// A field file that cannot be loaded is one error, naming the file, raised before any trial
 /// runs (not one failure per trial after they started); no trial file or checkpoint is left.
 #[test]
