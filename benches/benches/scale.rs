@@ -10,6 +10,8 @@
 //! cargo bench -p pmcts-benches --bench scale                 # the cost tables (~10 min)
 //! cargo bench -p pmcts-benches --bench scale -- mission      # one 10,000-sample mission
 //! cargo bench -p pmcts-benches --bench scale -- quick        # n up to 2,000 only
+//! cargo bench -p pmcts-benches --bench scale -- accuracy DIR # exact and sparse maps from
+//!                                                            # the samples of DIR's trials
 //! ```
 //!
 //! Figures in `docs/performance.md`.
@@ -291,6 +293,122 @@ fn maps() {
     }
 }
 
+/// For every trial of the experiment directory `dir` (e.g. the exact condition of
+/// `experiment sparse`): the hyperparameters fitted as a mission's refit does (on at most 1,000
+/// evenly spaced samples), then the final map of the exact GP and of the sparse GP with 1,000
+/// and 500 k-means++ inducing points on the same samples, and each map's RMSE against the
+/// ground truth: the sparse model's error on the same data, without the closed loop.
+fn accuracy(dir: &Path) {
+    let trials = pmcts_experiment::read_trials(dir).expect("the trials of the directory");
+    println!(
+        "## Exact and sparse maps from the same samples ({})
+",
+        dir.display()
+    );
+    println!("| trial | n | exact RMSE | sparse M = 1000 | sparse M = 500 |");
+    println!("|---|---:|---:|---:|---:|");
+    let gp = MissionConfig::default().gp;
+    let mut totals = [0.0; 3];
+    for trial in &trials {
+        let outcome = &trial.outcome;
+        let inputs: Vec<f64> = outcome.samples.iter().flat_map(|s| [s.x, s.y]).collect();
+        let targets: Vec<f64> = outcome.samples.iter().map(|s| s.value).collect();
+        let n = targets.len();
+        let subset: Vec<usize> = (0..n.min(1_000)).map(|i| i * n / n.min(1_000)).collect();
+        let sub_inputs: Vec<f64> = subset
+            .iter()
+            .flat_map(|&i| [inputs[2 * i], inputs[2 * i + 1]])
+            .collect();
+        let sub_targets: Vec<f64> = subset.iter().map(|&i| targets[i]).collect();
+        let mut fitted = ExactGp::fit(
+            kernel(),
+            noise(),
+            &sub_inputs,
+            2,
+            &sub_targets,
+            FitOptions::default(),
+        )
+        .expect("exact GP");
+        let search = pmcts_gp::HyperparameterSearch {
+            restarts: gp.refit_restarts,
+            signal_variance_bounds: (gp.signal_variance_bounds[0], gp.signal_variance_bounds[1]),
+            length_scale_bounds: (gp.length_scale_bounds[0], gp.length_scale_bounds[1]),
+            noise_variance_bounds: (gp.noise_variance_bounds[0], gp.noise_variance_bounds[1]),
+            max_iterations: gp.refit_max_iterations,
+            ..pmcts_gp::HyperparameterSearch::default()
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(trial.spec.trial_seed);
+        let _ = fitted.fit_hyperparameters(&mut rng, &search);
+        let kernel = fitted.kernel().clone();
+        let noise = fitted.noise_variance();
+        let truth = pmcts_eval::GroundTruth::new(&outcome.ground_truth).expect("ground truth");
+        let points = outcome.grid.centres();
+        let planning = GridSpec::over(30, 30, outcome.grid.x_max, outcome.grid.y_max).centres();
+        let mut rmse = [0.0; 3];
+        for (slot, inducing) in [(0, 0), (1, 1_000), (2, 500)] {
+            let posterior = if inducing == 0 {
+                let exact = ExactGp::fit(
+                    kernel.clone(),
+                    noise,
+                    &inputs,
+                    2,
+                    &targets,
+                    FitOptions::default(),
+                )
+                .expect("exact GP");
+                GridPosterior::new(&exact, &planning).expect("exact posterior")
+            } else {
+                let mut rng = ChaCha8Rng::seed_from_u64(trial.spec.trial_seed);
+                let chosen = pmcts_gp::select_inducing_points(
+                    &kernel,
+                    &inputs,
+                    2,
+                    inducing,
+                    pmcts_gp::InducingSelection::KMeansPlusPlus {
+                        lloyd_iterations: 0,
+                    },
+                    &mut rng,
+                )
+                .expect("inducing points");
+                let sparse = SparseGp::with_inducing(
+                    kernel.clone(),
+                    noise,
+                    &inputs,
+                    2,
+                    &targets,
+                    &chosen,
+                    FitOptions::default(),
+                )
+                .expect("sparse GP");
+                GridPosterior::from_sparse(&sparse, &planning).expect("sparse posterior")
+            };
+            let mut mean = vec![0.0; outcome.grid.len()];
+            posterior_map(&posterior, &points, &mut mean, None).expect("map");
+            rmse[slot] = truth
+                .metrics_with_fraction(&mean, 0.0)
+                .expect("metrics")
+                .rmse;
+            totals[slot] += rmse[slot];
+        }
+        println!(
+            "| {} | {n} | {:.4} | {:.4} | {:.4} |",
+            trial.spec.file_stem(),
+            rmse[0],
+            rmse[1],
+            rmse[2]
+        );
+    }
+    let count = trials.len() as f64;
+    println!(
+        "| mean | | {:.4} | {:.4} ({:+.1}%) | {:.4} ({:+.1}%) |",
+        totals[0] / count,
+        totals[1] / count,
+        100.0 * (totals[1] / totals[0] - 1.0),
+        totals[2] / count,
+        100.0 * (totals[2] / totals[0] - 1.0)
+    );
+}
+
 /// One 10,000-sample Pareto MCTS mission on the `large` experiment's world.
 fn mission() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -337,6 +455,14 @@ fn main() {
         "mission" => mission(),
         "quick" => cost_tables(&[1_000, 2_000]),
         "map" => maps(),
+        "accuracy" => {
+            let dir = std::env::args()
+                .skip(1)
+                .filter(|argument| !argument.starts_with('-'))
+                .nth(1)
+                .expect("accuracy DIR");
+            accuracy(Path::new(&dir));
+        }
         _ => {
             cost_tables(&[1_000, 2_000, 5_000, 10_000, 20_000]);
             maps();

@@ -36,12 +36,16 @@ pub fn recorded_sample_counts(every: usize, budget: usize) -> Vec<usize> {
     counts
 }
 
-/// The decision record of the first decision with at least `samples` samples, if any.
+/// The decision record of the first decision with at least `samples` samples that holds
+/// metrics (every decision does, unless the mission computes them at metric points only; see
+/// `MissionConfig::metrics_every`), if any.
 #[must_use]
 pub fn record_at(decisions: &[DecisionRecord], samples: usize) -> Option<&DecisionRecord> {
     // Sample counts never decrease along a mission, so the first match is found by bisection.
     let index = decisions.partition_point(|record| record.samples < samples);
-    decisions.get(index)
+    decisions[index..]
+        .iter()
+        .find(|record| !record.rmse.is_nan())
 }
 
 /// `summary.csv` for `records` (already in the order the rows should appear).
@@ -143,6 +147,12 @@ mod tests {
                 "at {samples}"
             );
         }
+        // A decision between metric points (NaN metrics) is passed over.
+        let mut sparse = decisions.clone();
+        sparse[3].rmse = f64::NAN;
+        assert_eq!(record_at(&sparse, 10).map(|r| r.decision), Some(4));
+        sparse[4].rmse = f64::NAN;
+        assert_eq!(record_at(&sparse, 10).map(|r| r.decision), None);
     }
 
     #[test]
