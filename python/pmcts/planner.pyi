@@ -1,0 +1,154 @@
+from typing import (
+    Any,
+    Dict,
+    List,
+    Literal,
+    Mapping,
+    Optional,
+    Sequence,
+    Tuple,
+    Union,
+    final,
+    overload,
+)
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+_PlannerKind = Literal[
+    "pareto_mcts", "information_mcts", "ucb_mcts", "weighted_sum_mcts", "lawnmower"
+]
+
+@final
+class RootChild:
+    """One primitive the search tried from the root (read-only)."""
+
+    @property
+    def primitive(self) -> int:
+        """The primitive's index in the robot's library."""
+    @property
+    def visits(self) -> int:
+        """Search iterations through this child."""
+    @property
+    def mean_return(self) -> NDArray[np.float64]:
+        """Mean return vector (raw): ``[variance reduction, hotspot value]`` for Pareto MCTS."""
+    def __eq__(self, value: object, /) -> bool: ...
+    def __ne__(self, value: object, /) -> bool: ...
+
+@final
+class Plan:
+    """What :meth:`Planner.plan` chose (read-only); array attributes are new on each access."""
+
+    @property
+    def primitive(self) -> Optional[int]:
+        """The chosen primitive's index, or None for the lawnmower."""
+    @property
+    def waypoints(self) -> NDArray[np.float64]:
+        """Sample poses along the path, shape (k, 3): ``x, y, theta``."""
+    @property
+    def path_end(self) -> Tuple[float, float, float]:
+        """The pose ``(x, y, theta)`` at the end of the path."""
+    @property
+    def path_length(self) -> float:
+        """Length of the path in metres."""
+    @property
+    def pareto_set(self) -> List[RootChild]:
+        """The root's Pareto set among the tried primitives."""
+    @property
+    def root(self) -> List[RootChild]:
+        """Every primitive the search tried from the root."""
+    @property
+    def iterations(self) -> int:
+        """Search iterations run (0 for the lawnmower)."""
+    @property
+    def non_finite_returns(self) -> int:
+        """Simulated trajectories whose return was not finite."""
+    @property
+    def elapsed(self) -> float:
+        """Wall time of the decision in seconds, measured by the Rust planner."""
+
+@final
+class Planner:
+    """The online planner of one robot (``pmcts_sim::online::OnlinePlanner``).
+
+    Grids are row-major, row 0 in the south, column 0 in the west.
+
+    Parameters
+    ----------
+    mission : dict, optional
+        The ``[mission]`` keys of an experiment file, as nested dicts (None: the defaults).
+    planner : str or dict, default "pareto_mcts"
+        A planner kind, or a dict like a ``[[planners]]`` table.
+    area : tuple of 4 floats, default (0.0, 10000.0, 0.0, 10000.0)
+        The workspace ``(x_min, x_max, y_min, y_max)`` in metres.
+    planning_shape : tuple of 2 ints, default (30, 30)
+        ``(rows, cols)`` of the planning grid.
+    mask : numpy.ndarray of bool, shape planning_shape, optional
+        True where the robot may go, row 0 in the south.
+    seed : int, default 0
+        Seed of every random choice.
+    """
+
+    def __new__(
+        cls,
+        mission: Optional[Mapping[str, Any]] = None,
+        planner: Union[_PlannerKind, str, Mapping[str, Any]] = "pareto_mcts",
+        area: Sequence[float] = (0.0, 10000.0, 0.0, 10000.0),
+        planning_shape: Sequence[int] = (30, 30),
+        mask: Optional[ArrayLike] = None,
+        seed: int = 0,
+    ) -> "Planner": ...
+    def observe(self, points: ArrayLike, values: ArrayLike) -> None:
+        """Add samples: ``values`` (n,) measured at ``points`` (n, 2)."""
+    def plan(
+        self,
+        pose: Sequence[float],
+        iterations: Optional[int] = None,
+        time_limit: Optional[float] = None,
+    ) -> Plan:
+        """Choose the primitive to drive from ``pose`` ``(x, y, theta)``."""
+    @overload
+    def estimate(
+        self, shape: Optional[Sequence[int]] = None, return_std: Literal[False] = False
+    ) -> NDArray[np.float64]: ...
+    @overload
+    def estimate(
+        self, shape: Optional[Sequence[int]], return_std: Literal[True]
+    ) -> Tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+    @overload
+    def estimate(
+        self, shape: Optional[Sequence[int]] = None, *, return_std: Literal[True]
+    ) -> Tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+    @overload
+    def estimate(
+        self, shape: Optional[Sequence[int]] = None, return_std: bool = False
+    ) -> Union[NDArray[np.float64], Tuple[NDArray[np.float64], NDArray[np.float64]]]:
+        """The map (mean, and std with ``return_std``) on a (rows, cols) grid, row 0 south."""
+    def update_model(self) -> None:
+        """Refit the model now if a refit is due after the last decision."""
+    @property
+    def samples(self) -> NDArray[np.float64]:
+        """Every sample so far, shape (n, 3): ``x, y, value``."""
+    @property
+    def n_samples(self) -> int:
+        """Number of samples observed."""
+    @property
+    def n_decisions(self) -> int:
+        """Number of decisions made."""
+    @property
+    def n_primitives(self) -> int:
+        """Number of motion primitives of the robot."""
+    @property
+    def area(self) -> Tuple[float, float, float, float]:
+        """The workspace ``(x_min, x_max, y_min, y_max)``."""
+    @property
+    def planning_shape(self) -> Tuple[int, int]:
+        """``(rows, cols)`` of the planning grid."""
+    @property
+    def mission(self) -> Dict[str, Any]:
+        """The mission settings in use, every default filled in."""
+    @property
+    def planner(self) -> Dict[str, Any]:
+        """The planner settings in use, every default filled in."""
+
+__all__ = ["Planner", "Plan", "RootChild"]

@@ -1,0 +1,83 @@
+//! Rust errors as Python exceptions: `pmcts.PmctsError` and the [`IntoPyResult`] conversion.
+//!
+//! Bad input (a shape, a NaN, a negative variance, an unknown name) raises the built-in
+//! `ValueError` (or `TypeError` for a wrong dtype); every other failure, such as a kernel matrix
+//! that stays singular after the largest jitter, raises `pmcts.PmctsError`. The message is always
+//! the Rust error's `Display` text, so Python users read the same words as Rust users.
+//!
+//! To bind a new crate's error type, add one `impl IntoPyResult` below that sorts its variants
+//! into "bad input" and "failure".
+
+use pmcts_core::pareto::ParetoError;
+use pmcts_gp::GpError;
+use pmcts_sim::SimError;
+use pyo3::exceptions::{PyException, PyValueError};
+use pyo3::prelude::*;
+
+pyo3::create_exception!(
+    pmcts,
+    PmctsError,
+    PyException,
+    "Base class of the failures of pmcts that are not bad input.\n\n\
+     Bad input (wrong shapes, NaN, negative variances, unknown names) raises ``ValueError`` or\n\
+     ``TypeError`` instead. A ``PmctsError`` is raised, for example, when a kernel matrix stays\n\
+     non positive definite even with the largest jitter, or when a model is used before it was\n\
+     fitted. The message is the Rust error's text."
+);
+
+/// A `ValueError` with this message.
+pub(crate) fn value_error(message: impl Into<String>) -> PyErr {
+    PyValueError::new_err(message.into())
+}
+
+/// A `pmcts.PmctsError` with this message.
+pub(crate) fn pmcts_error(message: impl Into<String>) -> PyErr {
+    PmctsError::new_err(message.into())
+}
+
+/// Turns a Rust `Result` into a `PyResult`, choosing the Python exception class from the error.
+pub(crate) trait IntoPyResult<T> {
+    /// The value, or the error as the matching Python exception.
+    fn into_py_result(self) -> PyResult<T>;
+}
+
+impl<T> IntoPyResult<T> for Result<T, GpError> {
+    fn into_py_result(self) -> PyResult<T> {
+        self.map_err(|error| match error {
+            GpError::NonFiniteInput { .. }
+            | GpError::NonFiniteTarget { .. }
+            | GpError::DimensionMismatch { .. }
+            | GpError::InvalidHyperparameter { .. }
+            | GpError::IndexOutOfRange { .. }
+            | GpError::NotEnoughSamples { .. }
+            | GpError::InvalidConfig { .. } => value_error(error.to_string()),
+            // NotPositiveDefinite, and any variant added later: a failure, not bad input.
+            _ => pmcts_error(error.to_string()),
+        })
+    }
+}
+
+impl<T> IntoPyResult<T> for Result<T, ParetoError> {
+    fn into_py_result(self) -> PyResult<T> {
+        // Every Pareto error is about the input: the shape, the reference point, a NaN.
+        self.map_err(|error| value_error(error.to_string()))
+    }
+}
+
+impl<T> IntoPyResult<T> for Result<T, SimError> {
+    fn into_py_result(self) -> PyResult<T> {
+        self.map_err(|error| match error {
+            // A setting, a sample, an experiment file or name, an option, a grid file: input.
+            SimError::InvalidConfig { .. }
+            | SimError::ConfigSyntax { .. }
+            | SimError::ConfigValue { .. }
+            | SimError::UnknownExperiment { .. }
+            | SimError::Option { .. }
+            | SimError::LoadGrid { .. }
+            | SimError::Field { .. } => value_error(error.to_string()),
+            // A model that cannot be factorised, failed trials, files that cannot be written,
+            // stored results of another configuration, and any variant added later.
+            _ => pmcts_error(error.to_string()),
+        })
+    }
+}

@@ -1,0 +1,18 @@
+"""The example of the repository's examples/python runs (with a small budget)."""
+
+import pathlib
+import subprocess
+import sys
+
+EXAMPLE = pathlib.Path(__file__).resolve().parents[2] / "examples" / "python" / "closed_loop.py"
+
+
+def test_the_closed_loop_example_runs(tmp_path):
+    result = subprocess.run(
+        [sys.executable, str(EXAMPLE), "--decisions", "5", "--iterations", "40",
+         "--plot", str(tmp_path / "loop.png")],
+        cwd=tmp_path, capture_output=True, text=True, timeout=600,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "decision   4: primitive" in result.stdout
+    assert "RMSE of the estimate on a 60 x 60 grid" in result.stdout
