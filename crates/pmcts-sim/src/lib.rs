@@ -20,8 +20,9 @@
 //!   [`record::MissionOutcome`];
 //!
 //! The experiment harness (many missions in parallel, their tables, figures and reports) is the
-//! crate `pmcts-experiment`; a robot integration needs only this crate, which draws nothing and
-//! runs single-threaded without its default feature `parallel` (rayon, for large maps).
+//! crate `pmcts-experiment`; a robot integration needs only this crate, which draws nothing and,
+//! without its default features `parallel` (rayon, for large maps) and `netcdf` (NetCDF grid
+//! worlds, whose reader brings rayon), depends on no thread pool.
 //!
 //! Every fallible function, from a configuration check to an experiment run, returns the one
 //! error type [`SimError`]; a failed trial ([`SimError::Mission`]) keeps the mission's error as

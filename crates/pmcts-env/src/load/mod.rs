@@ -1,6 +1,7 @@
 //! `load_grid` / `load_grid_with`: read a 2-D grid from a `.npy`, `.npz`, `.csv` or NetCDF file.
 
 mod delimited;
+#[cfg(feature = "netcdf")]
 mod netcdf;
 mod numpy;
 
@@ -244,7 +245,14 @@ fn load(path: &Path, options: &LoadOptions) -> Result<GridField, ErrorKind> {
         GridFormat::Npy => numpy::load_npy(path, metadata.len()),
         GridFormat::Npz => numpy::load_npz(path, array),
         GridFormat::Csv => delimited::load_csv(path),
+        #[cfg(feature = "netcdf")]
         GridFormat::Netcdf => netcdf::load_netcdf(path, options),
+        #[cfg(not(feature = "netcdf"))]
+        GridFormat::Netcdf => Err(ErrorKind::Format {
+            format: format.name(),
+            message: "this build of pmcts-env has no NetCDF reader (its feature `netcdf` is off)"
+                .to_owned(),
+        }),
     }
 }
 
