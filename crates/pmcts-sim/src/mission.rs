@@ -8,7 +8,7 @@
 //!    interval of arc length along it, stopping at the sample budget; readings at masked points
 //!    are dropped;
 //! 3. each reading updates the GP's posterior over the planning grid incrementally (a rank-one
-//!    update, [`GridPosterior::observe_point`]: `O(n^2 + n m + m^2)` for the exact GP,
+//!    update, [`pmcts_gp::GridPosterior::observe_point`]: `O(n^2 + n m + m^2)` for the exact GP,
 //!    `O(M^2 + M m + m^2)` for the sparse one); every `gp.refit_every` decisions the
 //!    hyperparameters are refitted by marginal likelihood (bounded L-BFGS with seeded restarts,
 //!    on at most `gp.refit_max_samples` samples) and the posterior is rebuilt from all samples,
