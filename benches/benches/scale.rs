@@ -27,6 +27,7 @@ use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig, WorldConfig
 use pmcts_sim::map::posterior_map;
 use pmcts_sim::planner::{DecisionInputs, Planner};
 use pmcts_sim::problem::PrimitiveTable;
+use pmcts_sim::safety::SafeArea;
 use pmcts_sim::{GridSpec, World, run_mission};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
@@ -153,6 +154,7 @@ fn decision_seconds(world: &World, posterior: &GridPosterior, n: usize) -> f64 {
     let mut mean = vec![0.0; posterior.n_points()];
     let mut std_dev = vec![0.0; posterior.n_points()];
     let workspace = Workspace::new(0.0, EXTENT, 0.0, EXTENT).expect("workspace");
+    let area = SafeArea::new(&table, workspace, world.surroundings().mask).expect("area");
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let pose = Pose2::new(EXTENT / 2.0, EXTENT / 2.0, 0.4);
     seconds(7, || {
@@ -162,8 +164,9 @@ fn decision_seconds(world: &World, posterior: &GridPosterior, n: usize) -> f64 {
         posterior.std_devs(&mut std_dev);
         let inputs = DecisionInputs {
             table: &table,
-            surroundings: world.surroundings(),
-            workspace,
+            planning: world.planning_grid(),
+            area: &area,
+            loitered: 0.0,
             posterior,
             mean: &mean,
             std_dev: &std_dev,

@@ -15,6 +15,7 @@ use pmcts_sim::config::{
 };
 use pmcts_sim::planner::{DecisionInputs, Planner};
 use pmcts_sim::problem::PrimitiveTable;
+use pmcts_sim::safety::SafeArea;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 
@@ -25,6 +26,7 @@ const SAMPLE_COUNTS: [usize; 3] = [100, 500, 1000];
 struct Fixture {
     world: World,
     table: PrimitiveTable,
+    area: SafeArea,
     mission: MissionConfig,
     posterior: GridPosterior,
     mean: Vec<f64>,
@@ -43,6 +45,8 @@ fn fixture(n_samples: usize) -> Fixture {
     mission.search.iterations = 1000;
     mission.sample_budget = n_samples + 1000;
     let table = PrimitiveTable::new(&mission).expect("default primitives");
+    let workspace = Workspace::new(0.0, 10_000.0, 0.0, 10_000.0).expect("workspace");
+    let area = SafeArea::new(&table, workspace, None).expect("area");
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let mut inputs = Vec::with_capacity(2 * n_samples);
     let mut targets = Vec::with_capacity(n_samples);
@@ -76,6 +80,7 @@ fn fixture(n_samples: usize) -> Fixture {
     Fixture {
         world,
         table,
+        area,
         mission,
         posterior,
         mean,
@@ -88,11 +93,12 @@ fn fixture(n_samples: usize) -> Fixture {
 impl Fixture {
     /// The inputs of a decision at `n_samples` samples (the decision number a mission taking 7
     /// samples per primitive would be at).
-    fn inputs(&self, workspace: Workspace, n_samples: usize) -> DecisionInputs<'_> {
+    fn inputs(&self, n_samples: usize) -> DecisionInputs<'_> {
         DecisionInputs {
             table: &self.table,
-            surroundings: self.world.surroundings(),
-            workspace,
+            planning: self.world.planning_grid(),
+            area: &self.area,
+            loitered: 0.0,
             posterior: &self.posterior,
             mean: &self.mean,
             std_dev: &self.std_dev,
@@ -120,7 +126,6 @@ fn decision(c: &mut Criterion) {
     ];
     for n_samples in SAMPLE_COUNTS {
         let fixture = fixture(n_samples);
-        let workspace = Workspace::new(0.0, 10_000.0, 0.0, 10_000.0).expect("workspace");
         for planner_config in &planners {
             if n_samples != 1000 && !matches!(planner_config, PlannerConfig::ParetoMcts { .. }) {
                 continue;
@@ -128,7 +133,7 @@ fn decision(c: &mut Criterion) {
             let mut planner = Planner::new(planner_config, &fixture.mission, fixture.world.grid())
                 .expect("planner");
             let mut rng = ChaCha8Rng::seed_from_u64(3);
-            let inputs = fixture.inputs(workspace, n_samples);
+            let inputs = fixture.inputs(n_samples);
             let pose = Pose2::new(5_000.0, 5_000.0, 0.4);
             group.bench_function(
                 BenchmarkId::new(planner_config.label(), n_samples),
@@ -149,7 +154,6 @@ fn decision_horizons(c: &mut Criterion) {
     let mut group = c.benchmark_group("sim/decision_horizon_pareto_1000_iterations_n1000");
     group.sample_size(20);
     let fixture = fixture(1000);
-    let workspace = Workspace::new(0.0, 10_000.0, 0.0, 10_000.0).expect("workspace");
     let planner_config = PlannerConfig::ParetoMcts {
         name: None,
         chooser: ParetoChooser::Uniform,
@@ -197,7 +201,7 @@ fn decision_horizons(c: &mut Criterion) {
             planner.set_path_cache_budget(0);
         }
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let inputs = fixture.inputs(workspace, 1000);
+        let inputs = fixture.inputs(1000);
         let pose = Pose2::new(5_000.0, 5_000.0, 0.4);
         group.bench_function(label, |bencher| {
             bencher.iter(|| black_box(planner.decide(&inputs, pose, &mut rng).expect("decision")))

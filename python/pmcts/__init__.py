@@ -12,12 +12,13 @@ Python bindings of the pmcts Rust crates, NumPy arrays in and out:
 - :mod:`pmcts.pareto`: non-dominated rows and exact hypervolume, every objective maximised
   (``pmcts_core::pareto``).
 - :class:`PmctsError`: the base class of failures that are not bad input (bad input raises
-  ``ValueError`` or ``TypeError``).
+  ``ValueError`` or ``TypeError``); :class:`StuckError`, one of them, when no motion from the
+  robot's pose stays on water.
 
 Long calls release the GIL.
 """
 
-from ._pmcts import PmctsError, __version__
+from ._pmcts import PmctsError, StuckError, __version__
 from . import experiment, gp, pareto, planner
 from .experiment import run_experiment
 from .gp import GaussianProcess
@@ -29,6 +30,7 @@ __all__ = [
     "Planner",
     "PmctsError",
     "RootChild",
+    "StuckError",
     "experiment",
     "gp",
     "pareto",

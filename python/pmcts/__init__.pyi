@@ -19,12 +19,20 @@ class PmctsError(Exception):
     fitted. The message is the Rust error's text.
     """
 
+class StuckError(PmctsError):
+    """No motion from the robot's pose stays on water (or in the area).
+
+    Raised by ``Planner.plan``; the planner never returns a motion that leaves water instead,
+    and nothing changed, so the robot may be moved and ``plan`` called again.
+    """
+
 __all__ = [
     "GaussianProcess",
     "Plan",
     "Planner",
     "PmctsError",
     "RootChild",
+    "StuckError",
     "experiment",
     "gp",
     "pareto",

@@ -41,7 +41,10 @@ class Plan:
 
     @property
     def primitive(self) -> Optional[int]:
-        """The chosen primitive's index, or None for the lawnmower."""
+        """The chosen primitive's index, or None for a lawnmower's sweep and for a loiter."""
+    @property
+    def loiter(self) -> bool:
+        """Whether the path is a loiter arc (no primitive was admissible from the pose)."""
     @property
     def waypoints(self) -> NDArray[np.float64]:
         """Sample poses along the path, shape (k, 3): ``x, y, theta``."""
@@ -106,7 +109,11 @@ class Planner:
         iterations: Optional[int] = None,
         time_limit: Optional[float] = None,
     ) -> Plan:
-        """Choose the primitive to drive from ``pose`` ``(x, y, theta)``."""
+        """Choose the primitive to drive from ``pose`` ``(x, y, theta)``.
+
+        Raises ``ValueError`` for a pose outside the area or on a masked cell, and
+        :class:`pmcts.StuckError` when no motion from it stays on water.
+        """
     @overload
     def estimate(
         self, shape: Optional[Sequence[int]] = None, return_std: Literal[False] = False

@@ -3,7 +3,8 @@
 //! Bad input (a shape, a NaN, a negative variance, an unknown name) raises the built-in
 //! `ValueError` (or `TypeError` for a wrong dtype); every other failure, such as a kernel matrix
 //! that stays singular after the largest jitter, raises `pmcts.PmctsError`. The message is always
-//! the Rust error's `Display` text, so Python users read the same words as Rust users.
+//! the Rust error's `Display` text, so Python users read the same words as Rust users. A planner
+//! with no motion that stays on water raises `pmcts.StuckError`, a `PmctsError`.
 //!
 //! To bind a new crate's error type, add one `impl IntoPyResult` below that sorts its variants
 //! into "bad input" and "failure".
@@ -23,6 +24,17 @@ pyo3::create_exception!(
      ``TypeError`` instead. A ``PmctsError`` is raised, for example, when a kernel matrix stays\n\
      non positive definite even with the largest jitter, or when a model is used before it was\n\
      fitted. The message is the Rust error's text."
+);
+
+pyo3::create_exception!(
+    pmcts,
+    StuckError,
+    PmctsError,
+    "No motion from the robot's pose stays on water (or in the area).\n\n\
+     Raised by ``Planner.plan`` when every primitive would leave the allowed cells and the\n\
+     robot cannot loiter there, or has loitered a whole circle without finding one. The\n\
+     planner never returns a motion that leaves water instead; nothing changed, so the robot\n\
+     may be moved (by hand, or by its own recovery behaviour) and ``plan`` called again."
 );
 
 /// A `ValueError` with this message.
@@ -75,6 +87,7 @@ impl<T> IntoPyResult<T> for Result<T, SimError> {
             | SimError::Option { .. }
             | SimError::LoadGrid { .. }
             | SimError::Field { .. } => value_error(error.to_string()),
+            SimError::Stuck { .. } => StuckError::new_err(error.to_string()),
             // A model that cannot be factorised, failed trials, files that cannot be written,
             // stored results of another configuration, and any variant added later.
             _ => pmcts_error(error.to_string()),

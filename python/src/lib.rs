@@ -30,6 +30,7 @@ fn _pmcts(module: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = module.py();
     module.add("__version__", env!("CARGO_PKG_VERSION"))?;
     module.add("PmctsError", py.get_type::<errors::PmctsError>())?;
+    module.add("StuckError", py.get_type::<errors::StuckError>())?;
     add_submodule(module, "gp", gp::register)?;
     add_submodule(module, "pareto", pareto::register)?;
     add_submodule(module, "planner", planner::register)?;

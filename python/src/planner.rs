@@ -370,7 +370,7 @@ fn pose_array<'py>(py: Python<'py>, poses: &[Pose2]) -> PyResult<Bound<'py, PyAr
 #[derive(Debug)]
 pub(crate) struct Planner {
     /// The Rust planner; locked only with the GIL released.
-    online: Mutex<OnlinePlanner<'static>>,
+    online: Mutex<OnlinePlanner>,
     mission: MissionConfig,
     planner: PlannerConfig,
     /// The planning grid (its extent is the area).
@@ -384,7 +384,7 @@ impl Planner {
     fn locked<T: Send>(
         &self,
         py: Python<'_>,
-        work: impl FnOnce(&mut OnlinePlanner<'static>) -> T + Send,
+        work: impl FnOnce(&mut OnlinePlanner) -> T + Send,
     ) -> PyResult<T> {
         py.detach(|| match self.online.lock() {
             Ok(mut online) => Ok(work(&mut online)),
@@ -432,15 +432,23 @@ impl Planner {
         let seed = u64::try_from(seed)
             .map_err(|_| value_error(format!("seed must be in [0, 2**64), got {seed}")))?;
         let planning = grid_over(area, rows, cols);
-        let mask: Option<Box<dyn Mask + Send>> = match mask.filter(|m| !m.is_none()) {
+        let mask = match mask.filter(|m| !m.is_none()) {
             Some(mask) => {
                 let flags = mask_flags(mask, rows, cols)?;
-                Some(Box::new(CellMask::new(planning, flags).into_py_result()?))
+                Some(CellMask::new(planning, flags).into_py_result()?)
             }
             None => None,
         };
         let online = py
-            .detach(|| OnlinePlanner::new(&mission, &planner, planning, mask, seed))
+            .detach(|| {
+                OnlinePlanner::new(
+                    &mission,
+                    &planner,
+                    planning,
+                    mask.as_ref().map(|mask| mask as &dyn Mask),
+                    seed,
+                )
+            })
             .into_py_result()?;
         Ok(Planner {
             online: Mutex::new(online),
@@ -516,7 +524,10 @@ impl Planner {
     /// Raises
     /// ------
     /// ValueError
-    ///     For a pose that is not 3 finite numbers, or a budget out of range.
+    ///     For a pose that is not 3 finite numbers, lies outside the area or on a masked cell,
+    ///     or a budget out of range.
+    /// StuckError
+    ///     When no motion from ``pose`` stays on water (the planner changes nothing).
     /// PmctsError
     ///     If a due refit fails.
     #[pyo3(signature = (pose, iterations = None, time_limit = None))]
@@ -707,6 +718,7 @@ impl Planner {
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Plan {
     primitive: Option<usize>,
+    loiter: bool,
     waypoints: Vec<Pose2>,
     path_end: Pose2,
     path_length: f64,
@@ -721,6 +733,7 @@ impl From<OnlinePlan> for Plan {
     fn from(plan: OnlinePlan) -> Plan {
         Plan {
             primitive: plan.primitive,
+            loiter: plan.loiter,
             path_end: plan.path.end(),
             path_length: plan.path.length(),
             waypoints: plan.waypoints,
@@ -735,10 +748,18 @@ impl From<OnlinePlan> for Plan {
 
 #[pymethods]
 impl Plan {
-    /// The chosen primitive's index in the robot's library, or None for the lawnmower.
+    /// The chosen primitive's index in the robot's library, or None for a lawnmower's sweep
+    /// path and for a loiter.
     #[getter]
     fn primitive(&self) -> Option<usize> {
         self.primitive
+    }
+
+    /// Whether the path is a loiter arc: no primitive was admissible from the pose, so the robot
+    /// circles on water at its turning radius until one is.
+    #[getter]
+    fn loiter(&self) -> bool {
+        self.loiter
     }
 
     /// Where to sample along the path: a float64 array of shape (k, 3), rows ``x, y, theta``,

@@ -460,7 +460,7 @@ impl TrialRunner for MissionTrials<'_> {
         )
         .map_err(mission_error)?
         {
-            MissionStatus::Finished(outcome) => Ok(outcome),
+            MissionStatus::Finished(outcome) => Ok(*outcome),
             MissionStatus::Stopped { decisions } => {
                 Err(mission_error(SimError::Unfinished { decisions }))
             }

@@ -46,6 +46,7 @@
 
 #![deny(missing_docs)]
 
+pub mod coast;
 mod config;
 mod curves;
 mod figures;

@@ -30,6 +30,9 @@ pub struct ReportContext<'a> {
     pub summary_samples: &'a [usize],
     /// The seed index drawn in the path figures.
     pub figure_seed: u64,
+    /// The missions' sample budget and sampling interval (metres), when known: their product
+    /// is the least distance a mission drives.
+    pub budget_and_interval: Option<(usize, f64)>,
 }
 
 /// Formats `value` with four significant digits (`n/a` when not finite).
@@ -118,6 +121,49 @@ fn final_values(records: &[&TrialRecord], quantity: Final) -> BTreeMap<u64, f64>
         .iter()
         .filter_map(|record| Some((record.spec.seed_index, quantity.of(record)?)))
         .collect()
+}
+
+/// The "Driving" section: how the missions ended, the readings they dropped and the distance
+/// they drove.
+fn driving_section(
+    text: &mut String,
+    context: &ReportContext<'_>,
+    by_planner: &[(&String, Vec<&TrialRecord>)],
+) {
+    let _ = writeln!(text, "\n## Driving\n");
+    let least = match context.budget_and_interval {
+        Some((budget, interval)) => format!(
+            " At least {} km: the budget of {budget} samples times the {interval} m interval.",
+            significant(budget as f64 * interval / 1e3)
+        ),
+        None => String::new(),
+    };
+    let _ = writeln!(
+        text,
+        "How the missions ended (`budget`: the sample budget was spent; `stuck`: no motion \
+         from the robot's pose stayed on water; `cap`: 10 x the budget in decisions), the \
+         readings dropped as not finite (0 when the robot stays on water, summed over the \
+         seeds) and the distance driven (mean ± std, km).{least}\n"
+    );
+    text.push_str("| planner | budget | stuck | cap | dropped readings | distance (km) |\n");
+    text.push_str("|---|---:|---:|---:|---:|---:|\n");
+    for (planner, own) in by_planner {
+        let count = |label: &str| {
+            own.iter()
+                .filter(|record| record.outcome.end.label() == label)
+                .count()
+        };
+        let dropped: usize = own.iter().map(|r| r.outcome.dropped_samples).sum();
+        let distances: Vec<f64> = own.iter().map(|r| r.outcome.distance / 1e3).collect();
+        let _ = writeln!(
+            text,
+            "| {planner} | {} | {} | {} | {dropped} | {} |",
+            count("budget"),
+            count("stuck"),
+            count("decision_cap"),
+            mean_std(&Spread::of(&distances))
+        );
+    }
 }
 
 /// Renders the report.
@@ -213,6 +259,8 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
         }
         text.push('\n');
     }
+
+    driving_section(&mut text, context, &by_planner);
 
     let _ = writeln!(text, "\n## Sample spread\n");
     let _ = writeln!(
@@ -411,6 +459,15 @@ mod tests {
                 0.5 + seed as f64 + 0.1 * (seed % 2) as f64,
             ));
         }
+        // One pareto mission got stuck after dropping two readings and driving 3 km.
+        let stuck = &mut records[3].outcome;
+        stuck.end = pmcts_sim::record::MissionEnd::Stuck {
+            decision: 4,
+            pose: [1.0, 2.0, 0.0],
+            reason: "boxed in".to_owned(),
+        };
+        stuck.dropped_samples = 2;
+        stuck.distance = 3_000.0;
         let context = ReportContext {
             experiment: "synthetic",
             description: "Gaussian sources.",
@@ -419,6 +476,7 @@ mod tests {
             config_hash: "cafe",
             summary_samples: &[10, 30],
             figure_seed: 0,
+            budget_and_interval: Some((40, 200.0)),
         };
         let text = render(&context, &records);
         assert!(text.starts_with("# Experiment `synthetic`\n\nGaussian sources.\n"));
@@ -429,6 +487,22 @@ mod tests {
             .find(|line| line.starts_with("| info | 4 | 30 |"))
             .unwrap();
         assert!(info_row.contains("| 2.500 ± 1.291 |"), "{info_row}");
+        // Driving: ends counted, dropped readings summed, distances in km.
+        let driving = text.split("## Driving").nth(1).unwrap();
+        assert!(driving.contains("At least 8.000 km"), "{driving}");
+        let info_driving = driving.lines().find(|l| l.starts_with("| info |")).unwrap();
+        assert!(
+            info_driving.starts_with("| info | 4 | 0 | 0 | 0 | 6.000 ± 0 |"),
+            "{info_driving}"
+        );
+        let pareto_driving = driving
+            .lines()
+            .find(|l| l.starts_with("| pareto |"))
+            .unwrap();
+        assert!(
+            pareto_driving.starts_with("| pareto | 3 | 1 | 0 | 2 |"),
+            "{pareto_driving}"
+        );
         // pareto - info differences -0.5, -0.4, -0.5, -0.4: all four seeds lower.
         let section = text.split("### pareto − info").nth(1).unwrap();
         let rmse_row = section

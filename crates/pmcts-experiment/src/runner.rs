@@ -453,6 +453,12 @@ fn write_outputs(
         .and_then(|settings| settings.get("base_seed"))
         .and_then(serde_json::Value::as_u64)
         .unwrap_or_default();
+    let mission_settings = manifest.config.get("mission");
+    let budget_and_interval = mission_settings.and_then(|mission| {
+        let budget = mission.get("sample_budget")?.as_u64()?;
+        let interval = mission.get("robot")?.get("sampling_interval")?.as_f64()?;
+        Some((usize::try_from(budget).ok()?, interval))
+    });
     let context = ReportContext {
         experiment: &manifest.experiment,
         description,
@@ -461,6 +467,7 @@ fn write_outputs(
         config_hash: &manifest.config_hash,
         summary_samples: &manifest.summary_samples,
         figure_seed: manifest.figure_seed,
+        budget_and_interval,
     };
     let path = experiment_dir.join("report.md");
     write_atomically(&path, report::render(&context, &ordered).as_bytes())?;

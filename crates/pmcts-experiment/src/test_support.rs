@@ -88,6 +88,9 @@ pub(crate) fn synthetic_outcome(
         grid,
         ground_truth,
         final_mean,
+        end: pmcts_sim::record::MissionEnd::BudgetSpent,
+        dropped_samples: 0,
+        distance: 200.0 * taken as f64,
     }
 }
 

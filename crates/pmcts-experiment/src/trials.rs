@@ -7,7 +7,7 @@
 //! name in the same directory, synced and renamed, so a reader never sees half a trial.
 
 use pmcts_sim::SimError;
-use pmcts_sim::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
+use pmcts_sim::record::{DecisionRecord, GridSpec, MissionEnd, MissionOutcome, Sample};
 use serde::de::{self, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
@@ -15,17 +15,15 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Version of the trial-file layout written today. Format 2 carries a checksum; files of
-/// format 1 (no checksum) are still read; any other version is rejected.
-pub const TRIAL_FORMAT: u32 = 2;
-
-/// The last layout without a checksum, still read.
-const TRIAL_FORMAT_UNCHECKED: u32 = 1;
+/// Version of the trial-file layout written today, and the only one read. Format 2 added a
+/// checksum; format 3 how the mission ended, the readings it dropped and the distance it drove
+/// (which files of formats 1 and 2 do not hold: their trials are run again).
+pub const TRIAL_FORMAT: u32 = 3;
 
 /// Version of what a trial file holds (its fields and their meaning), part of the configuration
-/// hash. The checksum of format 2 did not change it, so trials of format 1 keep their hash and
-/// resume; bump it when a field changes.
-pub(crate) const TRIAL_CONTENT: u32 = 1;
+/// hash; bump it when a field changes. Content 2 came with format 3, and with the planners
+/// that keep a masked world's robot on water.
+pub(crate) const TRIAL_CONTENT: u32 = 2;
 
 /// `fnv1a64:<16 hex digits>` of the compact JSON of everything in the file but the checksum.
 ///
@@ -129,7 +127,6 @@ impl TrialRecord {
                     });
                 }
             }
-            TRIAL_FORMAT_UNCHECKED if stored.checksum.is_none() => {}
             found => {
                 return Err(SimError::TrialFormat {
                     path: path.to_path_buf(),
@@ -225,7 +222,7 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
 #[serde(deny_unknown_fields)]
 struct StoredTrial {
     format: u32,
-    /// Absent in format 1; in format 2, `None` only while the checksum is computed.
+    /// `None` only while the checksum is computed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     checksum: Option<String>,
     experiment: String,
@@ -245,6 +242,58 @@ struct StoredOutcome {
     grid: StoredGrid,
     ground_truth: Vec<JsonFloat>,
     final_mean: Vec<JsonFloat>,
+    end: StoredEnd,
+    dropped_samples: usize,
+    distance: JsonFloat,
+}
+
+/// How the mission ended: `budget`, `stuck` (with where and why) or `decision_cap`.
+#[derive(Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum StoredEnd {
+    Budget,
+    Stuck {
+        decision: usize,
+        pose: [JsonFloat; 3],
+        reason: String,
+    },
+    DecisionCap,
+}
+
+impl From<&MissionEnd> for StoredEnd {
+    fn from(end: &MissionEnd) -> Self {
+        match end {
+            MissionEnd::BudgetSpent => StoredEnd::Budget,
+            MissionEnd::Stuck {
+                decision,
+                pose,
+                reason,
+            } => StoredEnd::Stuck {
+                decision: *decision,
+                pose: pose.map(JsonFloat),
+                reason: reason.clone(),
+            },
+            MissionEnd::DecisionCap => StoredEnd::DecisionCap,
+        }
+    }
+}
+
+impl From<StoredEnd> for MissionEnd {
+    fn from(end: StoredEnd) -> Self {
+        match end {
+            StoredEnd::Budget => MissionEnd::BudgetSpent,
+            StoredEnd::Stuck {
+                decision,
+                pose,
+                reason,
+            } => MissionEnd::Stuck {
+                decision,
+                pose: pose.map(|value| value.0),
+                reason,
+            },
+            StoredEnd::DecisionCap => MissionEnd::DecisionCap,
+        }
+    }
 }
 
 #[derive(Serialize, Deserialize)]
@@ -292,6 +341,9 @@ impl From<&MissionOutcome> for StoredOutcome {
             grid,
             ground_truth,
             final_mean,
+            end,
+            dropped_samples,
+            distance,
         } = outcome;
         Self {
             planner: planner.clone(),
@@ -318,6 +370,9 @@ impl From<&MissionOutcome> for StoredOutcome {
             },
             ground_truth: floats(ground_truth),
             final_mean: floats(final_mean),
+            end: StoredEnd::from(end),
+            dropped_samples: *dropped_samples,
+            distance: JsonFloat(*distance),
         }
     }
 }
@@ -356,6 +411,9 @@ impl From<StoredOutcome> for MissionOutcome {
             },
             ground_truth: unwrap_floats(stored.ground_truth),
             final_mean: unwrap_floats(stored.final_mean),
+            end: stored.end.into(),
+            dropped_samples: stored.dropped_samples,
+            distance: stored.distance.0,
         }
     }
 }
@@ -534,17 +592,17 @@ mod tests {
         };
         let text = String::from_utf8(record.to_json(path).unwrap()).unwrap();
         assert!(text.contains("\"checksum\": \"fnv1a64:"), "{text}");
-        let future = text.replacen("\"format\": 2", "\"format\": 99", 1);
+        let future = text.replacen("\"format\": 3", "\"format\": 99", 1);
         let error = TrialRecord::from_json(future.as_bytes(), path).unwrap_err();
         assert!(matches!(
             error,
             SimError::TrialFormat {
                 found: 99,
-                expected: 2,
+                expected: 3,
                 ..
             }
         ));
-        let extra = text.replacen("\"format\": 2", "\"format\": 2, \"surprise\": 0", 1);
+        let extra = text.replacen("\"format\": 3", "\"format\": 3, \"surprise\": 0", 1);
         assert!(TrialRecord::from_json(extra.as_bytes(), path).is_err());
         let bad_float = text.replacen("\"x_min\": 0.0", "\"x_min\": \"zero\"", 1);
         assert_ne!(bad_float, text);
@@ -603,12 +661,14 @@ mod tests {
             TrialRecord::from_json(stripped.as_bytes(), path),
             Err(SimError::TrialChecksum { found, .. }) if found == "none"
         ));
-        // Format 1, written before checksums, is still read.
-        let legacy = stripped.replacen("\"format\": 2", "\"format\": 1", 1);
-        assert_eq!(
-            TrialRecord::from_json(legacy.as_bytes(), path).unwrap(),
-            record
-        );
+        // Formats 1 and 2, written before the mission's end was recorded, are run again.
+        for old in [1, 2] {
+            let legacy = stripped.replacen("\"format\": 3", &format!("\"format\": {old}"), 1);
+            assert!(matches!(
+                TrialRecord::from_json(legacy.as_bytes(), path),
+                Err(SimError::TrialFormat { found, expected: 3, .. }) if found == old
+            ));
+        }
     }
 
     #[test]

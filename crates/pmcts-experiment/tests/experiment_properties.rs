@@ -7,7 +7,7 @@ use pmcts_experiment::{
     Metric, TrialRecord, TrialSpec, curve_grid, interpolate, mean_curve, recorded_sample_counts,
     seeding,
 };
-use pmcts_sim::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
+use pmcts_sim::record::{DecisionRecord, GridSpec, MissionEnd, MissionOutcome, Sample};
 use proptest::prelude::*;
 use std::collections::HashSet;
 use std::path::Path;
@@ -89,6 +89,17 @@ proptest! {
             },
             ground_truth: values.clone(),
             final_mean: values.iter().rev().copied().collect(),
+            end: if metrics[0].is_sign_negative() {
+                MissionEnd::Stuck {
+                    decision: values.len(),
+                    pose: [metrics[1], metrics[2], metrics[3]],
+                    reason: "boxed in".to_owned(),
+                }
+            } else {
+                MissionEnd::BudgetSpent
+            },
+            dropped_samples: values.len() / 2,
+            distance: metrics[4],
         };
         let record = TrialRecord {
             experiment: "e".to_owned(),
@@ -114,6 +125,21 @@ proptest! {
         }
         prop_assert!(same_float(record.outcome.grid.x_min, back.outcome.grid.x_min));
         prop_assert!(same_float(record.outcome.decisions[1].rmse, back.outcome.decisions[1].rmse));
+        prop_assert!(same_float(record.outcome.distance, back.outcome.distance));
+        prop_assert_eq!(record.outcome.dropped_samples, back.outcome.dropped_samples);
+        match (&record.outcome.end, &back.outcome.end) {
+            (MissionEnd::BudgetSpent, MissionEnd::BudgetSpent) => {}
+            (
+                MissionEnd::Stuck { decision, pose, reason },
+                MissionEnd::Stuck { decision: d, pose: p, reason: r },
+            ) => {
+                prop_assert_eq!((decision, reason), (d, r));
+                for (a, b) in pose.iter().zip(p) {
+                    prop_assert!(same_float(*a, *b), "{a} came back as {b}");
+                }
+            }
+            (a, b) => prop_assert!(false, "{a:?} came back as {b:?}"),
+        }
         prop_assert!(back.to_json(path).unwrap() == bytes);
     }
 

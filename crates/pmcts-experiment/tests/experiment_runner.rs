@@ -119,6 +119,9 @@ impl TrialRunner for WalkRunner {
             grid,
             ground_truth,
             final_mean,
+            end: pmcts_sim::record::MissionEnd::BudgetSpent,
+            dropped_samples: 0,
+            distance: 0.0,
         })
     }
 }

@@ -2,8 +2,9 @@
 
 use std::path::PathBuf;
 
-use pmcts_sim::World;
 use pmcts_sim::config::FieldConfig;
+use pmcts_sim::record::MissionEnd;
+use pmcts_sim::{SimError, World};
 
 mod common;
 
@@ -44,21 +45,81 @@ fn the_ocean_experiment_keeps_the_robot_on_water_and_scores_ocean_cells_only() {
     let start = &config.mission.start;
     assert!(world.is_observable(start.x, start.y));
 
-    // A short mission: every sample is on water and every metric is finite.
+    // Short missions of every planner: the driven path (every pose, every half sampling
+    // interval), not only the recorded samples, stays on water; nothing is dropped; the budget
+    // is spent; every metric is finite.
     let mut mission = config.mission.clone();
     mission.sample_budget = 60;
     mission.search.iterations = 60;
-    let outcome = pmcts_sim::run_mission(&mission, &config.planners[2], &world, 3, None).unwrap();
-    assert_eq!(outcome.samples.len(), 60);
-    for sample in &outcome.samples {
+    let interval = mission.robot.sampling_interval;
+    for planner in &config.planners {
+        let outcome = pmcts_sim::run_mission(&mission, planner, &world, 3, None).unwrap();
+        let label = planner.label();
+        assert_eq!(outcome.end, MissionEnd::BudgetSpent, "{label}");
+        assert_eq!(outcome.samples.len(), 60, "{label}");
+        assert_eq!(outcome.dropped_samples, 0, "{label}");
         assert!(
-            world.is_observable(sample.x, sample.y),
-            "sample on land at ({}, {})",
-            sample.x,
-            sample.y
+            outcome.path.len() > 2 * 60,
+            "{label}: {} poses",
+            outcome.path.len()
         );
-        assert!(sample.value.is_finite());
+        for pose in &outcome.path {
+            assert!(
+                world.is_observable(pose[0], pose[1]),
+                "{label}: the path crosses land at ({}, {})",
+                pose[0],
+                pose[1]
+            );
+        }
+        for sample in &outcome.samples {
+            assert!(world.is_observable(sample.x, sample.y));
+            assert!(sample.value.is_finite());
+        }
+        // The distance driven: at least one interval per sample, and the recorded poses
+        // (every half interval) account for it.
+        assert!(outcome.distance >= 60.0 * interval - 1e-6, "{label}");
+        let chords: f64 = outcome
+            .path
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum();
+        assert!(chords <= outcome.distance + 1e-6 && chords > 0.95 * outcome.distance);
+        let last = outcome.decisions.last().unwrap();
+        assert!(last.rmse.is_finite() && last.hotspot_rmse.is_finite());
     }
-    let last = outcome.decisions.last().unwrap();
-    assert!(last.rmse.is_finite() && last.hotspot_rmse.is_finite());
+}
+
+#[test]
+fn a_start_on_land_is_an_error_naming_the_start() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let path = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../experiments/ocean.toml"
+    ));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut config =
+        pmcts_experiment::ExperimentConfig::from_toml(&text, "experiments/ocean.toml", false)
+            .unwrap();
+    if let FieldConfig::Grid(grid) = &mut config.world.field {
+        grid.path = data.join("nemo_sst_2015_01.nc");
+    }
+    let world = World::build(&config.world, 0).unwrap();
+    let grid = world.grid();
+    let land = (0..grid.len())
+        .find(|&cell| !world.ground_truth()[cell].is_finite())
+        .unwrap();
+    let (x, y) = grid.centre(land);
+    let mut mission = config.mission.clone();
+    mission.start.x = x;
+    mission.start.y = y;
+    let error = pmcts_sim::run_mission(&mission, &config.planners[0], &world, 0, None).unwrap_err();
+    match error {
+        SimError::InvalidConfig { key, reason } => {
+            assert_eq!(key, "mission.start", "{reason}");
+            assert!(reason.contains("masked"), "{reason}");
+        }
+        other => panic!("expected a configuration error, got {other}"),
+    }
 }

@@ -26,7 +26,7 @@ use crate::SimError;
 /// Bumped whenever the layout of [`Checkpoint`] changes (2: the checksum trailer; 3: the sparse
 /// model's inducing points and their random stream; 4: the online planner's state apart from
 /// the mission's progress).
-pub(crate) const FORMAT_VERSION: u32 = 4;
+pub(crate) const FORMAT_VERSION: u32 = 5;
 
 /// Bytes of the checksum after the encoded checkpoint.
 const CHECKSUM_BYTES: usize = 8;

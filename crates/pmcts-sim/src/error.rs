@@ -68,6 +68,21 @@ pub enum SimError {
         /// The decisions taken before it stopped.
         decisions: usize,
     },
+    /// No admissible motion from the robot's pose: every primitive would leave water (or the
+    /// workspace), and the robot cannot loiter there, or has loitered a whole circle without
+    /// finding one (see [`crate::safety`]). The planner never chooses a motion that leaves
+    /// water instead; a mission ends here with [`crate::record::MissionEnd::Stuck`].
+    #[error("stuck at ({x}, {y}, heading {theta}): {reason}")]
+    Stuck {
+        /// The robot's x (metres).
+        x: f64,
+        /// The robot's y (metres).
+        y: f64,
+        /// The robot's heading (radians).
+        theta: f64,
+        /// Why no motion is admissible.
+        reason: String,
+    },
     /// A JSON file (trial or manifest) could not be parsed or written.
     #[error("{}: {source}", path.display())]
     Json {
@@ -79,7 +94,8 @@ pub enum SimError {
     },
     /// A trial file of a layout version this build does not read.
     #[error(
-        "{}: trial file format {found}, this build reads formats 1 and {expected}",
+        "{}: trial file format {found}, this build reads format {expected}; delete it to run \
+         the trial again",
         path.display()
     )]
     TrialFormat {

@@ -13,6 +13,8 @@
 //! * [`problem::InformativePlanning`]: the pmcts-core `Problem` of one decision, with the exact
 //!   variance reduction and the hotspot value as objectives;
 //! * [`planner`]: Information MCTS, UCB MCTS, Pareto MCTS, weighted-sum MCTS and a lawnmower;
+//! * [`safety`]: which motions are admissible (every point of the path on water, a safe
+//!   continuation at its end), loitering, and the `Stuck` outcome when nothing is;
 //! * [`map`]: full-resolution maps of the GP on any grid, blocked and in parallel;
 //! * [`online::OnlinePlanner`]: the planner as a robot's control loop drives it (samples in,
 //!   "where next?" out), on which the mission loop is built;
@@ -69,6 +71,7 @@ pub mod online;
 pub mod planner;
 pub mod problem;
 pub mod record;
+pub mod safety;
 pub mod world;
 
 pub use error::SimError;

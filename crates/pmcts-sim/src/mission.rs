@@ -5,8 +5,10 @@
 //! 1. the planner chooses a path from the robot's pose on the GP frozen at that moment
 //!    ([`crate::planner::Planner::decide`]);
 //! 2. the robot drives it and measures the field (with the sensor's noise) every sampling
-//!    interval of arc length along it, stopping at the sample budget; readings at masked points
-//!    are dropped;
+//!    interval of arc length along it, stopping at the sample budget. The path never leaves
+//!    water ([`crate::safety`]), so no reading is lost; a reading that is not finite would be
+//!    dropped and counted ([`MissionOutcome::dropped_samples`]). When no motion stays on water
+//!    the mission ends there, [`MissionEnd::Stuck`];
 //! 3. each reading updates the GP's posterior over the planning grid incrementally (a rank-one
 //!    update, [`pmcts_gp::GridPosterior::observe_point`]: `O(n^2 + n m + m^2)` for the exact GP,
 //!    `O(M^2 + M m + m^2)` for the sparse one); every `gp.refit_every` decisions the
@@ -38,7 +40,7 @@ use crate::SimError;
 use crate::checkpoint::{self, Checkpoint, FORMAT_VERSION, Fnv1a};
 use crate::config::{MissionConfig, PlannerConfig};
 use crate::online::{OnlinePlanner, PlannerState, stream};
-use crate::record::{DecisionRecord, MissionOutcome, Sample};
+use crate::record::{DecisionRecord, MissionEnd, MissionOutcome, Sample};
 use crate::world::World;
 
 const SENSOR_STREAM: u64 = 2;
@@ -68,8 +70,9 @@ impl std::fmt::Debug for MissionOptions<'_> {
 /// How [`run_mission_with`] ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum MissionStatus {
-    /// The sample budget was reached (or the decision cap, see [`run_mission`]).
-    Finished(MissionOutcome),
+    /// The mission is over: its budget spent, or stuck, or at the decision cap
+    /// ([`MissionOutcome::end`]).
+    Finished(Box<MissionOutcome>),
     /// Stopped by [`MissionOptions::stop_after_decisions`]; `decisions` were done in total.
     Stopped {
         /// Decisions done so far (including those before a resume).
@@ -82,11 +85,14 @@ pub enum MissionStatus {
 /// With `checkpoint`, the mission resumes from that file if it exists (same result as an
 /// uninterrupted run), writes it every `config.checkpoint_every` decisions, and deletes it at
 /// the end. Checkpointing requires `config.search.reuse_tree = false`, since the search tree is
-/// not part of the checkpoint. A mission also ends after `10 * sample_budget` decisions, a cap
-/// reached only if most readings fall on masked points.
+/// not part of the checkpoint. A mission ends when its budget is spent, when no motion from the
+/// robot's pose stays on water ([`MissionEnd::Stuck`], with fewer samples), or after
+/// `10 * sample_budget` decisions ([`MissionEnd::DecisionCap`], reached only if readings keep
+/// being dropped).
 ///
 /// # Errors
-/// [`SimError::InvalidConfig`] naming the bad key (including a start pose outside the world),
+/// [`SimError::InvalidConfig`] naming the bad key (including a start pose outside the world or
+/// on a masked cell: `mission.start`),
 /// [`SimError::Checkpoint`] / [`SimError::Io`] for checkpoint files, [`SimError::Model`] when the
 /// GP cannot be factorised even with the largest jitter.
 ///
@@ -111,7 +117,7 @@ pub fn run_mission(
         ..MissionOptions::default()
     };
     match run_mission_with(config, planner, world, seed, &options)? {
-        MissionStatus::Finished(outcome) => Ok(outcome),
+        MissionStatus::Finished(outcome) => Ok(*outcome),
         MissionStatus::Stopped { decisions } => Err(SimError::config(
             "mission",
             format!("stopped after {decisions} decisions without a stop request"),
@@ -150,6 +156,15 @@ pub fn run_mission_with(
             ));
         }
     }
+    if !world.is_observable(config.start.x, config.start.y) {
+        return Err(SimError::config(
+            "mission.start",
+            format!(
+                "({}, {}) lies on a masked cell of the field (land, or no data there)",
+                config.start.x, config.start.y
+            ),
+        ));
+    }
     let sensor = Sensor::new(config.sensor.noise_std)
         .map_err(|error| SimError::config("mission.sensor.noise_std", error.to_string()))?;
     let fingerprint = fingerprint(config, planner_config, world, seed);
@@ -178,14 +193,30 @@ pub fn run_mission_with(
     let budget = config.sample_budget;
     let max_decisions = budget.saturating_mul(10);
     let mut decisions_this_call = 0;
+    let mut end = MissionEnd::BudgetSpent;
 
-    while online.samples().len() < budget && online.state().decisions() < max_decisions {
+    while online.samples().len() < budget {
+        if online.state().decisions() >= max_decisions {
+            end = MissionEnd::DecisionCap;
+            break;
+        }
         if options.stop_after_decisions == Some(decisions_this_call) {
             return Ok(MissionStatus::Stopped {
                 decisions: online.state().decisions(),
             });
         }
-        let plan = online.plan(state.pose())?;
+        let plan = match online.plan(state.pose()) {
+            Ok(plan) => plan,
+            Err(SimError::Stuck { reason, .. }) => {
+                end = MissionEnd::Stuck {
+                    decision: online.state().decisions(),
+                    pose: state.position,
+                    reason,
+                };
+                break;
+            }
+            Err(error) => return Err(error),
+        };
 
         // Drive and sample.
         let samples_before = online.samples().len();
@@ -207,8 +238,11 @@ pub fn run_mission_with(
                     y: at.y,
                     value,
                 })?;
+            } else {
+                state.dropped_samples += 1;
             }
         }
+        state.distance += driven.length();
         append_path(&driven, interval, &mut path_poses, &mut state.path);
         let end = driven.end();
         state.position = [end.x, end.y, wrap_angle(end.theta)];
@@ -258,7 +292,20 @@ pub fn run_mission_with(
         checkpoint::remove(path)?;
     }
     map.update(online.posterior())?;
-    Ok(MissionStatus::Finished(MissionOutcome {
+    // A mission that ended early (stuck) scores its last decision even between metric points.
+    if let Some(last) = state.decisions.last_mut()
+        && last.rmse.is_nan()
+    {
+        let position = [last.x, last.y, last.theta];
+        *last = record(
+            world,
+            last.decision,
+            online.samples(),
+            position,
+            Some(map.mean()),
+        )?;
+    }
+    Ok(MissionStatus::Finished(Box::new(MissionOutcome {
         planner: planner_config.label().to_owned(),
         seed,
         decisions: state.decisions,
@@ -267,7 +314,10 @@ pub fn run_mission_with(
         grid,
         ground_truth: world.ground_truth().to_vec(),
         final_mean: map.into_mean(),
-    }))
+        end,
+        dropped_samples: state.dropped_samples,
+        distance: state.distance,
+    })))
 }
 
 /// The sample interval between metric points (0: every decision); see
@@ -290,6 +340,10 @@ struct MissionProgress {
     decisions: Vec<DecisionRecord>,
     path: Vec<[f64; 3]>,
     sensor_rng: ChaCha8Rng,
+    /// Readings that were not finite.
+    dropped_samples: usize,
+    /// Arc length driven.
+    distance: f64,
 }
 
 /// Everything that changes during a mission (the body of a checkpoint).
@@ -307,6 +361,8 @@ impl MissionProgress {
             decisions: Vec::new(),
             path: vec![[start.x, start.y, wrap_angle(start.theta)]],
             sensor_rng: stream(seed, SENSOR_STREAM),
+            dropped_samples: 0,
+            distance: 0.0,
         }
     }
 

@@ -66,6 +66,7 @@ use crate::config::{GpConfig, KernelKind, MissionConfig, PlannerConfig};
 use crate::planner::{DecisionInputs, LawnmowerState, Mask, Planner, Surroundings};
 use crate::problem::PrimitiveTable;
 use crate::record::{GridSpec, Sample};
+use crate::safety::SafeArea;
 
 pub(crate) const PLANNING_STREAM: u64 = 1;
 pub(crate) const REFIT_STREAM: u64 = 3;
@@ -110,6 +111,8 @@ pub struct PlannerState {
     inducing_rng: ChaCha8Rng,
     lawnmower: Option<LawnmowerState>,
     non_finite_returns: u64,
+    /// Arc length loitered since the last primitive (see [`crate::safety`]).
+    loitered: f64,
 }
 
 impl PlannerState {
@@ -130,6 +133,7 @@ impl PlannerState {
             inducing_rng: stream(seed, INDUCING_STREAM),
             lawnmower: None,
             non_finite_returns: 0,
+            loitered: 0.0,
         }
     }
 
@@ -157,8 +161,12 @@ impl PlannerState {
 /// What [`OnlinePlanner::plan`] chose.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
-    /// The chosen primitive's index in the robot's library (`None` for the lawnmower).
+    /// The chosen primitive's index in the robot's library (`None` for a lawnmower's sweep
+    /// path and for a loiter).
     pub primitive: Option<usize>,
+    /// Whether the path is a loiter arc: no primitive was admissible from the pose, and the
+    /// robot circles on water until one is (see [`crate::safety`]).
+    pub loiter: bool,
     /// The path to drive, from the pose given to `plan`.
     pub path: DubinsPath,
     /// Where the robot samples along it: every sampling interval of arc length.
@@ -187,32 +195,14 @@ pub struct Estimate {
     pub std_dev: Option<Vec<f64>>,
 }
 
-/// The mask an online planner holds: none, borrowed (a simulated world) or its own.
-#[derive(Debug)]
-enum HeldMask<'m> {
-    None,
-    Borrowed(&'m dyn Mask),
-    Owned(Box<dyn Mask + Send>),
-}
-
-impl HeldMask<'_> {
-    fn get(&self) -> Option<&dyn Mask> {
-        match self {
-            HeldMask::None => None,
-            HeldMask::Borrowed(mask) => Some(*mask),
-            HeldMask::Owned(mask) => Some(mask.as_ref()),
-        }
-    }
-}
-
 /// The planner of one robot: its GP model, its search and its samples. See the
-/// [module docs](self).
+/// [module docs](self). It keeps its own copy of the mask's cells ([`SafeArea`]), so it
+/// borrows nothing.
 #[derive(Debug)]
-pub struct OnlinePlanner<'m> {
+pub struct OnlinePlanner {
     config: MissionConfig,
     planning: GridSpec,
-    mask: HeldMask<'m>,
-    workspace: Workspace,
+    area: SafeArea,
     table: PrimitiveTable,
     planner: Planner,
     state: PlannerState,
@@ -222,25 +212,22 @@ pub struct OnlinePlanner<'m> {
     std_dev: Vec<f64>,
 }
 
-impl OnlinePlanner<'static> {
+impl OnlinePlanner {
     /// A planner for `planner` with the robot, GP and search of `mission`, over the workspace
     /// spanned by the planning grid `area` (variance reduction is scored on its cells), keeping
     /// off the points `mask` forbids, with every random choice drawn from `seed`.
     ///
     /// # Errors
-    /// [`SimError::InvalidConfig`] naming the key of an invalid mission or planner setting or
-    /// an empty area; [`SimError::Model`] if the prior cannot be built.
+    /// [`SimError::InvalidConfig`] naming the key of an invalid mission or planner setting, an
+    /// empty area, or a mask that allows no cell (key `mask`); [`SimError::Model`] if the
+    /// prior cannot be built.
     pub fn new(
         mission: &MissionConfig,
         planner: &PlannerConfig,
         area: GridSpec,
-        mask: Option<Box<dyn Mask + Send>>,
+        mask: Option<&dyn Mask>,
         seed: u64,
-    ) -> Result<OnlinePlanner<'static>, SimError> {
-        let mask = match mask {
-            Some(mask) => HeldMask::Owned(mask),
-            None => HeldMask::None,
-        };
+    ) -> Result<OnlinePlanner, SimError> {
         OnlinePlanner::build(
             mission,
             planner,
@@ -249,9 +236,7 @@ impl OnlinePlanner<'static> {
             PlannerState::start(mission, seed),
         )
     }
-}
 
-impl<'m> OnlinePlanner<'m> {
     /// A planner over `surroundings` (a simulated world's planning grid and mask), started
     /// afresh from `seed`.
     ///
@@ -260,9 +245,9 @@ impl<'m> OnlinePlanner<'m> {
     pub fn in_surroundings(
         mission: &MissionConfig,
         planner: &PlannerConfig,
-        surroundings: Surroundings<'m>,
+        surroundings: Surroundings<'_>,
         seed: u64,
-    ) -> Result<OnlinePlanner<'m>, SimError> {
+    ) -> Result<OnlinePlanner, SimError> {
         OnlinePlanner::resume(
             mission,
             planner,
@@ -280,23 +265,25 @@ impl<'m> OnlinePlanner<'m> {
     pub fn resume(
         mission: &MissionConfig,
         planner: &PlannerConfig,
-        surroundings: Surroundings<'m>,
+        surroundings: Surroundings<'_>,
         state: PlannerState,
-    ) -> Result<OnlinePlanner<'m>, SimError> {
-        let mask = match surroundings.mask {
-            Some(mask) => HeldMask::Borrowed(mask),
-            None => HeldMask::None,
-        };
-        OnlinePlanner::build(mission, planner, surroundings.planning, mask, state)
+    ) -> Result<OnlinePlanner, SimError> {
+        OnlinePlanner::build(
+            mission,
+            planner,
+            surroundings.planning,
+            surroundings.mask,
+            state,
+        )
     }
 
     fn build(
         mission: &MissionConfig,
         planner_config: &PlannerConfig,
         area: GridSpec,
-        mask: HeldMask<'m>,
+        mask: Option<&dyn Mask>,
         state: PlannerState,
-    ) -> Result<OnlinePlanner<'m>, SimError> {
+    ) -> Result<OnlinePlanner, SimError> {
         mission.validate()?;
         planner_config.validate()?;
         if area.rows < 2 || area.cols < 2 {
@@ -311,6 +298,7 @@ impl<'m> OnlinePlanner<'m> {
         let workspace = Workspace::new(area.x_min, area.x_max, area.y_min, area.y_max)
             .map_err(|error| SimError::config("area", error.to_string()))?;
         let table = PrimitiveTable::new(mission)?;
+        let safe_area = SafeArea::new(&table, workspace, mask)?;
         let mut planner = Planner::new(planner_config, mission, area)?;
         if let Some(lawnmower) = state.lawnmower {
             planner.set_lawnmower_state(lawnmower);
@@ -330,8 +318,7 @@ impl<'m> OnlinePlanner<'m> {
         Ok(OnlinePlanner {
             config: mission.clone(),
             planning: area,
-            mask,
-            workspace,
+            area: safe_area,
             table,
             planner,
             state,
@@ -450,21 +437,25 @@ impl<'m> OnlinePlanner<'m> {
 
     /// Chooses the primitive to drive from `pose` (after any due model update).
     ///
+    /// The path never leaves the area or, with a mask, water ([`crate::safety`]); when no
+    /// primitive is admissible the plan is a loiter arc ([`Plan::loiter`]).
+    ///
     /// # Errors
-    /// [`SimError::InvalidConfig`] for a non-finite pose; [`SimError::Model`] if a due refit
-    /// fails.
+    /// [`SimError::InvalidConfig`] (key `pose`) for a non-finite pose, one outside the area or
+    /// one on a masked cell, before anything changes; [`SimError::Stuck`] when no motion from
+    /// `pose` stays on water (nothing changes either: the robot may be moved and `plan` called
+    /// again); [`SimError::Model`] if a due refit fails.
     pub fn plan(&mut self, pose: Pose2) -> Result<Plan, SimError> {
         let started = Instant::now();
+        self.check_pose(pose)?;
         self.update_model()?;
         self.model.posterior.means(&mut self.mean);
         self.model.posterior.std_devs(&mut self.std_dev);
         let inputs = DecisionInputs {
             table: &self.table,
-            surroundings: Surroundings {
-                planning: self.planning,
-                mask: self.mask.get(),
-            },
-            workspace: self.workspace,
+            planning: self.planning,
+            area: &self.area,
+            loitered: self.state.loitered,
             posterior: &self.model.posterior,
             mean: &self.mean,
             std_dev: &self.std_dev,
@@ -472,10 +463,24 @@ impl<'m> OnlinePlanner<'m> {
             sample_budget: self.config.sample_budget,
             decision: self.state.decision,
         };
-        let choice = self
+        let rng_before = self.state.planning_rng.clone();
+        let choice = match self
             .planner
-            .decide(&inputs, pose, &mut self.state.planning_rng)?;
+            .decide(&inputs, pose, &mut self.state.planning_rng)
+        {
+            Ok(choice) => choice,
+            Err(error) => {
+                // A plan that fails changes nothing: the next one draws the same numbers.
+                self.state.planning_rng = rng_before;
+                return Err(error);
+            }
+        };
         self.state.lawnmower = self.planner.lawnmower_state();
+        self.state.loitered = if choice.loiter {
+            self.state.loitered + choice.path.length()
+        } else {
+            0.0
+        };
         self.state.decision += 1;
         self.state.update_pending = true;
         self.state.non_finite_returns += choice.non_finite_returns;
@@ -486,6 +491,7 @@ impl<'m> OnlinePlanner<'m> {
             .sample_along(&choice.path, &mut waypoints);
         Ok(Plan {
             primitive: choice.primitive,
+            loiter: choice.loiter,
             path: choice.path,
             waypoints,
             root: choice.root,
@@ -494,6 +500,32 @@ impl<'m> OnlinePlanner<'m> {
             non_finite_returns: choice.non_finite_returns,
             elapsed: started.elapsed(),
         })
+    }
+
+    /// An error naming `pose` unless it is finite, in the area and, with a mask, allowed.
+    fn check_pose(&self, pose: Pose2) -> Result<(), SimError> {
+        let area = &self.planning;
+        let place = if !pose.is_finite() {
+            "is not finite"
+        } else if !self.area.workspace().contains(pose.x, pose.y) {
+            "lies outside the area"
+        } else if !self.area.allows(pose.x, pose.y) {
+            "lies on a masked cell"
+        } else {
+            return Ok(());
+        };
+        Err(SimError::config(
+            "pose",
+            format!(
+                "({}, {}, {}) {place} (the area is [{}, {}] x [{}, {}])",
+                pose.x, pose.y, pose.theta, area.x_min, area.x_max, area.y_min, area.y_max
+            ),
+        ))
+    }
+
+    /// Where the robot may drive, and how it is checked.
+    pub fn safe_area(&self) -> &SafeArea {
+        &self.area
     }
 
     /// The current estimate on `grid`: the posterior mean, and the latent standard deviation

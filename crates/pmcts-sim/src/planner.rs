@@ -30,7 +30,7 @@ use pmcts_core::search::{
     StdClock, UniformRollout,
 };
 use pmcts_gp::GridPosterior;
-use pmcts_motion::{DubinsPath, Pose2, Workspace, dubins};
+use pmcts_motion::{DubinsPath, Pose2, dubins};
 use rand_core::RngCore;
 use serde::{Deserialize, Serialize};
 
@@ -40,24 +40,37 @@ use crate::config::{
 };
 use crate::problem::{InformativePlanning, PlanningState, PrimitiveTable, RewardKind};
 use crate::record::GridSpec;
+use crate::safety::SafeArea;
 use crate::world::World;
 
 /// Points the robot must keep off (land, a no-go zone): a primitive that crosses one is not
 /// admissible. A grid [`World`] with masked cells is one; [`CellMask`] is one a robot's operator
 /// gives.
+///
+/// A mask is made of grid cells, each allowed or forbidden whole: [`crate::safety::SafeArea`]
+/// reads it once, cell by cell, and checks paths against those cells exactly.
 pub trait Mask: Sync + std::fmt::Debug {
     /// Whether the robot may be at, and sample, `(x, y)`.
     fn allows(&self, x: f64, y: f64) -> bool;
+
+    /// The grid on whose cells the mask is constant (points outside it are forbidden to the
+    /// robot).
+    fn cells(&self) -> GridSpec;
 }
 
 impl Mask for World {
     fn allows(&self, x: f64, y: f64) -> bool {
         self.is_observable(x, y)
     }
+
+    fn cells(&self) -> GridSpec {
+        self.mask_cells()
+    }
 }
 
 /// A mask given cell by cell on a grid: `allowed[cell]` for the row-major cells of `grid` (row
-/// 0 in the south). A point outside the grid takes its nearest edge cell.
+/// 0 in the south). [`Mask::allows`] gives a point outside the grid its nearest edge cell; the
+/// planner keeps the robot inside the grid ([`crate::safety`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CellMask {
     grid: GridSpec,
@@ -97,6 +110,10 @@ impl CellMask {
 impl Mask for CellMask {
     fn allows(&self, x: f64, y: f64) -> bool {
         self.allowed[self.grid.cell_of(x, y)]
+    }
+
+    fn cells(&self) -> GridSpec {
+        self.grid
     }
 }
 
@@ -170,10 +187,12 @@ pub fn search_config(settings: &SearchSettings) -> SearchConfig {
 pub struct DecisionInputs<'a> {
     /// The primitives of the mission's robot.
     pub table: &'a PrimitiveTable,
-    /// The planning grid and the mask.
-    pub surroundings: Surroundings<'a>,
-    /// The workspace.
-    pub workspace: Workspace,
+    /// The planning grid.
+    pub planning: GridSpec,
+    /// Where the robot may drive: the workspace, the mask and the admissibility rule.
+    pub area: &'a SafeArea,
+    /// Arc length loitered since the last primitive was chosen (see [`crate::safety`]).
+    pub loitered: f64,
     /// The GP frozen at this decision, over the planning grid.
     pub posterior: &'a GridPosterior,
     /// Its predictive mean per cell.
@@ -193,8 +212,11 @@ pub struct DecisionInputs<'a> {
 pub struct Choice {
     /// The path from the current pose.
     pub path: DubinsPath,
-    /// The primitive index, for MCTS planners.
+    /// The primitive index: the MCTS planners' choice, or a lawnmower's detour around a mask;
+    /// `None` for a lawnmower's sweep path and for a loiter.
     pub primitive: Option<usize>,
+    /// Whether the path is a loiter arc (no primitive was admissible; see [`crate::safety`]).
+    pub loiter: bool,
     /// Search iterations run (0 for the lawnmower).
     pub iterations: u64,
     /// Trajectories whose return was not finite (see pmcts-core).
@@ -215,7 +237,14 @@ pub struct LawnmowerState {
     pub next: usize,
     /// Whether the sweep currently runs backwards.
     pub reversed: bool,
+    /// Detour primitives driven towards the next waypoint since its path was last admissible.
+    pub detours: u32,
 }
+
+/// Detour primitives a lawnmower drives towards a waypoint whose direct path is not
+/// admissible before it skips that waypoint: with primitives of 0.6-1.4 km, about one lane
+/// of the paper's 10 km world.
+pub const LAWNMOWER_MAX_DETOURS: u32 = 8;
 
 /// A planner for one mission.
 #[derive(Debug)]
@@ -311,22 +340,7 @@ impl Planner {
     ) -> Result<Choice, SimError> {
         let table = inputs.table;
         if let Some(lawnmower) = &mut self.lawnmower {
-            let radius = table.library().robot().min_turning_radius();
-            let max_length = (0..table.len())
-                .filter_map(|index| table.library().path(Pose2::default(), index))
-                .map(|path| path.length())
-                .fold(0.0, f64::max);
-            let path = lawnmower
-                .next_path(pose, radius, max_length)
-                .ok_or_else(|| non_finite_pose(pose))?;
-            return Ok(Choice {
-                path,
-                primitive: None,
-                iterations: 0,
-                non_finite_returns: 0,
-                root: Vec::new(),
-                pareto_front: Vec::new(),
-            });
+            return lawnmower.decide(inputs, pose);
         }
         let Some(search) = self.search.as_mut() else {
             return Err(SimError::config(
@@ -340,8 +354,8 @@ impl Planner {
         }
         let mut problem = InformativePlanning::new(
             table,
-            inputs.surroundings,
-            inputs.workspace,
+            inputs.area,
+            inputs.planning,
             inputs.posterior,
             inputs.mean,
             inputs.std_dev,
@@ -421,26 +435,13 @@ impl Planner {
         } else {
             result.best
         };
-        let primitive = match chosen {
-            Some(child) => {
-                let primitive = result.children[child].action;
-                search.advance(child);
-                primitive
-            }
-            None => {
-                // No admissible primitive (the robot was pushed against a corner): take the one
-                // that keeps the most check points inside the workspace.
-                search.reset();
-                (0..table.len())
-                    .max_by_key(|&index| {
-                        (
-                            table.points_inside(pose, index, &inputs.workspace),
-                            std::cmp::Reverse(index),
-                        )
-                    })
-                    .unwrap_or(0)
-            }
+        let Some(child) = chosen else {
+            // No admissible primitive: loiter, or report that the robot is stuck.
+            search.reset();
+            return loiter_or_stuck(inputs, pose);
         };
+        let primitive = result.children[child].action;
+        search.advance(child);
         let path = table
             .library()
             .path(pose, primitive)
@@ -448,11 +449,48 @@ impl Planner {
         Ok(Choice {
             path,
             primitive: Some(primitive),
+            loiter: false,
             iterations: result.iterations,
             non_finite_returns: result.non_finite_returns,
             root: result.children,
             pareto_front: result.pareto_front,
         })
+    }
+}
+
+/// A choice that is only a path (a sweep, a detour or a loiter): no search ran.
+fn plain_choice(path: DubinsPath, primitive: Option<usize>, loiter: bool) -> Choice {
+    Choice {
+        path,
+        primitive,
+        loiter,
+        iterations: 0,
+        non_finite_returns: 0,
+        root: Vec::new(),
+        pareto_front: Vec::new(),
+    }
+}
+
+/// The motion when no primitive is admissible from `pose`: one loiter step along a safe circle,
+/// unless the robot has already loitered a whole circle or has no safe circle.
+fn loiter_or_stuck(inputs: &DecisionInputs<'_>, pose: Pose2) -> Result<Choice, SimError> {
+    let area = inputs.area;
+    let stuck = |reason: &str| SimError::Stuck {
+        x: pose.x,
+        y: pose.y,
+        theta: pose.theta,
+        reason: reason.to_owned(),
+    };
+    if inputs.loitered + area.loiter_step() > area.loiter_circle() * (1.0 + 1e-9) {
+        return Err(stuck(
+            "no primitive became admissible during a whole loiter circle",
+        ));
+    }
+    match area.loiter_path(pose) {
+        Some(path) => Ok(plain_choice(path, None, true)),
+        None => Err(stuck(
+            "no primitive is admissible and neither loiter circle at the turning radius is clear",
+        )),
     }
 }
 
@@ -526,8 +564,44 @@ impl Lawnmower {
             state: LawnmowerState {
                 next: 0,
                 reversed: false,
+                detours: 0,
             },
         }
+    }
+
+    /// The next motion: the sweep's path when it is admissible; otherwise the admissible
+    /// primitive that ends nearest the waypoint (a detour, at most
+    /// [`LAWNMOWER_MAX_DETOURS`] per waypoint before it is skipped); a loiter when nothing is.
+    fn decide(&mut self, inputs: &DecisionInputs<'_>, pose: Pose2) -> Result<Choice, SimError> {
+        let table = inputs.table;
+        let radius = table.library().robot().min_turning_radius();
+        let max_length = (0..table.len())
+            .filter_map(|index| table.library().path(Pose2::default(), index))
+            .map(|path| path.length())
+            .fold(0.0, f64::max);
+        let before = self.state;
+        let path = self
+            .next_path(pose, radius, max_length)
+            .ok_or_else(|| non_finite_pose(pose))?;
+        if inputs.area.is_path_admissible(&path) {
+            self.state.detours = 0;
+            return Ok(plain_choice(path, None, false));
+        }
+        self.state = before;
+        let goal = self.waypoint(self.state.next);
+        let detour = (0..table.len())
+            .filter(|&index| inputs.area.is_admissible(pose, index))
+            .filter_map(|index| Some((index, table.library().path(pose, index)?)))
+            .min_by(|(_, a), (_, b)| a.end().distance(goal).total_cmp(&b.end().distance(goal)));
+        let Some((index, path)) = detour else {
+            return loiter_or_stuck(inputs, pose);
+        };
+        self.state.detours += 1;
+        if self.state.detours >= LAWNMOWER_MAX_DETOURS {
+            self.advance();
+            self.state.detours = 0;
+        }
+        Ok(plain_choice(path, Some(index), false))
     }
 
     fn waypoint(&self, index: usize) -> Pose2 {

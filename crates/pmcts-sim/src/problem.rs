@@ -6,9 +6,9 @@
 //!   of samples the trajectory has taken so far (so that a trajectory stops at the mission's
 //!   remaining sample budget, or at a horizon counted in samples: [`Problem::is_terminal`]).
 //! * **Actions**: indices into the motion-primitive library (15 Dubins primitives by default),
-//!   offered only if every check point of the primitive (start, every sampling interval, end:
-//!   the points `pmcts_motion::PrimitiveLibrary::primitives_from` checks) lies in the workspace
-//!   and, for a world with a mask, is observable.
+//!   offered only if they are admissible ([`crate::safety::SafeArea`]): every check point
+//!   (start, every sampling interval, end) in the workspace and, for a world with a mask, the
+//!   whole path on observable water with a safe continuation at its end.
 //! * **Rewards**, computed on the GP frozen at the start of the decision
 //!   ([`GridPosterior`]); no GP refit ever happens in the tree:
 //!   1. *variance reduction*: `sum over planning cells g of [var(g) - var(g | samples of the
@@ -64,12 +64,12 @@
 
 use pmcts_core::search::Problem;
 use pmcts_gp::{ConditionerSegment, GridPosterior, SequentialConditioner};
-use pmcts_motion::{Pose2, PrimitiveLibrary, PrimitiveSet, Robot, Workspace};
+use pmcts_motion::{Pose2, PrimitiveLibrary, PrimitiveSet, Robot};
 
 use crate::SimError;
 use crate::config::MissionConfig;
-use crate::planner::{Mask, Surroundings};
 use crate::record::GridSpec;
+use crate::safety::SafeArea;
 
 /// The robot's state inside the search tree.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -98,8 +98,6 @@ impl PlanningState {
 struct PrimitiveShape {
     /// Where the robot samples while driving it (every sampling interval, not the start).
     samples: Vec<Pose2>,
-    /// The admissibility check points: start, every sampling interval, end.
-    checks: Vec<Pose2>,
     /// The end pose.
     end: Pose2,
 }
@@ -146,12 +144,8 @@ impl PrimitiveTable {
             })?;
             let mut samples = Vec::new();
             robot.sample_along(&path, &mut samples);
-            let mut checks = Vec::new();
-            path.sample_every(robot.sampling_interval(), &mut checks)
-                .map_err(|error| SimError::config("mission.robot", error.to_string()))?;
             shapes.push(PrimitiveShape {
                 samples,
-                checks,
                 end: path.end(),
             });
         }
@@ -180,38 +174,6 @@ impl PrimitiveTable {
             .map(|s| s.samples.len())
             .max()
             .unwrap_or(0)
-    }
-
-    /// Whether primitive `index` from `pose` stays in `workspace` (and off the points `mask`
-    /// forbids, when there is one).
-    pub fn is_admissible(
-        &self,
-        pose: Pose2,
-        index: usize,
-        workspace: &Workspace,
-        mask: Option<&dyn Mask>,
-    ) -> bool {
-        let (sin_theta, cos_theta) = pose.theta.sin_cos();
-        self.shapes[index].checks.iter().all(|local| {
-            let x = pose.x + cos_theta * local.x - sin_theta * local.y;
-            let y = pose.y + sin_theta * local.x + cos_theta * local.y;
-            workspace.contains(x, y) && mask.is_none_or(|mask| mask.allows(x, y))
-        })
-    }
-
-    /// How many check points of primitive `index` from `pose` lie in the workspace (used to
-    /// pick the least bad primitive when none is admissible).
-    pub fn points_inside(&self, pose: Pose2, index: usize, workspace: &Workspace) -> usize {
-        let (sin_theta, cos_theta) = pose.theta.sin_cos();
-        self.shapes[index]
-            .checks
-            .iter()
-            .filter(|local| {
-                let x = pose.x + cos_theta * local.x - sin_theta * local.y;
-                let y = pose.y + sin_theta * local.x + cos_theta * local.y;
-                workspace.contains(x, y)
-            })
-            .count()
     }
 }
 
@@ -392,8 +354,7 @@ impl PathCache {
 #[derive(Debug)]
 pub struct InformativePlanning<'a> {
     table: &'a PrimitiveTable,
-    mask: Option<&'a dyn Mask>,
-    workspace: Workspace,
+    area: &'a SafeArea,
     grid: GridSpec,
     reward: RewardKind,
     mean: &'a [f64],
@@ -411,31 +372,30 @@ pub struct InformativePlanning<'a> {
 impl<'a> InformativePlanning<'a> {
     /// The problem of one decision.
     ///
-    /// `posterior` is the GP frozen at the decision over the planning grid of `surroundings`,
-    /// `mean` and
-    /// `std_dev` its predictive mean and standard deviation per cell (precomputed by the
-    /// caller), `samples_remaining` the most samples a trajectory may take (the mission's
-    /// remaining sample budget, or less for a horizon counted in samples).
+    /// `area` says which of `table`'s primitives are admissible, `posterior` is the GP frozen
+    /// at the decision over the planning grid `planning`, `mean` and `std_dev` its predictive
+    /// mean and standard deviation per cell (precomputed by the caller), `samples_remaining`
+    /// the most samples a trajectory may take (the mission's remaining sample budget, or less
+    /// for a horizon counted in samples).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         table: &'a PrimitiveTable,
-        surroundings: Surroundings<'a>,
-        workspace: Workspace,
+        area: &'a SafeArea,
+        planning: GridSpec,
         posterior: &'a GridPosterior,
         mean: &'a [f64],
         std_dev: &'a [f64],
         reward: RewardKind,
         samples_remaining: usize,
     ) -> InformativePlanning<'a> {
-        let grid = surroundings.planning;
+        let grid = planning;
         debug_assert_eq!(posterior.n_points(), grid.len());
         debug_assert_eq!(mean.len(), grid.len());
         debug_assert_eq!(std_dev.len(), grid.len());
         let capacity = 8 * table.max_samples_per_primitive().max(1);
         InformativePlanning {
             table,
-            mask: surroundings.mask,
-            workspace,
+            area,
             grid,
             reward,
             mean,
@@ -483,10 +443,7 @@ impl<'a> InformativePlanning<'a> {
     /// The primitives admissible from `pose`, in library order, appended to `out`.
     pub fn admissible_from(&self, pose: Pose2, out: &mut Vec<usize>) {
         for index in 0..self.table.len() {
-            if self
-                .table
-                .is_admissible(pose, index, &self.workspace, self.mask)
-            {
+            if self.area.is_admissible(pose, index) {
                 out.push(index);
             }
         }

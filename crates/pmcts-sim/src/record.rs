@@ -93,4 +93,42 @@ pub struct MissionOutcome {
     pub ground_truth: Vec<f64>,
     /// The GP predictive mean on the estimation grid at the end of the mission, row-major.
     pub final_mean: Vec<f64>,
+    /// How the mission ended.
+    pub end: MissionEnd,
+    /// Readings that were not finite and so were dropped (0 when the robot stays on water).
+    pub dropped_samples: usize,
+    /// Arc length driven (metres): about the sample budget times the sampling interval, plus
+    /// what each primitive drives past its last sample.
+    pub distance: f64,
+}
+
+/// How a mission ended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum MissionEnd {
+    /// The sample budget was spent.
+    BudgetSpent,
+    /// No motion from the robot's pose stays on water (see [`crate::safety`]); the mission ended
+    /// with fewer samples than its budget.
+    Stuck {
+        /// The decision (from 0) that found no motion.
+        decision: usize,
+        /// The robot's pose `[x, y, theta]` there.
+        pose: [f64; 3],
+        /// Why.
+        reason: String,
+    },
+    /// The mission made `10 * sample_budget` decisions without spending its budget (readings
+    /// that kept being dropped).
+    DecisionCap,
+}
+
+impl MissionEnd {
+    /// A one-word label: `budget`, `stuck` or `decision_cap`.
+    pub fn label(&self) -> &'static str {
+        match self {
+            MissionEnd::BudgetSpent => "budget",
+            MissionEnd::Stuck { .. } => "stuck",
+            MissionEnd::DecisionCap => "decision_cap",
+        }
+    }
 }

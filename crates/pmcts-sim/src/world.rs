@@ -283,6 +283,25 @@ impl World {
         self.field().is_observable(x, y)
     }
 
+    /// The grid of the field's own cells, on which its mask is constant (the estimation grid
+    /// for a synthetic world, which has no mask).
+    pub fn mask_cells(&self) -> GridSpec {
+        match &self.field {
+            WorldField::Sources(_) => self.grid,
+            WorldField::Grid(grid) => {
+                let extent = grid.extent();
+                GridSpec {
+                    rows: grid.rows(),
+                    cols: grid.cols(),
+                    x_min: extent.x_min,
+                    x_max: extent.x_max,
+                    y_min: extent.y_min,
+                    y_max: extent.y_max,
+                }
+            }
+        }
+    }
+
     /// Whether the world has masked points (a grid with masked cells).
     pub fn has_mask(&self) -> bool {
         match &self.field {

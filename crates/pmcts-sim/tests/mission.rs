@@ -151,7 +151,7 @@ fn a_resumed_mission_equals_an_uninterrupted_one() {
             panic!("{label}: the resumed mission must finish");
         };
         assert_eq!(seen.load(Ordering::Relaxed), 2 * k, "{label}");
-        assert_eq!(resumed, uninterrupted, "{label}");
+        assert_eq!(*resumed, uninterrupted, "{label}");
         let bits = |values: &[f64]| values.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&resumed.final_mean), bits(&uninterrupted.final_mean));
         assert!(

@@ -36,7 +36,7 @@ fn field(x: f64, y: f64) -> f64 {
 
 /// Drives `decisions` plans, observing the field at every waypoint; returns the plans' paths
 /// and primitives.
-fn drive(online: &mut OnlinePlanner<'_>, decisions: usize) -> Vec<(Option<usize>, Vec<[f64; 2]>)> {
+fn drive(online: &mut OnlinePlanner, decisions: usize) -> Vec<(Option<usize>, Vec<[f64; 2]>)> {
     let mut pose = Pose2::new(1_000.0, 1_000.0, 0.8);
     let mut driven = Vec::new();
     for _ in 0..decisions {
@@ -139,8 +139,7 @@ fn a_mask_keeps_the_robot_off_forbidden_cells() {
     let grid = GridSpec::over(30, 30, 10_000.0, 10_000.0);
     let allowed: Vec<bool> = (0..grid.len()).map(|cell| cell % 30 >= 10).collect();
     let mask = CellMask::new(grid, allowed).unwrap();
-    let mut online =
-        OnlinePlanner::new(&mission(), &pareto(), area(), Some(Box::new(mask)), 2).unwrap();
+    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 2).unwrap();
     let mut pose = Pose2::new(5_000.0, 1_000.0, 1.2);
     for _ in 0..6 {
         let plan = online.plan(pose).unwrap();
@@ -217,4 +216,137 @@ fn a_wall_time_budget_stops_the_search_early() {
     let plan = online.plan(Pose2::new(1_000.0, 1_000.0, 0.8)).unwrap();
     assert!(plan.iterations > 0 && plan.iterations < 100_000_000);
     assert!(plan.primitive.is_some());
+}
+
+/// A pond of `rows x cols` cells of the 30 x 30 area (333 m cells), its south-west cell at
+/// (`row`, `col`); everything else is land.
+fn pond(row: usize, col: usize, rows: usize, cols: usize) -> CellMask {
+    let grid = area();
+    let allowed = (0..grid.len())
+        .map(|cell| {
+            let (r, c) = (cell / 30, cell % 30);
+            (row..row + rows).contains(&r) && (col..col + cols).contains(&c)
+        })
+        .collect();
+    CellMask::new(grid, allowed).unwrap()
+}
+
+#[test]
+fn a_pose_outside_the_area_or_on_land_is_an_error_naming_the_pose() {
+    let mask = pond(10, 10, 10, 10);
+    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 1).unwrap();
+    for (pose, words) in [
+        (Pose2::new(1e9, 0.0, 0.0), "outside the area"),
+        (Pose2::new(5_000.0, -1.0, 0.0), "outside the area"),
+        (Pose2::new(1_000.0, 1_000.0, 0.0), "masked cell"),
+        (Pose2::new(5_000.0, 5_000.0, f64::NAN), "not finite"),
+    ] {
+        match online.plan(pose).unwrap_err() {
+            SimError::InvalidConfig { key, reason } => {
+                assert_eq!(key, "pose");
+                assert!(reason.contains(words), "{reason}");
+            }
+            other => panic!("expected a pose error, got {other}"),
+        }
+    }
+    assert_eq!(online.state().decisions(), 0, "nothing was planned");
+    assert!(online.plan(Pose2::new(5_000.0, 5_000.0, 0.0)).is_ok());
+}
+
+#[test]
+fn a_robot_in_a_pond_too_small_to_turn_in_is_stuck_and_nothing_changes() {
+    // 2 x 2 cells: 667 m across, less than a loiter circle with its clearance needs from the
+    // centre (250 m radius on either side of the heading).
+    let mask = pond(14, 14, 2, 2);
+    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 1).unwrap();
+    let centre = Pose2::new(5_000.0, 5_000.0, 0.0);
+    for _ in 0..2 {
+        match online.plan(centre).unwrap_err() {
+            SimError::Stuck { x, y, reason, .. } => {
+                assert_eq!((x, y), (5_000.0, 5_000.0));
+                assert!(reason.contains("loiter circle"), "{reason}");
+            }
+            other => panic!("expected Stuck, got {other}"),
+        }
+    }
+    assert_eq!(online.state().decisions(), 0);
+}
+
+#[test]
+fn a_robot_with_no_admissible_primitive_loiters_on_water() {
+    // 4 x 4 cells (1333 m): room for a loiter circle from the centre, and for a primitive only
+    // at some headings. Whatever the robot does, it stays in the pond; it loiters, and
+    // loitering a whole circle without a primitive ends in Stuck.
+    let mask = pond(13, 13, 4, 4);
+    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 1).unwrap();
+    let mut pose = Pose2::new(5_000.0, 5_000.0, 0.0);
+    let (low, high) = (13.0 * 10_000.0 / 30.0, 17.0 * 10_000.0 / 30.0);
+    let circle = 2.0 * std::f64::consts::PI * 250.0;
+    let (mut loiters, mut primitives, mut loitered) = (0, 0, 0.0_f64);
+    for _ in 0..40 {
+        let plan = match online.plan(pose) {
+            Ok(plan) => plan,
+            Err(SimError::Stuck { .. }) => {
+                assert!(
+                    loitered + 200.0 > circle,
+                    "stuck after {loitered} m of loitering"
+                );
+                break;
+            }
+            Err(other) => panic!("{other}"),
+        };
+        let mut points = Vec::new();
+        plan.path.sample_every(5.0, &mut points).unwrap();
+        for p in &points {
+            assert!(
+                (low..=high).contains(&p.x) && (low..=high).contains(&p.y),
+                "{p:?}"
+            );
+        }
+        if plan.loiter {
+            assert!(plan.primitive.is_none());
+            loiters += 1;
+            loitered += plan.path.length();
+            assert!(loitered <= circle + 1e-6, "loitered {loitered} m");
+        } else {
+            primitives += 1;
+            loitered = 0.0;
+        }
+        pose = plan.path.end();
+    }
+    assert!(loiters > 0, "{loiters} loiters, {primitives} primitives");
+}
+
+#[test]
+fn a_whole_loiter_circle_without_a_primitive_ends_in_stuck() {
+    // Primitives 3 km long never fit a 1333 m pond; the loiter circle does.
+    let mask = pond(13, 13, 4, 4);
+    let mut mission = mission();
+    mission.robot.primitives.lengths = vec![3_000.0];
+    let mut online = OnlinePlanner::new(&mission, &pareto(), area(), Some(&mask), 1).unwrap();
+    let start = Pose2::new(5_000.0, 5_000.0, 0.0);
+    let mut pose = start;
+    let mut loitered = 0.0;
+    let error = loop {
+        match online.plan(pose) {
+            Ok(plan) => {
+                assert!(plan.loiter);
+                assert_eq!(plan.waypoints.len(), 1, "one sample per 200 m step");
+                loitered += plan.path.length();
+                pose = plan.path.end();
+            }
+            Err(error) => break error,
+        }
+    };
+    // Steps of max(200 m, circle / 8 = 196 m): 7 fit in the 1571 m circle, the 8th would not.
+    assert_eq!(online.state().decisions(), 7);
+    assert!((loitered - 1_400.0).abs() < 1e-6, "{loitered}");
+    match error {
+        SimError::Stuck { reason, .. } => {
+            assert!(reason.contains("whole loiter circle"), "{reason}")
+        }
+        other => panic!("expected Stuck, got {other}"),
+    }
+    // The robot went round its circle: it is back within one step of its start.
+    assert!(pose.distance(start) < 200.0 + 1e-6);
 }

@@ -7,6 +7,7 @@ use pmcts_motion::{Pose2, Workspace};
 use pmcts_sim::World;
 use pmcts_sim::config::MissionConfig;
 use pmcts_sim::problem::{InformativePlanning, PlanningState, PrimitiveTable, RewardKind};
+use pmcts_sim::safety::SafeArea;
 use proptest::prelude::*;
 
 const SIDE: f64 = 10_000.0;
@@ -49,6 +50,7 @@ fn workspace() -> Workspace {
 struct Fixture {
     world: World,
     table: PrimitiveTable,
+    area: SafeArea,
     posterior: GridPosterior,
     mean: Vec<f64>,
     std_dev: Vec<f64>,
@@ -57,6 +59,7 @@ struct Fixture {
 fn fixture() -> Fixture {
     let world = world();
     let table = PrimitiveTable::new(&MissionConfig::default()).unwrap();
+    let area = SafeArea::new(&table, workspace(), world.surroundings().mask).unwrap();
     let posterior = posterior(&world);
     let mut mean = vec![0.0; world.planning_grid().len()];
     let mut std_dev = vec![0.0; world.planning_grid().len()];
@@ -65,6 +68,7 @@ fn fixture() -> Fixture {
     Fixture {
         world,
         table,
+        area,
         posterior,
         mean,
         std_dev,
@@ -75,8 +79,8 @@ impl Fixture {
     fn problem(&self, reward: RewardKind, remaining: usize) -> InformativePlanning<'_> {
         InformativePlanning::new(
             &self.table,
-            self.world.surroundings(),
-            workspace(),
+            &self.area,
+            self.world.planning_grid(),
             &self.posterior,
             &self.mean,
             &self.std_dev,

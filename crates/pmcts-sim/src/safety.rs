@@ -1,0 +1,447 @@
+//! Where the robot may drive: which primitives are admissible, the dead-end lookahead, and what
+//! the robot does when nothing is admissible.
+//!
+//! # Admissibility
+//!
+//! * **Without a mask** (the paper's rule): a primitive is admissible when its check points (the
+//!   start, every sampling interval of arc length, the end) lie in the workspace. The
+//!   workspace is a planning convention there, not an obstacle: between two check points the
+//!   path may bulge out of it by the sagitta of its arc (21 m at the default 250 m turning
+//!   radius and 200 m interval).
+//! * **With a mask** (land, a no-go zone): every point of the path must be on an allowed cell
+//!   and in the workspace, not only its samples. The path is checked every `s` of arc length,
+//!   `s = min(sampling interval / 2, the mask's cell width, its cell height)`, the end
+//!   included, and every check point but the start must have a **clearance** of `h = s / 2`:
+//!   the square of half-width `h` around it lies in the workspace and on allowed cells. Any
+//!   point of the path is within `s / 2` of arc length, so of distance, from a check point,
+//!   hence inside that point's square: the whole continuous path is on allowed cells. The
+//!   square test is exact for a cell mask, because a square no wider than a cell meets only
+//!   the cells of its four corners. The start is where the robot already is; it must itself be
+//!   on an allowed cell.
+//! * **Lookahead** (with a mask): a Dubins vehicle can reach a pose, heading for a coast
+//!   within its turning radius, from which every motion hits land. So a primitive is admissible
+//!   only if it also leaves a safe continuation: the left or the right **loiter circle** (the
+//!   circle of the turning radius tangent to the end pose) passes the same check, points every
+//!   `s` along it. The robot could circle there for ever; no chosen primitive ends in a dead
+//!   end.
+//!
+//! # When nothing is admissible
+//!
+//! The robot **loiters**: it drives an arc of a safe loiter circle of its pose (an eighth of the
+//! circle, and at least one sampling interval, so that it keeps sampling) and plans again. A
+//! point of a safe circle keeps that circle, so loitering never leaves water. If a whole circle
+//! of loitering finds no admissible primitive, or the pose has no safe circle at all (a start
+//! that the lookahead never checked, a pose given by hand), the planner reports
+//! [`SimError::Stuck`] instead of choosing a motion that would leave water; a mission ends there
+//! and records it ([`crate::record::MissionEnd::Stuck`]).
+
+use std::f64::consts::TAU;
+
+use pmcts_motion::{DubinsPath, Pose2, Word, Workspace};
+
+use crate::SimError;
+use crate::planner::Mask;
+use crate::problem::PrimitiveTable;
+use crate::record::GridSpec;
+
+/// Which way a loiter circle turns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Turn {
+    /// Counter-clockwise (the circle's centre on the robot's left).
+    Left,
+    /// Clockwise.
+    Right,
+}
+
+/// A mask as a raster of allowed cells.
+#[derive(Clone, Debug)]
+struct Raster {
+    grid: GridSpec,
+    allowed: Vec<bool>,
+    cell: (f64, f64),
+}
+
+impl Raster {
+    fn of(mask: &dyn Mask) -> Result<Raster, SimError> {
+        let grid = mask.cells();
+        if grid.is_empty() || !(grid.x_min < grid.x_max && grid.y_min < grid.y_max) {
+            return Err(SimError::config(
+                "mask",
+                format!(
+                    "must have cells over a positive extent, got {} x {} over [{}, {}] x [{}, {}]",
+                    grid.rows, grid.cols, grid.x_min, grid.x_max, grid.y_min, grid.y_max
+                ),
+            ));
+        }
+        let allowed: Vec<bool> = (0..grid.len())
+            .map(|cell| {
+                let (x, y) = grid.centre(cell);
+                mask.allows(x, y)
+            })
+            .collect();
+        if !allowed.iter().any(|&a| a) {
+            return Err(SimError::config("mask", "allows no cell"));
+        }
+        Ok(Raster {
+            grid,
+            allowed,
+            cell: grid.cell_size(),
+        })
+    }
+
+    /// Whether `(x, y)` is on an allowed cell (points outside the raster are not).
+    #[inline]
+    fn allows(&self, x: f64, y: f64) -> bool {
+        let grid = &self.grid;
+        if !(x >= grid.x_min && x <= grid.x_max && y >= grid.y_min && y <= grid.y_max) {
+            return false;
+        }
+        let col = (((x - grid.x_min) / self.cell.0) as usize).min(grid.cols - 1);
+        let row = (((y - grid.y_min) / self.cell.1) as usize).min(grid.rows - 1);
+        self.allowed[row * grid.cols + col]
+    }
+}
+
+/// The robot's admissible motions in one area: the workspace, the mask (if any) and the
+/// primitives' check points. See the [module docs](self).
+#[derive(Clone, Debug)]
+pub struct SafeArea {
+    workspace: Workspace,
+    raster: Option<Raster>,
+    /// Arc length between check points.
+    spacing: f64,
+    /// Half-width of the square that must be clear around a check point (0 without a mask).
+    clearance: f64,
+    radius: f64,
+    sampling_interval: f64,
+    /// Per primitive, its check points in the robot frame (the start first).
+    checks: Vec<Vec<[f64; 2]>>,
+    /// Per primitive, its end pose in the robot frame.
+    ends: Vec<Pose2>,
+    /// Check points of the left and right loiter circles, in the robot frame.
+    circles: [Vec<[f64; 2]>; 2],
+}
+
+impl SafeArea {
+    /// The admissible motions of `table`'s primitives in `workspace`, keeping off what `mask`
+    /// forbids.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] (key `mask`) for a mask without cells or with no allowed
+    /// cell; (key `mission.robot`) if a primitive cannot be sampled.
+    pub fn new(
+        table: &PrimitiveTable,
+        workspace: Workspace,
+        mask: Option<&dyn Mask>,
+    ) -> Result<SafeArea, SimError> {
+        let robot = table.library().robot();
+        let interval = robot.sampling_interval();
+        let radius = robot.min_turning_radius();
+        let raster = mask.map(Raster::of).transpose()?;
+        let spacing = match &raster {
+            Some(raster) => (0.5 * interval).min(raster.cell.0).min(raster.cell.1),
+            None => interval,
+        };
+        let clearance = if raster.is_some() { 0.5 * spacing } else { 0.0 };
+        let origin = Pose2::new(0.0, 0.0, 0.0);
+        let mut checks = Vec::with_capacity(table.len());
+        let mut ends = Vec::with_capacity(table.len());
+        let mut scratch = Vec::new();
+        for index in 0..table.len() {
+            let path = table.library().path(origin, index).ok_or_else(|| {
+                SimError::config(
+                    "mission.robot.primitives",
+                    format!("primitive {index} has no Dubins path"),
+                )
+            })?;
+            scratch.clear();
+            path.sample_every(spacing, &mut scratch)
+                .map_err(|error| SimError::config("mission.robot", error.to_string()))?;
+            checks.push(scratch.iter().map(|p| [p.x, p.y]).collect());
+            ends.push(path.end());
+        }
+        let n = ((TAU * radius / spacing).ceil() as usize).max(8);
+        let circle = |side: f64| -> Vec<[f64; 2]> {
+            (0..n)
+                .map(|k| {
+                    let phi = TAU * k as f64 / n as f64;
+                    [radius * phi.sin(), side * radius * (1.0 - phi.cos())]
+                })
+                .collect()
+        };
+        Ok(SafeArea {
+            workspace,
+            raster,
+            spacing,
+            clearance,
+            radius,
+            sampling_interval: interval,
+            checks,
+            ends,
+            circles: [circle(1.0), circle(-1.0)],
+        })
+    }
+
+    /// The workspace.
+    pub fn workspace(&self) -> &Workspace {
+        &self.workspace
+    }
+
+    /// Whether the area has a mask (and so the clearance and the lookahead).
+    pub fn is_masked(&self) -> bool {
+        self.raster.is_some()
+    }
+
+    /// Arc length between the check points of a path.
+    pub fn check_spacing(&self) -> f64 {
+        self.spacing
+    }
+
+    /// Whether the robot may be at `(x, y)`: in the workspace and, with a mask, on an allowed
+    /// cell (no clearance asked).
+    pub fn allows(&self, x: f64, y: f64) -> bool {
+        self.workspace.contains(x, y) && self.raster.as_ref().is_none_or(|r| r.allows(x, y))
+    }
+
+    /// Whether `(x, y)` is a safe check point: [`SafeArea::allows`] for the square of the
+    /// clearance around it.
+    #[inline]
+    pub fn is_clear(&self, x: f64, y: f64) -> bool {
+        let Some(raster) = &self.raster else {
+            return self.workspace.contains(x, y);
+        };
+        let h = self.clearance;
+        let (x0, x1, y0, y1) = (x - h, x + h, y - h, y + h);
+        self.workspace.contains(x0, y0)
+            && self.workspace.contains(x1, y1)
+            && raster.allows(x0, y0)
+            && raster.allows(x1, y0)
+            && raster.allows(x0, y1)
+            && raster.allows(x1, y1)
+    }
+
+    /// Whether the points `local` (robot frame) are safe from `pose`; with `start_on_water`,
+    /// the first one is the start, which needs only to be allowed.
+    #[inline]
+    fn points_safe(&self, pose: Pose2, local: &[[f64; 2]], start_on_water: bool) -> bool {
+        let (sin_theta, cos_theta) = pose.theta.sin_cos();
+        self.world_points_safe(
+            local.iter().map(|p| {
+                (
+                    pose.x + cos_theta * p[0] - sin_theta * p[1],
+                    pose.y + sin_theta * p[0] + cos_theta * p[1],
+                )
+            }),
+            start_on_water,
+        )
+    }
+
+    #[inline]
+    fn world_points_safe(
+        &self,
+        mut points: impl Iterator<Item = (f64, f64)>,
+        start_on_water: bool,
+    ) -> bool {
+        if start_on_water {
+            match points.next() {
+                Some((x, y)) if self.allows(x, y) => {}
+                Some(_) => return false,
+                None => return true,
+            }
+        }
+        points.all(|(x, y)| self.is_clear(x, y))
+    }
+
+    /// Whether primitive `index` is admissible from `pose` (with a mask, the lookahead
+    /// included).
+    pub fn is_admissible(&self, pose: Pose2, index: usize) -> bool {
+        let masked = self.is_masked();
+        self.points_safe(pose, &self.checks[index], masked)
+            && (!masked || self.loiter_turn(pose.compose(self.ends[index])).is_some())
+    }
+
+    /// Whether a path (e.g. a lawnmower's) is admissible by the same rule as a primitive.
+    pub fn is_path_admissible(&self, path: &DubinsPath) -> bool {
+        let mut points = Vec::new();
+        if path.sample_every(self.spacing, &mut points).is_err() {
+            return false;
+        }
+        let masked = self.is_masked();
+        self.world_points_safe(points.iter().map(|p| (p.x, p.y)), masked)
+            && (!masked || self.loiter_turn(path.end()).is_some())
+    }
+
+    /// A loiter circle of `pose` whose every check point is safe: the left one if it is, else
+    /// the right one, else `None`.
+    pub fn loiter_turn(&self, pose: Pose2) -> Option<Turn> {
+        if self.points_safe(pose, &self.circles[0], false) {
+            Some(Turn::Left)
+        } else if self.points_safe(pose, &self.circles[1], false) {
+            Some(Turn::Right)
+        } else {
+            None
+        }
+    }
+
+    /// Arc length of one loiter step: an eighth of the circle, at least one sampling interval.
+    pub fn loiter_step(&self) -> f64 {
+        (TAU * self.radius / 8.0).max(self.sampling_interval)
+    }
+
+    /// Arc length of a whole loiter circle.
+    pub fn loiter_circle(&self) -> f64 {
+        TAU * self.radius
+    }
+
+    /// One loiter step from `pose` along its safe circle, if it has one.
+    pub fn loiter_path(&self, pose: Pose2) -> Option<DubinsPath> {
+        let word = match self.loiter_turn(pose)? {
+            Turn::Left => Word::LSL,
+            Turn::Right => Word::RSR,
+        };
+        DubinsPath::new(pose, self.radius, word, [self.loiter_step(), 0.0, 0.0]).ok()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::MissionConfig;
+    use crate::planner::CellMask;
+
+    /// A 10 km square, 30 x 30 cells, land where `land(row, col)`.
+    fn area(land: impl Fn(usize, usize) -> bool) -> SafeArea {
+        let grid = GridSpec::over(30, 30, 10_000.0, 10_000.0);
+        let allowed = (0..grid.len())
+            .map(|cell| !land(cell / 30, cell % 30))
+            .collect();
+        let mask = CellMask::new(grid, allowed).unwrap();
+        let table = PrimitiveTable::new(&MissionConfig::default()).unwrap();
+        let workspace = Workspace::new(0.0, 10_000.0, 0.0, 10_000.0).unwrap();
+        SafeArea::new(&table, workspace, Some(&mask)).unwrap()
+    }
+
+    #[test]
+    fn a_check_point_needs_its_whole_square_on_water() {
+        // Land in column 15 only: x in [5000, 5333.3].
+        let area = area(|_, col| col == 15);
+        assert_eq!(area.check_spacing(), 100.0);
+        assert!(area.is_clear(4_940.0, 3_000.0));
+        // 40 m from the coast: its 50 m square reaches land.
+        assert!(!area.is_clear(4_960.0, 3_000.0));
+        assert!(area.allows(4_960.0, 3_000.0));
+        assert!(!area.allows(5_100.0, 3_000.0));
+        // The workspace's edge is an obstacle too with a mask.
+        assert!(!area.is_clear(30.0, 3_000.0));
+    }
+
+    /// The index of the straight primitive of `length`.
+    fn straight(area: &SafeArea, length: f64) -> usize {
+        (0..area.ends.len())
+            .find(|&i| {
+                let end = area.ends[i];
+                end.y.abs() < 1e-9 && end.theta.abs() < 1e-9 && (end.x - length).abs() < 1e-6
+            })
+            .expect("a straight primitive")
+    }
+
+    #[test]
+    fn a_primitive_that_cuts_a_corner_between_its_samples_is_not_admissible() {
+        // One land cell, (8, 10): x in [3333.3, 3666.7], y in [2666.7, 3000]. A straight
+        // primitive heading south-east along x + y = 6655 cuts 17 m of its north-east corner
+        // between its samples at 400 m and 600 m, both on water.
+        let area = area(|row, col| row == 8 && col == 10);
+        let index = straight(&area, 1_000.0);
+        let pose = Pose2::new(3_360.0, 3_295.0, -std::f64::consts::FRAC_PI_4);
+        let robot_samples = [400.0, 600.0].map(|s: f64| {
+            let d = s / std::f64::consts::SQRT_2;
+            (pose.x + d, pose.y - d)
+        });
+        assert!(robot_samples.iter().all(|&(x, y)| area.allows(x, y)));
+        assert!(!area.allows(3_660.0, 2_995.0));
+        assert!(!area.is_admissible(pose, index));
+        // 300 m further north-east the same primitive passes clear of the cell.
+        assert!(area.is_admissible(Pose2::new(3_570.0, 3_505.0, pose.theta), index));
+    }
+
+    #[test]
+    fn the_lookahead_rejects_primitives_that_end_facing_a_coast() {
+        // Land from x = 6666.7 on. A straight 1000 m primitive from x = 5300 ends at 6300,
+        // heading at the coast; its loiter circles (tangent to the heading) reach 250 m ahead,
+        // to 6550, plus the 50 m clearance: on water. From 5500 they would reach 6800.
+        let area = area(|_, col| col >= 20);
+        let index = straight(&area, 1_000.0);
+        assert!(area.is_admissible(Pose2::new(5_300.0, 5_000.0, 0.0), index));
+        assert_eq!(area.loiter_turn(Pose2::new(6_500.0, 5_000.0, 0.0)), None);
+        assert!(!area.is_admissible(Pose2::new(5_500.0, 5_000.0, 0.0), index));
+        // The path itself (to 6500 + 50 m) would have been on water: only the lookahead
+        // rejects it.
+        assert!(area.is_clear(6_500.0, 5_000.0));
+    }
+
+    #[test]
+    fn every_point_of_an_admissible_path_is_on_water() {
+        // Random blocky coasts, random poses: whatever is admissible stays on allowed cells
+        // along the whole continuous path (checked every metre) and ends with a safe circle.
+        use rand_chacha::ChaCha8Rng;
+        use rand_core::{RngCore, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(25);
+        let mut uniform = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let table = PrimitiveTable::new(&MissionConfig::default()).unwrap();
+        let mut admitted = 0;
+        let mut rejected = 0;
+        for _ in 0..20 {
+            let islands: Vec<(f64, f64, f64)> = (0..6)
+                .map(|_| (uniform() * 30.0, uniform() * 30.0, 2.0 + 5.0 * uniform()))
+                .collect();
+            let area = area(|row, col| {
+                islands
+                    .iter()
+                    .any(|&(r, c, size)| (row as f64 - r).abs() + (col as f64 - c).abs() < size)
+            });
+            for _ in 0..200 {
+                let pose = Pose2::new(uniform() * 1e4, uniform() * 1e4, uniform() * TAU);
+                if !area.allows(pose.x, pose.y) {
+                    continue;
+                }
+                for index in 0..table.len() {
+                    if !area.is_admissible(pose, index) {
+                        rejected += 1;
+                        continue;
+                    }
+                    admitted += 1;
+                    let path = table.library().path(pose, index).unwrap();
+                    let mut points = Vec::new();
+                    path.sample_every(1.0, &mut points).unwrap();
+                    for p in &points {
+                        assert!(area.allows(p.x, p.y), "({}, {}) from {pose:?}", p.x, p.y);
+                    }
+                    assert!(area.loiter_turn(path.end()).is_some());
+                }
+            }
+        }
+        assert!(
+            admitted > 1_000 && rejected > 1_000,
+            "{admitted} / {rejected}"
+        );
+    }
+
+    #[test]
+    fn a_loiter_step_stays_on_its_circle_and_keeps_it_safe() {
+        let area = area(|row, _| row >= 20);
+        let pose = Pose2::new(5_000.0, 5_000.0, 1.0);
+        let turn = area.loiter_turn(pose).unwrap();
+        let path = area.loiter_path(pose).unwrap();
+        assert!((path.length() - area.loiter_step()).abs() < 1e-9);
+        assert_eq!(area.loiter_turn(path.end()), Some(turn));
+        let mut points = Vec::new();
+        path.sample_every(10.0, &mut points).unwrap();
+        assert!(points.iter().all(|p| area.allows(p.x, p.y)));
+    }
+
+    #[test]
+    fn a_mask_without_water_is_an_error_naming_the_mask() {
+        let grid = GridSpec::over(2, 2, 1.0, 1.0);
+        assert!(CellMask::new(grid, vec![false; 4]).is_err());
+    }
+}
