@@ -22,16 +22,16 @@ PLANNER_CLASSES = {
     "Planner": (["observe", "plan", "estimate", "update_model"],
                 ["samples", "n_samples", "n_decisions", "n_primitives", "area", "planning_shape",
                  "mission", "planner"]),
-    "Plan": ([], ["primitive", "waypoints", "path_end", "path_length", "pareto_set", "root",
-                  "iterations", "non_finite_returns", "elapsed"]),
+    "Plan": ([], ["primitive", "loiter", "waypoints", "path_end", "path_length", "pareto_set",
+                  "root", "iterations", "non_finite_returns", "elapsed"]),
     "RootChild": ([], ["primitive", "visits", "mean_return"]),
 }
 
 
 def test_package_exports():
     assert set(pmcts.__all__) == {"GaussianProcess", "Plan", "Planner", "PmctsError",
-                                  "RootChild", "experiment", "gp", "pareto", "planner",
-                                  "run_experiment", "__version__"}
+                                  "RootChild", "StuckError", "experiment", "gp", "pareto",
+                                  "planner", "run_experiment", "__version__"}
     assert pmcts.GaussianProcess is gp.GaussianProcess
     assert pmcts.Planner is planner.Planner and pmcts.Plan is planner.Plan
     assert pmcts.RootChild is planner.RootChild

@@ -372,14 +372,16 @@ def test_plan_invalid_input(online, args, kwargs, kind, fragments):
     assert online.plan((1000.0, 1000.0, 0.0)).iterations == 20
 
 
-@pytest.mark.parametrize("pose", [(1e300, -1e300, 0.0), (5e3, 5e3, 1e300), (-1e9, 1e9, -3.0)])
-def test_plan_from_extreme_poses_does_not_panic(online, pose):
-    try:
-        plan = online.plan(pose)
-    except ValueError as error:
-        assert "pose" in str(error)
-    else:
-        assert plan.primitive is not None
+@pytest.mark.parametrize("pose", [(1e300, -1e300, 0.0), (-1e9, 1e9, -3.0)])
+def test_plan_from_a_pose_outside_the_area_is_a_value_error(online, pose):
+    with raises(ValueError, "pose", "outside the area", "[0, 10000]"):
+        online.plan(pose)
+    assert online.n_decisions == 0
+
+
+def test_plan_with_an_extreme_heading_inside_the_area_plans(online):
+    plan = online.plan((5e3, 5e3, 1e300))
+    assert plan.primitive is not None and not plan.loiter
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,7 @@ import pathlib
 import numpy as np
 import pytest
 
+import pmcts
 from pmcts import Plan, Planner, RootChild, planner as planner_module
 from pmcts.pareto import non_dominated
 
@@ -202,6 +203,64 @@ def test_a_mask_keeps_the_robot_off_forbidden_cells():
         assert np.all(plan.waypoints[:, 1] >= 5000.0 - 1e-9)
 
 
+def pond(row, col, rows, cols):
+    """A 30 x 30 mask (333 m cells) that allows only a pond of rows x cols cells."""
+    mask = np.zeros((30, 30), dtype=bool)
+    mask[row:row + rows, col:col + cols] = True
+    return mask
+
+
+def test_the_whole_driven_path_stays_on_water_and_a_boxed_in_robot_is_stuck():
+    # A lake of 10 x 10 cells: every point of every path (every 5 m) is inside it.
+    planner = Planner(mission=small_mission(), mask=pond(10, 10, 10, 10), seed=3)
+    low, high = 10 * 10000.0 / 30.0, 20 * 10000.0 / 30.0
+    pose = (5000.0, 5000.0, 0.3)
+    for _ in range(8):
+        plan = planner.plan(pose)
+        points = plan.waypoints
+        assert np.all((points[:, :2] >= low) & (points[:, :2] <= high)), points
+        planner.observe(points[:, :2], field(points[:, 0], points[:, 1]))
+        pose = plan.path_end
+        assert low < pose[0] < high and low < pose[1] < high
+    # A pond of 2 x 2 cells is too small to turn in: StuckError, a PmctsError, and nothing
+    # changes.
+    planner = Planner(mission=small_mission(), mask=pond(14, 14, 2, 2), seed=3)
+    for _ in range(2):
+        with pytest.raises(pmcts.StuckError, match=r"stuck at \(5000, 5000"):
+            planner.plan((5000.0, 5000.0, 0.0))
+    assert issubclass(pmcts.StuckError, pmcts.PmctsError)
+    assert planner.n_decisions == 0
+
+
+def test_without_an_admissible_primitive_the_robot_loiters_then_is_stuck():
+    # Primitives 3 km long never fit a 1333 m pond; the 250 m loiter circle does. Its 1571 m
+    # are checked every 98.2 m; a loiter step is three of those (at least one 200 m sampling
+    # interval): five steps, one sample each, then StuckError.
+    mission = small_mission(robot={"primitives": {"lengths": [3000.0]}})
+    planner = Planner(mission=mission, mask=pond(13, 13, 4, 4), seed=1)
+    pose = (5000.0, 5000.0, 0.0)
+    for _ in range(5):
+        plan = planner.plan(pose)
+        assert plan.loiter and plan.primitive is None
+        assert plan.path_length == pytest.approx(3 * 2 * math.pi * 250.0 / 16)
+        assert plan.waypoints.shape == (1, 3)
+        pose = plan.path_end
+    with pytest.raises(pmcts.StuckError, match="whole loiter circle"):
+        planner.plan(pose)
+
+
+@pytest.mark.parametrize("pose, words", [
+    ((1e9, 0.0, 0.0), "outside the area"),
+    ((5000.0, -1.0, 0.0), "outside the area"),
+    ((1000.0, 1000.0, 0.0), "masked cell"),
+])
+def test_a_pose_outside_the_area_or_on_land_is_a_value_error(pose, words):
+    planner = Planner(mission=small_mission(), mask=pond(10, 10, 10, 10), seed=1)
+    with pytest.raises(ValueError, match=words):
+        planner.plan(pose)
+    assert planner.n_decisions == 0
+
+
 def test_area_and_planning_shape():
     planner = Planner(mission=small_mission(), area=[-2000.0, 3000.0, 100.0, 4100.0],
                       planning_shape=[16, 20], seed=0)
@@ -268,16 +327,12 @@ def test_settings_round_trip():
     assert again.n_decisions == 5
 
 
-def test_a_pose_outside_the_area_still_gives_a_plan():
-    planner = Planner(mission=small_mission(), seed=0)
-    plan = planner.plan((-5000.0, 20000.0, 0.0))
-    assert plan.primitive is not None
-
-
 def test_a_spent_sample_budget_gives_a_fallback_plan():
-    # Past mission.sample_budget the search has nothing to score (documented).
+    # Past mission.sample_budget the search has nothing to score (documented): the first
+    # admissible primitive, not a loiter.
     planner = Planner(mission={"sample_budget": 5, "search": {"iterations": 30}}, seed=0)
     planner.observe(np.random.default_rng(0).uniform(0.0, 10000.0, (6, 2)), np.ones(6))
     plan = planner.plan(START)
     assert plan.root == [] and plan.pareto_set == []
     assert 0 <= plan.primitive < planner.n_primitives and len(plan.waypoints) > 0
+    assert not plan.loiter

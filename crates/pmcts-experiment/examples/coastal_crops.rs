@@ -14,8 +14,8 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use pmcts_experiment::coast::{coastal_crops, off_water, start_on_water};
-use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig, StartPose};
+use pmcts_experiment::coast::{coastal_crops, coastal_planners, off_water, start_on_water};
+use pmcts_sim::config::{MissionConfig, PlannerConfig, StartPose};
 use pmcts_sim::record::MissionOutcome;
 use pmcts_sim::{SimError, World, run_mission};
 use rand_chacha::ChaCha8Rng;
@@ -114,25 +114,61 @@ fn measure(
     }
 }
 
+/// The summary table per planner, and the stuck missions.
+fn print_tables(options: &Options, crops: usize, planners: &[PlannerConfig], rows: &[Row]) {
+    println!(
+        "{} crops (20-50% land), budget {} samples, {} iterations, seed {}\n",
+        crops, options.budget, options.iterations, options.seed
+    );
+    println!(
+        "| planner | missions | budget spent | stuck | decision cap | with a pose on land | poses on land | samples on land | dropped readings | mean distance (km) | max distance (km) |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for planner in planners {
+        let label = planner.label();
+        let own: Vec<&Row> = rows.iter().filter(|r| r.planner == label).collect();
+        let count = |end: &str| own.iter().filter(|r| r.end == end).count();
+        let poses: usize = own.iter().map(|r| r.poses).sum();
+        let on_land: usize = own.iter().map(|r| r.poses_on_land).sum();
+        let distances: Vec<f64> = own.iter().map(|r| r.distance_km).collect();
+        println!(
+            "| {label} | {} | {} | {} | {} | {} | {:.2}% | {} | {} | {:.1} | {:.1} |",
+            own.len(),
+            count("budget"),
+            count("stuck"),
+            count("decision_cap"),
+            own.iter().filter(|r| r.poses_on_land > 0).count(),
+            100.0 * on_land as f64 / poses.max(1) as f64,
+            own.iter().map(|r| r.samples_on_land).sum::<usize>(),
+            own.iter().map(|r| r.dropped).sum::<usize>(),
+            distances.iter().sum::<f64>() / distances.len().max(1) as f64,
+            distances.iter().copied().fold(0.0, f64::max),
+        );
+    }
+    let stuck: Vec<&Row> = rows.iter().filter(|r| r.end == "stuck").collect();
+    if !stuck.is_empty() {
+        println!("\nStuck missions (crop, planner, samples taken, decisions):");
+        for r in stuck {
+            println!(
+                "- {} ({:.0}% land), {}: {} samples, {} decisions; start ({:.0}, {:.0}, {:.2}), {:.0} m from land",
+                r.crop,
+                100.0 * r.land_fraction,
+                r.planner,
+                r.samples,
+                r.decisions,
+                r.start.0,
+                r.start.1,
+                r.start.2,
+                r.coast_m
+            );
+        }
+    }
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let options = options()?;
     let crops = coastal_crops(&options.data, options.crops, options.seed, 0.2..=0.5)?;
-    let planners = [
-        PlannerConfig::InformationMcts { name: None },
-        PlannerConfig::UcbMcts {
-            name: None,
-            delta: 0.1,
-            beta_scale: 1.0,
-        },
-        PlannerConfig::ParetoMcts {
-            name: None,
-            chooser: ParetoChooser::MostInformativeFirst(options.budget / 2),
-        },
-        PlannerConfig::Lawnmower {
-            name: None,
-            spacing: 1_000.0,
-        },
-    ];
+    let planners = coastal_planners(options.budget / 2);
     let jobs: Vec<(usize, usize)> = (0..crops.len())
         .flat_map(|crop| (0..planners.len()).map(move |planner| (crop, planner)))
         .collect();
@@ -186,56 +222,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ));
     std::fs::write(&out, csv)?;
 
-    println!(
-        "{} crops (20-50% land), budget {} samples, {} iterations, seed {}\n",
-        crops.len(),
-        options.budget,
-        options.iterations,
-        options.seed
-    );
-    println!(
-        "| planner | missions | budget spent | stuck | decision cap | with a pose on land | poses on land | samples on land | dropped readings | mean distance (km) | max distance (km) |"
-    );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-    for planner in &planners {
-        let label = planner.label();
-        let own: Vec<&Row> = rows.iter().filter(|r| r.planner == label).collect();
-        let count = |end: &str| own.iter().filter(|r| r.end == end).count();
-        let poses: usize = own.iter().map(|r| r.poses).sum();
-        let on_land: usize = own.iter().map(|r| r.poses_on_land).sum();
-        let distances: Vec<f64> = own.iter().map(|r| r.distance_km).collect();
-        println!(
-            "| {label} | {} | {} | {} | {} | {} | {:.2}% | {} | {} | {:.1} | {:.1} |",
-            own.len(),
-            count("budget"),
-            count("stuck"),
-            count("decision_cap"),
-            own.iter().filter(|r| r.poses_on_land > 0).count(),
-            100.0 * on_land as f64 / poses.max(1) as f64,
-            own.iter().map(|r| r.samples_on_land).sum::<usize>(),
-            own.iter().map(|r| r.dropped).sum::<usize>(),
-            distances.iter().sum::<f64>() / distances.len().max(1) as f64,
-            distances.iter().copied().fold(0.0, f64::max),
-        );
-    }
-    let stuck: Vec<&Row> = rows.iter().filter(|r| r.end == "stuck").collect();
-    if !stuck.is_empty() {
-        println!("\nStuck missions (crop, planner, samples taken, decisions):");
-        for r in stuck {
-            println!(
-                "- {} ({:.0}% land), {}: {} samples, {} decisions; start ({:.0}, {:.0}, {:.2}), {:.0} m from land",
-                r.crop,
-                100.0 * r.land_fraction,
-                r.planner,
-                r.samples,
-                r.decisions,
-                r.start.0,
-                r.start.1,
-                r.start.2,
-                r.coast_m
-            );
-        }
-    }
+    print_tables(&options, crops.len(), &planners, &rows);
     println!("\nPer-mission rows: {}", out.display());
     Ok(())
 }

@@ -14,7 +14,7 @@ use std::collections::btree_map::Entry;
 use std::ops::RangeInclusive;
 use std::path::Path;
 
-use pmcts_sim::config::WorldConfig;
+use pmcts_sim::config::{ParetoChooser, PlannerConfig, WorldConfig};
 use pmcts_sim::{SimError, World};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
@@ -155,6 +155,28 @@ pub fn coastal_crops(
         });
     }
     Ok(crops)
+}
+
+/// The planners of a masked world's measurements: Information, UCB and Pareto MCTS (the most
+/// informative Pareto-optimal action for the first `informative_first` samples, as in
+/// `experiments/ocean.toml`), and the lawnmower (lanes 1 km apart).
+pub fn coastal_planners(informative_first: usize) -> [PlannerConfig; 4] {
+    [
+        PlannerConfig::InformationMcts { name: None },
+        PlannerConfig::UcbMcts {
+            name: None,
+            delta: 0.1,
+            beta_scale: 1.0,
+        },
+        PlannerConfig::ParetoMcts {
+            name: None,
+            chooser: ParetoChooser::MostInformativeFirst(informative_first),
+        },
+        PlannerConfig::Lawnmower {
+            name: None,
+            spacing: 1_000.0,
+        },
+    ]
 }
 
 /// A start `(x, y, heading)` drawn uniformly over the world's water (heading uniform too).

@@ -2,9 +2,9 @@
 //! OSTIA fields (20-50% land), random starts on water, the four planners of a masked world in
 //! the mission loop and the online planner's `plan`.
 
-use pmcts_experiment::coast::{coastal_crops, off_water, start_on_water};
+use pmcts_experiment::coast::{coastal_crops, coastal_planners, off_water, start_on_water};
 use pmcts_motion::Pose2;
-use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig, StartPose};
+use pmcts_sim::config::{MissionConfig, StartPose};
 use pmcts_sim::online::OnlinePlanner;
 use pmcts_sim::record::MissionEnd;
 use pmcts_sim::{SimError, World, run_mission};
@@ -13,25 +13,6 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 
 mod common;
-
-fn planners() -> [PlannerConfig; 4] {
-    [
-        PlannerConfig::InformationMcts { name: None },
-        PlannerConfig::UcbMcts {
-            name: None,
-            delta: 0.1,
-            beta_scale: 1.0,
-        },
-        PlannerConfig::ParetoMcts {
-            name: None,
-            chooser: ParetoChooser::MostInformativeFirst(20),
-        },
-        PlannerConfig::Lawnmower {
-            name: None,
-            spacing: 1_000.0,
-        },
-    ]
-}
 
 fn mission(start: (f64, f64, f64)) -> MissionConfig {
     let mut mission = MissionConfig {
@@ -71,7 +52,7 @@ proptest! {
             let start = start_on_water(&world, &mut rng);
             prop_assert!(world.is_observable(start.0, start.1));
             let mission = mission(start);
-            for planner in planners() {
+            for planner in coastal_planners(20) {
                 let label = format!("{} on {} from {start:?}", planner.label(), crop.name);
                 let outcome = run_mission(&mission, &planner, &world, seed, None).unwrap();
                 let poses = outcome.path.iter().map(|p| (p[0], p[1]));
@@ -89,7 +70,7 @@ proptest! {
             // The online planner: every point of every planned path is on water.
             let mut online = OnlinePlanner::new(
                 &mission,
-                &planners()[2],
+                &coastal_planners(20)[2],
                 world.planning_grid(),
                 Some(&world),
                 seed,

@@ -1,6 +1,6 @@
 //! The ocean experiment's world: a NEMO sea-surface temperature grid with land masked.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use pmcts_sim::config::FieldConfig;
 use pmcts_sim::record::MissionEnd;
@@ -8,11 +8,8 @@ use pmcts_sim::{SimError, World};
 
 mod common;
 
-#[test]
-fn the_ocean_experiment_keeps_the_robot_on_water_and_scores_ocean_cells_only() {
-    let Some(data) = common::shared_data() else {
-        return;
-    };
+/// `experiments/ocean.toml`, its field read from the shared data folder `data`.
+fn ocean_config(data: &Path) -> pmcts_experiment::ExperimentConfig {
     let path = PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../experiments/ocean.toml"
@@ -25,6 +22,15 @@ fn the_ocean_experiment_keeps_the_robot_on_water_and_scores_ocean_cells_only() {
     if let FieldConfig::Grid(grid) = &mut config.world.field {
         grid.path = data.join("nemo_sst_2015_01.nc");
     }
+    config
+}
+
+#[test]
+fn the_ocean_experiment_keeps_the_robot_on_water_and_scores_ocean_cells_only() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let config = ocean_config(&data);
     let world = World::build(&config.world, 0).unwrap();
     assert!(world.has_mask());
     let truth = world.ground_truth();
@@ -94,17 +100,7 @@ fn a_start_on_land_is_an_error_naming_the_start() {
     let Some(data) = common::shared_data() else {
         return;
     };
-    let path = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../experiments/ocean.toml"
-    ));
-    let text = std::fs::read_to_string(&path).unwrap();
-    let mut config =
-        pmcts_experiment::ExperimentConfig::from_toml(&text, "experiments/ocean.toml", false)
-            .unwrap();
-    if let FieldConfig::Grid(grid) = &mut config.world.field {
-        grid.path = data.join("nemo_sst_2015_01.nc");
-    }
+    let config = ocean_config(&data);
     let world = World::build(&config.world, 0).unwrap();
     let grid = world.grid();
     let land = (0..grid.len())

@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 use crate::SimError;
 use crate::checkpoint::{self, Checkpoint, FORMAT_VERSION, Fnv1a};
 use crate::config::{MissionConfig, PlannerConfig};
-use crate::online::{OnlinePlanner, PlannerState, stream};
+use crate::online::{OnlinePlanner, Plan, PlannerState, stream};
 use crate::record::{DecisionRecord, MissionEnd, MissionOutcome, Sample};
 use crate::world::World;
 
@@ -189,7 +189,6 @@ pub fn run_mission_with(
     let mut map = crate::map::EstimationMap::new(world);
     let metrics_every = metrics_every(config, world);
     let mut path_poses = Vec::new();
-    let interval = config.robot.sampling_interval;
     let budget = config.sample_budget;
     let max_decisions = budget.saturating_mul(10);
     let mut decisions_this_call = 0;
@@ -220,32 +219,7 @@ pub fn run_mission_with(
 
         // Drive and sample.
         let samples_before = online.samples().len();
-        let mut sample_poses = plan.waypoints;
-        let remaining = budget - samples_before;
-        let driven = if sample_poses.len() > remaining {
-            sample_poses.truncate(remaining);
-            plan.path
-                .truncate(remaining as f64 * interval)
-                .unwrap_or(plan.path)
-        } else {
-            plan.path
-        };
-        for at in &sample_poses {
-            let value = sensor.measure(world.field(), at.x, at.y, &mut state.sensor_rng);
-            if value.is_finite() {
-                online.observe_sample(Sample {
-                    x: at.x,
-                    y: at.y,
-                    value,
-                })?;
-            } else {
-                state.dropped_samples += 1;
-            }
-        }
-        state.distance += driven.length();
-        append_path(&driven, interval, &mut path_poses, &mut state.path);
-        let end = driven.end();
-        state.position = [end.x, end.y, wrap_angle(end.theta)];
+        state.drive(plan, &mut online, world, &sensor, budget, &mut path_poses)?;
 
         // Refit the hyperparameters, or switch to the sparse model, when due.
         online.update_model()?;
@@ -368,6 +342,47 @@ impl MissionProgress {
 
     fn pose(&self) -> Pose2 {
         Pose2::new(self.position[0], self.position[1], self.position[2])
+    }
+
+    /// Drives `plan` (cut at the sample budget), measures the field at its waypoints and gives
+    /// the finite readings to `online`; counts the others, the distance and the path.
+    fn drive(
+        &mut self,
+        plan: Plan,
+        online: &mut OnlinePlanner,
+        world: &World,
+        sensor: &Sensor,
+        budget: usize,
+        scratch: &mut Vec<Pose2>,
+    ) -> Result<(), SimError> {
+        let interval = online.primitives().library().robot().sampling_interval();
+        let mut sample_poses = plan.waypoints;
+        let remaining = budget.saturating_sub(online.samples().len());
+        let driven = if sample_poses.len() > remaining {
+            sample_poses.truncate(remaining);
+            plan.path
+                .truncate(remaining as f64 * interval)
+                .unwrap_or(plan.path)
+        } else {
+            plan.path
+        };
+        for at in &sample_poses {
+            let value = sensor.measure(world.field(), at.x, at.y, &mut self.sensor_rng);
+            if value.is_finite() {
+                online.observe_sample(Sample {
+                    x: at.x,
+                    y: at.y,
+                    value,
+                })?;
+            } else {
+                self.dropped_samples += 1;
+            }
+        }
+        self.distance += driven.length();
+        append_path(&driven, interval, scratch, &mut self.path);
+        let end = driven.end();
+        self.position = [end.x, end.y, wrap_angle(end.theta)];
+        Ok(())
     }
 }
 

@@ -435,13 +435,25 @@ impl Planner {
         } else {
             result.best
         };
-        let Some(child) = chosen else {
-            // No admissible primitive: loiter, or report that the robot is stuck.
-            search.reset();
-            return loiter_or_stuck(inputs, pose);
+        let primitive = match chosen {
+            Some(child) => {
+                let primitive = result.children[child].action;
+                search.advance(child);
+                primitive
+            }
+            None => {
+                search.reset();
+                // The search scored nothing. Past the sample budget there is nothing left to
+                // score: the first admissible primitive. With none admissible: loiter, or
+                // report that the robot is stuck.
+                let mut admissible = Vec::new();
+                problem.admissible_from(pose, &mut admissible);
+                match admissible.first() {
+                    Some(&first) => first,
+                    None => return loiter_or_stuck(inputs, pose),
+                }
+            }
         };
-        let primitive = result.children[child].action;
-        search.advance(child);
         let path = table
             .library()
             .path(pose, primitive)

@@ -27,9 +27,10 @@
 //!
 //! # When nothing is admissible
 //!
-//! The robot **loiters**: it drives an arc of a safe loiter circle of its pose (an eighth of the
-//! circle, and at least one sampling interval, so that it keeps sampling) and plans again. A
-//! point of a safe circle keeps that circle, so loitering never leaves water. If a whole circle
+//! The robot **loiters**: it drives an arc of a safe loiter circle of its pose (at least one
+//! sampling interval, so that it keeps sampling, and a whole number of the circle's check
+//! intervals, so that the next pose checks the same points) and plans again. A point of a safe
+//! circle keeps that circle, so loitering never leaves water. If a whole circle
 //! of loitering finds no admissible primitive, or the pose has no safe circle at all (a start
 //! that the lookahead never checked, a pose given by hand), the planner reports
 //! [`SimError::Stuck`] instead of choosing a motion that would leave water; a mission ends there
@@ -112,6 +113,9 @@ pub struct SafeArea {
     spacing: f64,
     /// Half-width of the square that must be clear around a check point (0 without a mask).
     clearance: f64,
+    /// Added to the clearance where the lookahead promises a safe circle to a later decision,
+    /// so that rounding (1e-12 m) cannot turn a promise into a dead end.
+    tolerance: f64,
     radius: f64,
     sampling_interval: f64,
     /// Per primitive, its check points in the robot frame (the start first).
@@ -174,6 +178,9 @@ impl SafeArea {
             raster,
             spacing,
             clearance,
+            tolerance: 1e-9
+                * (workspace.x_max() - workspace.x_min())
+                    .max(workspace.y_max() - workspace.y_min()),
             radius,
             sampling_interval: interval,
             checks,
@@ -207,10 +214,14 @@ impl SafeArea {
     /// clearance around it.
     #[inline]
     pub fn is_clear(&self, x: f64, y: f64) -> bool {
+        self.is_clear_by(x, y, self.clearance)
+    }
+
+    #[inline]
+    fn is_clear_by(&self, x: f64, y: f64, h: f64) -> bool {
         let Some(raster) = &self.raster else {
             return self.workspace.contains(x, y);
         };
-        let h = self.clearance;
         let (x0, x1, y0, y1) = (x - h, x + h, y - h, y + h);
         self.workspace.contains(x0, y0)
             && self.workspace.contains(x1, y1)
@@ -223,7 +234,7 @@ impl SafeArea {
     /// Whether the points `local` (robot frame) are safe from `pose`; with `start_on_water`,
     /// the first one is the start, which needs only to be allowed.
     #[inline]
-    fn points_safe(&self, pose: Pose2, local: &[[f64; 2]], start_on_water: bool) -> bool {
+    fn points_safe(&self, pose: Pose2, local: &[[f64; 2]], start_on_water: bool, h: f64) -> bool {
         let (sin_theta, cos_theta) = pose.theta.sin_cos();
         self.world_points_safe(
             local.iter().map(|p| {
@@ -233,6 +244,7 @@ impl SafeArea {
                 )
             }),
             start_on_water,
+            h,
         )
     }
 
@@ -241,6 +253,7 @@ impl SafeArea {
         &self,
         mut points: impl Iterator<Item = (f64, f64)>,
         start_on_water: bool,
+        h: f64,
     ) -> bool {
         if start_on_water {
             match points.next() {
@@ -249,14 +262,14 @@ impl SafeArea {
                 None => return true,
             }
         }
-        points.all(|(x, y)| self.is_clear(x, y))
+        points.all(|(x, y)| self.is_clear_by(x, y, h))
     }
 
     /// Whether primitive `index` is admissible from `pose` (with a mask, the lookahead
     /// included).
     pub fn is_admissible(&self, pose: Pose2, index: usize) -> bool {
         let masked = self.is_masked();
-        self.points_safe(pose, &self.checks[index], masked)
+        self.points_safe(pose, &self.checks[index], masked, self.clearance)
             && (!masked || self.loiter_turn(pose.compose(self.ends[index])).is_some())
     }
 
@@ -267,25 +280,33 @@ impl SafeArea {
             return false;
         }
         let masked = self.is_masked();
-        self.world_points_safe(points.iter().map(|p| (p.x, p.y)), masked)
+        self.world_points_safe(points.iter().map(|p| (p.x, p.y)), masked, self.clearance)
             && (!masked || self.loiter_turn(path.end()).is_some())
     }
 
-    /// A loiter circle of `pose` whose every check point is safe: the left one if it is, else
-    /// the right one, else `None`.
+    /// A loiter circle of `pose` whose every check point is safe (with the lookahead's
+    /// tolerance): the left one if it is, else the right one, else `None`.
     pub fn loiter_turn(&self, pose: Pose2) -> Option<Turn> {
-        if self.points_safe(pose, &self.circles[0], false) {
+        self.circle_turn(pose, self.clearance + self.tolerance)
+    }
+
+    fn circle_turn(&self, pose: Pose2, h: f64) -> Option<Turn> {
+        if self.points_safe(pose, &self.circles[0], false, h) {
             Some(Turn::Left)
-        } else if self.points_safe(pose, &self.circles[1], false) {
+        } else if self.points_safe(pose, &self.circles[1], false, h) {
             Some(Turn::Right)
         } else {
             None
         }
     }
 
-    /// Arc length of one loiter step: an eighth of the circle, at least one sampling interval.
+    /// Arc length of one loiter step: the fewest of the circle's check-point intervals that
+    /// make at least one sampling interval. A whole number of them, so that the pose it ends
+    /// at checks its circle at the very points that were checked before: the circle stays
+    /// safe as the robot goes round it.
     pub fn loiter_step(&self) -> f64 {
-        (TAU * self.radius / 8.0).max(self.sampling_interval)
+        let unit = self.loiter_circle() / self.circles[0].len() as f64;
+        unit * (self.sampling_interval / unit).ceil().max(1.0)
     }
 
     /// Arc length of a whole loiter circle.
@@ -295,7 +316,12 @@ impl SafeArea {
 
     /// One loiter step from `pose` along its safe circle, if it has one.
     pub fn loiter_path(&self, pose: Pose2) -> Option<DubinsPath> {
-        let word = match self.loiter_turn(pose)? {
+        // The lookahead promised the circle with a tolerance; here, where the robot already
+        // is, the plain clearance is enough.
+        let turn = self
+            .loiter_turn(pose)
+            .or_else(|| self.circle_turn(pose, self.clearance))?;
+        let word = match turn {
             Turn::Left => Word::LSL,
             Turn::Right => Word::RSR,
         };
@@ -437,6 +463,45 @@ mod tests {
         let mut points = Vec::new();
         path.sample_every(10.0, &mut points).unwrap();
         assert!(points.iter().all(|p| area.allows(p.x, p.y)));
+    }
+
+    #[test]
+    fn loitering_round_a_safe_circle_stays_safe_at_every_step() {
+        // From every pose with a safe circle near random coasts: a whole circle of loiter
+        // steps, each one still with a safe circle and every metre of it on water.
+        use rand_chacha::ChaCha8Rng;
+        use rand_core::{RngCore, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut uniform = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let mut circles = 0;
+        for _ in 0..10 {
+            let islands: Vec<(f64, f64, f64)> = (0..8)
+                .map(|_| (uniform() * 30.0, uniform() * 30.0, 2.0 + 4.0 * uniform()))
+                .collect();
+            let area = area(|row, col| {
+                islands
+                    .iter()
+                    .any(|&(r, c, size)| (row as f64 - r).abs() + (col as f64 - c).abs() < size)
+            });
+            let steps = (area.loiter_circle() / area.loiter_step()).floor() as usize;
+            for _ in 0..300 {
+                let mut pose = Pose2::new(uniform() * 1e4, uniform() * 1e4, uniform() * TAU);
+                if area.loiter_turn(pose).is_none() {
+                    continue;
+                }
+                circles += 1;
+                for step in 0..2 * steps {
+                    let path = area.loiter_path(pose).unwrap_or_else(|| {
+                        panic!("no safe circle after {step} steps from {pose:?}")
+                    });
+                    let mut points = Vec::new();
+                    path.sample_every(1.0, &mut points).unwrap();
+                    assert!(points.iter().all(|p| area.allows(p.x, p.y)));
+                    pose = path.end();
+                }
+            }
+        }
+        assert!(circles > 500, "{circles}");
     }
 
     #[test]

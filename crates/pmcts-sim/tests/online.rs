@@ -331,22 +331,24 @@ fn a_whole_loiter_circle_without_a_primitive_ends_in_stuck() {
         match online.plan(pose) {
             Ok(plan) => {
                 assert!(plan.loiter);
-                assert_eq!(plan.waypoints.len(), 1, "one sample per 200 m step");
+                assert_eq!(plan.waypoints.len(), 1, "one sample per 294.5 m step");
                 loitered += plan.path.length();
                 pose = plan.path.end();
             }
             Err(error) => break error,
         }
     };
-    // Steps of max(200 m, circle / 8 = 196 m): 7 fit in the 1571 m circle, the 8th would not.
-    assert_eq!(online.state().decisions(), 7);
-    assert!((loitered - 1_400.0).abs() < 1e-6, "{loitered}");
+    // The circle (1571 m) is checked every 98.2 m (16 points); a step is the fewest of those
+    // that make a sampling interval, 3 (294.5 m): 5 steps fit, the 6th would not.
+    let unit = 2.0 * std::f64::consts::PI * 250.0 / 16.0;
+    assert_eq!(online.state().decisions(), 5);
+    assert!((loitered - 15.0 * unit).abs() < 1e-6, "{loitered}");
     match error {
         SimError::Stuck { reason, .. } => {
             assert!(reason.contains("whole loiter circle"), "{reason}")
         }
         other => panic!("expected Stuck, got {other}"),
     }
-    // The robot went round its circle: it is back within one step of its start.
-    assert!(pose.distance(start) < 200.0 + 1e-6);
+    // The robot went round its circle: it is back within one check interval of its start.
+    assert!(pose.distance(start) < unit + 1e-6);
 }
