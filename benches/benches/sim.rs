@@ -9,13 +9,13 @@ use std::time::{Duration, Instant};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
 use pmcts_motion::{Pose2, Workspace};
-use pmcts_sim::World;
 use pmcts_sim::config::{
     MissionConfig, ParetoChooser, PlannerConfig, PlanningHorizon, ReturnsKind, WorldConfig,
 };
-use pmcts_sim::planner::{DecisionInputs, Planner};
+use pmcts_sim::planner::{CellMask, DecisionInputs, Planner};
 use pmcts_sim::problem::PrimitiveTable;
 use pmcts_sim::safety::SafeArea;
+use pmcts_sim::{GridSpec, World};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 
@@ -143,9 +143,50 @@ fn decision(c: &mut Criterion) {
                     })
                 },
             );
+            if n_samples == 1000 {
+                // The same decision in a world of 45% land (a western coast and six islands):
+                // every check point with its clearance, the loiter-circle lookahead.
+                let coast = coastal_area(&fixture.table);
+                let inputs = DecisionInputs {
+                    area: &coast,
+                    ..fixture.inputs(n_samples)
+                };
+                let label = format!("{}_coastal", planner_config.label());
+                group.bench_function(BenchmarkId::new(label, n_samples), |bencher| {
+                    bencher.iter(|| {
+                        black_box(planner.decide(&inputs, pose, &mut rng).expect("decision"))
+                    })
+                });
+            }
         }
     }
     group.finish();
+}
+
+/// The paper's 10 km square with land: the western 10 of 30 columns and six islands of
+/// radius 2-3 cells (333 m cells), away from the centre where the decisions start.
+fn coastal_area(table: &PrimitiveTable) -> SafeArea {
+    let grid = GridSpec::over(30, 30, 10_000.0, 10_000.0);
+    let islands = [
+        (5, 15, 3),
+        (25, 14, 3),
+        (6, 25, 2),
+        (24, 26, 2),
+        (15, 26, 2),
+        (12, 20, 2),
+    ];
+    let allowed: Vec<bool> = (0..grid.len())
+        .map(|cell| {
+            let (row, col) = ((cell / 30) as i64, (cell % 30) as i64);
+            col >= 10
+                && islands
+                    .iter()
+                    .all(|&(r, c, size)| (row - r).abs() + (col - c).abs() > size)
+        })
+        .collect();
+    let mask = CellMask::new(grid, allowed).expect("mask");
+    let workspace = Workspace::new(0.0, 10_000.0, 0.0, 10_000.0).expect("workspace");
+    SafeArea::new(table, workspace, Some(&mask)).expect("coastal area")
 }
 
 /// The Pareto MCTS decision at 1000 samples under each planning horizon, in one run, so that the

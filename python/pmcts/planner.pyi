@@ -41,10 +41,10 @@ class Plan:
 
     @property
     def primitive(self) -> Optional[int]:
-        """The chosen primitive's index, or None for a lawnmower's sweep and for a loiter."""
+        """The chosen primitive's index, or None for a sweep, a loiter and an escape."""
     @property
-    def loiter(self) -> bool:
-        """Whether the path is a loiter arc (no primitive was admissible from the pose)."""
+    def motion(self) -> str:
+        """``"primitive"``, ``"sweep"``, ``"detour"``, ``"loiter"`` or ``"escape"``."""
     @property
     def waypoints(self) -> NDArray[np.float64]:
         """Sample poses along the path, shape (k, 3): ``x, y, theta``."""

@@ -718,7 +718,7 @@ impl Planner {
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Plan {
     primitive: Option<usize>,
-    loiter: bool,
+    motion: &'static str,
     waypoints: Vec<Pose2>,
     path_end: Pose2,
     path_length: f64,
@@ -733,7 +733,7 @@ impl From<OnlinePlan> for Plan {
     fn from(plan: OnlinePlan) -> Plan {
         Plan {
             primitive: plan.primitive,
-            loiter: plan.loiter,
+            motion: plan.motion.label(),
             path_end: plan.path.end(),
             path_length: plan.path.length(),
             waypoints: plan.waypoints,
@@ -749,17 +749,19 @@ impl From<OnlinePlan> for Plan {
 #[pymethods]
 impl Plan {
     /// The chosen primitive's index in the robot's library, or None for a lawnmower's sweep
-    /// path and for a loiter.
+    /// path, a loiter and an escape.
     #[getter]
     fn primitive(&self) -> Option<usize> {
         self.primitive
     }
 
-    /// Whether the path is a loiter arc: no primitive was admissible from the pose, so the robot
-    /// circles on water at its turning radius until one is.
+    /// What kind of motion the path is: ``"primitive"``, a lawnmower's ``"sweep"`` or
+    /// ``"detour"``, or, when no primitive was admissible from the pose, ``"loiter"`` (an arc of
+    /// a safe circle at the turning radius) or ``"escape"`` (the shortest admissible Dubins path
+    /// out of a dead end).
     #[getter]
-    fn loiter(&self) -> bool {
-        self.loiter
+    fn motion(&self) -> &'static str {
+        self.motion
     }
 
     /// Where to sample along the path: a float64 array of shape (k, 3), rows ``x, y, theta``,

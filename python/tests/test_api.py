@@ -22,7 +22,7 @@ PLANNER_CLASSES = {
     "Planner": (["observe", "plan", "estimate", "update_model"],
                 ["samples", "n_samples", "n_decisions", "n_primitives", "area", "planning_shape",
                  "mission", "planner"]),
-    "Plan": ([], ["primitive", "loiter", "waypoints", "path_end", "path_length", "pareto_set",
+    "Plan": ([], ["primitive", "motion", "waypoints", "path_end", "path_length", "pareto_set",
                   "root", "iterations", "non_finite_returns", "elapsed"]),
     "RootChild": ([], ["primitive", "visits", "mean_return"]),
 }

@@ -381,7 +381,7 @@ def test_plan_from_a_pose_outside_the_area_is_a_value_error(online, pose):
 
 def test_plan_with_an_extreme_heading_inside_the_area_plans(online):
     plan = online.plan((5e3, 5e3, 1e300))
-    assert plan.primitive is not None and not plan.loiter
+    assert plan.primitive is not None and plan.motion == "primitive"
 
 
 @pytest.mark.parametrize(

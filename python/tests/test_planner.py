@@ -241,7 +241,7 @@ def test_without_an_admissible_primitive_the_robot_loiters_then_is_stuck():
     pose = (5000.0, 5000.0, 0.0)
     for _ in range(5):
         plan = planner.plan(pose)
-        assert plan.loiter and plan.primitive is None
+        assert plan.motion == "loiter" and plan.primitive is None
         assert plan.path_length == pytest.approx(3 * 2 * math.pi * 250.0 / 16)
         assert plan.waypoints.shape == (1, 3)
         pose = plan.path_end
@@ -335,4 +335,4 @@ def test_a_spent_sample_budget_gives_a_fallback_plan():
     plan = planner.plan(START)
     assert plan.root == [] and plan.pareto_set == []
     assert 0 <= plan.primitive < planner.n_primitives and len(plan.waypoints) > 0
-    assert not plan.loiter
+    assert plan.motion == "primitive"

@@ -63,7 +63,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 use crate::config::{GpConfig, KernelKind, MissionConfig, PlannerConfig};
-use crate::planner::{DecisionInputs, LawnmowerState, Mask, Planner, Surroundings};
+use crate::planner::{DecisionInputs, LawnmowerState, Mask, Motion, Planner, Surroundings};
 use crate::problem::PrimitiveTable;
 use crate::record::{GridSpec, Sample};
 use crate::safety::SafeArea;
@@ -162,11 +162,12 @@ impl PlannerState {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
     /// The chosen primitive's index in the robot's library (`None` for a lawnmower's sweep
-    /// path and for a loiter).
+    /// path, a loiter and an escape).
     pub primitive: Option<usize>,
-    /// Whether the path is a loiter arc: no primitive was admissible from the pose, and the
-    /// robot circles on water until one is (see [`crate::safety`]).
-    pub loiter: bool,
+    /// What kind of motion the path is: a primitive, a lawnmower's sweep or detour, or, when
+    /// no primitive was admissible from the pose, a loiter arc or an escape path (see
+    /// [`crate::safety`]).
+    pub motion: Motion,
     /// The path to drive, from the pose given to `plan`.
     pub path: DubinsPath,
     /// Where the robot samples along it: every sampling interval of arc length.
@@ -476,7 +477,7 @@ impl OnlinePlanner {
             }
         };
         self.state.lawnmower = self.planner.lawnmower_state();
-        self.state.loitered = if choice.loiter {
+        self.state.loitered = if choice.motion == Motion::Loiter {
             self.state.loitered + choice.path.length()
         } else {
             0.0
@@ -491,7 +492,7 @@ impl OnlinePlanner {
             .sample_along(&choice.path, &mut waypoints);
         Ok(Plan {
             primitive: choice.primitive,
-            loiter: choice.loiter,
+            motion: choice.motion,
             path: choice.path,
             waypoints,
             root: choice.root,

@@ -213,10 +213,10 @@ pub struct Choice {
     /// The path from the current pose.
     pub path: DubinsPath,
     /// The primitive index: the MCTS planners' choice, or a lawnmower's detour around a mask;
-    /// `None` for a lawnmower's sweep path and for a loiter.
+    /// `None` for a lawnmower's sweep path, a loiter and an escape.
     pub primitive: Option<usize>,
-    /// Whether the path is a loiter arc (no primitive was admissible; see [`crate::safety`]).
-    pub loiter: bool,
+    /// What kind of motion the path is.
+    pub motion: Motion,
     /// Search iterations run (0 for the lawnmower).
     pub iterations: u64,
     /// Trajectories whose return was not finite (see pmcts-core).
@@ -228,6 +228,35 @@ pub struct Choice {
     /// Indices into `root` of its Pareto set (the children whose mean returns are
     /// non-dominated).
     pub pareto_front: Vec<usize>,
+}
+
+/// What kind of motion a [`Choice`] is (see [`crate::safety`] for the last two).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Motion {
+    /// A motion primitive the search chose (or, past the sample budget, the first admissible).
+    Primitive,
+    /// A lawnmower's path along its lanes.
+    Sweep,
+    /// A primitive the lawnmower drives towards its waypoint when the lane's path is not
+    /// admissible.
+    Detour,
+    /// An arc of a safe loiter circle: no primitive was admissible.
+    Loiter,
+    /// The shortest admissible Dubins path out of a dead end.
+    Escape,
+}
+
+impl Motion {
+    /// `primitive`, `sweep`, `detour`, `loiter` or `escape`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Motion::Primitive => "primitive",
+            Motion::Sweep => "sweep",
+            Motion::Detour => "detour",
+            Motion::Loiter => "loiter",
+            Motion::Escape => "escape",
+        }
+    }
 }
 
 /// The state of a lawnmower sweep, part of a mission checkpoint.
@@ -461,7 +490,7 @@ impl Planner {
         Ok(Choice {
             path,
             primitive: Some(primitive),
-            loiter: false,
+            motion: Motion::Primitive,
             iterations: result.iterations,
             non_finite_returns: result.non_finite_returns,
             root: result.children,
@@ -470,12 +499,12 @@ impl Planner {
     }
 }
 
-/// A choice that is only a path (a sweep, a detour or a loiter): no search ran.
-fn plain_choice(path: DubinsPath, primitive: Option<usize>, loiter: bool) -> Choice {
+/// A choice that is only a path (a sweep, a detour, a loiter or an escape): no search ran.
+fn plain_choice(path: DubinsPath, primitive: Option<usize>, motion: Motion) -> Choice {
     Choice {
         path,
         primitive,
-        loiter,
+        motion,
         iterations: 0,
         non_finite_returns: 0,
         root: Vec::new(),
@@ -483,27 +512,29 @@ fn plain_choice(path: DubinsPath, primitive: Option<usize>, loiter: bool) -> Cho
     }
 }
 
-/// The motion when no primitive is admissible from `pose`: one loiter step along a safe circle,
-/// unless the robot has already loitered a whole circle or has no safe circle.
+/// The motion when no primitive is admissible from `pose`: one loiter step along a safe
+/// circle; after a whole circle of them, or without a safe circle, an escape path; else stuck.
 fn loiter_or_stuck(inputs: &DecisionInputs<'_>, pose: Pose2) -> Result<Choice, SimError> {
     let area = inputs.area;
-    let stuck = |reason: &str| SimError::Stuck {
+    let circled = inputs.loitered + area.loiter_step() > area.loiter_circle() * (1.0 + 1e-9);
+    if !circled && let Some(path) = area.loiter_path(pose) {
+        return Ok(plain_choice(path, None, Motion::Loiter));
+    }
+    if let Some(path) = area.escape_path(pose) {
+        return Ok(plain_choice(path, None, Motion::Escape));
+    }
+    let reason = if circled {
+        "no primitive became admissible during a whole loiter circle, and no escape path exists"
+    } else {
+        "no primitive is admissible, neither loiter circle at the turning radius is clear, and \
+         no escape path exists"
+    };
+    Err(SimError::Stuck {
         x: pose.x,
         y: pose.y,
         theta: pose.theta,
         reason: reason.to_owned(),
-    };
-    if inputs.loitered + area.loiter_step() > area.loiter_circle() * (1.0 + 1e-9) {
-        return Err(stuck(
-            "no primitive became admissible during a whole loiter circle",
-        ));
-    }
-    match area.loiter_path(pose) {
-        Some(path) => Ok(plain_choice(path, None, true)),
-        None => Err(stuck(
-            "no primitive is admissible and neither loiter circle at the turning radius is clear",
-        )),
-    }
+    })
 }
 
 fn non_finite_pose(pose: Pose2) -> SimError {
@@ -597,7 +628,7 @@ impl Lawnmower {
             .ok_or_else(|| non_finite_pose(pose))?;
         if inputs.area.is_path_admissible(&path) {
             self.state.detours = 0;
-            return Ok(plain_choice(path, None, false));
+            return Ok(plain_choice(path, None, Motion::Sweep));
         }
         self.state = before;
         let goal = self.waypoint(self.state.next);
@@ -613,7 +644,7 @@ impl Lawnmower {
             self.advance();
             self.state.detours = 0;
         }
-        Ok(plain_choice(path, Some(index), false))
+        Ok(plain_choice(path, Some(index), Motion::Detour))
     }
 
     fn waypoint(&self, index: usize) -> Pose2 {

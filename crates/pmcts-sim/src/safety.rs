@@ -314,6 +314,44 @@ impl SafeArea {
         TAU * self.radius
     }
 
+    /// An escape from a dead end: the shortest Dubins path from `pose` to one of the goal
+    /// poses (the centres of a lattice of cells two turning radii wide, eight headings each)
+    /// that is admissible, as a primitive is (every point on water, a safe circle at its end),
+    /// and from whose end some primitive is admissible; `None` if there is none. It tries about
+    /// 3,200 goals in the paper's world: a few milliseconds, spent only when the robot would
+    /// otherwise be stuck.
+    pub fn escape_path(&self, pose: Pose2) -> Option<DubinsPath> {
+        let ws = &self.workspace;
+        let (width, height) = (ws.x_max() - ws.x_min(), ws.y_max() - ws.y_min());
+        let nx = ((width / (2.0 * self.radius)).floor() as usize).max(1);
+        let ny = ((height / (2.0 * self.radius)).floor() as usize).max(1);
+        let mut best: Option<DubinsPath> = None;
+        for j in 0..ny {
+            for i in 0..nx {
+                let x = ws.x_min() + (i as f64 + 0.5) * width / nx as f64;
+                let y = ws.y_min() + (j as f64 + 0.5) * height / ny as f64;
+                if !self.is_clear(x, y) {
+                    continue;
+                }
+                for k in 0..8 {
+                    let goal = Pose2::new(x, y, TAU * k as f64 / 8.0);
+                    let Some(path) = pmcts_motion::dubins::shortest(pose, goal, self.radius) else {
+                        continue;
+                    };
+                    let shorter = best.as_ref().is_none_or(|b| path.length() < b.length());
+                    if !shorter || path.length() <= 0.0 || !self.is_path_admissible(&path) {
+                        continue;
+                    }
+                    let end = path.end();
+                    if (0..self.checks.len()).any(|index| self.is_admissible(end, index)) {
+                        best = Some(path);
+                    }
+                }
+            }
+        }
+        best
+    }
+
     /// One loiter step from `pose` along its safe circle, if it has one.
     pub fn loiter_path(&self, pose: Pose2) -> Option<DubinsPath> {
         // The lookahead promised the circle with a tolerance; here, where the robot already
@@ -502,6 +540,51 @@ mod tests {
             }
         }
         assert!(circles > 500, "{circles}");
+    }
+
+    #[test]
+    fn an_escape_path_is_on_water_and_leads_where_a_primitive_is_admissible() {
+        // Poses near random coasts from which no primitive is admissible: wherever an escape
+        // exists, every metre of it is on water, it ends with a safe circle, and a primitive
+        // is admissible from its end.
+        use rand_chacha::ChaCha8Rng;
+        use rand_core::{RngCore, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut uniform = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let (mut trapped, mut escaped) = (0, 0);
+        for _ in 0..10 {
+            let islands: Vec<(f64, f64, f64)> = (0..8)
+                .map(|_| (uniform() * 30.0, uniform() * 30.0, 2.0 + 4.0 * uniform()))
+                .collect();
+            let area = area(|row, col| {
+                islands
+                    .iter()
+                    .any(|&(r, c, size)| (row as f64 - r).abs() + (col as f64 - c).abs() < size)
+            });
+            let primitives = area.ends.len();
+            for _ in 0..400 {
+                let pose = Pose2::new(uniform() * 1e4, uniform() * 1e4, uniform() * TAU);
+                if !area.allows(pose.x, pose.y)
+                    || (0..primitives).any(|index| area.is_admissible(pose, index))
+                {
+                    continue;
+                }
+                trapped += 1;
+                let Some(path) = area.escape_path(pose) else {
+                    continue;
+                };
+                escaped += 1;
+                let mut points = Vec::new();
+                path.sample_every(1.0, &mut points).unwrap();
+                assert!(points.iter().all(|p| area.allows(p.x, p.y)), "{pose:?}");
+                assert!(area.loiter_turn(path.end()).is_some());
+                assert!((0..primitives).any(|index| area.is_admissible(path.end(), index)));
+            }
+        }
+        assert!(
+            trapped > 50 && escaped > 10,
+            "{escaped} of {trapped} trapped poses escaped"
+        );
     }
 
     #[test]

@@ -6,7 +6,7 @@ use pmcts_core::search::Budget;
 use pmcts_motion::Pose2;
 use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig};
 use pmcts_sim::online::OnlinePlanner;
-use pmcts_sim::planner::CellMask;
+use pmcts_sim::planner::{CellMask, Motion};
 use pmcts_sim::{GridSpec, SimError};
 
 fn mission() -> MissionConfig {
@@ -286,11 +286,8 @@ fn a_robot_with_no_admissible_primitive_loiters_on_water() {
     for _ in 0..40 {
         let plan = match online.plan(pose) {
             Ok(plan) => plan,
-            Err(SimError::Stuck { .. }) => {
-                assert!(
-                    loitered + 200.0 > circle,
-                    "stuck after {loitered} m of loitering"
-                );
+            Err(SimError::Stuck { reason, .. }) => {
+                assert!(reason.contains("no escape path"), "{reason}");
                 break;
             }
             Err(other) => panic!("{other}"),
@@ -303,7 +300,7 @@ fn a_robot_with_no_admissible_primitive_loiters_on_water() {
                 "{p:?}"
             );
         }
-        if plan.loiter {
+        if plan.motion == Motion::Loiter {
             assert!(plan.primitive.is_none());
             loiters += 1;
             loitered += plan.path.length();
@@ -330,7 +327,7 @@ fn a_whole_loiter_circle_without_a_primitive_ends_in_stuck() {
     let error = loop {
         match online.plan(pose) {
             Ok(plan) => {
-                assert!(plan.loiter);
+                assert_eq!(plan.motion, Motion::Loiter);
                 assert_eq!(plan.waypoints.len(), 1, "one sample per 294.5 m step");
                 loitered += plan.path.length();
                 pose = plan.path.end();
