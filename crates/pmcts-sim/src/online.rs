@@ -439,7 +439,7 @@ impl OnlinePlanner {
     /// Chooses the primitive to drive from `pose` (after any due model update).
     ///
     /// The path never leaves the area or, with a mask, water ([`crate::safety`]); when no
-    /// primitive is admissible the plan is a loiter arc ([`Plan::loiter`]).
+    /// primitive is admissible the plan is a loiter arc or an escape path ([`Plan::motion`]).
     ///
     /// # Errors
     /// [`SimError::InvalidConfig`] (key `pose`) for a non-finite pose, one outside the area or
