@@ -4,7 +4,7 @@
 //!
 //! ```sh
 //! cargo run --release -p pmcts-experiment --example coastal_crops -- \
-//!     [--crops 40] [--budget 300] [--iterations 200] [--seed 25] [--data ../shared/data]
+//!     [--crops 100] [--budget 300] [--iterations 200] [--seed 25] [--data ../shared/data]
 //! ```
 //!
 //! It prints, per planner, how the missions ended, the share of the driven path (its poses
@@ -32,7 +32,7 @@ struct Options {
 
 fn options() -> Result<Options, String> {
     let mut options = Options {
-        crops: 40,
+        crops: 100,
         budget: 300,
         iterations: 200,
         seed: 25,

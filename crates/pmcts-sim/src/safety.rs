@@ -314,11 +314,11 @@ impl SafeArea {
         TAU * self.radius
     }
 
-    /// An escape from a dead end: the shortest Dubins path from `pose` to one of the goal
-    /// poses (the centres of a lattice of cells two turning radii wide, eight headings each)
-    /// that is admissible, as a primitive is (every point on water, a safe circle at its end),
+    /// An escape from a dead end: the shortest Dubins path (of any of the six words) from
+    /// `pose` to one of the goal poses (the centres of a lattice of cells two turning radii
+    /// wide, eight headings each) that is admissible, as a primitive is (every point on water, a safe circle at its end),
     /// and from whose end some primitive is admissible; `None` if there is none. It tries about
-    /// 3,200 goals in the paper's world: a few milliseconds, spent only when the robot would
+    /// 19,000 paths in the paper's world: milliseconds, spent only when the robot would
     /// otherwise be stuck.
     pub fn escape_path(&self, pose: Pose2) -> Option<DubinsPath> {
         let ws = &self.workspace;
@@ -335,16 +335,16 @@ impl SafeArea {
                 }
                 for k in 0..8 {
                     let goal = Pose2::new(x, y, TAU * k as f64 / 8.0);
-                    let Some(path) = pmcts_motion::dubins::shortest(pose, goal, self.radius) else {
-                        continue;
-                    };
-                    let shorter = best.as_ref().is_none_or(|b| path.length() < b.length());
-                    if !shorter || path.length() <= 0.0 || !self.is_path_admissible(&path) {
-                        continue;
-                    }
-                    let end = path.end();
-                    if (0..self.checks.len()).any(|index| self.is_admissible(end, index)) {
-                        best = Some(path);
+                    let paths = pmcts_motion::dubins::all_paths(pose, goal, self.radius);
+                    for path in paths.into_iter().flatten() {
+                        let shorter = best.as_ref().is_none_or(|b| path.length() < b.length());
+                        if !shorter || path.length() <= 0.0 || !self.is_path_admissible(&path) {
+                            continue;
+                        }
+                        let end = path.end();
+                        if (0..self.checks.len()).any(|index| self.is_admissible(end, index)) {
+                            best = Some(path);
+                        }
                     }
                 }
             }
