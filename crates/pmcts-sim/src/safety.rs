@@ -399,6 +399,27 @@ mod tests {
         assert!(!area.is_clear(30.0, 3_000.0));
     }
 
+    /// A stream of uniform numbers in `[0, 1)` drawn from `seed`.
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        use rand_chacha::ChaCha8Rng;
+        use rand_core::{RngCore, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A blocky coast: `n` diamond-shaped islands, their centres uniform over the 30 x 30
+    /// cells and their radii `min` to `min + span` cells.
+    fn islands(uniform: &mut impl FnMut() -> f64, n: usize, min: f64, span: f64) -> SafeArea {
+        let islands: Vec<(f64, f64, f64)> = (0..n)
+            .map(|_| (uniform() * 30.0, uniform() * 30.0, min + span * uniform()))
+            .collect();
+        area(|row, col| {
+            islands
+                .iter()
+                .any(|&(r, c, size)| (row as f64 - r).abs() + (col as f64 - c).abs() < size)
+        })
+    }
+
     /// The index of the straight primitive of `length`.
     fn straight(area: &SafeArea, length: f64) -> usize {
         (0..area.ends.len())
@@ -447,22 +468,12 @@ mod tests {
     fn every_point_of_an_admissible_path_is_on_water() {
         // Random blocky coasts, random poses: whatever is admissible stays on allowed cells
         // along the whole continuous path (checked every metre) and ends with a safe circle.
-        use rand_chacha::ChaCha8Rng;
-        use rand_core::{RngCore, SeedableRng};
-        let mut rng = ChaCha8Rng::seed_from_u64(25);
-        let mut uniform = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let mut uniform = uniform(25);
         let table = PrimitiveTable::new(&MissionConfig::default()).unwrap();
         let mut admitted = 0;
         let mut rejected = 0;
         for _ in 0..20 {
-            let islands: Vec<(f64, f64, f64)> = (0..6)
-                .map(|_| (uniform() * 30.0, uniform() * 30.0, 2.0 + 5.0 * uniform()))
-                .collect();
-            let area = area(|row, col| {
-                islands
-                    .iter()
-                    .any(|&(r, c, size)| (row as f64 - r).abs() + (col as f64 - c).abs() < size)
-            });
+            let area = islands(&mut uniform, 6, 2.0, 5.0);
             for _ in 0..200 {
                 let pose = Pose2::new(uniform() * 1e4, uniform() * 1e4, uniform() * TAU);
                 if !area.allows(pose.x, pose.y) {
@@ -507,20 +518,10 @@ mod tests {
     fn loitering_round_a_safe_circle_stays_safe_at_every_step() {
         // From every pose with a safe circle near random coasts: a whole circle of loiter
         // steps, each one still with a safe circle and every metre of it on water.
-        use rand_chacha::ChaCha8Rng;
-        use rand_core::{RngCore, SeedableRng};
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let mut uniform = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let mut uniform = uniform(7);
         let mut circles = 0;
         for _ in 0..10 {
-            let islands: Vec<(f64, f64, f64)> = (0..8)
-                .map(|_| (uniform() * 30.0, uniform() * 30.0, 2.0 + 4.0 * uniform()))
-                .collect();
-            let area = area(|row, col| {
-                islands
-                    .iter()
-                    .any(|&(r, c, size)| (row as f64 - r).abs() + (col as f64 - c).abs() < size)
-            });
+            let area = islands(&mut uniform, 8, 2.0, 4.0);
             let steps = (area.loiter_circle() / area.loiter_step()).floor() as usize;
             for _ in 0..300 {
                 let mut pose = Pose2::new(uniform() * 1e4, uniform() * 1e4, uniform() * TAU);
@@ -547,20 +548,10 @@ mod tests {
         // Poses near random coasts from which no primitive is admissible: wherever an escape
         // exists, every metre of it is on water, it ends with a safe circle, and a primitive
         // is admissible from its end.
-        use rand_chacha::ChaCha8Rng;
-        use rand_core::{RngCore, SeedableRng};
-        let mut rng = ChaCha8Rng::seed_from_u64(11);
-        let mut uniform = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let mut uniform = uniform(11);
         let (mut trapped, mut escaped) = (0, 0);
         for _ in 0..10 {
-            let islands: Vec<(f64, f64, f64)> = (0..8)
-                .map(|_| (uniform() * 30.0, uniform() * 30.0, 2.0 + 4.0 * uniform()))
-                .collect();
-            let area = area(|row, col| {
-                islands
-                    .iter()
-                    .any(|&(r, c, size)| (row as f64 - r).abs() + (col as f64 - c).abs() < size)
-            });
+            let area = islands(&mut uniform, 8, 2.0, 4.0);
             let primitives = area.ends.len();
             for _ in 0..400 {
                 let pose = Pose2::new(uniform() * 1e4, uniform() * 1e4, uniform() * TAU);
