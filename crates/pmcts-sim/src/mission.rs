@@ -144,27 +144,7 @@ pub fn run_mission_with(
             "must be false when checkpointing (the search tree is not checkpointed), got true",
         ));
     }
-    let grid = world.grid();
-    for (key, value, low, high) in [
-        ("mission.start.x", config.start.x, grid.x_min, grid.x_max),
-        ("mission.start.y", config.start.y, grid.y_min, grid.y_max),
-    ] {
-        if !(low..=high).contains(&value) {
-            return Err(SimError::config(
-                key,
-                format!("must lie in the world [{low}, {high}], got {value}"),
-            ));
-        }
-    }
-    if !world.is_observable(config.start.x, config.start.y) {
-        return Err(SimError::config(
-            "mission.start",
-            format!(
-                "({}, {}) lies on a masked cell of the field (land, or no data there)",
-                config.start.x, config.start.y
-            ),
-        ));
-    }
+    check_start(config, world)?;
     let sensor = Sensor::new(config.sensor.noise_std)
         .map_err(|error| SimError::config("mission.sensor.noise_std", error.to_string()))?;
     let fingerprint = fingerprint(config, planner_config, world, seed);
@@ -285,13 +265,39 @@ pub fn run_mission_with(
         decisions: state.decisions,
         samples: online.samples().to_vec(),
         path: state.path,
-        grid,
+        grid: world.grid(),
         ground_truth: world.ground_truth().to_vec(),
         final_mean: map.into_mean(),
         end,
         dropped_samples: state.dropped_samples,
         distance: state.distance,
     })))
+}
+
+/// An error naming `mission.start` unless the start lies in the world and on water.
+fn check_start(config: &MissionConfig, world: &World) -> Result<(), SimError> {
+    let grid = world.grid();
+    for (key, value, low, high) in [
+        ("mission.start.x", config.start.x, grid.x_min, grid.x_max),
+        ("mission.start.y", config.start.y, grid.y_min, grid.y_max),
+    ] {
+        if !(low..=high).contains(&value) {
+            return Err(SimError::config(
+                key,
+                format!("must lie in the world [{low}, {high}], got {value}"),
+            ));
+        }
+    }
+    if !world.is_observable(config.start.x, config.start.y) {
+        return Err(SimError::config(
+            "mission.start",
+            format!(
+                "({}, {}) lies on a masked cell of the field (land, or no data there)",
+                config.start.x, config.start.y
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The sample interval between metric points (0: every decision); see

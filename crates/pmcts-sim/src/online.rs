@@ -537,15 +537,7 @@ impl OnlinePlanner {
     /// [`SimError::InvalidConfig`] (key `grid`) for an empty grid; [`SimError::Model`] on a
     /// failed prediction.
     pub fn estimate(&self, grid: GridSpec, with_std_dev: bool) -> Result<Estimate, SimError> {
-        if grid.is_empty() || !(grid.x_min < grid.x_max && grid.y_min < grid.y_max) {
-            return Err(SimError::config(
-                "grid",
-                format!(
-                    "must have cells and a positive extent, got {} x {} over [{}, {}] x [{}, {}]",
-                    grid.rows, grid.cols, grid.x_min, grid.x_max, grid.y_min, grid.y_max
-                ),
-            ));
-        }
+        grid.check_cells("grid")?;
         let mut mean = vec![0.0; grid.len()];
         let mut std_dev = with_std_dev.then(|| vec![0.0; grid.len()]);
         if grid == self.planning {

@@ -391,38 +391,7 @@ impl Planner {
             RewardKind::Information,
             samples_remaining,
         );
-        let reward = match &self.config {
-            PlannerConfig::InformationMcts { .. } => RewardKind::Information,
-            PlannerConfig::UcbMcts {
-                delta, beta_scale, ..
-            } => {
-                let beta = beta_scale * gp_ucb_beta(inputs.mean.len(), inputs.decision + 1, *delta);
-                RewardKind::Ucb {
-                    beta_sqrt: beta.max(0.0).sqrt(),
-                }
-            }
-            PlannerConfig::ParetoMcts { .. } => RewardKind::Pareto,
-            PlannerConfig::WeightedSumMcts { weights, .. } => {
-                let mut single = Vec::new();
-                problem.single_step_objectives(pose, &mut single);
-                let scale = |objective: usize| {
-                    let largest = single
-                        .iter()
-                        .map(|(_, values)| values[objective].abs())
-                        .fold(0.0, f64::max);
-                    if largest.is_finite() && largest > 0.0 {
-                        largest
-                    } else {
-                        1.0
-                    }
-                };
-                RewardKind::WeightedSum {
-                    weights: *weights,
-                    scales: [scale(0), scale(1)],
-                }
-            }
-            PlannerConfig::Lawnmower { .. } => unreachable!("handled above"),
-        };
+        let reward = decision_reward(&self.config, inputs, &mut problem, pose);
         problem.set_reward(reward);
         problem.set_path_cache_budget(self.path_cache_bytes);
         let informative_phase = matches!(
@@ -496,6 +465,48 @@ impl Planner {
             root: result.children,
             pareto_front: result.pareto_front,
         })
+    }
+}
+
+/// The reward of this decision for `config`: UCB MCTS's `beta_t` at the decision number,
+/// weighted-sum MCTS's scales from the one-primitive objectives at `pose`.
+fn decision_reward(
+    config: &PlannerConfig,
+    inputs: &DecisionInputs<'_>,
+    problem: &mut InformativePlanning<'_>,
+    pose: Pose2,
+) -> RewardKind {
+    match config {
+        PlannerConfig::InformationMcts { .. } => RewardKind::Information,
+        PlannerConfig::UcbMcts {
+            delta, beta_scale, ..
+        } => {
+            let beta = beta_scale * gp_ucb_beta(inputs.mean.len(), inputs.decision + 1, *delta);
+            RewardKind::Ucb {
+                beta_sqrt: beta.max(0.0).sqrt(),
+            }
+        }
+        PlannerConfig::ParetoMcts { .. } => RewardKind::Pareto,
+        PlannerConfig::WeightedSumMcts { weights, .. } => {
+            let mut single = Vec::new();
+            problem.single_step_objectives(pose, &mut single);
+            let scale = |objective: usize| {
+                let largest = single
+                    .iter()
+                    .map(|(_, values)| values[objective].abs())
+                    .fold(0.0, f64::max);
+                if largest.is_finite() && largest > 0.0 {
+                    largest
+                } else {
+                    1.0
+                }
+            };
+            RewardKind::WeightedSum {
+                weights: *weights,
+                scales: [scale(0), scale(1)],
+            }
+        }
+        PlannerConfig::Lawnmower { .. } => unreachable!("handled above"),
     }
 }
 

@@ -65,15 +65,7 @@ struct Raster {
 impl Raster {
     fn of(mask: &dyn Mask) -> Result<Raster, SimError> {
         let grid = mask.cells();
-        if grid.is_empty() || !(grid.x_min < grid.x_max && grid.y_min < grid.y_max) {
-            return Err(SimError::config(
-                "mask",
-                format!(
-                    "must have cells over a positive extent, got {} x {} over [{}, {}] x [{}, {}]",
-                    grid.rows, grid.cols, grid.x_min, grid.x_max, grid.y_min, grid.y_max
-                ),
-            ));
-        }
+        grid.check_cells("mask")?;
         let allowed: Vec<bool> = (0..grid.len())
             .map(|cell| {
                 let (x, y) = grid.centre(cell);

@@ -55,6 +55,20 @@ impl GridSpec {
         self.len() == 0
     }
 
+    /// An error naming `key` unless the grid has cells and a positive extent.
+    pub(crate) fn check_cells(&self, key: &str) -> Result<(), SimError> {
+        if self.is_empty() || !(self.x_min < self.x_max && self.y_min < self.y_max) {
+            return Err(SimError::config(
+                key,
+                format!(
+                    "must have cells and a positive extent, got {} x {} over [{}, {}] x [{}, {}]",
+                    self.rows, self.cols, self.x_min, self.x_max, self.y_min, self.y_max
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Cell width and height `(dx, dy)`.
     pub fn cell_size(&self) -> (f64, f64) {
         (
