@@ -20,7 +20,8 @@ const FILL: f32 = -999.0;
 const LAT_UP: [f64; 3] = [30.0, 30.5, 31.0];
 const LON: [f64; 4] = [-90.0, -89.5, -89.0, -88.5];
 
-/// Loads a file that must fail, and checks that the error names the file.
+/// Loads a file that must fail, and checks that the error names the file and is one the
+/// reader returned, not a panic of the reader that the loader caught.
 fn load_error(path: &Path, options: &LoadOptions) -> Error {
     match load_grid_with(path, options) {
         Ok(grid) => panic!("{} loaded as {grid:?}, expected an error", path.display()),
@@ -30,9 +31,23 @@ fn load_error(path: &Path, options: &LoadOptions) -> Error {
                 error.to_string().contains(&path.display().to_string()),
                 "message does not name the file: {error}"
             );
+            assert_not_a_reader_panic(&error);
             error
         }
     }
+}
+
+/// The loader turns a panic of `netcdf-reader` into a format error whose message begins so.
+/// That is a safety net for users, not a pass: no input of the corrupt, truncated and
+/// bit-flipped corpus below may reach it.
+fn assert_not_a_reader_panic(error: &Error) {
+    assert!(
+        !matches!(
+            error.kind(),
+            ErrorKind::Format { message, .. } if message.starts_with("the NetCDF reader panicked")
+        ),
+        "the input reached the caught-panic path: {error}"
+    );
 }
 
 fn load_ok(path: &Path, options: &LoadOptions) -> GridField {
@@ -1004,7 +1019,7 @@ fn truncated_netcdf4_files_are_errors() {
 }
 
 /// Flips every bit of `bytes[range]` in turn; each load must return (an error naming the file,
-/// or a valid grid), never panic. Returns the number of errors.
+/// or a valid grid), never panic, not even inside the reader. Returns the number of errors.
 fn flip_bits(
     dir: &TempDir,
     bytes: &[u8],
@@ -1024,6 +1039,7 @@ fn flip_bits(
                 Ok(grid) => assert!(grid.n_observable() > 0),
                 Err(error) => {
                     assert_eq!(error.path(), Some(path.as_path()), "{error}");
+                    assert_not_a_reader_panic(&error);
                     n_errors += 1;
                 }
             }

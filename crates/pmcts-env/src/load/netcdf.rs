@@ -26,20 +26,8 @@ const MAX_CELLS: u64 = 1 << 28;
 const MAX_READ_BYTES: u64 = MAX_CELLS * 8;
 
 pub(super) fn load_netcdf(path: &Path, options: &LoadOptions) -> Result<GridField, ErrorKind> {
-    // The reader validates its input and returns errors; should it still panic on some corrupt
-    // file, that must become an error naming the file, not a crash of the caller.
-    catch_unwind(AssertUnwindSafe(|| load(path, options))).unwrap_or_else(|payload| {
-        Err(format_error(format!(
-            "the NetCDF reader failed: {}",
-            panic_message(payload.as_ref())
-        )))
-    })
-}
-
-fn load(path: &Path, options: &LoadOptions) -> Result<GridField, ErrorKind> {
     let file = open(path)?;
-    let variables = file
-        .variables()
+    let variables = in_reader(|| file.variables())?
         .map_err(|error| reader_error("cannot list the variables", error))?;
     let variable = choose_variable(variables, options.array.as_deref())?;
     let numeric = numeric_type(variable.dtype()).ok_or_else(|| ErrorKind::UnsupportedDtype {
@@ -59,12 +47,31 @@ fn load(path: &Path, options: &LoadOptions) -> Result<GridField, ErrorKind> {
     .into_grid()
 }
 
+/// How the error of a caught panic of the reader begins, apart from every error it returns.
+const READER_PANICKED: &str = "the NetCDF reader panicked";
+
+/// Runs one call into `netcdf-reader` (open, list the variables, read). The reader validates
+/// its input and returns errors; should it still panic on some corrupt file, that becomes an
+/// error naming the file, not a crash of the caller. Only the reader's parsing and decoding is
+/// caught: a panic of this module's own code is a bug and propagates. (The accessors of the
+/// parsed metadata, such as names, dimensions and attributes, are field reads of
+/// `netcdf-core` types and are not wrapped.) After a caught panic the file is not used again.
+fn in_reader<T>(call: impl FnOnce() -> T) -> Result<T, ErrorKind> {
+    catch_unwind(AssertUnwindSafe(call)).map_err(|payload| {
+        format_error(format!(
+            "{READER_PANICKED}: {}",
+            panic_message(payload.as_ref())
+        ))
+    })
+}
+
 fn open(path: &Path) -> Result<NcFile, ErrorKind> {
     let options = NcOpenOptions {
         max_read_bytes: usize::try_from(MAX_READ_BYTES).unwrap_or(usize::MAX),
         ..NcOpenOptions::default()
     };
-    let file = NcFile::open_with_options(path, options).map_err(|error| match error {
+    let opened = in_reader(|| NcFile::open_with_options(path, options))?;
+    let file = opened.map_err(|error| match error {
         netcdf_reader::Error::Io(error) if error.kind() != std::io::ErrorKind::UnexpectedEof => {
             ErrorKind::Io { error }
         }
@@ -312,8 +319,7 @@ fn read_values(
     slice: &Slice,
 ) -> Result<Vec<f64>, ErrorKind> {
     let name = variable.name();
-    let data = file
-        .read_variable_slice_as_f64(name, &slice.selection)
+    let data = in_reader(|| file.read_variable_slice_as_f64(name, &slice.selection))?
         .map_err(|error| reader_error(&format!("cannot read variable {name:?}"), error))?;
     if data.len() != slice.rows * slice.cols {
         return Err(format_error(format!(
@@ -403,8 +409,7 @@ fn coordinate(
     else {
         return Ok(None);
     };
-    let values = file
-        .read_variable_as_f64(variable.name())
+    let values = in_reader(|| file.read_variable_as_f64(variable.name()))?
         .map_err(|error| reader_error(&format!("cannot read coordinate {dim:?}"), error))?;
     let expected = variable.dimensions()[0].size;
     if values.len() as u64 != expected {
@@ -485,8 +490,7 @@ fn latitude_row_order(
                 },
             ],
         };
-        let values = file
-            .read_variable_slice_as_f64(lat.name(), &selection)
+        let values = in_reader(|| file.read_variable_slice_as_f64(lat.name(), &selection))?
             .map_err(|error| {
                 reader_error(&format!("cannot read coordinate {:?}", lat.name()), error)
             })?;
@@ -635,4 +639,23 @@ fn panic_message(payload: &(dyn Any + Send)) -> &str {
         .copied()
         .or_else(|| payload.downcast_ref::<String>().map(String::as_str))
         .unwrap_or("unknown panic")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_of_the_reader_is_an_error_that_says_so() {
+        let caught = in_reader(|| -> u8 { panic!("corrupt chunk") });
+        assert!(
+            matches!(
+                &caught,
+                Err(ErrorKind::Format { format: NETCDF, message })
+                    if message == "the NetCDF reader panicked: corrupt chunk"
+            ),
+            "{caught:?}"
+        );
+        assert!(matches!(in_reader(|| 7_u8), Ok(7)));
+    }
 }
