@@ -1,7 +1,8 @@
 //! Numerical abuse: coordinates from 1e-6 to 1e6, duplicated points, constant targets, noise of
 //! 1e-12, length scales at the hyperparameter search's bounds. No prediction, variance or
 //! variance reduction may be NaN or out of its range; a fit either succeeds (reporting the
-//! jitter it needed) or fails with a typed error, never a panic.
+//! jitter it needed) or fails with a typed error, never a panic. A well-conditioned case (see
+//! [`is_well_conditioned`]) must fit, with no jitter.
 
 use pmcts_gp::{
     ExactGp, FitOptions, GpError, GridPosterior, HyperparameterSearch, Kernel, PredictiveVariance,
@@ -12,6 +13,44 @@ use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 
 use super::{KINDS, uniform};
+
+/// The largest condition number of the noisy kernel matrix for which a fit must succeed with
+/// no jitter. Cholesky in `f64` runs to completion when about `20 n^1.5 u kappa < 1` (Higham,
+/// *Accuracy and Stability of Numerical Algorithms*, 2nd ed., Theorem 10.7), that is for
+/// `kappa` below about `1e12` with the at most 40 samples here; 1e8 leaves a margin of 1e4.
+const WELL_CONDITIONED: f64 = 1e8;
+/// The largest target magnitude that counts as moderate.
+const MODERATE_TARGET: f64 = 1e3;
+
+/// An upper bound on the condition number of `K + noise I` over the 2-D points `x`: by
+/// Gershgorin's circles and because `K` is positive semi-definite, every eigenvalue lies in
+/// `[max(noise, s + noise - r), s + noise + r]`, with `s` the signal variance (the diagonal of
+/// `K`) and `r` the largest sum of absolute off-diagonal entries of a row.
+fn condition_bound(kernel: &Kernel, noise: f64, x: &[f64]) -> f64 {
+    let points: Vec<&[f64]> = x.chunks(2).collect();
+    let row_sum = |i: usize| -> f64 {
+        let others = points.iter().enumerate().filter(|&(j, _)| j != i);
+        others
+            .map(|(_, b)| kernel.evaluate(points[i], b).abs())
+            .sum()
+    };
+    let off_diagonal = (0..points.len()).map(row_sum).fold(0.0, f64::max);
+    let signal = kernel.signal_variance();
+    (signal + noise + off_diagonal) / noise.max(signal + noise - off_diagonal)
+}
+
+/// A case is well conditioned when its targets are finite and moderate (`|y| <= 1e3`) and the
+/// bound on the condition number of `K + noise I` is at most [`WELL_CONDITIONED`]. Two families
+/// of the generator below are: every case with noise 1e-2 (the bound is at most
+/// `1 + n s / noise`, 4001 for `s = 1` and `n <= 40`, duplicated points or not), and a case with
+/// noise 1e-12 whose inputs are far apart relative to the length scale (off-diagonal row sums
+/// below `s`). Such a fit must succeed, with no jitter, and predict finite values; every other
+/// case is abuse, which must only not panic.
+fn is_well_conditioned(kernel: &Kernel, noise: f64, x: &[f64], y: &[f64]) -> bool {
+    y.iter()
+        .all(|v| v.is_finite() && v.abs() <= MODERATE_TARGET)
+        && condition_bound(kernel, noise, x) <= WELL_CONDITIONED
+}
 
 /// Everything the checks need of one abused fit.
 fn check_fit(gp: &ExactGp, grid: &[f64], scale: f64) -> Result<(), TestCaseError> {
@@ -122,23 +161,50 @@ proptest! {
         let grid: Vec<f64> = (0..36)
             .flat_map(|i| [scale * (i % 6) as f64 * 2.0, scale * (i / 6) as f64 * 2.0])
             .collect();
-        match ExactGp::fit(kernel, noise, &x, 2, &y, options) {
-            Ok(mut gp) => {
-                check_fit(&gp, &grid, scale)?;
-                // Streaming updates at the same scale, one of them a duplicate.
-                let extra = [x[0], x[1], scale * 5.0, scale * 5.0];
-                match gp.add_samples(&extra, &[y[0], 0.25]) {
-                    Ok(()) => check_fit(&gp, &grid, scale)?,
-                    Err(error) => prop_assert!(
-                        matches!(error, GpError::NotPositiveDefinite { .. }),
-                        "{:?}", error
-                    ),
-                }
+        let well_conditioned = is_well_conditioned(&kernel, noise, &x, &y);
+        let mut gp = match ExactGp::fit(kernel.clone(), noise, &x, 2, &y, options) {
+            Ok(gp) => gp,
+            Err(error) => {
+                prop_assert!(
+                    !well_conditioned,
+                    "a well-conditioned fit failed: {:?} (condition bound {})",
+                    error,
+                    condition_bound(&kernel, noise, &x)
+                );
+                prop_assert!(
+                    matches!(error, GpError::NotPositiveDefinite { .. }),
+                    "{:?}", error
+                );
+                return Ok(());
             }
-            Err(error) => prop_assert!(
-                matches!(error, GpError::NotPositiveDefinite { .. }),
-                "{:?}", error
-            ),
+        };
+        if well_conditioned {
+            prop_assert_eq!(gp.jitter(), 0.0, "a well-conditioned fit needed jitter");
+        }
+        check_fit(&gp, &grid, scale)?;
+        // Streaming updates at the same scale, one of them a duplicate.
+        let (extra_x, extra_y) = ([x[0], x[1], scale * 5.0, scale * 5.0], [y[0], 0.25]);
+        let all_x: Vec<f64> = x.iter().chain(&extra_x).copied().collect();
+        let all_y: Vec<f64> = y.iter().chain(&extra_y).copied().collect();
+        let still_well_conditioned = is_well_conditioned(&kernel, noise, &all_x, &all_y);
+        match gp.add_samples(&extra_x, &extra_y) {
+            Ok(()) => {
+                if still_well_conditioned {
+                    prop_assert_eq!(gp.jitter(), 0.0, "well-conditioned samples needed jitter");
+                }
+                check_fit(&gp, &grid, scale)?;
+            }
+            Err(error) => {
+                prop_assert!(
+                    !still_well_conditioned,
+                    "adding well-conditioned samples failed: {:?}",
+                    error
+                );
+                prop_assert!(
+                    matches!(error, GpError::NotPositiveDefinite { .. }),
+                    "{:?}", error
+                );
+            }
         }
     }
 }
