@@ -1,6 +1,7 @@
 //! Sparse GP against the exact GP, streaming against batch fits, inducing-point selection,
 //! and the configuration-selected `Regressor`.
 
+use pmcts_gp::faer::{Mat, Side};
 use pmcts_gp::{
     ExactGp, FitOptions, GpError, HyperparameterSearch, InducingSelection, Kernel, KernelKind,
     Model, ModelConfig, PredictiveVariance, Regressor, SparseConfig, SparseGp,
@@ -37,14 +38,23 @@ fn with_all_inputs_as_inducing_points_sparse_equals_exact() {
             };
             let mut rng = ChaCha8Rng::seed_from_u64(0);
             let sparse =
-                SparseGp::fit(kernel, 0.05, &x, 2, &y, &config, options, &mut rng).unwrap();
+                SparseGp::fit(kernel.clone(), 0.05, &x, 2, &y, &config, options, &mut rng).unwrap();
             assert_eq!(sparse.inducing_points(), &x[..]);
             let test = grid(6);
             let (mean_e, var_e) = predict(&exact, &test);
             let (mean_s, var_s) = predict(&sparse, &test);
-            // K(Z, Z) = K(X, X) is only moderately conditioned; agreement is to rounding of
-            // the two formulations, with the jitter (if any) added to K(Z, Z).
-            let tolerance = 1e-7 + 1e3 * sparse.jitter();
+            // K(Z, Z) = K(X, X) is only moderately conditioned (smallest eigenvalue 7.6e-3 for
+            // the RBF, 2.8e-2 to 0.16 for the Matern kernels, largest 3.6 at most), far from
+            // needing jitter: none may be added (a jitter would move the sparse model away from
+            // the exact one, and the tolerances would have to grow with it).
+            assert!(smallest_eigenvalue(&kernel, &x) > 1e-3, "{kind:?}");
+            assert_eq!(
+                (exact.jitter(), sparse.jitter()),
+                (0.0, 0.0),
+                "{kind:?}: jitter"
+            );
+            // Agreement is to rounding of the two formulations.
+            let tolerance = 1e-7;
             assert!(
                 max_abs_diff(&mean_e, &mean_s) < tolerance,
                 "{kind:?}: mean {}",
@@ -56,12 +66,19 @@ fn with_all_inputs_as_inducing_points_sparse_equals_exact() {
                 max_abs_diff(&var_e, &var_s)
             );
             let gap = (exact.log_marginal_likelihood() - sparse.log_marginal_likelihood()).abs();
-            assert!(
-                gap < 1e-6 + 1e4 * sparse.jitter(),
-                "{kind:?}: bound gap {gap}"
-            );
+            assert!(gap < 1e-6, "{kind:?}: bound gap {gap}");
         }
     }
+}
+
+/// The smallest eigenvalue of the kernel matrix of the 2-D points `x`, by faer's symmetric
+/// eigensolver.
+fn smallest_eigenvalue(kernel: &Kernel, x: &[f64]) -> f64 {
+    let n = x.len() / 2;
+    let point = |i: usize| &x[2 * i..2 * i + 2];
+    let matrix = Mat::from_fn(n, n, |i, j| kernel.evaluate(point(i), point(j)));
+    // Sorted in nondecreasing order.
+    matrix.self_adjoint_eigenvalues(Side::Lower).unwrap()[0]
 }
 
 fn rmse(a: &[f64], b: &[f64]) -> f64 {
