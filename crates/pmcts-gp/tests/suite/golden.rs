@@ -168,15 +168,98 @@ fn optimized_hyperparameters_reach_scikit_learn_likelihood() {
         ..HyperparameterSearch::default()
     };
     let report = gp.fit_hyperparameters(&mut rng, &search).unwrap();
+    assert_eq!(report.n_starts, 4);
+    // The likelihood of the fitted hyperparameters, recomputed here rather than trusted: the
+    // recomputation reproduces scikit-learn's value at scikit-learn's optimum, ...
+    let at_scikit_learn = rbf_log_marginal_likelihood(
+        case.kernel.signal_variance(),
+        case.kernel.length_scales()[0],
+        case.noise + SKLEARN_ALPHA,
+        &case.x,
+        &case.y,
+    );
     assert!(
-        report.log_marginal_likelihood >= case.lml - 1e-4,
-        "reached {} < scikit-learn {}",
-        report.log_marginal_likelihood,
+        (at_scikit_learn - case.lml).abs() < 1e-8,
+        "recomputed {at_scikit_learn} vs scikit-learn {}",
         case.lml
     );
-    assert_eq!(report.n_starts, 4);
+    // ... and at ours matches what the fit reports and what a fresh model of the fitted
+    // hyperparameters computes, and is at least scikit-learn's.
+    let fitted = gp.kernel().clone();
+    assert_eq!(
+        (fitted.kind(), fitted.is_isotropic(), gp.jitter()),
+        (KernelKind::Rbf, true, 0.0)
+    );
+    let recomputed = rbf_log_marginal_likelihood(
+        fitted.signal_variance(),
+        fitted.length_scales()[0],
+        gp.noise_variance(),
+        &case.x,
+        &case.y,
+    );
+    let fresh = ExactGp::fit(
+        fitted,
+        gp.noise_variance(),
+        &case.x,
+        2,
+        &case.y,
+        FitOptions::default(),
+    )
+    .unwrap();
+    for (what, value) in [
+        ("reported by the fit", report.log_marginal_likelihood),
+        ("of the fitted model", gp.log_marginal_likelihood()),
+        ("of a fresh model", fresh.log_marginal_likelihood()),
+    ] {
+        assert!(
+            (value - recomputed).abs() < 1e-8,
+            "likelihood {what} {value} vs recomputed {recomputed}"
+        );
+    }
+    assert!(
+        recomputed >= case.lml - 1e-4,
+        "reached {recomputed} < scikit-learn {}",
+        case.lml
+    );
     // The stored scikit-learn optimum also reproduces its predictions.
     let gp = fit_at_scikit_learn_hyperparameters(case);
     assert!((gp.log_marginal_likelihood() - case.lml).abs() < 1e-8);
     check_predictions(case, &gp);
+}
+
+/// `log N(y | 0, K + noise I)` for the RBF kernel `signal exp(-|a - b|^2 / (2 length^2))` on the
+/// 2-D points `x`, that is `-y^T K^-1 y / 2 - log |K| / 2 - n log(2 pi) / 2`, by a plain
+/// Cholesky written here: independent of pmcts-gp's kernels, faer and the model's own value.
+fn rbf_log_marginal_likelihood(signal: f64, length: f64, noise: f64, x: &[f64], y: &[f64]) -> f64 {
+    let n = y.len();
+    // The lower triangle of K + noise I, row-major, overwritten by its Cholesky factor L.
+    let mut lower = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..=i {
+            let (dx, dy) = (x[2 * i] - x[2 * j], x[2 * i + 1] - x[2 * j + 1]);
+            let covariance = signal * (-(dx * dx + dy * dy) / (2.0 * length * length)).exp();
+            lower[i * n + j] = covariance + if i == j { noise } else { 0.0 };
+        }
+    }
+    for i in 0..n {
+        for j in 0..=i {
+            let dot: f64 = (0..j).map(|k| lower[i * n + k] * lower[j * n + k]).sum();
+            if i == j {
+                let pivot = lower[i * n + i] - dot;
+                assert!(pivot > 0.0, "not positive definite at {i}");
+                lower[i * n + i] = pivot.sqrt();
+            } else {
+                lower[i * n + j] = (lower[i * n + j] - dot) / lower[j * n + j];
+            }
+        }
+    }
+    // z = L^-1 y, so that y^T K^-1 y = |z|^2; log |K| = 2 sum log L_ii.
+    let mut z = vec![0.0; n];
+    for i in 0..n {
+        let dot: f64 = (0..i).map(|k| lower[i * n + k] * z[k]).sum();
+        z[i] = (y[i] - dot) / lower[i * n + i];
+    }
+    let log_determinant: f64 = (0..n).map(|i| 2.0 * lower[i * n + i].ln()).sum();
+    let quadratic: f64 = z.iter().map(|v| v * v).sum();
+    -0.5 * quadratic - 0.5 * log_determinant - 0.5 * n as f64 * (2.0 * std::f64::consts::PI).ln()
 }
