@@ -1,7 +1,8 @@
 //! Exact GP: incremental updates against refits, numerical robustness and input errors.
 
 use pmcts_gp::{
-    ExactGp, FitOptions, GpError, Hyperparameter, Kernel, KernelKind, PredictiveVariance,
+    ExactGp, FitOptions, GpError, Hyperparameter, Kernel, KernelKind, Parallelism,
+    PredictiveVariance,
 };
 
 use super::{KINDS, fitted, grid, max_abs_diff, smooth_data};
@@ -390,4 +391,30 @@ fn predictions_interpolate_and_latent_variance_excludes_noise() {
     let mut mean_only = vec![0.0; 10];
     gp.predict_mean(&x, &mut mean_only).unwrap();
     assert_eq!(mean_only, mean);
+}
+
+/// `Parallelism::Threads` runs faer's kernels on the rayon pool with the `rayon` feature (and
+/// sequentially without it): the model is the same either way, to rounding.
+#[test]
+fn threaded_fits_equal_sequential_ones() {
+    let (x, y) = smooth_data(60, 600);
+    let kernel = Kernel::isotropic(KernelKind::Matern32, 0.8, 1.5).unwrap();
+    let fit = |parallelism| {
+        let options = FitOptions {
+            parallelism,
+            ..FitOptions::default()
+        };
+        let mut gp = ExactGp::fit(kernel.clone(), 0.01, &x[..1000], 2, &y[..500], options).unwrap();
+        gp.add_samples(&x[1000..], &y[500..]).unwrap();
+        gp
+    };
+    let sequential = fit(Parallelism::Sequential);
+    for threads in [0, 2] {
+        let threaded = fit(Parallelism::Threads(threads));
+        assert_eq!(
+            threaded.options().parallelism,
+            Parallelism::Threads(threads)
+        );
+        assert_same_model(&sequential, &threaded, 1e-9);
+    }
 }
