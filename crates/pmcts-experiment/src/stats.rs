@@ -61,7 +61,8 @@ pub struct PairedComparison {
     pub difference: Spread,
     /// Paired t statistic, `mean / (std / sqrt(n))` (NaN below two pairs or with zero spread).
     pub t_statistic: f64,
-    /// Two-sided p-value of the paired t test.
+    /// Two-sided p-value of the paired t test, `n - 1` degrees of freedom (NaN when the t
+    /// statistic is).
     pub t_p_value: f64,
     /// Seeds where `b > a`.
     pub b_greater: usize,

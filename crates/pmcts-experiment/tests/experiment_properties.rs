@@ -1,8 +1,8 @@
 //! Invariants of the experiment runner's building blocks, checked with proptest: trial files
 //! round-trip every float bit for bit, seeds never collide, recorded counts and curves are
-//! well-formed, and the statistics stay in range.
+//! well-formed, and the paired tests agree with the textbook formulas computed here.
 
-use pmcts_experiment::stats::{PairedComparison, Spread, sign_test_p, student_t_quantile};
+use pmcts_experiment::stats::{PairedComparison, sign_test_p, student_t_quantile};
 use pmcts_experiment::{
     Metric, TrialRecord, TrialSpec, curve_grid, interpolate, mean_curve, recorded_sample_counts,
     seeding,
@@ -61,6 +61,141 @@ fn mission_decisions() -> impl Strategy<Value = Vec<DecisionRecord>> {
         let values: Vec<f64> = steps.iter().map(|(_, value)| *value).collect();
         decisions_with(&counts, &values)
     })
+}
+
+/// The paired t test of `differences` computed from the textbook, independently of
+/// `pmcts_experiment::stats`: `None` below two differences or without spread.
+struct TextbookPairedT {
+    mean: f64,
+    /// Sample standard deviation (`n - 1` in the denominator).
+    std_dev: f64,
+    /// `mean / (std_dev / sqrt(n))`.
+    t: f64,
+    /// Two-sided p-value with `n - 1` degrees of freedom.
+    p: f64,
+    /// `t_{0.975, n - 1} * std_dev / sqrt(n)`.
+    ci95_half_width: f64,
+}
+
+fn textbook_paired_t(differences: &[f64]) -> Option<TextbookPairedT> {
+    let n = differences.len();
+    let degrees = u32::try_from(n.checked_sub(1)?).ok().filter(|d| *d >= 1)?;
+    let count = f64::from(degrees + 1);
+    let mean = differences.iter().sum::<f64>() / count;
+    let sum_of_squares: f64 = differences.iter().map(|d| (d - mean).powi(2)).sum();
+    let std_dev = (sum_of_squares / f64::from(degrees)).sqrt();
+    if std_dev == 0.0 {
+        return None;
+    }
+    let standard_error = std_dev / count.sqrt();
+    let t = mean / standard_error;
+    Some(TextbookPairedT {
+        mean,
+        std_dev,
+        t,
+        p: textbook_t_p(t, degrees),
+        ci95_half_width: textbook_t_critical_95(degrees) * standard_error,
+    })
+}
+
+/// `P[|T| >= |t|]` for Student's t with an integer number of degrees of freedom, by the
+/// closed forms of Abramowitz and Stegun 26.7.3 (odd) and 26.7.4 (even): with
+/// `theta = atan(|t| / sqrt(degrees))`, `A = P[|T| < |t|]` is a finite sum of powers of
+/// `cos theta`, each term the previous times `(k - 1) / k * cos^2 theta`. No incomplete beta
+/// function, unlike the crate.
+fn textbook_t_p(t: f64, degrees: u32) -> f64 {
+    let theta = (t.abs() / f64::from(degrees).sqrt()).atan();
+    let (sin, cos) = theta.sin_cos();
+    let cos_squared = cos * cos;
+    let inside = if degrees % 2 == 1 {
+        // (2 / pi) (theta + sin (cos + 2/3 cos^3 + ... + [2 4 .. (v-3)] / [1 3 .. (v-2)] cos^(v-2)))
+        let mut series = 0.0;
+        if degrees > 1 {
+            let mut term = cos;
+            series = term;
+            for k in (3..degrees).step_by(2) {
+                term *= f64::from(k - 1) / f64::from(k) * cos_squared;
+                series += term;
+            }
+        }
+        2.0 / std::f64::consts::PI * (theta + sin * series)
+    } else {
+        // sin (1 + 1/2 cos^2 + 1 3 / (2 4) cos^4 + ... + [1 3 .. (v-3)] / [2 4 .. (v-2)] cos^(v-2))
+        let mut term = 1.0;
+        let mut series = 1.0;
+        for k in (2..degrees).step_by(2) {
+            term *= f64::from(k - 1) / f64::from(k) * cos_squared;
+            series += term;
+        }
+        sin * series
+    };
+    1.0 - inside
+}
+
+/// The two-sided 95% critical value `t_{0.975, degrees}`: [`textbook_t_p`] `= 0.05`, by
+/// bisection.
+fn textbook_t_critical_95(degrees: u32) -> f64 {
+    let (mut low, mut high) = (0.0_f64, 100.0_f64);
+    for _ in 0..200 {
+        let middle = 0.5 * (low + high);
+        if textbook_t_p(middle, degrees) > 0.05 {
+            low = middle;
+        } else {
+            high = middle;
+        }
+    }
+    0.5 * (low + high)
+}
+
+/// The exact two-sided sign test in integers: `min(1, 2 sum_{k <= min} C(n, k) / 2^n)`.
+fn exact_sign_test_p(wins: usize, losses: usize) -> f64 {
+    let n = wins + losses;
+    if n == 0 {
+        return 1.0;
+    }
+    let mut choose: u128 = 1; // C(n, k), updated exactly
+    let mut tail: u128 = 0;
+    for k in 0..=wins.min(losses) {
+        if k > 0 {
+            choose = choose * (n - k + 1) as u128 / k as u128;
+        }
+        tail += choose;
+    }
+    (2.0 * tail as f64 / 2.0_f64.powi(i32::try_from(n).unwrap())).min(1.0)
+}
+
+/// The reference formulas themselves, against published values (Student-t tables and
+/// `scipy.stats.t.sf`) and small binomial sums, so that an agreement with a wrong reference
+/// cannot pass for a check.
+#[test]
+fn the_textbook_references_match_published_values() {
+    let p_values = [
+        (1.0, 1, 0.5),
+        (2.0, 10, 0.073_388_0),
+        (3.0, 19, 0.007_361_7),
+    ];
+    for (t, degrees, expected) in p_values {
+        let p = textbook_t_p(t, degrees);
+        assert!((p - expected).abs() < 1e-6, "t {t}, {degrees}: {p}");
+        assert!((textbook_t_p(-t, degrees) - p).abs() < 1e-15);
+    }
+    // Both parities: two-sided 95% critical values.
+    let critical = [
+        (1, 12.706_204_7),
+        (2, 4.302_652_7),
+        (3, 3.182_446_3),
+        (5, 2.570_581_8),
+        (9, 2.262_157_2),
+        (19, 2.093_024_1),
+        (30, 2.042_272_5),
+    ];
+    for (degrees, expected) in critical {
+        let value = textbook_t_critical_95(degrees);
+        assert!((value - expected).abs() < 1e-6, "{degrees}: {value}");
+    }
+    assert!((exact_sign_test_p(9, 1) - 22.0 / 1024.0).abs() < 1e-15);
+    assert!((exact_sign_test_p(5, 15) - 43_400.0 / 1_048_576.0).abs() < 1e-15);
+    assert_eq!(exact_sign_test_p(3, 3), 1.0);
 }
 
 proptest! {
@@ -198,21 +333,85 @@ proptest! {
         }
     }
 
+    /// The paired t test, its interval and the sign test agree with the textbook formulas
+    /// computed here from scratch ([`textbook_paired_t`], [`exact_sign_test_p`]) on random
+    /// pairs with spread, some of them with a missing value (dropped, pair and all).
     #[test]
-    fn statistics_stay_in_range(
-        values in prop::collection::vec(-1e6_f64..1e6, 2..30),
-        shift in -10.0_f64..10.0,
+    fn paired_comparison_matches_the_textbook_formulas(
+        rows in prop::collection::vec((-100.0_f64..100.0, -10.0_f64..10.0, 0_u8..16), 2..30),
     ) {
-        let spread = Spread::of(&values);
-        prop_assert!(spread.std_dev >= 0.0 && spread.ci95_half_width >= 0.0);
-        let shifted: Vec<f64> = values.iter().map(|v| v + shift).collect();
-        let comparison = PairedComparison::of(&values, &shifted);
-        prop_assert!((comparison.difference.mean - shift).abs() < 1e-6);
-        prop_assert!(comparison.b_greater + comparison.b_less <= comparison.pairs);
-        if comparison.t_p_value.is_finite() {
-            prop_assert!((0.0..=1.0).contains(&comparison.t_p_value));
+        // One row in sixteen loses its `a` value, one its `b` value.
+        let a: Vec<f64> = rows.iter().map(|&(a, _, gap)| if gap == 0 { f64::NAN } else { a }).collect();
+        let b: Vec<f64> = rows
+            .iter()
+            .map(|&(a, step, gap)| if gap == 1 { f64::INFINITY } else { a + step })
+            .collect();
+        let differences: Vec<f64> = a
+            .iter()
+            .zip(&b)
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|(x, y)| y - x)
+            .collect();
+        let expected = textbook_paired_t(&differences);
+        prop_assume!(expected.is_some(), "fewer than two pairs, or no spread");
+        let expected = expected.unwrap();
+        let comparison = PairedComparison::of(&a, &b);
+        prop_assert_eq!(comparison.pairs, differences.len());
+        let close = |found: f64, wanted: f64, relative: f64| {
+            (found - wanted).abs() <= 1e-12 + relative * wanted.abs()
+        };
+        prop_assert!(close(comparison.difference.mean, expected.mean, 1e-12),
+            "mean {} against {}", comparison.difference.mean, expected.mean);
+        prop_assert!(close(comparison.difference.std_dev, expected.std_dev, 1e-10),
+            "std dev {} against {}", comparison.difference.std_dev, expected.std_dev);
+        prop_assert!(close(comparison.t_statistic, expected.t, 1e-9),
+            "t {} against {}", comparison.t_statistic, expected.t);
+        // The closed form loses digits to cancellation in `1 - A` near p = 0: absolute 1e-10.
+        prop_assert!((comparison.t_p_value - expected.p).abs() <= 1e-10 + 1e-7 * expected.p,
+            "p {} against {} (t {}, {} degrees of freedom)",
+            comparison.t_p_value, expected.p, expected.t, differences.len() - 1);
+        prop_assert!(close(comparison.difference.ci95_half_width, expected.ci95_half_width, 1e-8),
+            "95% half-width {} against {}",
+            comparison.difference.ci95_half_width, expected.ci95_half_width);
+        // The 95% interval leaves out zero exactly when the test rejects at 5%.
+        if (comparison.t_p_value - 0.05).abs() > 1e-9 {
+            prop_assert_eq!(
+                comparison.difference.mean.abs() > comparison.difference.ci95_half_width,
+                comparison.t_p_value < 0.05
+            );
         }
-        prop_assert!((0.0..=1.0).contains(&comparison.sign_p_value));
+        let greater = differences.iter().filter(|d| **d > 0.0).count();
+        let less = differences.iter().filter(|d| **d < 0.0).count();
+        prop_assert_eq!((comparison.b_greater, comparison.b_less), (greater, less));
+        prop_assert!((comparison.sign_p_value - exact_sign_test_p(greater, less)).abs() < 1e-12);
+    }
+
+    /// Differences without spread (all equal, exactly) or fewer than two pairs have no t
+    /// statistic and no t p-value: both NaN, as documented, never a p-value of 0 or 1. The
+    /// spread itself is exactly zero, and the sign test still counts the pairs.
+    #[test]
+    fn paired_t_without_spread_is_undefined(
+        a in prop::collection::vec(-1000_i32..1000, 0..30),
+        step in -50_i32..50,
+    ) {
+        let a: Vec<f64> = a.into_iter().map(f64::from).collect();
+        let b: Vec<f64> = a.iter().map(|x| x + f64::from(step)).collect();
+        let comparison = PairedComparison::of(&a, &b);
+        let pairs = a.len();
+        prop_assert_eq!(comparison.pairs, pairs);
+        prop_assert!(comparison.t_statistic.is_nan(), "t = {}", comparison.t_statistic);
+        prop_assert!(comparison.t_p_value.is_nan(), "p = {}", comparison.t_p_value);
+        if pairs >= 1 {
+            prop_assert_eq!(comparison.difference.mean, f64::from(step));
+        }
+        if pairs >= 2 {
+            prop_assert_eq!(comparison.difference.std_dev, 0.0);
+            prop_assert_eq!(comparison.difference.ci95_half_width, 0.0);
+        }
+        let untied = if step == 0 { 0 } else { pairs };
+        let (greater, less) = if step > 0 { (untied, 0) } else { (0, untied) };
+        prop_assert_eq!((comparison.b_greater, comparison.b_less), (greater, less));
+        prop_assert!((comparison.sign_p_value - exact_sign_test_p(greater, less)).abs() < 1e-12);
     }
 
     #[test]
