@@ -445,7 +445,22 @@ impl TrialRunner for MissionTrials<'_> {
                 ))
             })?;
         let world = World::build(&self.config.world, spec.world_seed).map_err(mission_error)?;
-        let report = |record: &DecisionRecord| progress.set_samples(record.samples);
+        // A mission numbers its decisions from 0, counting those restored from a checkpoint, so
+        // a first decision numbered N > 0 shows that this call resumed after N decisions (and a
+        // restart from scratch, checkpoint or not, says nothing). The kill test reads the line.
+        let first_decision = std::sync::atomic::AtomicBool::new(true);
+        let report = |record: &DecisionRecord| {
+            if first_decision.swap(false, std::sync::atomic::Ordering::Relaxed)
+                && record.decision > 0
+            {
+                eprintln!(
+                    "resumed trial {} from decision {}",
+                    spec.file_stem(),
+                    record.decision
+                );
+            }
+            progress.set_samples(record.samples);
+        };
         let options = MissionOptions {
             checkpoint: Some(checkpoint),
             stop_after_decisions: None,
