@@ -444,6 +444,23 @@ fn formats_come_from_the_extension() {
     }
 }
 
+/// Without the feature `netcdf` a NetCDF file is a format error that says why (the file itself
+/// is fine: it loads with the feature, in `tests/netcdf.rs`).
+#[cfg(not(feature = "netcdf"))]
+#[test]
+fn without_the_netcdf_feature_a_netcdf_file_is_an_error_that_says_so() {
+    let path = support::fixture("curvilinear.nc");
+    let error = load_error(&path, None);
+    assert!(
+        matches!(
+            error.kind(),
+            ErrorKind::Format { format: "NetCDF", message }
+                if message.contains("feature `netcdf` is off")
+        ),
+        "{error}"
+    );
+}
+
 #[test]
 fn a_directory_is_an_io_error() {
     let dir = TempDir::new("directory");

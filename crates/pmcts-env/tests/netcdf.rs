@@ -4,6 +4,10 @@
 //! Classic files are written by the hand-made CDF-1/CDF-2 writer in `support`; netCDF-4 files
 //! are the small committed fixtures of `tests/fixtures/` (made by netCDF-C through
 //! netCDF4-python, see `make_fixtures.py`) and the real grids of the shared data folder.
+//!
+//! All of them need the reader (the default feature `netcdf`); `tests/loaders.rs` checks the
+//! error of a build without it.
+#![cfg(feature = "netcdf")]
 
 mod support;
 
