@@ -173,6 +173,7 @@ fn decision_seconds(world: &World, posterior: &GridPosterior, n: usize) -> f64 {
             samples_taken: n,
             sample_budget: mission.sample_budget,
             decision: n / 5,
+            started: Instant::now(),
         };
         black_box(planner.decide(&inputs, pose, &mut rng).expect("decision"));
     })

@@ -105,6 +105,8 @@ impl Fixture {
             samples_taken: n_samples,
             sample_budget: self.mission.sample_budget,
             decision: n_samples / 7,
+            // An iteration budget never reads the clock.
+            started: Instant::now(),
         }
     }
 }

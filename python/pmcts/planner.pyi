@@ -12,6 +12,8 @@ from typing import (
     overload,
 )
 
+import os
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -66,6 +68,12 @@ class Plan:
     @property
     def non_finite_returns(self) -> int:
         """Simulated trajectories whose return was not finite."""
+    @property
+    def model_update(self) -> str:
+        """``"not_due"``, ``"applied"``, ``"deferred"``, ``"refit_failed"`` or ``"failed"``."""
+    @property
+    def model_update_error(self) -> Optional[str]:
+        """Why the model update failed, else None."""
     @property
     def elapsed(self) -> float:
         """Wall time of the decision in seconds, measured by the Rust planner."""
@@ -131,8 +139,14 @@ class Planner:
         self, shape: Optional[Sequence[int]] = None, return_std: bool = False
     ) -> Union[NDArray[np.float64], Tuple[NDArray[np.float64], NDArray[np.float64]]]:
         """The map (mean, and std with ``return_std``) on a (rows, cols) grid, row 0 south."""
-    def update_model(self) -> None:
-        """Refit the model now if a refit is due after the last decision."""
+    def update_model(self) -> str:
+        """Refit the model now if a refit is due: ``"not_due"``, ``"applied"`` or
+        ``"refit_failed"``."""
+    def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Save the whole planner to ``path`` (checksummed, atomic)."""
+    @staticmethod
+    def load(path: Union[str, "os.PathLike[str]"]) -> "Planner":
+        """The planner saved at ``path``; it plans bit for bit as the saved one."""
     @property
     def samples(self) -> NDArray[np.float64]:
         """Every sample so far, shape (n, 3): ``x, y, value``."""

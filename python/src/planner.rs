@@ -11,6 +11,7 @@
 //! `[mission]` and `[[planners]]` tables (unknown keys rejected), with the path of a bad key in
 //! the message (`mission.search.iterations: invalid type ...`).
 
+use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Duration;
 
@@ -22,7 +23,7 @@ use pmcts_core::search::{Budget, ChildStats};
 use pmcts_motion::Pose2;
 use pmcts_sim::GridSpec;
 use pmcts_sim::config::{MAX_ESTIMATION_CELLS, MissionConfig, PlannerConfig};
-use pmcts_sim::online::{Estimate, OnlinePlanner, Plan as OnlinePlan};
+use pmcts_sim::online::{Estimate, ModelUpdate, OnlinePlanner, Plan as OnlinePlan};
 use pmcts_sim::planner::{CellMask, Mask};
 use pyo3::IntoPyObjectExt;
 use pyo3::exceptions::PyTypeError;
@@ -462,7 +463,8 @@ impl Planner {
     /// Add samples the robot took: ``values[i]`` measured at ``points[i]``.
     ///
     /// Each sample updates the model at once (a rank-one update of the posterior over the
-    /// planning grid, no refit). Nothing is added when an argument is invalid.
+    /// planning grid, no refit). All or nothing: when any sample is refused, or the model
+    /// cannot take the batch, no sample is added and the model stays as it was.
     ///
     /// Parameters
     /// ----------
@@ -474,11 +476,12 @@ impl Planner {
     /// Raises
     /// ------
     /// ValueError
-    ///     For a wrong shape, or a NaN or infinite point or value (naming the sample).
+    ///     For a wrong shape, a NaN or infinite point or value, or a point outside the area
+    ///     (naming the sample), or values so large that the model's mean would overflow.
     /// TypeError
     ///     If ``points`` or ``values`` does not hold real numbers.
     /// PmctsError
-    ///     If the model update fails.
+    ///     If the model update fails (the model stays as it was).
     #[pyo3(signature = (points, values))]
     fn observe(
         &self,
@@ -500,9 +503,11 @@ impl Planner {
 
     /// Choose the primitive to drive from ``pose``.
     ///
-    /// Refits the model first if a refit is due, then runs the search (the GIL is released
-    /// meanwhile). The search budget is the mission's ``search.iterations`` unless this call
-    /// gives its own; a budget given here applies to this call only.
+    /// Refits the model first if a refit is due (unless the call has a ``time_limit``), then
+    /// runs the search (the GIL is released meanwhile). The search budget is the mission's
+    /// ``search.iterations`` unless this call gives its own; a budget given here applies to
+    /// this call only. A failed refit is not an error of the plan: the previous model stays in
+    /// use and :attr:`Plan.model_update` says so.
     ///
     /// Parameters
     /// ----------
@@ -513,8 +518,11 @@ impl Planner {
     ///     Search iterations for this call (at least 1). Default: the mission's
     ///     ``search.iterations``, or no limit when ``time_limit`` is given.
     /// time_limit : float, optional
-    ///     Wall-time limit of this call's search, in seconds (> 0). With a time limit the
-    ///     choice depends on the machine's speed and load; without one it is reproducible.
+    ///     Wall-time limit of this call, in seconds (> 0), counted from the call: it returns
+    ///     within the limit plus about one search iteration. A due refit is not run inside it
+    ///     but deferred (``Plan.model_update == "deferred"``): call :meth:`update_model`
+    ///     between decisions. With a time limit the choice depends on the machine's speed and
+    ///     load; without one it is reproducible.
     ///
     /// Returns
     /// -------
@@ -528,8 +536,6 @@ impl Planner {
     ///     or a budget out of range.
     /// StuckError
     ///     When no motion from ``pose`` stays on water (the planner changes nothing).
-    /// PmctsError
-    ///     If a due refit fails.
     #[pyo3(signature = (pose, iterations = None, time_limit = None))]
     fn plan(
         &self,
@@ -625,16 +631,78 @@ impl Planner {
 
     /// Refit the model now if a refit is due after the last decision.
     ///
-    /// :meth:`plan` does it first anyway; call this to see the refitted model in
-    /// :meth:`estimate` before the next plan (as the experiments do before scoring a map).
+    /// :meth:`plan` does it first unless it has a ``time_limit``; call this between decisions
+    /// (while the robot drives) to keep refits out of deadline-bound plans, or to see the
+    /// refitted model in :meth:`estimate` before the next plan (as the experiments do before
+    /// scoring a map).
+    ///
+    /// Returns
+    /// -------
+    /// str
+    ///     ``"not_due"``, ``"applied"``, or ``"refit_failed"`` when the hyperparameter search
+    ///     failed from every start (the model was rebuilt with the previous hyperparameters).
     ///
     /// Raises
     /// ------
     /// PmctsError
-    ///     If the rebuilt model cannot be factorised.
-    fn update_model(&self, py: Python<'_>) -> PyResult<()> {
-        self.locked(py, OnlinePlanner::update_model)?
+    ///     If the rebuilt model cannot be factorised; the previous model stays in use and the
+    ///     next :meth:`plan` works.
+    fn update_model(&self, py: Python<'_>) -> PyResult<&'static str> {
+        let update = self
+            .locked(py, OnlinePlanner::update_model)?
+            .into_py_result()?;
+        Ok(update_label(&update).0)
+    }
+
+    /// Save the whole planner (samples, model, hyperparameters, random streams, decision
+    /// count, settings, area and mask) to ``path``, checksummed and written atomically, to
+    /// restore it with :meth:`Planner.load` after a restart.
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or os.PathLike
+    ///     The file to write (its directory is created if missing).
+    ///
+    /// Raises
+    /// ------
+    /// ValueError
+    ///     If the mission keeps the search tree between decisions
+    ///     (``search.reuse_tree``), which is not saved.
+    /// PmctsError
+    ///     If the file cannot be written.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        self.locked(py, move |online| online.save(&path))?
             .into_py_result()
+    }
+
+    /// The planner saved at ``path`` by :meth:`save`: it plans exactly as the saved one would
+    /// have, bit for bit.
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or os.PathLike
+    ///     A file written by :meth:`save`.
+    ///
+    /// Returns
+    /// -------
+    /// Planner
+    ///     The restored planner, with the settings, area and mask it was saved with.
+    ///
+    /// Raises
+    /// ------
+    /// PmctsError
+    ///     If the file cannot be read, or is truncated, damaged, altered, of another format
+    ///     version or not a saved planner (the message names the file).
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Planner> {
+        let online = py.detach(|| OnlinePlanner::load(&path)).into_py_result()?;
+        Ok(Planner {
+            mission_budget: Budget::iterations(online.mission().search.iterations as u64),
+            mission: online.mission().clone(),
+            planner: online.planner_config().clone(),
+            planning: online.planning_grid(),
+            online: Mutex::new(online),
+        })
     }
 
     /// Every sample observed so far, in order: a float64 array of shape (n, 3) with columns
@@ -726,7 +794,22 @@ pub(crate) struct Plan {
     pareto_front: Vec<usize>,
     iterations: u64,
     non_finite_returns: u64,
+    model_update: &'static str,
+    model_update_error: Option<String>,
     elapsed: Duration,
+}
+
+/// The Python name of a model update, and its message if it failed.
+fn update_label(update: &ModelUpdate) -> (&'static str, Option<String>) {
+    match update {
+        ModelUpdate::NotDue => ("not_due", None),
+        ModelUpdate::Applied => ("applied", None),
+        ModelUpdate::Deferred => ("deferred", None),
+        ModelUpdate::RefitFailed(reason) => ("refit_failed", Some(reason.clone())),
+        ModelUpdate::Failed(reason) => ("failed", Some(reason.clone())),
+        // A kind added later in Rust: named generically until it has a name here.
+        _ => ("other", None),
+    }
 }
 
 impl From<OnlinePlan> for Plan {
@@ -741,6 +824,8 @@ impl From<OnlinePlan> for Plan {
             pareto_front: plan.pareto_front,
             iterations: plan.iterations,
             non_finite_returns: plan.non_finite_returns,
+            model_update: update_label(&plan.model_update).0,
+            model_update_error: update_label(&plan.model_update).1,
             elapsed: plan.elapsed,
         }
     }
@@ -810,6 +895,21 @@ impl Plan {
     #[getter]
     fn non_finite_returns(&self) -> u64 {
         self.non_finite_returns
+    }
+
+    /// What became of a model update due before this decision: ``"not_due"``, ``"applied"``,
+    /// ``"deferred"`` (the call had a ``time_limit``: :meth:`Planner.update_model` applies
+    /// it), ``"refit_failed"`` (the hyperparameter search failed; the model was rebuilt with
+    /// the previous hyperparameters) or ``"failed"`` (the previous model stays in use).
+    #[getter]
+    fn model_update(&self) -> &'static str {
+        self.model_update
+    }
+
+    /// Why the model update failed (``"refit_failed"`` or ``"failed"``), else None.
+    #[getter]
+    fn model_update_error(&self) -> Option<String> {
+        self.model_update_error.clone()
     }
 
     /// Wall time of the decision in seconds, measured by the Rust planner (a due model refit

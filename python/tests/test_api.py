@@ -19,11 +19,12 @@ PROPERTIES = ["n_samples", "input_dim", "kernel", "signal_variance", "length_sca
 
 # The public methods and properties of the classes of pmcts.planner.
 PLANNER_CLASSES = {
-    "Planner": (["observe", "plan", "estimate", "update_model"],
+    "Planner": (["observe", "plan", "estimate", "update_model", "save", "load"],
                 ["samples", "n_samples", "n_decisions", "n_primitives", "area", "planning_shape",
                  "mission", "planner"]),
     "Plan": ([], ["primitive", "motion", "waypoints", "path_end", "path_length", "pareto_set",
-                  "root", "iterations", "non_finite_returns", "elapsed"]),
+                  "root", "iterations", "non_finite_returns", "model_update",
+                  "model_update_error", "elapsed"]),
     "RootChild": ([], ["primitive", "visits", "mean_return"]),
 }
 
@@ -62,7 +63,7 @@ def test_planner_methods_have_numpydoc_docstrings(name):
     sections = ["Raises\n------"]
     if name != "update_model":
         sections.append("Parameters\n----------")
-    if name in ("plan", "estimate"):
+    if name in ("plan", "estimate", "update_model", "load"):
         sections.append("Returns\n-------")
     for section in sections:
         assert section in doc, (name, section)

@@ -25,8 +25,9 @@ use crate::SimError;
 
 /// Bumped whenever the layout of [`Checkpoint`] changes (2: the checksum trailer; 3: the sparse
 /// model's inducing points and their random stream; 4: the online planner's state apart from
-/// the mission's progress).
-pub(crate) const FORMAT_VERSION: u32 = 5;
+/// the mission's progress; 5: the loiter length and how a mission ended; 6: a refit owed by a
+/// deadline-bound plan).
+pub(crate) const FORMAT_VERSION: u32 = 6;
 
 /// Bytes of the checksum after the encoded checkpoint.
 const CHECKSUM_BYTES: usize = 8;
@@ -64,13 +65,7 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
 
 /// Writes `checkpoint` to `path` atomically (temporary file, flush, rename).
 pub(crate) fn save<S: Serialize>(path: &Path, checkpoint: &Checkpoint<S>) -> Result<(), SimError> {
-    let bytes = bincode::serde::encode_to_vec(checkpoint, bincode::config::standard()).map_err(
-        |error| SimError::Checkpoint {
-            path: path.to_owned(),
-            reason: format!("cannot encode: {error}"),
-        },
-    )?;
-    let bytes = seal(bytes);
+    let bytes = encode(path, checkpoint)?;
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         fs::create_dir_all(parent).map_err(io_error(parent))?;
     }
@@ -81,6 +76,20 @@ pub(crate) fn save<S: Serialize>(path: &Path, checkpoint: &Checkpoint<S>) -> Res
         file.sync_all().map_err(io_error(&temporary))?;
     }
     fs::rename(&temporary, path).map_err(io_error(path))
+}
+
+/// The sealed bytes of `checkpoint` (its encoding and checksum); `path` names it in errors.
+pub(crate) fn encode<S: Serialize>(
+    path: &Path,
+    checkpoint: &Checkpoint<S>,
+) -> Result<Vec<u8>, SimError> {
+    let bytes = bincode::serde::encode_to_vec(checkpoint, bincode::config::standard()).map_err(
+        |error| SimError::Checkpoint {
+            path: path.to_owned(),
+            reason: format!("cannot encode: {error}"),
+        },
+    )?;
+    Ok(seal(bytes))
 }
 
 /// Reads the checkpoint at `path`: `Ok(None)` when there is none, an error when the file is
@@ -102,25 +111,56 @@ pub(crate) fn load<S: for<'de> Deserialize<'de>>(
     decode(&bytes, path, fingerprint).map(Some)
 }
 
+/// What a sealed file holds, for its error messages.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FileKind {
+    /// What the user can do about a bad file.
+    remedy: &'static str,
+    /// What a file with another fingerprint belongs to.
+    other: &'static str,
+}
+
+/// A mission checkpoint.
+pub(crate) const MISSION: FileKind = FileKind {
+    remedy: "delete it to restart the trial",
+    other: "another mission",
+};
+
+/// A saved online planner ([`crate::online::OnlinePlanner::save`]).
+pub(crate) const PLANNER: FileKind = FileKind {
+    remedy: "it cannot be restored; start a new planner",
+    other: "something other than a saved planner",
+};
+
 /// Decodes and checks the bytes of a checkpoint file; `path` names it in errors.
 pub(crate) fn decode<S: for<'de> Deserialize<'de>>(
     bytes: &[u8],
     path: &Path,
     fingerprint: u64,
 ) -> Result<Checkpoint<S>, SimError> {
+    decode_kind(bytes, path, fingerprint, MISSION)
+}
+
+/// Decodes and checks the bytes of a sealed file of `kind`; `path` names it in errors.
+pub(crate) fn decode_kind<S: for<'de> Deserialize<'de>>(
+    bytes: &[u8],
+    path: &Path,
+    fingerprint: u64,
+    kind: FileKind,
+) -> Result<Checkpoint<S>, SimError> {
+    let remedy = kind.remedy;
     let corrupt = |reason: String| SimError::Checkpoint {
         path: path.to_owned(),
         reason,
     };
     let version_error = |found: u32| {
         corrupt(format!(
-            "format version {found} is not the supported {FORMAT_VERSION}; delete it to \
-             restart the trial"
+            "format version {found} is not the supported {FORMAT_VERSION}; {remedy}"
         ))
     };
     let Some(body_len) = bytes.len().checked_sub(CHECKSUM_BYTES) else {
         return Err(corrupt(format!(
-            "truncated: {} bytes, shorter than its checksum; delete it to restart the trial",
+            "truncated: {} bytes, shorter than its checksum; {remedy}",
             bytes.len()
         )));
     };
@@ -134,11 +174,9 @@ pub(crate) fn decode<S: for<'de> Deserialize<'de>>(
         {
             return Err(version_error(found));
         }
-        return Err(corrupt(
-            "checksum mismatch: the file is truncated, damaged or altered; delete it to \
-             restart the trial"
-                .to_owned(),
-        ));
+        return Err(corrupt(format!(
+            "checksum mismatch: the file is truncated, damaged or altered; {remedy}"
+        )));
     }
     let (checkpoint, read): (Checkpoint<S>, usize) =
         bincode::serde::decode_from_slice(body, bincode::config::standard().with_limit::<LIMIT>())
@@ -154,9 +192,8 @@ pub(crate) fn decode<S: for<'de> Deserialize<'de>>(
     }
     if checkpoint.fingerprint != fingerprint {
         return Err(corrupt(format!(
-            "belongs to another mission (fingerprint {:016x}, this mission {fingerprint:016x}); \
-             delete it to start afresh",
-            checkpoint.fingerprint
+            "belongs to {} (fingerprint {:016x}, expected {fingerprint:016x}); {remedy}",
+            kind.other, checkpoint.fingerprint
         )));
     }
     Ok(checkpoint)

@@ -68,6 +68,8 @@ use crate::problem::PrimitiveTable;
 use crate::record::{GridSpec, Sample};
 use crate::safety::SafeArea;
 
+mod saved;
+
 pub(crate) const PLANNING_STREAM: u64 = 1;
 pub(crate) const REFIT_STREAM: u64 = 3;
 pub(crate) const INDUCING_STREAM: u64 = 4;
@@ -106,6 +108,9 @@ pub struct PlannerState {
     inducing: Vec<[f64; 2]>,
     /// A decision was made since the last model update.
     update_pending: bool,
+    /// A refit was due at a decision whose plan had a wall-time limit, and is still owed (see
+    /// [`ModelUpdate::Deferred`]).
+    refit_owed: bool,
     planning_rng: ChaCha8Rng,
     refit_rng: ChaCha8Rng,
     inducing_rng: ChaCha8Rng,
@@ -128,6 +133,7 @@ impl PlannerState {
             model_base: 0,
             inducing: Vec::new(),
             update_pending: false,
+            refit_owed: false,
             planning_rng: stream(seed, PLANNING_STREAM),
             refit_rng: stream(seed, REFIT_STREAM),
             inducing_rng: stream(seed, INDUCING_STREAM),
@@ -181,8 +187,31 @@ pub struct Plan {
     pub iterations: u64,
     /// Trajectories whose return was not finite.
     pub non_finite_returns: u64,
-    /// Wall time of the decision (model update, if pending, included).
+    /// What became of a model update due before this decision.
+    pub model_update: ModelUpdate,
+    /// Wall time of the decision (model update, if applied, included).
     pub elapsed: Duration,
+}
+
+/// What [`OnlinePlanner::plan`] did with a model update (refit, or switch to the sparse model)
+/// due before its search.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ModelUpdate {
+    /// None was due: the model is the one of the last sample.
+    NotDue,
+    /// It was applied before the search.
+    Applied,
+    /// The hyperparameter search failed from every start (the message says why); the model
+    /// was rebuilt with the previous hyperparameters, as the schedule asked.
+    RefitFailed(String),
+    /// The plan has a wall-time limit, which a refit (unbounded in time) must not eat into:
+    /// the update stays due, and [`OnlinePlanner::update_model`], called between decisions
+    /// (while the robot drives), applies it.
+    Deferred,
+    /// It failed; this plan and the next ones use the previous model, which stays in use
+    /// until a later refit succeeds. The message says why.
+    Failed(String),
 }
 
 /// A map of the current estimate (see [`OnlinePlanner::estimate`]).
@@ -305,16 +334,7 @@ impl OnlinePlanner {
             planner.set_lawnmower_state(lawnmower);
         }
         let grid_points = area.centres();
-        let mut model = Model::rebuild(
-            &mission.gp,
-            state.hyperparameters,
-            &state.samples[..state.model_base],
-            &state.inducing,
-            &grid_points,
-        )?;
-        for sample in &state.samples[state.model_base..] {
-            model.observe(sample)?;
-        }
+        let model = Model::restore(&mission.gp, &state, &grid_points)?;
         let cells = area.len();
         Ok(OnlinePlanner {
             config: mission.clone(),
@@ -333,10 +353,43 @@ impl OnlinePlanner {
     /// Adds samples: `points[i]` (`[x, y]`, metres) measured `values[i]`. Each updates the
     /// model at once (a rank-one update, no refit).
     ///
+    /// All or nothing: when any sample is rejected, or the model cannot take the batch, no
+    /// sample of it is added and the model is the one from before the call.
+    ///
     /// # Errors
-    /// [`SimError::InvalidConfig`] (key `observe`) for mismatched lengths or a non-finite point
-    /// or value, before any sample is added; [`SimError::Model`] if the update fails.
+    /// [`SimError::InvalidConfig`] (key `observe`) for mismatched lengths, a non-finite point
+    /// or value, a point outside the area, or values so large that the model's mean overflows;
+    /// [`SimError::Model`] if the update fails (the model stays as it was).
     pub fn observe(&mut self, points: &[[f64; 2]], values: &[f64]) -> Result<(), SimError> {
+        self.check_samples(points, values)?;
+        let before = self.state.samples.len();
+        for (point, &value) in points.iter().zip(values) {
+            let sample = Sample {
+                x: point[0],
+                y: point[1],
+                value,
+            };
+            if let Err(error) = self.observe_sample(sample) {
+                self.roll_back(before)?;
+                return Err(error);
+            }
+        }
+        self.model.posterior.means(&mut self.mean);
+        if let Some(cell) = self.mean.iter().position(|m| !m.is_finite()) {
+            self.roll_back(before)?;
+            return Err(SimError::config(
+                "observe",
+                format!(
+                    "values this large make the model's mean overflow (cell {cell}); nothing \
+                     was added"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// An error naming the first sample that is not finite or not in the area.
+    fn check_samples(&self, points: &[[f64; 2]], values: &[f64]) -> Result<(), SimError> {
         if points.len() != values.len() {
             return Err(SimError::config(
                 "observe",
@@ -347,26 +400,33 @@ impl OnlinePlanner {
                 ),
             ));
         }
-        if let Some(index) = points
-            .iter()
-            .zip(values)
-            .position(|(p, v)| !(p[0].is_finite() && p[1].is_finite() && v.is_finite()))
-        {
+        let workspace = self.area.workspace();
+        for (index, (p, v)) in points.iter().zip(values).enumerate() {
+            let place = if !(p[0].is_finite() && p[1].is_finite() && v.is_finite()) {
+                "is not finite"
+            } else if !workspace.contains(p[0], p[1]) {
+                "lies outside the area"
+            } else {
+                continue;
+            };
+            let area = &self.planning;
             return Err(SimError::config(
                 "observe",
                 format!(
-                    "sample {index} is not finite: ({}, {}) = {}",
-                    points[index][0], points[index][1], values[index]
+                    "sample {index}, ({}, {}) = {}, {place} (the area is [{}, {}] x [{}, {}]); \
+                     nothing was added",
+                    p[0], p[1], v, area.x_min, area.x_max, area.y_min, area.y_max
                 ),
             ));
         }
-        for (point, &value) in points.iter().zip(values) {
-            self.observe_sample(Sample {
-                x: point[0],
-                y: point[1],
-                value,
-            })?;
-        }
+        Ok(())
+    }
+
+    /// Forgets the samples from `len` on and rebuilds the model the state describes: exactly
+    /// the one before they were observed.
+    fn roll_back(&mut self, len: usize) -> Result<(), SimError> {
+        self.state.samples.truncate(len);
+        self.model = Model::restore(&self.config.gp, &self.state, &self.grid_points)?;
         Ok(())
     }
 
@@ -387,69 +447,121 @@ impl OnlinePlanner {
 
     /// Refits the model if a refit is due after the last decision (and switches to the sparse
     /// model once the samples call for it); a no-op when already done since that decision.
-    /// [`OnlinePlanner::plan`] calls it first; call it yourself to see the refitted model
-    /// before the next plan (as the mission loop does before scoring its map).
+    /// [`OnlinePlanner::plan`] calls it first unless its budget has a wall-time limit; call it
+    /// yourself between decisions to keep refits out of a deadline-bound plan, or to see the
+    /// refitted model before the next plan (as the mission loop does before scoring its map).
     ///
     /// # Errors
-    /// [`SimError::Model`] if the rebuilt model cannot be factorised.
-    pub fn update_model(&mut self) -> Result<(), SimError> {
+    /// [`SimError::Model`] if the rebuilt model cannot be factorised. The previous model then
+    /// stays in use (and the hyperparameters, inducing points and random streams with it): the
+    /// next plan works, and the next due refit tries again.
+    ///
+    /// Returns what it did: [`ModelUpdate::NotDue`], [`ModelUpdate::Applied`] or
+    /// [`ModelUpdate::RefitFailed`].
+    pub fn update_model(&mut self) -> Result<ModelUpdate, SimError> {
         if !self.state.update_pending {
-            return Ok(());
+            return Ok(ModelUpdate::NotDue);
         }
+        let refit_due = self.refit_due();
+        let switch_due = self.switch_due();
+        // Settled whatever happens: a failed update is not retried before the next due one.
         self.state.update_pending = false;
-        let gp = &self.config.gp;
-        let state = &mut self.state;
-        let n = state.samples.len();
-        let refit_due = gp.refit_every > 0
-            && state.decision.is_multiple_of(gp.refit_every)
-            && n >= gp.refit_min_samples.max(2)
-            && (n <= gp.refit_max_samples || n as f64 >= gp.refit_growth * state.model_base as f64);
-        let switch_due = gp.is_sparse_at(n) && state.inducing.is_empty();
-        if refit_due || switch_due {
-            if refit_due {
-                state.hyperparameters = refit(
-                    gp,
-                    state.hyperparameters,
-                    &state.samples,
-                    &mut state.refit_rng,
-                )?;
-            }
-            state.model_base = n;
-            state.inducing = if gp.is_sparse_at(n) {
-                inducing_points(
-                    gp,
-                    state.hyperparameters,
-                    &state.samples,
-                    &mut state.inducing_rng,
-                )?
-            } else {
-                Vec::new()
-            };
-            self.model = Model::rebuild(
-                gp,
-                state.hyperparameters,
-                &state.samples,
-                &state.inducing,
-                &self.grid_points,
-            )?;
+        self.state.refit_owed = false;
+        if !(refit_due || switch_due) {
+            return Ok(ModelUpdate::NotDue);
         }
-        Ok(())
+        let gp = &self.config.gp;
+        let state = &self.state;
+        let n = state.samples.len();
+        // Built aside and committed only when all of it succeeded.
+        let mut refit_rng = state.refit_rng.clone();
+        let mut inducing_rng = state.inducing_rng.clone();
+        let (hyperparameters, outcome) = if refit_due {
+            match refit(gp, state.hyperparameters, &state.samples, &mut refit_rng)? {
+                Ok(hyperparameters) => (hyperparameters, ModelUpdate::Applied),
+                Err(reason) => (state.hyperparameters, ModelUpdate::RefitFailed(reason)),
+            }
+        } else {
+            (state.hyperparameters, ModelUpdate::Applied)
+        };
+        let inducing = if gp.is_sparse_at(n) {
+            inducing_points(gp, hyperparameters, &state.samples, &mut inducing_rng)?
+        } else {
+            Vec::new()
+        };
+        let model = Model::rebuild(
+            gp,
+            hyperparameters,
+            &state.samples,
+            &inducing,
+            &self.grid_points,
+        )?;
+        let state = &mut self.state;
+        state.hyperparameters = hyperparameters;
+        state.model_base = n;
+        state.inducing = inducing;
+        state.refit_rng = refit_rng;
+        state.inducing_rng = inducing_rng;
+        self.model = model;
+        Ok(outcome)
     }
 
-    /// Chooses the primitive to drive from `pose` (after any due model update).
+    /// Whether the schedule of [`GpConfig`] calls for a refit after the last decision.
+    fn refit_due(&self) -> bool {
+        let gp = &self.config.gp;
+        let state = &self.state;
+        let n = state.samples.len();
+        gp.refit_every > 0
+            && (state.refit_owed || state.decision.is_multiple_of(gp.refit_every))
+            && n >= gp.refit_min_samples.max(2)
+            && (n <= gp.refit_max_samples || n as f64 >= gp.refit_growth * state.model_base as f64)
+    }
+
+    /// Whether the samples call for the switch to the sparse model.
+    fn switch_due(&self) -> bool {
+        self.config.gp.is_sparse_at(self.state.samples.len()) && self.state.inducing.is_empty()
+    }
+
+    /// Applies a due model update before a plan, or defers it when the plan is deadline-bound.
+    fn update_before_plan(&mut self) -> ModelUpdate {
+        if !self.state.update_pending {
+            return ModelUpdate::NotDue;
+        }
+        let deadline = self.planner.budget().is_some_and(|b| b.max_time.is_some());
+        if deadline {
+            if self.refit_due() {
+                self.state.refit_owed = true;
+                return ModelUpdate::Deferred;
+            }
+            if self.switch_due() {
+                return ModelUpdate::Deferred;
+            }
+        }
+        self.update_model()
+            .unwrap_or_else(|error| ModelUpdate::Failed(error.to_string()))
+    }
+
+    /// Chooses the primitive to drive from `pose` (after any due model update: see
+    /// [`Plan::model_update`]).
     ///
     /// The path never leaves the area or, with a mask, water ([`crate::safety`]); when no
     /// primitive is admissible the plan is a loiter arc or an escape path ([`Plan::motion`]).
+    ///
+    /// **Deadlines.** With a wall-time limit ([`OnlinePlanner::set_budget`]) the limit counts
+    /// from the call, and the search checks it before every iteration, so the call returns
+    /// within the limit plus one search iteration and the choice's bookkeeping (measured in
+    /// `docs/reliability.md`). A due refit is not run inside it but deferred to
+    /// [`OnlinePlanner::update_model`].
     ///
     /// # Errors
     /// [`SimError::InvalidConfig`] (key `pose`) for a non-finite pose, one outside the area or
     /// one on a masked cell, before anything changes; [`SimError::Stuck`] when no motion from
     /// `pose` stays on water (nothing changes either: the robot may be moved and `plan` called
-    /// again); [`SimError::Model`] if a due refit fails.
+    /// again). A failed model update is not an error of the plan: see [`ModelUpdate::Failed`].
     pub fn plan(&mut self, pose: Pose2) -> Result<Plan, SimError> {
         let started = Instant::now();
         self.check_pose(pose)?;
-        self.update_model()?;
+        let model_update = self.update_before_plan();
         self.model.posterior.means(&mut self.mean);
         self.model.posterior.std_devs(&mut self.std_dev);
         let inputs = DecisionInputs {
@@ -463,6 +575,7 @@ impl OnlinePlanner {
             samples_taken: self.state.samples.len(),
             sample_budget: self.config.sample_budget,
             decision: self.state.decision,
+            started,
         };
         let rng_before = self.state.planning_rng.clone();
         let choice = match self
@@ -499,6 +612,7 @@ impl OnlinePlanner {
             pareto_front: choice.pareto_front,
             iterations: choice.iterations,
             non_finite_returns: choice.non_finite_returns,
+            model_update,
             elapsed: started.elapsed(),
         })
     }
@@ -559,6 +673,16 @@ impl OnlinePlanner {
             mean,
             std_dev,
         })
+    }
+
+    /// The mission configuration the planner was built with.
+    pub fn mission(&self) -> &MissionConfig {
+        &self.config
+    }
+
+    /// The planner configuration it was built with.
+    pub fn planner_config(&self) -> &PlannerConfig {
+        self.planner.config()
     }
 
     /// The planning grid.
@@ -700,6 +824,27 @@ impl Model {
         Ok(Model { posterior })
     }
 
+    /// The model `state` describes: rebuilt from its first `model_base` samples, then one
+    /// rank-one update per later sample, which gives the numbers of the planner that
+    /// observed them, bit for bit.
+    fn restore(
+        config: &GpConfig,
+        state: &PlannerState,
+        grid_points: &[f64],
+    ) -> Result<Model, SimError> {
+        let mut model = Model::rebuild(
+            config,
+            state.hyperparameters,
+            &state.samples[..state.model_base],
+            &state.inducing,
+            grid_points,
+        )?;
+        for sample in &state.samples[state.model_base..] {
+            model.observe(sample)?;
+        }
+        Ok(model)
+    }
+
     fn observe(&mut self, sample: &Sample) -> Result<(), SimError> {
         Ok(self
             .posterior
@@ -708,13 +853,14 @@ impl Model {
 }
 
 /// Maximum-likelihood hyperparameters from `current` and seeded restarts, on at most
-/// `refit_max_samples` of the samples (evenly spaced); keeps `current` if every start fails.
+/// `refit_max_samples` of the samples (evenly spaced); the search's error when every start
+/// fails (the caller keeps `current`).
 fn refit(
     config: &GpConfig,
     current: Hyperparameters,
     samples: &[Sample],
     rng: &mut ChaCha8Rng,
-) -> Result<Hyperparameters, SimError> {
+) -> Result<Result<Hyperparameters, String>, SimError> {
     let mut gp = if samples.len() <= config.refit_max_samples {
         exact_gp(config, current, samples)?
     } else {
@@ -738,12 +884,12 @@ fn refit(
         max_iterations: config.refit_max_iterations,
         ..HyperparameterSearch::default()
     };
-    match gp.fit_hyperparameters(rng, &search) {
+    Ok(match gp.fit_hyperparameters(rng, &search) {
         Ok(_) => Ok(Hyperparameters {
             signal_variance: gp.kernel().signal_variance(),
             length_scale: gp.kernel().length_scales()[0],
             noise_variance: gp.noise_variance(),
         }),
-        Err(_) => Ok(current),
-    }
+        Err(error) => Err(format!("the hyperparameter search failed: {error}")),
+    })
 }

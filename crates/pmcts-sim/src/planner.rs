@@ -23,6 +23,7 @@
 //! `spacing` apart, back and forth, one primitive length at a time.
 
 use std::f64::consts::PI;
+use std::time::{Duration, Instant};
 
 use pmcts_core::chooser::{Candidates, ChildChooser, PreferObjective, Uniform};
 use pmcts_core::search::{
@@ -205,6 +206,9 @@ pub struct DecisionInputs<'a> {
     pub sample_budget: usize,
     /// Index of this decision, from 0.
     pub decision: usize,
+    /// When the decision began: a wall-time limit of the search budget counts from here, so
+    /// that the work before the search (the model's numbers, the reward's setup) is inside it.
+    pub started: Instant,
 }
 
 /// A planner's choice: the path to drive.
@@ -343,6 +347,12 @@ impl Planner {
         }
     }
 
+    /// The search budget of the next decisions (`None` for the lawnmower, which has no
+    /// search).
+    pub fn budget(&self) -> Option<Budget> {
+        self.search.as_ref().map(|search| search.config().budget)
+    }
+
     /// The planner's configuration.
     pub fn config(&self) -> &PlannerConfig {
         &self.config
@@ -409,24 +419,42 @@ impl Planner {
         let root = PlanningState::root(pose);
         // A wall-time budget needs the system clock; an iteration budget alone never reads it,
         // so that the same seed gives the same choice.
-        let result = if search.config().budget.max_time.is_some() {
-            search.run_with(
-                &mut problem,
-                &root,
-                &mut chooser,
-                &mut UniformRollout,
-                &StdClock::default(),
-                rng,
-            )
-        } else {
-            search.run_with(
+        let budget = search.config().budget;
+        let result = match budget.max_time {
+            Some(limit) => {
+                // What is left of the limit once the decision's setup is done (1 ns when it is
+                // spent: the search then stops at its first check, and the choice is the
+                // first admissible primitive, as for a search that scored nothing).
+                let left = limit
+                    .saturating_sub(inputs.started.elapsed())
+                    .max(Duration::from_nanos(1));
+                search
+                    .set_budget(Budget {
+                        max_time: Some(left),
+                        ..budget
+                    })
+                    .map_err(|error| SimError::config("budget", error.to_string()))?;
+                let result = search.run_with(
+                    &mut problem,
+                    &root,
+                    &mut chooser,
+                    &mut UniformRollout,
+                    &StdClock::default(),
+                    rng,
+                );
+                search
+                    .set_budget(budget)
+                    .map_err(|error| SimError::config("budget", error.to_string()))?;
+                result
+            }
+            None => search.run_with(
                 &mut problem,
                 &root,
                 &mut chooser,
                 &mut UniformRollout,
                 &NoClock,
                 rng,
-            )
+            ),
         };
         let chosen = if informative_phase {
             result.best_in_front_by(0).or(result.best)

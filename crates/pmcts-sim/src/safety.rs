@@ -181,6 +181,13 @@ impl SafeArea {
         })
     }
 
+    /// The mask's raster, if any: its grid and allowed flag per cell (row-major).
+    pub(crate) fn mask_raster(&self) -> Option<(GridSpec, &[bool])> {
+        self.raster
+            .as_ref()
+            .map(|raster| (raster.grid, raster.allowed.as_slice()))
+    }
+
     /// The workspace.
     pub fn workspace(&self) -> &Workspace {
         &self.workspace
