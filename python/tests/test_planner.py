@@ -11,10 +11,12 @@ import pmcts
 from pmcts import Plan, Planner, RootChild, planner as planner_module
 from pmcts.pareto import non_dominated
 
-# The loop as crates/pmcts-sim/tests/online_golden.rs wrote it on this machine (cargo test runs
-# before this suite in .ci/run); the committed copy when that test has not run here.
-FRESH = pathlib.Path(__file__).resolve().parents[2] / "target" / "tmp" / "online_loop.json"
-GOLDEN = FRESH if FRESH.exists() else pathlib.Path(__file__).parent / "data" / "online_loop.json"
+# The online loop's golden file, committed with the Rust test that reads it and blesses it
+# (crates/pmcts-sim/tests/online_golden.rs, which states the tolerances used below).
+GOLDEN = (pathlib.Path(__file__).resolve().parents[2] / "crates" / "pmcts-sim" / "tests" / "data"
+          / "online_loop.json")
+REAL_TOLERANCE = 1e-9
+METRES = 1e-6
 START = (1000.0, 1000.0, 0.8)
 
 
@@ -28,15 +30,6 @@ def golden_field(x, y):
         return amplitude * math.exp(-(dx * dx + dy * dy) / (2.0 * spread * spread))
 
     return bump(7000.0, 7500.0, 1500.0, 1.0) + bump(2500.0, 6000.0, 1000.0, 0.6)
-
-
-def rust_rounded(value):
-    """Rust's ``(value * 1e9).round() / 1e9``: to 1e-9, half away from zero."""
-    scaled = value * 1e9
-    whole = math.trunc(scaled)
-    if abs(scaled - whole) >= 0.5:
-        whole += 1 if scaled > 0 else -1
-    return whole / 1e9
 
 
 def field(x, y):
@@ -63,12 +56,14 @@ def small_mission(iterations=60, **extra):
 # --- the same seed gives the same plans as the Rust side ------------------------------------
 
 
-def test_rounding_and_field_match_the_rust_test():
-    # The same pins as `the_field_and_the_rounding_are_the_documented_ones` in Rust.
+def test_the_field_matches_the_rust_test():
+    # The same pin as `the_field_is_the_documented_one` in Rust.
     second = 0.6 * math.exp(-(4500.0 * 4500.0 + 1500.0 * 1500.0) / 2e6)
     assert golden_field(7000.0, 7500.0) == 1.0 + second
-    assert rust_rounded(1234.5678901234) == 1234.567890123
-    assert rust_rounded(-0.1234567896) == -0.12345679
+
+
+def close(got, expected, tolerance, what):
+    assert abs(got - expected) <= tolerance * max(abs(expected), 1.0), (what, got, expected)
 
 
 def test_the_online_loop_matches_the_rust_golden_file():
@@ -79,19 +74,33 @@ def test_the_online_loop_matches_the_rust_golden_file():
                       planner=golden["planner"], area=golden["area"],
                       planning_shape=golden["planning_shape"], seed=golden["seed"])
     pose = tuple(golden["start"])
-    assert len(golden["decisions"]) == 5
+    assert len(golden["decisions"]) == 12
     for index, expected in enumerate(golden["decisions"]):
         plan = planner.plan(pose)
         points = plan.waypoints[:, :2]
         planner.observe(points, [golden_field(float(x), float(y)) for x, y in points])
+        update = planner.update_model()
         pose = plan.path_end
-        got = {
-            "primitive": plan.primitive,
-            "iterations": plan.iterations,
-            "waypoints": [[rust_rounded(float(v)) for v in row] for row in plan.waypoints],
-            "pareto_front": [child.primitive for child in plan.pareto_set],
-        }
-        assert got == expected, f"decision {index}"
+        got = (plan.primitive, plan.motion, plan.iterations, update,
+               [child.primitive for child in plan.pareto_set],
+               [(child.primitive, child.visits) for child in plan.root])
+        assert got == (expected["primitive"], expected["motion"], expected["iterations"],
+                       expected["model_update"], expected["pareto_front"],
+                       [(action, visits) for action, visits, _ in expected["root"]]), index
+        np.testing.assert_allclose(plan.waypoints, expected["waypoints"], rtol=0, atol=METRES)
+        for child, (_, _, mean_return) in zip(plan.root, expected["root"]):
+            for got_value, expected_value in zip(child.mean_return, mean_return):
+                close(got_value, expected_value, REAL_TOLERANCE, f"decision {index} return")
+    final = golden["final"]
+    assert planner.n_samples == final["samples"]
+    mean, std = planner.estimate(return_std=True)
+    rows, cols = golden["planning_shape"]
+    x_min, x_max, y_min, y_max = golden["area"]
+    dx, dy = (x_max - x_min) / cols, (y_max - y_min) / rows
+    squared = sum((mean[r, c] - golden_field(x_min + (c + 0.5) * dx, y_min + (r + 0.5) * dy)) ** 2
+                  for r in range(rows) for c in range(cols))
+    close(math.sqrt(squared / (rows * cols)), final["rmse"], REAL_TOLERANCE, "rmse")
+    close(float(std.mean()), final["mean_std_dev"], REAL_TOLERANCE, "mean std")
 
 
 # --- plans ----------------------------------------------------------------------------------
