@@ -118,9 +118,10 @@ mod tests {
         let checkout = checkout_beside("runs-nothing", &[]);
         fs::create_dir_all(checkout.join(".ci")).unwrap();
         fs::write(checkout.join(".ci/run"), "touch ran\n").unwrap();
-        let error = run(&checkout).unwrap_err().to_string();
+        let result = run(&checkout);
+        assert!(!checkout.join("ran").exists(), ".ci/run ran: {result:?}");
+        let error = result.unwrap_err().to_string();
         assert!(error.contains("shared data directory"), "{error}");
-        assert!(!checkout.join("ran").exists(), ".ci/run ran");
         fs::remove_dir_all(checkout.parent().unwrap()).unwrap();
     }
 }
