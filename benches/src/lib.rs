@@ -1,7 +1,9 @@
-//! Shared fixtures for the criterion benchmarks in `benches/benches/`.
+//! Shared fixtures for the criterion benchmarks in `benches/benches/`, and the robot loop of
+//! the `deadline` and `soak` binaries in `src/bin/`.
 //!
 //! Kept in a library so that benchmark problems can also be checked by unit tests.
 
 #![deny(missing_docs)]
 
 pub mod hotspot;
+pub mod robot;

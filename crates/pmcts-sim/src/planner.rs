@@ -39,7 +39,7 @@ use crate::SimError;
 use crate::config::{
     MissionConfig, ParetoChooser, PlannerConfig, PlanningHorizon, ReturnsKind, SearchSettings,
 };
-use crate::problem::{InformativePlanning, PlanningState, PrimitiveTable, RewardKind};
+use crate::problem::{CacheStore, InformativePlanning, PlanningState, PrimitiveTable, RewardKind};
 use crate::record::GridSpec;
 use crate::safety::SafeArea;
 use crate::world::World;
@@ -287,6 +287,8 @@ pub struct Planner {
     search: Option<Search<usize>>,
     lawnmower: Option<Lawnmower>,
     path_cache_bytes: usize,
+    /// The last decision's tree-path cache, emptied at the start of the next one.
+    cache: Option<CacheStore>,
 }
 
 impl Planner {
@@ -323,6 +325,7 @@ impl Planner {
             search,
             lawnmower,
             path_cache_bytes: crate::problem::DEFAULT_PATH_CACHE_BYTES,
+            cache: None,
         })
     }
 
@@ -404,6 +407,9 @@ impl Planner {
         let reward = decision_reward(&self.config, inputs, &mut problem, pose);
         problem.set_reward(reward);
         problem.set_path_cache_budget(self.path_cache_bytes);
+        if let Some(store) = self.cache.take() {
+            problem.reuse_cache(store);
+        }
         let informative_phase = matches!(
             &self.config,
             PlannerConfig::ParetoMcts {
@@ -480,6 +486,8 @@ impl Planner {
                 }
             }
         };
+        // Kept, not freed here: freeing it takes up to a millisecond, past a wall-time limit.
+        self.cache = Some(problem.into_cache());
         let path = table
             .library()
             .path(pose, primitive)

@@ -235,6 +235,10 @@ struct CachedEdge {
 
 const NONE: u32 = u32::MAX;
 
+/// A tree-path cache kept from one decision to the next, to be emptied when the next starts.
+#[derive(Debug)]
+pub(crate) struct CacheStore(PathCache);
+
 /// Per-decision cache of the tree edges' steps; see the module docs.
 #[derive(Debug)]
 struct PathCache {
@@ -407,6 +411,24 @@ impl<'a> InformativePlanning<'a> {
             cache: PathCache::new(DEFAULT_PATH_CACHE_BYTES),
             in_rollout: false,
         }
+    }
+
+    /// Takes over the allocations of an earlier decision's tree-path cache: the cache is
+    /// emptied here, so that freeing thousands of cached steps happens when a decision starts
+    /// (inside its wall-time limit) and not after its search (past the limit).
+    pub(crate) fn reuse_cache(&mut self, store: CacheStore) {
+        let budget = self.cache.budget;
+        self.cache = store.0;
+        self.cache.clear();
+        self.cache.budget = budget;
+        self.cache.hits = 0;
+        self.cache.misses = 0;
+    }
+
+    /// The tree-path cache, as it is, for [`InformativePlanning::reuse_cache`] at the next
+    /// decision.
+    pub(crate) fn into_cache(self) -> CacheStore {
+        CacheStore(self.cache)
     }
 
     /// Sets the memory bound of the tree-path cache (bytes; 0 turns it off) and empties it.
