@@ -1,6 +1,7 @@
 //! The Dubins solver against Walker's C library on `golden/dubins_shortest.csv`.
 
 use std::f64::consts::TAU;
+use std::io::Write;
 use std::path::PathBuf;
 
 use pmcts_motion::{Pose2, Word, dubins};
@@ -14,8 +15,11 @@ fn shared_dir() -> Option<PathBuf> {
     if std::env::var("CI").is_ok_and(|value| value == "true") {
         panic!("shared data directory {} is missing", dir.display());
     }
-    eprintln!(
-        "skipping: shared data directory {} is missing",
+    // Written to the process's stderr, not the test's captured output, so that the skip
+    // shows in the summary of a passing run.
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED (notice): shared data directory {} is missing; the golden test did not run",
         dir.display()
     );
     None

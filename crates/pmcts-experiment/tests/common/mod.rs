@@ -6,6 +6,7 @@
 use pmcts_experiment::RunOptions;
 use std::collections::BTreeMap;
 use std::fs;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// An empty scratch directory `<target tmp>/<group>/<name>`.
@@ -71,6 +72,12 @@ pub fn shared_data() -> Option<PathBuf> {
             data.display()
         );
     }
-    eprintln!("notice: {} is missing; skipping the test", data.display());
+    // Written to the process's stderr, not the test's captured output, so that the skip
+    // shows in the summary of a passing run.
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED (notice): {} is missing; a shared-data test did not run",
+        data.display()
+    );
     None
 }

@@ -1,5 +1,6 @@
 //! Helpers shared by the sim tests: the shared data directory.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The shared data directory (`../shared/data` beside the repository), or `None` (with a
@@ -15,6 +16,12 @@ pub fn shared_data() -> Option<PathBuf> {
             data.display()
         );
     }
-    eprintln!("notice: {} is missing; skipping the test", data.display());
+    // Written to the process's stderr, not the test's captured output, so that the skip
+    // shows in the summary of a passing run.
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED (notice): {} is missing; a shared-data test did not run",
+        data.display()
+    );
     None
 }
