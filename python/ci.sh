@@ -5,7 +5,7 @@
 #   bash python/ci.sh [VENV_DIR]      # default VENV_DIR: target/python/venv
 #
 # Needs a Rust toolchain and Python >= 3.9 with pip and venv, nothing else: pip fetches maturin
-# (build dependency), numpy, pytest and mypy from PyPI. The cargo build goes to target/python/cargo, so
+# (build dependency), numpy, pytest, matplotlib and mypy from PyPI. The cargo build goes to target/python/cargo, so
 # a second run only relinks. The Rust workspace never builds this crate (the root Cargo.toml
 # excludes python/), so `cargo test --workspace` needs no Python.
 set -euo pipefail
@@ -24,8 +24,9 @@ step() {
     echo "<== $(( SECONDS - start )) s: $*"
 }
 
-# The bindings are formatted like the workspace (rustfmt needs no build).
+# The bindings are formatted and linted like the workspace.
 step cargo fmt --manifest-path python/Cargo.toml -- --check
+step cargo clippy --manifest-path python/Cargo.toml --all-targets -- -D warnings
 if [[ ! -x $venv/bin/python ]]; then
     step "$python" -m venv "$venv"
 fi

@@ -16,3 +16,6 @@ def test_the_closed_loop_example_runs(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "decision   4: primitive" in result.stdout
     assert "RMSE of the estimate on a 60 x 60 grid" in result.stdout
+    # The figure (matplotlib is a test dependency): a PNG file.
+    assert "figure written to" in result.stdout, result.stdout
+    assert (tmp_path / "loop.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -771,4 +771,30 @@ mod tests {
         }
         std::fs::remove_dir_all(&dir).unwrap();
     }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_directory_the_process_cannot_write_fails_the_probe() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir =
+            std::env::temp_dir().join(format!("pmcts-runner-readonly-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o555)).unwrap();
+        // Whether this process may write there anyway (root may): the probe must agree.
+        let direct = std::fs::write(dir.join("direct"), b"x").is_ok();
+        let _ = std::fs::remove_file(dir.join("direct"));
+        let probe = check_writable(&dir);
+        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        match probe {
+            Ok(()) => assert!(direct, "the probe passed a directory that cannot be written"),
+            Err(error) => {
+                assert!(!direct, "the probe failed a writable directory: {error}");
+                assert!(
+                    error.to_string().contains(&dir.display().to_string()),
+                    "{error}"
+                );
+            }
+        }
+    }
 }

@@ -311,6 +311,22 @@ fn the_real_experiment_runs_on_the_shared_grid() {
     let root = scratch("real");
     let summary = run_experiment(&config, &options(&root, 2)).unwrap();
     assert_eq!(summary.trials_run, 3);
+    // A rerun from scratch, on one thread, writes the same bytes (the manifest aside).
+    let rerun_root = scratch("real-rerun");
+    let rerun = run_experiment(&config, &options(&rerun_root, 1)).unwrap();
+    let (first, second) = (
+        common::files_without_manifests(&root),
+        common::files_without_manifests(&rerun_root),
+    );
+    assert!(first.keys().any(|name| name.ends_with(".png")));
+    assert_eq!(
+        first.keys().collect::<Vec<_>>(),
+        second.keys().collect::<Vec<_>>()
+    );
+    for (name, bytes) in &first {
+        assert!(second[name] == *bytes, "{name} differs between the runs");
+    }
+    assert_eq!(rerun.trials_run, 3);
     let report = fs::read_to_string(summary.experiment_dir.join("report.md")).unwrap();
     assert!(report.contains("| pareto_mcts | 1 | 20 |"), "{report}");
     for figure in [
