@@ -22,8 +22,10 @@ pub fn field(x: f64, y: f64) -> f64 {
 pub struct Step {
     /// The plan.
     pub plan: Plan,
-    /// Wall time of the `plan` call, measured around it.
+    /// Wall time of the `plan` call that returned the plan, measured around it.
     pub plan_time: Duration,
+    /// Wall time of a `plan` call before it that found the robot stuck, if any.
+    pub stuck_time: Option<Duration>,
     /// Wall time of `observe` and `update_model` after it.
     pub between: Duration,
     /// What `update_model` did between this decision and the next.
@@ -70,13 +72,16 @@ impl Robot {
     /// # Errors
     /// A failed plan (other than the robot being stuck), observation or model update.
     pub fn step(&mut self) -> Result<Step, SimError> {
-        let started = Instant::now();
+        let mut started = Instant::now();
+        let mut stuck_time = None;
         let plan = match self.online.plan(self.pose) {
             Ok(plan) => plan,
             Err(error @ SimError::Stuck { .. }) => {
+                stuck_time = Some(started.elapsed());
                 self.stuck += 1;
                 self.last_stuck = Some(error.to_string());
                 self.pose = Pose2::new(5_000.0, 5_000.0, 0.0);
+                started = Instant::now();
                 self.online.plan(self.pose)?
             }
             Err(error) => return Err(error),
@@ -91,6 +96,7 @@ impl Robot {
         Ok(Step {
             plan,
             plan_time,
+            stuck_time,
             between: between.elapsed(),
             update,
         })

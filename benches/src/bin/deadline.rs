@@ -11,7 +11,9 @@
 //! it drives) plans with `Budget::iterations_and_time(10^9, budget)`. `--burners` copies of
 //! this program spin on a core each meanwhile (`--burner-nice` starts them under `nice -n N`,
 //! as a robot's background jobs would be). The overrun of a decision is the wall time of the
-//! `plan` call, measured around it, minus the budget. Prints its quantiles and the largest
+//! `plan` call, measured around it, minus the budget. A call that finds the robot stuck at
+//! the area's edge (it returns an error) is timed apart, and the robot is moved to the middle
+//! and plans again. Prints its quantiles and the largest
 //! ones with the decision's iteration time; writes every decision to `--out` (CSV, default
 //! `target/deadline.csv`).
 
@@ -192,6 +194,19 @@ fn run(options: &Options) -> Result<(), String> {
         quantile(&iterations, 0.999),
         quantile(&iterations, 1.0)
     );
+    let stuck: Vec<f64> = rows
+        .iter()
+        .filter_map(|(_, step)| step.stuck_time)
+        .map(|time| time.as_secs_f64() * 1e3)
+        .collect();
+    if !stuck.is_empty() {
+        println!(
+            "{} plan calls found the robot stuck (it is moved to the middle and planned again; \
+             timed apart): longest {:.3} ms",
+            stuck.len(),
+            stuck.iter().copied().fold(0.0, f64::max)
+        );
+    }
     let mut worst: Vec<&(usize, pmcts_benches::robot::Step)> = rows.iter().collect();
     worst.sort_by(|a, b| overrun(&b.1).total_cmp(&overrun(&a.1)));
     println!("largest overruns: decision, overrun ms, iterations, mean iteration ms");

@@ -10,12 +10,17 @@
 //! planning grid, every waypoint observed, the model updated between decisions). Prints, for
 //! the first and the last 1,000 cycles (or a tenth of them, if fewer), the median, p99 and
 //! largest decision time, and the resident memory after the first window and at every fifth
-//! of the run, with the memory the samples themselves take (24 bytes each).
+//! of the run, with the memory the samples themselves take (24 bytes each). Then the restart
+//! after a reboot: the planner saved to `target/soak-planner.bin` and loaded back, with the
+//! file's size and both times, and a check that the restored planner's next plan is the
+//! original's, bit for bit.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use pmcts_benches::robot::{Robot, cpu_model, quantile, resident_bytes};
+use pmcts_motion::Pose2;
 use pmcts_sim::config::MissionConfig;
+use pmcts_sim::online::OnlinePlanner;
 
 fn main() {
     let mut cycles = 20_000usize;
@@ -83,6 +88,7 @@ fn main() {
             quantile(&slice, 1.0),
         );
     }
+    restart(&mut robot);
     println!("cycle, resident MiB, samples, MiB the samples take (24 bytes each)");
     for (cycle, rss, samples) in memory {
         println!(
@@ -91,4 +97,44 @@ fn main() {
             (samples * 24) as f64 / (1 << 20) as f64
         );
     }
+}
+
+/// Saves the planner, loads it back, and checks that both plan the same from the same pose.
+fn restart(robot: &mut Robot) {
+    let path = std::path::Path::new("target/soak-planner.bin");
+    let original = robot.planner();
+    original.set_budget(pmcts_core::search::Budget::iterations(100)).ok();
+    let started = Instant::now();
+    if let Err(error) = original.save(path) {
+        println!("restart: cannot save: {error}");
+        return;
+    }
+    let saved = started.elapsed();
+    let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
+    let started = Instant::now();
+    let mut restored = match OnlinePlanner::load(path) {
+        Ok(restored) => restored,
+        Err(error) => {
+            println!("restart: cannot load: {error}");
+            return;
+        }
+    };
+    let loaded = started.elapsed();
+    let pose = Pose2::new(5_000.0, 5_000.0, 0.3);
+    let same = match (original.plan(pose), restored.plan(pose)) {
+        (Ok(mut a), Ok(mut b)) => {
+            (a.elapsed, b.elapsed) = (Duration::ZERO, Duration::ZERO);
+            a == b
+        }
+        _ => false,
+    };
+    println!(
+        "restart: saved {} samples in {:.3} MiB in {:.1} ms, loaded (model rebuilt) in {:.1} ms; \
+         the next plan is {}",
+        restored.samples().len(),
+        bytes as f64 / (1 << 20) as f64,
+        saved.as_secs_f64() * 1e3,
+        loaded.as_secs_f64() * 1e3,
+        if same { "the same, bit for bit" } else { "DIFFERENT" }
+    );
 }

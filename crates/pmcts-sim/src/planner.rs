@@ -422,6 +422,14 @@ impl Planner {
         } else {
             PlanningChooser::Uniform(Uniform)
         };
+        // With no admissible primitive there is nothing to search (and a wall-time budget
+        // would be spent on empty iterations): loiter, escape or report the robot stuck.
+        let mut admissible = Vec::new();
+        problem.admissible_from(pose, &mut admissible);
+        if admissible.is_empty() {
+            search.reset();
+            return loiter_or_stuck(inputs, pose);
+        }
         let root = PlanningState::root(pose);
         // A wall-time budget needs the system clock; an iteration budget alone never reads it,
         // so that the same seed gives the same choice.
@@ -475,15 +483,9 @@ impl Planner {
             }
             None => {
                 search.reset();
-                // The search scored nothing. Past the sample budget there is nothing left to
-                // score: the first admissible primitive. With none admissible: loiter, or
-                // report that the robot is stuck.
-                let mut admissible = Vec::new();
-                problem.admissible_from(pose, &mut admissible);
-                match admissible.first() {
-                    Some(&first) => first,
-                    None => return loiter_or_stuck(inputs, pose),
-                }
+                // The search scored nothing: past the sample budget there is nothing left to
+                // score. The first admissible primitive.
+                admissible[0]
             }
         };
         // Kept, not freed here: freeing it takes up to a millisecond, past a wall-time limit.
