@@ -103,7 +103,9 @@ fn main() {
 fn restart(robot: &mut Robot) {
     let path = std::path::Path::new("target/soak-planner.bin");
     let original = robot.planner();
-    original.set_budget(pmcts_core::search::Budget::iterations(100)).ok();
+    original
+        .set_budget(pmcts_core::search::Budget::iterations(100))
+        .ok();
     let started = Instant::now();
     if let Err(error) = original.save(path) {
         println!("restart: cannot save: {error}");
@@ -135,6 +137,10 @@ fn restart(robot: &mut Robot) {
         bytes as f64 / (1 << 20) as f64,
         saved.as_secs_f64() * 1e3,
         loaded.as_secs_f64() * 1e3,
-        if same { "the same, bit for bit" } else { "DIFFERENT" }
+        if same {
+            "the same, bit for bit"
+        } else {
+            "DIFFERENT"
+        }
     );
 }
