@@ -787,7 +787,10 @@ mod tests {
         std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
         match probe {
-            Ok(()) => assert!(direct, "the probe passed a directory that cannot be written"),
+            Ok(()) => assert!(
+                direct,
+                "the probe passed a directory that cannot be written"
+            ),
             Err(error) => {
                 assert!(!direct, "the probe failed a writable directory: {error}");
                 assert!(
