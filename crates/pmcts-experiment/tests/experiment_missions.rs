@@ -315,8 +315,8 @@ fn the_real_experiment_runs_on_the_shared_grid() {
     let rerun_root = scratch("real-rerun");
     let rerun = run_experiment(&config, &options(&rerun_root, 1)).unwrap();
     let (first, second) = (
-        common::files_without_manifests(&root),
-        common::files_without_manifests(&rerun_root),
+        files_without_manifests(&root),
+        files_without_manifests(&rerun_root),
     );
     assert!(first.keys().any(|name| name.ends_with(".png")));
     assert_eq!(

@@ -28,7 +28,7 @@ use std::time::{Duration, Instant};
 use pmcts_core::chooser::{Candidates, ChildChooser, PreferObjective, Uniform};
 use pmcts_core::search::{
     Budget, ChildStats, Horizon, NoClock, Normalization, ReturnScaling, Search, SearchConfig,
-    StdClock, UniformRollout,
+    SearchResult, StdClock, UniformRollout,
 };
 use pmcts_gp::GridPosterior;
 use pmcts_motion::{DubinsPath, Pose2, dubins};
@@ -431,45 +431,7 @@ impl Planner {
             return loiter_or_stuck(inputs, pose);
         }
         let root = PlanningState::root(pose);
-        // A wall-time budget needs the system clock; an iteration budget alone never reads it,
-        // so that the same seed gives the same choice.
-        let budget = search.config().budget;
-        let result = match budget.max_time {
-            Some(limit) => {
-                // What is left of the limit once the decision's setup is done (1 ns when it is
-                // spent: the search then stops at its first check, and the choice is the
-                // first admissible primitive, as for a search that scored nothing).
-                let left = limit
-                    .saturating_sub(inputs.started.elapsed())
-                    .max(Duration::from_nanos(1));
-                search
-                    .set_budget(Budget {
-                        max_time: Some(left),
-                        ..budget
-                    })
-                    .map_err(|error| SimError::config("budget", error.to_string()))?;
-                let result = search.run_with(
-                    &mut problem,
-                    &root,
-                    &mut chooser,
-                    &mut UniformRollout,
-                    &StdClock::default(),
-                    rng,
-                );
-                search
-                    .set_budget(budget)
-                    .map_err(|error| SimError::config("budget", error.to_string()))?;
-                result
-            }
-            None => search.run_with(
-                &mut problem,
-                &root,
-                &mut chooser,
-                &mut UniformRollout,
-                &NoClock,
-                rng,
-            ),
-        };
+        let result = run_search(search, &mut problem, &root, &mut chooser, inputs, rng)?;
         let chosen = if informative_phase {
             result.best_in_front_by(0).or(result.best)
         } else {
@@ -504,6 +466,51 @@ impl Planner {
             pareto_front: result.pareto_front,
         })
     }
+}
+
+/// Runs `search` from `root`. A wall-time budget counts from the decision's start
+/// (`inputs.started`) and needs the system clock; an iteration budget alone never reads it, so
+/// that the same seed gives the same choice.
+fn run_search<R: RngCore>(
+    search: &mut Search<usize>,
+    problem: &mut InformativePlanning<'_>,
+    root: &PlanningState,
+    chooser: &mut PlanningChooser,
+    inputs: &DecisionInputs<'_>,
+    rng: &mut R,
+) -> Result<SearchResult<usize>, SimError> {
+    let budget = search.config().budget;
+    let Some(limit) = budget.max_time else {
+        return Ok(search.run_with(problem, root, chooser, &mut UniformRollout, &NoClock, rng));
+    };
+    // What is left of the limit once the decision's setup is done (1 ns when it is spent: the
+    // search then stops at its first check, and the choice is the first admissible primitive,
+    // as for a search that scored nothing).
+    let left = limit
+        .saturating_sub(inputs.started.elapsed())
+        .max(Duration::from_nanos(1));
+    let set = |search: &mut Search<usize>, budget: Budget| {
+        search
+            .set_budget(budget)
+            .map_err(|error| SimError::config("budget", error.to_string()))
+    };
+    set(
+        search,
+        Budget {
+            max_time: Some(left),
+            ..budget
+        },
+    )?;
+    let result = search.run_with(
+        problem,
+        root,
+        chooser,
+        &mut UniformRollout,
+        &StdClock::default(),
+        rng,
+    );
+    set(search, budget)?;
+    Ok(result)
 }
 
 /// The reward of this decision for `config`: UCB MCTS's `beta_t` at the decision number,
