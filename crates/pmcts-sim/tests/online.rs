@@ -4,25 +4,17 @@ use std::time::Duration;
 
 use pmcts_core::search::Budget;
 use pmcts_motion::Pose2;
-use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig};
+use pmcts_sim::config::MissionConfig;
 use pmcts_sim::online::OnlinePlanner;
 use pmcts_sim::planner::{CellMask, Motion};
 use pmcts_sim::{GridSpec, SimError};
 
-fn mission() -> MissionConfig {
-    let mut mission = MissionConfig::default();
-    mission.search.iterations = 120;
-    mission.gp.refit_every = 2;
-    mission.gp.refit_min_samples = 8;
-    mission.gp.refit_max_iterations = 10;
-    mission
-}
+mod common;
 
-fn pareto() -> PlannerConfig {
-    PlannerConfig::ParetoMcts {
-        name: None,
-        chooser: ParetoChooser::Uniform,
-    }
+use common::pareto;
+
+fn mission() -> MissionConfig {
+    common::quick_mission(120, 8)
 }
 
 fn area() -> GridSpec {
