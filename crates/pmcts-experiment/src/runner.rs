@@ -206,8 +206,12 @@ pub fn checkpoint_path(experiment_dir: &Path, spec: &TrialSpec) -> PathBuf {
 
 /// Writes, syncs and removes a probe file in `dir`: an error naming `dir` if it is not writable
 /// (read-only, full, or not a directory).
+///
+/// The probe is named like the temporary files of [`write_atomically`](crate::trials::write_atomically)
+/// (`.<name>.<pid>.tmp`), so a process killed between its creation and its removal leaves the same
+/// harmless, never-read leftover as a killed write.
 fn check_writable(dir: &Path) -> Result<(), SimError> {
-    let probe = dir.join(format!(".write-probe-{}", std::process::id()));
+    let probe = dir.join(format!(".write-probe.{}.tmp", std::process::id()));
     let result = std::fs::File::create(&probe).and_then(|mut file| {
         std::io::Write::write_all(&mut file, b"probe")?;
         file.sync_all()
