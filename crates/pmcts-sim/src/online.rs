@@ -747,7 +747,14 @@ fn inputs_and_targets(samples: &[Sample]) -> (Vec<f64>, Vec<f64>) {
     (inputs, targets)
 }
 
-fn exact_gp(
+/// The exact GP of `config` (kernel, prior mean, standardisation) with fixed
+/// `hyperparameters`, fitted to `samples`: the model a mission keeps below the sparse
+/// threshold, for scoring a set of samples outside a mission (e.g. under hyperparameters
+/// common to several planners).
+///
+/// # Errors
+/// [`SimError::Model`] if a hyperparameter is invalid or the factorisation fails.
+pub fn exact_gp(
     config: &GpConfig,
     hyperparameters: Hyperparameters,
     samples: &[Sample],
@@ -852,10 +859,14 @@ impl Model {
     }
 }
 
-/// Maximum-likelihood hyperparameters from `current` and seeded restarts, on at most
-/// `refit_max_samples` of the samples (evenly spaced); the search's error when every start
-/// fails (the caller keeps `current`).
-fn refit(
+/// Maximum-likelihood hyperparameters from `current` and `config.refit_restarts` seeded
+/// restarts within `config`'s bounds, on at most `refit_max_samples` of the samples (evenly
+/// spaced): a mission's refit. The inner `Err` is the search's message when every start fails
+/// (a mission then keeps `current`).
+///
+/// # Errors
+/// [`SimError::Model`] if the model at `current` cannot be built.
+pub fn refit(
     config: &GpConfig,
     current: Hyperparameters,
     samples: &[Sample],
