@@ -389,7 +389,7 @@ fn accuracy(dir: &Path) {
             let mut mean = vec![0.0; outcome.grid.len()];
             posterior_map(&posterior, &points, &mut mean, None).expect("map");
             rmse[slot] = truth
-                .metrics_with_fraction(&mean, 0.0)
+                .metrics_with_fractions(&mean, 0.0, 0.0)
                 .expect("metrics")
                 .rmse;
             totals[slot] += rmse[slot];

@@ -42,6 +42,24 @@ pub fn hotspot_mask(truth: &[f64]) -> Vec<bool> {
     }
 }
 
+/// `true` where `truth` is strictly above the midpoint of the range of its finite values,
+/// `(min + max) / 2`: the "peaks" of a field, by amplitude rather than by rank.
+///
+/// Masked cells (NaN or infinite) are never peaks; a constant field has none.
+pub fn peak_mask(truth: &[f64]) -> Vec<bool> {
+    let (low, high) = truth
+        .iter()
+        .filter(|value| value.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), &value| {
+            (low.min(value), high.max(value))
+        });
+    let midpoint = 0.5 * (low + high);
+    truth
+        .iter()
+        .map(|&value| value.is_finite() && value > midpoint)
+        .collect()
+}
+
 /// Sums of squared and absolute errors over the finite-truth cells where `include` holds.
 #[derive(Clone, Copy, Debug, Default)]
 struct ErrorSums {
@@ -244,19 +262,29 @@ pub enum Metric {
     HotspotMae,
     /// Fraction of the samples taken in hotspot cells.
     HotspotFraction,
+    /// RMSE over the peak cells (ground truth above the midpoint of its range, see
+    /// [`peak_mask`]).
+    PeakRmse,
+    /// MAE over the peak cells.
+    PeakMae,
+    /// Fraction of the samples taken in peak cells.
+    PeakFraction,
 }
 
 impl Metric {
-    /// The five metrics, in the order of the summary columns.
-    pub const ALL: [Metric; 5] = [
+    /// The eight metrics, in the order of the summary columns.
+    pub const ALL: [Metric; 8] = [
         Metric::Rmse,
         Metric::Mae,
         Metric::HotspotRmse,
         Metric::HotspotMae,
         Metric::HotspotFraction,
+        Metric::PeakRmse,
+        Metric::PeakMae,
+        Metric::PeakFraction,
     ];
 
-    /// The four error metrics (lower is better).
+    /// The four error metrics of the paper (lower is better): global and median-rule hotspot.
     pub const ERRORS: [Metric; 4] = [
         Metric::Rmse,
         Metric::Mae,
@@ -272,15 +300,19 @@ impl Metric {
             Metric::HotspotRmse => "hotspot RMSE",
             Metric::HotspotMae => "hotspot MAE",
             Metric::HotspotFraction => "hotspot-sample fraction",
+            Metric::PeakRmse => "peak RMSE",
+            Metric::PeakMae => "peak MAE",
+            Metric::PeakFraction => "peak-sample fraction",
         }
     }
 
-    /// Whether a larger value is better (only the hotspot-sample fraction).
+    /// Whether a larger value is better (only the two sample fractions).
     pub const fn higher_is_better(self) -> bool {
-        matches!(self, Metric::HotspotFraction)
+        matches!(self, Metric::HotspotFraction | Metric::PeakFraction)
     }
 
-    /// Column name: `rmse`, `mae`, `hotspot_rmse`, `hotspot_mae` or `hotspot_fraction`.
+    /// Column name: `rmse`, `mae`, `hotspot_rmse`, `hotspot_mae`, `hotspot_fraction`,
+    /// `peak_rmse`, `peak_mae` or `peak_fraction`.
     pub const fn name(self) -> &'static str {
         match self {
             Metric::Rmse => "rmse",
@@ -288,6 +320,9 @@ impl Metric {
             Metric::HotspotRmse => "hotspot_rmse",
             Metric::HotspotMae => "hotspot_mae",
             Metric::HotspotFraction => "hotspot_fraction",
+            Metric::PeakRmse => "peak_rmse",
+            Metric::PeakMae => "peak_mae",
+            Metric::PeakFraction => "peak_fraction",
         }
     }
 }
@@ -298,7 +333,13 @@ impl fmt::Display for Metric {
     }
 }
 
-/// The five metrics the paper reports after every decision.
+/// The metrics of a map after a decision: the paper's five (global errors, and errors and
+/// sample share in the hotspot cells, above the median) and the same three on the peak cells
+/// (above the midpoint of the field's range).
+///
+/// Two hotspot rules, because the median rule always marks half of the cells: on a field of a
+/// few compact sources over a flat background the "hotspots" are then mostly background, and
+/// only the peak rule picks out the sources themselves.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Metrics {
@@ -312,6 +353,12 @@ pub struct Metrics {
     pub hotspot_mae: f64,
     /// Fraction of the samples taken in hotspot cells, in `[0, 1]`.
     pub hotspot_fraction: f64,
+    /// RMSE over the peak cells.
+    pub peak_rmse: f64,
+    /// MAE over the peak cells.
+    pub peak_mae: f64,
+    /// Fraction of the samples taken in peak cells, in `[0, 1]`.
+    pub peak_fraction: f64,
 }
 
 impl Metrics {
@@ -323,8 +370,23 @@ impl Metrics {
             Metric::HotspotRmse => self.hotspot_rmse,
             Metric::HotspotMae => self.hotspot_mae,
             Metric::HotspotFraction => self.hotspot_fraction,
+            Metric::PeakRmse => self.peak_rmse,
+            Metric::PeakMae => self.peak_mae,
+            Metric::PeakFraction => self.peak_fraction,
         }
     }
+
+    /// Every metric NaN (a decision without a map to score).
+    pub const NAN: Metrics = Metrics {
+        rmse: f64::NAN,
+        mae: f64::NAN,
+        hotspot_rmse: f64::NAN,
+        hotspot_mae: f64::NAN,
+        hotspot_fraction: f64::NAN,
+        peak_rmse: f64::NAN,
+        peak_mae: f64::NAN,
+        peak_fraction: f64::NAN,
+    };
 }
 
 /// A ground-truth grid with its median and hotspot mask computed once, for scoring many
@@ -336,6 +398,7 @@ impl Metrics {
 pub struct GroundTruth {
     values: Vec<f64>,
     hotspot: Vec<bool>,
+    peak: Vec<bool>,
     median: f64,
     n_valid: usize,
     n_hotspots: usize,
@@ -354,9 +417,13 @@ impl GroundTruth {
         if n_hotspots == 0 {
             return Err(EvalError::NoHotspots { median, n_valid });
         }
+        // Some cell is above the median, so the largest value is above the smallest and the
+        // peak mask holds at least that cell.
+        let peak = peak_mask(truth);
         Ok(GroundTruth {
             values: truth.to_vec(),
             hotspot,
+            peak,
             median,
             n_valid,
             n_hotspots,
@@ -398,39 +465,48 @@ impl GroundTruth {
         &self.hotspot
     }
 
+    /// The peak mask, as [`peak_mask`] computes it.
+    pub fn peak_mask(&self) -> &[bool] {
+        &self.peak
+    }
+
     /// Whether `cell` is a hotspot (`false` for an index out of range).
     pub fn is_hotspot(&self, cell: usize) -> bool {
         self.hotspot.get(cell).copied().unwrap_or(false)
     }
 
-    /// The five metrics of `estimate` (same cell order as the truth), with the samples given by
+    /// The metrics of `estimate` (same cell order as the truth), with the samples given by
     /// their cell indices. Errors as [`try_rmse`] and [`try_hotspot_fraction`].
     pub fn metrics(&self, estimate: &[f64], sample_cells: &[usize]) -> Result<Metrics, EvalError> {
         let fraction = try_hotspot_fraction(&self.hotspot, sample_cells)?;
-        self.metrics_with_fraction(estimate, fraction)
+        let peak_fraction = try_hotspot_fraction(&self.peak, sample_cells)?;
+        self.metrics_with_fractions(estimate, fraction, peak_fraction)
     }
 
-    /// The five metrics of `estimate`, with a hotspot fraction the caller computed (for example
-    /// with [`try_hotspot_fraction_by`]). Errors as [`try_rmse`], and when the fraction is not
-    /// in `[0, 1]`.
-    pub fn metrics_with_fraction(
+    /// The metrics of `estimate`, with the hotspot and peak fractions the caller computed
+    /// (for example with [`try_hotspot_fraction_by`]). Errors as [`try_rmse`], and when a
+    /// fraction is not in `[0, 1]`.
+    pub fn metrics_with_fractions(
         &self,
         estimate: &[f64],
         hotspot_fraction: f64,
+        peak_fraction: f64,
     ) -> Result<Metrics, EvalError> {
-        if !(0.0..=1.0).contains(&hotspot_fraction) {
-            return Err(EvalError::FractionOutOfRange {
-                value: hotspot_fraction,
-            });
+        for value in [hotspot_fraction, peak_fraction] {
+            if !(0.0..=1.0).contains(&value) {
+                return Err(EvalError::FractionOutOfRange { value });
+            }
         }
         check_lengths(&self.values, estimate)?;
         let mut all = ErrorSums::default();
         let mut hot = ErrorSums::default();
-        for (index, ((&t, &e), &is_hotspot)) in self
+        let mut peak = ErrorSums::default();
+        for (index, (((&t, &e), &is_hotspot), &is_peak)) in self
             .values
             .iter()
             .zip(estimate)
             .zip(&self.hotspot)
+            .zip(&self.peak)
             .enumerate()
         {
             if !t.is_finite() {
@@ -443,6 +519,9 @@ impl GroundTruth {
             if is_hotspot {
                 hot.add(e - t);
             }
+            if is_peak {
+                peak.add(e - t);
+            }
         }
         Ok(Metrics {
             rmse: all.rmse(),
@@ -450,6 +529,9 @@ impl GroundTruth {
             hotspot_rmse: hot.rmse(),
             hotspot_mae: hot.mae(),
             hotspot_fraction,
+            peak_rmse: peak.rmse(),
+            peak_mae: peak.mae(),
+            peak_fraction,
         })
     }
 }

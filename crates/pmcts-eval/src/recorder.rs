@@ -6,7 +6,7 @@ use crate::{EvalError, Metric, Metrics};
 ///
 /// Sample counts must not decrease from one record to the next. With the `serde` feature the
 /// recorder serializes as one array per column (`n_samples`, `rmse`, `mae`, `hotspot_rmse`,
-/// `hotspot_mae`, `hotspot_fraction`); deserializing checks that the columns have equal lengths
+/// `hotspot_mae`, `hotspot_fraction`, `peak_rmse`, `peak_mae`, `peak_fraction`); deserializing checks that the columns have equal lengths
 /// and that the counts do not decrease.
 #[derive(Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
@@ -17,6 +17,9 @@ pub struct Recorder {
     hotspot_rmse: Vec<f64>,
     hotspot_mae: Vec<f64>,
     hotspot_fraction: Vec<f64>,
+    peak_rmse: Vec<f64>,
+    peak_mae: Vec<f64>,
+    peak_fraction: Vec<f64>,
 }
 
 impl Recorder {
@@ -34,6 +37,9 @@ impl Recorder {
             hotspot_rmse: Vec::with_capacity(capacity),
             hotspot_mae: Vec::with_capacity(capacity),
             hotspot_fraction: Vec::with_capacity(capacity),
+            peak_rmse: Vec::with_capacity(capacity),
+            peak_mae: Vec::with_capacity(capacity),
+            peak_fraction: Vec::with_capacity(capacity),
         }
     }
 
@@ -54,6 +60,9 @@ impl Recorder {
         self.hotspot_rmse.push(metrics.hotspot_rmse);
         self.hotspot_mae.push(metrics.hotspot_mae);
         self.hotspot_fraction.push(metrics.hotspot_fraction);
+        self.peak_rmse.push(metrics.peak_rmse);
+        self.peak_mae.push(metrics.peak_mae);
+        self.peak_fraction.push(metrics.peak_fraction);
         Ok(())
     }
 
@@ -75,6 +84,9 @@ impl Recorder {
         self.hotspot_rmse.clear();
         self.hotspot_mae.clear();
         self.hotspot_fraction.clear();
+        self.peak_rmse.clear();
+        self.peak_mae.clear();
+        self.peak_fraction.clear();
     }
 
     /// The sample count of every record.
@@ -90,6 +102,9 @@ impl Recorder {
             Metric::HotspotRmse => &self.hotspot_rmse,
             Metric::HotspotMae => &self.hotspot_mae,
             Metric::HotspotFraction => &self.hotspot_fraction,
+            Metric::PeakRmse => &self.peak_rmse,
+            Metric::PeakMae => &self.peak_mae,
+            Metric::PeakFraction => &self.peak_fraction,
         }
     }
 
@@ -128,6 +143,9 @@ impl Recorder {
                 hotspot_rmse: self.hotspot_rmse[index],
                 hotspot_mae: self.hotspot_mae[index],
                 hotspot_fraction: self.hotspot_fraction[index],
+                peak_rmse: self.peak_rmse[index],
+                peak_mae: self.peak_mae[index],
+                peak_fraction: self.peak_fraction[index],
             },
         ))
     }
@@ -185,6 +203,9 @@ impl<'de> serde::Deserialize<'de> for Recorder {
             hotspot_rmse: Vec<f64>,
             hotspot_mae: Vec<f64>,
             hotspot_fraction: Vec<f64>,
+            peak_rmse: Vec<f64>,
+            peak_mae: Vec<f64>,
+            peak_fraction: Vec<f64>,
         }
         let columns = Columns::deserialize(deserializer)?;
         Recorder {
@@ -194,6 +215,9 @@ impl<'de> serde::Deserialize<'de> for Recorder {
             hotspot_rmse: columns.hotspot_rmse,
             hotspot_mae: columns.hotspot_mae,
             hotspot_fraction: columns.hotspot_fraction,
+            peak_rmse: columns.peak_rmse,
+            peak_mae: columns.peak_mae,
+            peak_fraction: columns.peak_fraction,
         }
         .validated()
         .map_err(serde::de::Error::custom)

@@ -180,8 +180,11 @@ fn metrics_match_hand_and_numpy_values() {
             try_hotspot_fraction_by(case.samples.iter(), |&cell| ground_truth.is_hotspot(cell))
                 .unwrap();
         assert_close(by_lookup, case.hotspot_fraction, name);
+        let peak_by_lookup =
+            try_hotspot_fraction_by(case.samples.iter(), |&cell| ground_truth.peak_mask()[cell])
+                .unwrap();
         let with_fraction = ground_truth
-            .metrics_with_fraction(case.estimate, by_lookup)
+            .metrics_with_fractions(case.estimate, by_lookup, peak_by_lookup)
             .unwrap();
         assert_eq!(with_fraction, metrics);
     }
@@ -363,7 +366,11 @@ fn ground_truth_rejects_unusable_grids_and_estimates() {
     ));
     for fraction in [-0.1, 1.5, NAN] {
         assert!(matches!(
-            ground_truth.metrics_with_fraction(&estimate, fraction),
+            ground_truth.metrics_with_fractions(&estimate, fraction, 0.5),
+            Err(EvalError::FractionOutOfRange { .. })
+        ));
+        assert!(matches!(
+            ground_truth.metrics_with_fractions(&estimate, 0.5, fraction),
             Err(EvalError::FractionOutOfRange { .. })
         ));
     }
@@ -382,4 +389,29 @@ fn ground_truth_rejects_unusable_grids_and_estimates() {
         ),
         (0.0, 0.0, 0.5)
     );
+}
+
+#[test]
+fn peaks_are_the_cells_above_the_midpoint_of_the_range() {
+    // Range [0, 10] over the finite cells: the midpoint is 5; 5 itself is not a peak, and the
+    // masked cell never is.
+    let truth = [0.0, 5.0, 6.0, NAN, 10.0, 1.0, 1.0, 1.0];
+    assert_eq!(
+        pmcts_eval::peak_mask(&truth),
+        [false, false, true, false, true, false, false, false]
+    );
+    // The median rule marks half of the finite cells (above 1), the peak rule only two: on a
+    // flat background with a few sources they differ.
+    assert_eq!(hotspot_mask(&truth).iter().filter(|&&h| h).count(), 3);
+    assert!(pmcts_eval::peak_mask(&[2.0, 2.0, 2.0]).iter().all(|&p| !p));
+    let ground_truth = GroundTruth::new(&truth).unwrap();
+    assert_eq!(ground_truth.peak_mask(), pmcts_eval::peak_mask(&truth));
+    // Errors of 1 on the two peaks only: peak RMSE and MAE 1, global RMSE sqrt(2 / 7).
+    let estimate = [0.0, 5.0, 7.0, NAN, 9.0, 1.0, 1.0, 1.0];
+    let metrics = ground_truth.metrics(&estimate, &[2, 4, 0, 1]).unwrap();
+    assert_close(metrics.peak_rmse, 1.0, "peak rmse");
+    assert_close(metrics.peak_mae, 1.0, "peak mae");
+    assert_close(metrics.peak_fraction, 0.5, "peak fraction");
+    assert_close(metrics.rmse, (2.0f64 / 7.0).sqrt(), "rmse");
+    assert_eq!(metrics.get(Metric::PeakRmse), metrics.peak_rmse);
 }

@@ -9,6 +9,9 @@ fn metrics(seed: f64) -> Metrics {
         hotspot_rmse: seed * 3.0,
         hotspot_mae: seed + 1.0,
         hotspot_fraction: seed / 10.0,
+        peak_rmse: seed * 5.0,
+        peak_mae: seed + 2.0,
+        peak_fraction: seed / 20.0,
     }
 }
 
@@ -78,7 +81,7 @@ fn metric_names_match_the_summary_header() {
     let names: Vec<&str> = Metric::ALL.iter().map(|metric| metric.name()).collect();
     assert_eq!(
         names.join(","),
-        "rmse,mae,hotspot_rmse,hotspot_mae,hotspot_fraction"
+        "rmse,mae,hotspot_rmse,hotspot_mae,hotspot_fraction,peak_rmse,peak_mae,peak_fraction"
     );
     assert_eq!(Metric::HotspotMae.to_string(), "hotspot_mae");
 }
@@ -146,7 +149,7 @@ fn recorder_round_trips_through_json_and_is_validated() {
     let json = serde_json::to_string(&recorder).unwrap();
     assert!(json.contains("\"n_samples\":[5,9]"), "{json}");
     assert_eq!(serde_json::from_str::<Recorder>(&json).unwrap(), recorder);
-    let ragged = r#"{"n_samples":[1,2],"rmse":[1.0],"mae":[1.0,1.0],"hotspot_rmse":[1.0,1.0],"hotspot_mae":[1.0,1.0],"hotspot_fraction":[0.0,0.0]}"#;
+    let ragged = r#"{"n_samples":[1,2],"rmse":[1.0],"mae":[1.0,1.0],"hotspot_rmse":[1.0,1.0],"hotspot_mae":[1.0,1.0],"hotspot_fraction":[0.0,0.0],"peak_rmse":[1.0,1.0],"peak_mae":[1.0,1.0],"peak_fraction":[0.0,0.0]}"#;
     let error = serde_json::from_str::<Recorder>(ragged)
         .unwrap_err()
         .to_string();
@@ -154,7 +157,7 @@ fn recorder_round_trips_through_json_and_is_validated() {
         error.contains("rmse") && error.contains("1 entries"),
         "{error}"
     );
-    let decreasing = r#"{"n_samples":[3,2],"rmse":[1.0,1.0],"mae":[1.0,1.0],"hotspot_rmse":[1.0,1.0],"hotspot_mae":[1.0,1.0],"hotspot_fraction":[0.0,0.0]}"#;
+    let decreasing = r#"{"n_samples":[3,2],"rmse":[1.0,1.0],"mae":[1.0,1.0],"hotspot_rmse":[1.0,1.0],"hotspot_mae":[1.0,1.0],"hotspot_fraction":[0.0,0.0],"peak_rmse":[1.0,1.0],"peak_mae":[1.0,1.0],"peak_fraction":[0.0,0.0]}"#;
     assert!(
         serde_json::from_str::<Recorder>(decreasing)
             .unwrap_err()

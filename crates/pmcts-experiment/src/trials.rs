@@ -17,8 +17,9 @@ use std::path::{Path, PathBuf};
 
 /// Version of the trial-file layout written today, and the only one read. Format 2 added a
 /// checksum; format 3 how the mission ended, the readings it dropped and the distance it drove
-/// (which files of formats 1 and 2 do not hold: their trials are run again).
-pub const TRIAL_FORMAT: u32 = 3;
+/// (which files of formats 1 and 2 do not hold: their trials are run again); format 4 the
+/// peak-cell metrics of every decision.
+pub const TRIAL_FORMAT: u32 = 4;
 
 /// Version of what a trial file holds (its fields and their meaning), part of the configuration
 /// hash; bump it when a field changes. Content 2 came with format 3, and with the planners
@@ -317,6 +318,13 @@ struct StoredDecision {
     hotspot_rmse: JsonFloat,
     hotspot_mae: JsonFloat,
     hotspot_fraction: JsonFloat,
+    // Absent from files of format 3 and before, which the format check then rejects.
+    #[serde(default)]
+    peak_rmse: JsonFloat,
+    #[serde(default)]
+    peak_mae: JsonFloat,
+    #[serde(default)]
+    peak_fraction: JsonFloat,
     x: JsonFloat,
     y: JsonFloat,
     theta: JsonFloat,
@@ -428,6 +436,9 @@ impl From<&DecisionRecord> for StoredDecision {
             hotspot_rmse,
             hotspot_mae,
             hotspot_fraction,
+            peak_rmse,
+            peak_mae,
+            peak_fraction,
             x,
             y,
             theta,
@@ -440,6 +451,9 @@ impl From<&DecisionRecord> for StoredDecision {
             hotspot_rmse: JsonFloat(hotspot_rmse),
             hotspot_mae: JsonFloat(hotspot_mae),
             hotspot_fraction: JsonFloat(hotspot_fraction),
+            peak_rmse: JsonFloat(peak_rmse),
+            peak_mae: JsonFloat(peak_mae),
+            peak_fraction: JsonFloat(peak_fraction),
             x: JsonFloat(x),
             y: JsonFloat(y),
             theta: JsonFloat(theta),
@@ -457,6 +471,9 @@ impl From<StoredDecision> for DecisionRecord {
             hotspot_rmse: stored.hotspot_rmse.0,
             hotspot_mae: stored.hotspot_mae.0,
             hotspot_fraction: stored.hotspot_fraction.0,
+            peak_rmse: stored.peak_rmse.0,
+            peak_mae: stored.peak_mae.0,
+            peak_fraction: stored.peak_fraction.0,
             x: stored.x.0,
             y: stored.y.0,
             theta: stored.theta.0,
@@ -467,6 +484,12 @@ impl From<StoredDecision> for DecisionRecord {
 /// A float that survives JSON: finite as a number, NaN as `null`, infinities as strings.
 #[derive(Clone, Copy, Debug)]
 struct JsonFloat(f64);
+
+impl Default for JsonFloat {
+    fn default() -> Self {
+        JsonFloat(f64::NAN)
+    }
+}
 
 impl Serialize for JsonFloat {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {

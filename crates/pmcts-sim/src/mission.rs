@@ -404,20 +404,14 @@ fn record(
     let grid = world.grid();
     let scorer = world.scorer();
     let metrics = match mean {
-        None => pmcts_eval::Metrics {
-            rmse: f64::NAN,
-            mae: f64::NAN,
-            hotspot_rmse: f64::NAN,
-            hotspot_mae: f64::NAN,
-            hotspot_fraction: f64::NAN,
-        },
+        None => pmcts_eval::Metrics::NAN,
         Some(mean) => {
             let cells: Vec<usize> = samples
                 .iter()
                 .map(|sample| grid.cell_of(sample.x, sample.y))
                 .collect();
             if cells.is_empty() {
-                scorer.metrics_with_fraction(mean, 0.0)
+                scorer.metrics_with_fractions(mean, 0.0, 0.0)
             } else {
                 scorer.metrics(mean, &cells)
             }?
@@ -431,6 +425,9 @@ fn record(
         hotspot_rmse: metrics.hotspot_rmse,
         hotspot_mae: metrics.hotspot_mae,
         hotspot_fraction: metrics.hotspot_fraction,
+        peak_rmse: metrics.peak_rmse,
+        peak_mae: metrics.peak_mae,
+        peak_fraction: metrics.peak_fraction,
         x: position[0],
         y: position[1],
         theta: position[2],

@@ -23,6 +23,12 @@ pub struct DecisionRecord {
     pub hotspot_mae: f64,
     /// Fraction of all samples so far that lie in hotspot cells.
     pub hotspot_fraction: f64,
+    /// RMSE restricted to the peak cells (ground truth above the midpoint of its range).
+    pub peak_rmse: f64,
+    /// MAE restricted to the peak cells.
+    pub peak_mae: f64,
+    /// Fraction of all samples so far that lie in peak cells.
+    pub peak_fraction: f64,
     /// Robot pose after executing the decision: x (metres).
     pub x: f64,
     /// Robot pose after executing the decision: y (metres).
@@ -32,7 +38,7 @@ pub struct DecisionRecord {
 }
 
 impl DecisionRecord {
-    /// The value of one of the five metrics in this record.
+    /// The value of one of the metrics in this record.
     pub fn metric(&self, metric: pmcts_eval::Metric) -> f64 {
         use pmcts_eval::Metric;
         match metric {
@@ -41,6 +47,9 @@ impl DecisionRecord {
             Metric::HotspotRmse => self.hotspot_rmse,
             Metric::HotspotMae => self.hotspot_mae,
             Metric::HotspotFraction => self.hotspot_fraction,
+            Metric::PeakRmse => self.peak_rmse,
+            Metric::PeakMae => self.peak_mae,
+            Metric::PeakFraction => self.peak_fraction,
         }
     }
 }
