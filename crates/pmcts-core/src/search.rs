@@ -117,6 +117,14 @@ pub trait Problem {
         false
     }
 
+    /// Whether the tree may not grow below `state` (the trajectory goes on as a rollout): a
+    /// depth limit in the problem's own units, such as the samples a path has taken, besides
+    /// [`SearchConfig::max_depth`] in steps. Default: never.
+    fn ends_tree(&self, state: &Self::State) -> bool {
+        let _ = state;
+        false
+    }
+
     /// The cost of taking `action` in `state` (for example the samples or metres it takes), used
     /// by [`ReturnScaling::PerCost`]; must be finite and non-negative. Default: 1 per step.
     fn step_cost(&self, state: &Self::State, action: &Self::Action) -> f64 {
@@ -335,6 +343,13 @@ pub enum ConfigError {
         /// The value given.
         value: f64,
     },
+    /// A normalisation range floor must hold one finite, non-negative value per objective.
+    RangeFloor {
+        /// Values given.
+        len: usize,
+        /// Objectives of the search.
+        n_objectives: usize,
+    },
 }
 
 impl fmt::Display for ConfigError {
@@ -350,6 +365,11 @@ impl fmt::Display for ConfigError {
                     "exploration must be finite and non-negative, got {value}"
                 )
             }
+            Self::RangeFloor { len, n_objectives } => write!(
+                f,
+                "a range floor must hold {n_objectives} finite, non-negative values (one per \
+                 objective), got {len} values or a negative or non-finite one"
+            ),
         }
     }
 }
@@ -398,6 +418,12 @@ pub struct SearchResult<A> {
     pub n_nodes: usize,
     /// Trajectories whose return had a NaN or infinite component (see the module docs).
     pub non_finite_returns: u64,
+    /// Trajectories that ended early: at a state that is not terminal but has no actions,
+    /// before their horizon (a robot's path with no admissible primitive). With total returns
+    /// such a trajectory sums fewer rewards than its siblings, so the count says how much of
+    /// the search that implicit penalty touched.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub early_ends: u64,
 }
 
 impl<A> SearchResult<A> {
@@ -413,6 +439,18 @@ impl<A> SearchResult<A> {
         for &index in &self.pareto_front {
             let value = self.children[index].mean_return.get(objective).copied()?;
             if best.is_none_or(|b| value > self.children[b].mean_return[objective]) {
+                best = Some(index);
+            }
+        }
+        best
+    }
+
+    /// The member of the Pareto front with the most visits (ties to the lower index): a
+    /// Pareto-optimal action whose mean returns rest on the most trajectories.
+    pub fn most_visited_in_front(&self) -> Option<usize> {
+        let mut best: Option<usize> = None;
+        for &index in &self.pareto_front {
+            if best.is_none_or(|b| self.children[index].n_visits > self.children[b].n_visits) {
                 best = Some(index);
             }
         }
@@ -482,6 +520,8 @@ pub struct Search<A> {
     incoming: Vec<A>,
     return_min: Vec<f64>,
     return_max: Vec<f64>,
+    /// The smallest range of each objective that min-max normalisation divides by.
+    range_floor: Vec<f64>,
     has_returns: bool,
     scratch: Scratch<A>,
 }
@@ -493,6 +533,8 @@ struct Scratch<A> {
     step_reward: Vec<f64>,
     trajectory_return: Vec<f64>,
     trajectory_cost: f64,
+    /// Whether the current trajectory ended at a state without actions before its horizon.
+    early_end: bool,
     norm_offset: Vec<f64>,
     norm_scale: Vec<f64>,
     ucb: Vec<f64>,
@@ -516,6 +558,7 @@ impl<A: Clone> Search<A> {
             incoming: Vec::new(),
             return_min: vec![0.0; n_objectives],
             return_max: vec![0.0; n_objectives],
+            range_floor: vec![0.0; n_objectives],
             has_returns: false,
             scratch: Scratch {
                 path: Vec::new(),
@@ -523,6 +566,7 @@ impl<A: Clone> Search<A> {
                 step_reward: vec![0.0; n_objectives],
                 trajectory_return: vec![0.0; n_objectives],
                 trajectory_cost: 0.0,
+                early_end: false,
                 norm_offset: vec![0.0; n_objectives],
                 norm_scale: vec![1.0; n_objectives],
                 ucb: Vec::new(),
@@ -553,6 +597,31 @@ impl<A: Clone> Search<A> {
         config.validate()?;
         self.config = config;
         Ok(())
+    }
+
+    /// Sets the smallest range that [`Normalization::MinMax`] divides each objective by:
+    /// `(mean - min) / max(max - min, floor)`. With a floor, an objective whose returns barely
+    /// differ (pure noise early in a mission) keeps a small normalised spread instead of being
+    /// stretched over `[0, 1]` against the exploration bonus. Default: 0 for every objective
+    /// (the plain min-max stretch); kept across searches and [`reset`](Self::reset).
+    ///
+    /// # Errors
+    /// [`ConfigError::RangeFloor`] when `floor` does not hold one finite, non-negative value
+    /// per objective, leaving the floor as it was.
+    pub fn set_range_floor(&mut self, floor: &[f64]) -> Result<(), ConfigError> {
+        if floor.len() != self.n_objectives || floor.iter().any(|f| !(f.is_finite() && *f >= 0.0)) {
+            return Err(ConfigError::RangeFloor {
+                len: floor.len(),
+                n_objectives: self.n_objectives,
+            });
+        }
+        self.range_floor.copy_from_slice(floor);
+        Ok(())
+    }
+
+    /// The range floor of each objective (see [`set_range_floor`](Self::set_range_floor)).
+    pub fn range_floor(&self) -> &[f64] {
+        &self.range_floor
     }
 
     /// The number of objectives `D`.
@@ -632,6 +701,7 @@ impl<A: Clone> Search<A> {
         let start = clock.now();
         let mut iterations = 0;
         let mut non_finite_returns = 0;
+        let mut early_ends = 0;
         while iterations < self.config.budget.max_iterations {
             if let Some(limit) = self.config.budget.max_time
                 && clock.now().saturating_sub(start) >= limit
@@ -641,9 +711,14 @@ impl<A: Clone> Search<A> {
             if !self.iterate(problem, root, chooser, rollout, rng) {
                 non_finite_returns += 1;
             }
+            if self.scratch.early_end {
+                early_ends += 1;
+            }
             iterations += 1;
         }
-        self.result(iterations, non_finite_returns)
+        let mut result = self.result(iterations, non_finite_returns);
+        result.early_ends = early_ends;
+        result
     }
 
     /// Keeps the subtree of the root child `child_index` (an index into the last result's
@@ -708,6 +783,7 @@ impl<A: Clone> Search<A> {
         let mut state = root.clone();
         self.scratch.trajectory_return.fill(0.0);
         self.scratch.trajectory_cost = 0.0;
+        self.scratch.early_end = false;
         self.scratch.path.clear();
         self.scratch.path.push(0);
         let mut node = 0usize;
@@ -722,7 +798,10 @@ impl<A: Clone> Search<A> {
 
         // Selection and expansion.
         loop {
-            if problem.is_terminal(&state) || max_depth.is_some_and(|max| depth >= max) {
+            if problem.is_terminal(&state)
+                || max_depth.is_some_and(|max| depth >= max)
+                || problem.ends_tree(&state)
+            {
                 break;
             }
             if self.nodes[node].n_children == UNLISTED && !self.list_children(node, problem, &state)
@@ -736,6 +815,8 @@ impl<A: Clone> Search<A> {
                 ..
             } = self.nodes[node];
             if n_children == 0 {
+                // Not terminal (checked above), yet nothing to do: the trajectory ends here.
+                self.scratch.early_end = true;
                 break;
             }
             let expanding = n_expanded < n_children;
@@ -774,6 +855,7 @@ impl<A: Clone> Search<A> {
             problem.actions(&state, &mut self.scratch.actions);
             let n_actions = self.scratch.actions.len();
             if n_actions == 0 {
+                self.scratch.early_end = true;
                 break;
             }
             let mut index = rollout.choose(problem, &state, &self.scratch.actions, rng);
@@ -911,7 +993,8 @@ impl<A: Clone> Search<A> {
         match self.config.normalization {
             Normalization::MinMax if self.has_returns => {
                 for objective in 0..self.n_objectives {
-                    let range = self.return_max[objective] - self.return_min[objective];
+                    let range = (self.return_max[objective] - self.return_min[objective])
+                        .max(self.range_floor[objective]);
                     scratch.norm_offset[objective] = self.return_min[objective];
                     scratch.norm_scale[objective] = if range > 0.0 { 1.0 / range } else { 0.0 };
                 }
@@ -999,6 +1082,7 @@ impl<A: Clone> Search<A> {
             iterations,
             n_nodes: self.nodes.len(),
             non_finite_returns,
+            early_ends: 0,
         }
     }
 }
