@@ -42,6 +42,38 @@ impl Parallelism {
     }
 }
 
+/// The GP's prior mean (a constant): what the model predicts far from every sample.
+///
+/// The model is fitted to the residuals `y - m` and predicts `m + ...`, where `m` is the
+/// offset this choice gives ([`ExactGp::output_transform`] reports it): 0 for `Zero`, the mean
+/// of the current targets for `SampleMean` (it follows the samples as they are added or
+/// removed; 0 while there are none) and `c` for `Constant(c)`. With
+/// [`FitOptions::normalize_output`] the offset is always the sample mean, so only `Zero` and
+/// `SampleMean` (which then mean the same) are allowed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum PriorMean {
+    /// A zero prior mean (the default): far from the samples the model predicts 0.
+    #[default]
+    Zero,
+    /// The mean of the current targets, recomputed whenever they change.
+    SampleMean,
+    /// A fixed value in target units; it must be finite.
+    Constant(f64),
+}
+
+impl PriorMean {
+    /// The offset for `n` targets that sum to `sum`.
+    pub(crate) fn offset(self, sum: f64, n: usize) -> f64 {
+        match self {
+            PriorMean::Zero => 0.0,
+            PriorMean::SampleMean if n == 0 => 0.0,
+            PriorMean::SampleMean => sum / n as f64,
+            PriorMean::Constant(value) => value,
+        }
+    }
+}
+
 /// Numerical options of an exact (or sparse) fit.
 ///
 /// Jitter: the factorisation is first tried without jitter; on a non-positive pivot the
@@ -56,6 +88,9 @@ pub struct FitOptions {
     /// fitting, and undo it on prediction. Hyperparameters then refer to standardised
     /// targets, as in scikit-learn's `normalize_y`.
     pub normalize_output: bool,
+    /// The prior mean (zero by default). With `normalize_output` it must be
+    /// [`PriorMean::Zero`] or [`PriorMean::SampleMean`], which then mean the same.
+    pub prior_mean: PriorMean,
     /// First jitter tried, relative to the mean diagonal of the noisy kernel matrix.
     pub initial_jitter: f64,
     /// Largest jitter tried, relative to the mean diagonal.
@@ -68,6 +103,7 @@ impl Default for FitOptions {
     fn default() -> Self {
         FitOptions {
             normalize_output: false,
+            prior_mean: PriorMean::Zero,
             initial_jitter: 1e-10,
             max_jitter: 1e-2,
             parallelism: Parallelism::Sequential,
@@ -76,7 +112,22 @@ impl Default for FitOptions {
 }
 
 impl FitOptions {
-    fn validate(&self) -> Result<(), GpError> {
+    /// The `setting` of the [`GpError::InvalidConfig`] that rejects a
+    /// [`PriorMean::Constant`] combined with `normalize_output` (whose offset is always the
+    /// sample mean).
+    pub const CONSTANT_MEAN_WITH_NORMALIZATION: &'static str = "prior_mean (a Constant is not allowed with normalize_output, whose offset is the \
+         sample mean)";
+
+    /// Checks the options: positive finite jitters with `max_jitter >= initial_jitter`, and a
+    /// finite [`PriorMean::Constant`] that is not combined with `normalize_output` (whose
+    /// offset is the sample mean). Every fit calls it.
+    ///
+    /// # Errors
+    /// [`GpError::InvalidConfig`] naming the setting and carrying the rejected value: for a
+    /// constant prior mean that is not finite the setting is `"prior_mean"`, for one combined
+    /// with `normalize_output` it is [`FitOptions::CONSTANT_MEAN_WITH_NORMALIZATION`], both
+    /// with the constant as the value.
+    pub fn validate(&self) -> Result<(), GpError> {
         if !(self.initial_jitter.is_finite() && self.initial_jitter > 0.0) {
             return Err(GpError::InvalidConfig {
                 setting: "initial_jitter",
@@ -89,7 +140,37 @@ impl FitOptions {
                 value: self.max_jitter,
             });
         }
+        if let PriorMean::Constant(value) = self.prior_mean {
+            if !value.is_finite() {
+                return Err(GpError::InvalidConfig {
+                    setting: "prior_mean",
+                    value,
+                });
+            }
+            if self.normalize_output {
+                return Err(GpError::InvalidConfig {
+                    setting: Self::CONSTANT_MEAN_WITH_NORMALIZATION,
+                    value,
+                });
+            }
+        }
         Ok(())
+    }
+
+    /// True when the targets get an offset that is not identically zero (a sample-mean or
+    /// constant prior mean, or standardisation), so that `L^-1 1` must be kept.
+    pub(crate) fn has_offset(&self) -> bool {
+        self.normalize_output || self.prior_mean != PriorMean::Zero
+    }
+
+    /// `(offset, scale)` for the targets `y`: the standardisation with `normalize_output`,
+    /// otherwise the prior mean's offset and scale 1.
+    pub(crate) fn output_transform(&self, y: &[f64]) -> (f64, f64) {
+        if self.normalize_output {
+            normalization(y, true)
+        } else {
+            (self.prior_mean.offset(y.iter().sum(), y.len()), 1.0)
+        }
     }
 }
 
@@ -172,9 +253,10 @@ pub(crate) fn normalization(y: &[f64], enabled: bool) -> (f64, f64) {
     (mean, if std > 0.0 { std } else { 1.0 })
 }
 
-/// An exact Gaussian-process regressor with zero prior mean (on standardised targets when
-/// [`FitOptions::normalize_output`] is set), kernel `k` and Gaussian noise:
-/// `y = f(x) + e`, `f ~ GP(0, k)`, `e ~ N(0, noise_variance)`.
+/// An exact Gaussian-process regressor with a constant prior mean `m` ([`PriorMean`]; zero by
+/// default), kernel `k` and Gaussian noise: `y = m + f(x) + e`, `f ~ GP(0, k)`,
+/// `e ~ N(0, noise_variance)` (on standardised targets when [`FitOptions::normalize_output`]
+/// is set).
 ///
 /// The Cholesky factor of `K + (noise_variance + jitter) I` is stored with spare capacity, so
 /// [`ExactGp::add_samples`] appends `k` rows in `O(n^2 k + k^3)` and
@@ -209,8 +291,9 @@ pub struct ExactGp {
     y_scale: f64,
     /// `L^-1 y` (raw targets, whitened).
     whitened_raw: Vec<f64>,
-    /// `L^-1 1`, so that `L^-1 y~ = (L^-1 y - offset L^-1 1) / scale` for any standardisation
-    /// (kept only when outputs are normalised; empty otherwise).
+    /// `L^-1 1`, so that `L^-1 y~ = (L^-1 y - offset L^-1 1) / scale` for any offset and
+    /// scale (kept only when the offset is not identically zero, [`FitOptions::has_offset`];
+    /// empty otherwise).
     whitened_ones: Vec<f64>,
     /// `L^-1 y~` (standardised targets, whitened).
     whitened: Vec<f64>,
@@ -334,21 +417,21 @@ impl ExactGp {
         self.whitened_raw.extend_from_slice(&self.y);
         solve_lower_vector(self.factor.view(), &mut self.whitened_raw, par);
         self.whitened_ones.clear();
-        if self.options.normalize_output {
+        if self.options.has_offset() {
             self.whitened_ones.resize(self.y.len(), 1.0);
             solve_lower_vector(self.factor.view(), &mut self.whitened_ones, par);
         }
         self.finish_targets();
     }
 
-    /// From `L^-1 y` and `L^-1 1`: the standardisation and `L^-1 y~` (`O(n)`); `K_y^-1 y~`
-    /// is made again on first use.
+    /// From `L^-1 y` and `L^-1 1`: the offset (prior mean or standardisation), the scale and
+    /// `L^-1 y~` (`O(n)`); `K_y^-1 y~` is made again on first use.
     fn finish_targets(&mut self) {
-        let (offset, scale) = normalization(&self.y, self.options.normalize_output);
+        let (offset, scale) = self.options.output_transform(&self.y);
         self.y_offset = offset;
         self.y_scale = scale;
         self.whitened.clear();
-        if self.options.normalize_output {
+        if self.options.has_offset() {
             self.whitened.extend(
                 self.whitened_raw
                     .iter()
@@ -411,8 +494,11 @@ impl ExactGp {
         &self.y
     }
 
-    /// `(offset, scale)` of the target standardisation: predictions are
-    /// `offset + scale * latent mean`, variances are multiplied by `scale^2`.
+    /// `(offset, scale)` of the targets, as they are now: the model is fitted to
+    /// `y~ = (y - offset) / scale`, predictions are `offset + scale * latent mean` and
+    /// variances are multiplied by `scale^2`. The offset is the prior mean
+    /// ([`FitOptions::prior_mean`]; the sample mean with [`FitOptions::normalize_output`]),
+    /// the scale the targets' standard deviation with `normalize_output` and 1 otherwise.
     pub fn output_transform(&self) -> (f64, f64) {
         (self.y_offset, self.y_scale)
     }
@@ -629,7 +715,7 @@ impl ExactGp {
             whitened.extend_from_slice(&rhs);
         };
         extend(&mut self.whitened_raw, y.to_vec());
-        if self.options.normalize_output {
+        if self.options.has_offset() {
             extend(&mut self.whitened_ones, vec![1.0; k]);
         }
         self.finish_targets();
@@ -659,7 +745,10 @@ impl ExactGp {
         Ok(())
     }
 
-    /// Log marginal likelihood `log p(y~ | X, theta)` of the (standardised) targets.
+    /// Log marginal likelihood `log p(y~ | X, theta)` of the targets less the prior mean
+    /// (and standardised, with [`FitOptions::normalize_output`]), `y~ = (y - offset) / scale`
+    /// ([`ExactGp::output_transform`]). A sample-mean offset is data, not a hyperparameter:
+    /// it is held fixed here and in the gradient.
     pub fn log_marginal_likelihood(&self) -> f64 {
         let n = self.n_samples();
         let fit: f64 = self.whitened.iter().map(|v| v * v).sum();

@@ -26,6 +26,14 @@
 //!   point for the mean, in blocks, and `Sync` so that threads can share it.
 //! - [`Regressor`], [`ModelConfig`] and [`Model`]: one interface over both back ends.
 //!
+//! The prior mean is a constant `m` ([`FitOptions::prior_mean`], a [`PriorMean`]): zero by
+//! default, the mean of the current targets (recomputed as samples come and go, on the
+//! growable factor too), or a fixed value. The exact and sparse GP fit `y - m` and predict
+//! `m + ...`, so far from the samples predictions return to `m` rather than to 0, and the
+//! marginal likelihood is that of `y - m`; data with a large offset then need no inflated
+//! signal variance. [`FitOptions::normalize_output`] standardises the
+//! targets instead (its offset is the sample mean).
+//!
 //! Dense linear algebra is faer's (re-exported as [`faer`]), single-threaded unless
 //! [`Parallelism::Threads`] is chosen with the `rayon` feature. Errors are the small `Copy`
 //! enum [`GpError`]; NaN or infinite inputs are rejected with the offending sample's index.
@@ -119,7 +127,7 @@ mod sparse;
 
 pub use error::{GpError, Hyperparameter};
 pub(crate) use exact::check_points;
-pub use exact::{ExactGp, FitOptions, Parallelism, PredictiveVariance};
+pub use exact::{ExactGp, FitOptions, Parallelism, PredictiveVariance, PriorMean};
 pub use grid::{ConditionerSegment, GridPosterior, PointPredictor, SequentialConditioner};
 pub use kernel::{Kernel, KernelKind};
 pub use model::{Model, ModelConfig, Regressor};

@@ -15,7 +15,6 @@ use rand_core::RngCore;
 use crate::error::GpError;
 use crate::exact::{
     FitOptions, PredictiveVariance, check_noise, check_points, check_prediction, check_targets,
-    normalization,
 };
 use crate::kernel::Kernel;
 use crate::linalg::{cholesky_lower_in_place, solve_lower_transpose_vector, solve_lower_vector};
@@ -249,8 +248,10 @@ const BLOCK: usize = 2048;
 /// together with `L` and the Cholesky factor of `B = I + T / noise` (as in GPflow's SGPR,
 /// `B` is formed from a Gram matrix, which keeps it positive definite when `K(Z, Z)` is
 /// badly conditioned). A new sample updates them in `O(M^2)` (a rank-one Cholesky update of
-/// `B`), so streaming needs no refit; output standardisation, when on, is recomputed exactly
-/// from the sums. With `Z = X` it reproduces the exact GP.
+/// `B`), so streaming needs no refit; the offset of the targets (the prior mean,
+/// [`FitOptions::prior_mean`], or the standardisation, when on) is recomputed exactly from
+/// the sums, since `K(Z, X) (y - offset) = K(Z, X) y - offset K(Z, X) 1`. With `Z = X` it
+/// reproduces the exact GP.
 ///
 /// ```
 /// use pmcts_gp::{FitOptions, InducingSelection, Kernel, KernelKind, PredictiveVariance,
@@ -334,6 +335,7 @@ impl SparseGp {
         kernel.validate()?;
         kernel.check_dim(dim)?;
         check_noise(noise_variance)?;
+        options.validate()?;
         if noise_variance <= 0.0 {
             return Err(GpError::InvalidHyperparameter {
                 which: crate::error::Hyperparameter::NoiseVariance,
@@ -402,9 +404,17 @@ impl SparseGp {
         &self.mean_weights
     }
 
-    /// `(offset, scale)` of the target standardisation (as [`crate::ExactGp::output_transform`]).
-    pub(crate) fn output_transform(&self) -> (f64, f64) {
+    /// `(offset, scale)` of the targets, as they are now: the model is fitted to
+    /// `y~ = (y - offset) / scale` and predicts `offset + scale * latent mean` (as
+    /// [`crate::ExactGp::output_transform`]). The offset is the prior mean
+    /// ([`FitOptions::prior_mean`]; the sample mean with [`FitOptions::normalize_output`]).
+    pub fn output_transform(&self) -> (f64, f64) {
         (self.y_offset, self.y_scale)
+    }
+
+    /// The fit options.
+    pub fn options(&self) -> &FitOptions {
+        &self.options
     }
 
     /// Recomputes everything from the stored data (after a hyperparameter change).
@@ -515,7 +525,8 @@ impl SparseGp {
         Ok(())
     }
 
-    /// Standardisation, `c` and the mean weights from the sums (`O(M^2)`).
+    /// Offset (prior mean or standardisation), scale, `c` and the mean weights from the sums
+    /// (`O(M^2)`).
     fn update_weights(&mut self) {
         let n = self.y.len();
         let (offset, scale) = if self.options.normalize_output && n > 0 {
@@ -524,7 +535,8 @@ impl SparseGp {
             let std = math::sqrt(variance);
             (mean, if std > 0.0 { std } else { 1.0 })
         } else {
-            normalization(&[], false)
+            // Without samples a normalising model has offset 0, as `PriorMean::SampleMean`.
+            (self.options.prior_mean.offset(self.sum_y, n), 1.0)
         };
         self.y_offset = offset;
         self.y_scale = scale;
@@ -540,7 +552,7 @@ impl SparseGp {
         solve_lower_transpose_vector(self.kuu_factor.as_ref(), &mut self.mean_weights, par);
     }
 
-    /// Standardised `y~^T y~`.
+    /// `y~^T y~` of the targets less the offset, over the scale.
     fn standardised_norm2(&self) -> f64 {
         let n = self.y.len() as f64;
         let (mu, s) = (self.y_offset, self.y_scale);
@@ -691,7 +703,8 @@ impl SparseGp {
         Ok(())
     }
 
-    /// The collapsed evidence lower bound (Titsias 2009) of the standardised targets:
+    /// The collapsed evidence lower bound (Titsias 2009) of the targets less the prior mean
+    /// (and standardised, with [`FitOptions::normalize_output`]), `y~`:
     /// `log N(y~ | 0, Q + noise I) - tr(K - Q) / (2 noise)`, `Q = K(X, Z) K(Z, Z)^-1 K(Z, X)`.
     /// It equals the exact log marginal likelihood when `Z = X`.
     pub fn log_marginal_likelihood(&self) -> f64 {
