@@ -519,6 +519,11 @@ impl ExactGp {
         &self.whitened
     }
 
+    /// `L^-1 1`; empty unless [`FitOptions::has_offset`].
+    pub(crate) fn whitened_ones(&self) -> &[f64] {
+        &self.whitened_ones
+    }
+
     /// Replaces the hyperparameters and refits (`O(n^3)`).
     pub fn set_hyperparameters(
         &mut self,

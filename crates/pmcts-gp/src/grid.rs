@@ -29,9 +29,11 @@ use crate::kernel::Kernel;
 use crate::linalg::{GrowableLower, solve_lower_vector};
 
 mod inducing;
+mod offset;
 mod predictor;
 
 use inducing::InducingConditioning;
+use offset::SampleMeanOffset;
 pub use predictor::PointPredictor;
 
 /// The posterior mean and full covariance of a GP over `m` fixed evaluation points (a grid),
@@ -50,7 +52,9 @@ pub use predictor::PointPredictor;
 ///   the same samples it equals the sparse GP refitted on them with the same inducing points.
 ///
 /// Rebuild it when the hyperparameters change. Means and variances are reported in target
-/// units (the GP's output standardisation, fixed when the posterior is built, is undone);
+/// units (the GP's output standardisation, fixed when the posterior is built, is undone; a
+/// constant prior mean is added back; a sample-mean prior mean without standardisation
+/// follows the observations, so that the posterior stays the refitted GP's);
 /// noise variances passed in are in the GP's own units (those of
 /// [`ExactGp::noise_variance`]). [`GridPosterior::predictor`] gives the posterior mean and
 /// variance at arbitrary points, for maps.
@@ -85,6 +89,9 @@ pub struct GridPosterior {
     mean: Vec<f64>,
     y_offset: f64,
     y_scale: f64,
+    /// Present when the offset is the sample mean of the conditioning targets and follows
+    /// each observation ([`crate::PriorMean::SampleMean`] without standardisation).
+    sample_mean: Option<SampleMeanOffset>,
     /// What the grid is conditioned on, and how new samples enter.
     conditioning: Conditioning,
 }
@@ -173,6 +180,7 @@ impl GridPosterior {
             }
         }
         let (y_offset, y_scale) = gp.output_transform();
+        let sample_mean = SampleMeanOffset::exact(gp, &w, m);
         let mut factor = gp.factor().clone();
         factor.reserve(n + SPARE);
         Ok(GridPosterior {
@@ -187,6 +195,7 @@ impl GridPosterior {
             mean,
             y_offset,
             y_scale,
+            sample_mean,
             conditioning: Conditioning::Exact {
                 points: gp.inputs().to_vec(),
                 factor,
@@ -237,6 +246,14 @@ impl GridPosterior {
     /// jitter, or the sparse GP's noise (whose jitter is on `K(Z, Z)` instead).
     pub fn noise_variance(&self) -> f64 {
         self.noise_variance
+    }
+
+    /// `(offset, scale)` of the targets, as for [`ExactGp::output_transform`]: means are
+    /// `offset + scale * latent mean`. Both are the GP's when the posterior was built; with a
+    /// sample-mean prior mean ([`crate::PriorMean::SampleMean`], no standardisation) the
+    /// offset then follows the observations, the mean of every conditioning target.
+    pub fn output_transform(&self) -> (f64, f64) {
+        (self.y_offset, self.y_scale)
     }
 
     fn scale2(&self) -> f64 {
@@ -520,6 +537,9 @@ impl GridPosterior {
                 crate::math::dot(row, &sparse.whitened_mean)
             }
         };
+        // The unit targets' prediction too, before the back end changes.
+        let predicted_unit =
+            (self.sample_mean.as_ref()).map(|offset| offset.predicted(row, &self.conditioning));
         let standardised = (value - self.y_offset) / self.y_scale;
         let z = (standardised - predicted) / pivot;
         for c in cross_column.iter_mut() {
@@ -566,6 +586,10 @@ impl GridPosterior {
             Conditioning::Sparse(sparse) => {
                 sparse.commit_update(row, standardised, noise_variance, self.par);
             }
+        }
+        if let Some(predicted_unit) = predicted_unit {
+            let unit_innovation = (1.0 - predicted_unit) / pivot;
+            self.follow_sample_mean(row, &cross_column, unit_innovation, value, noise_variance);
         }
         Ok(())
     }

@@ -28,10 +28,10 @@
 //!
 //! The prior mean is a constant `m` ([`FitOptions::prior_mean`], a [`PriorMean`]): zero by
 //! default, the mean of the current targets (recomputed as samples come and go, on the
-//! growable factor too), or a fixed value. The exact and sparse GP fit `y - m` and predict
-//! `m + ...`, so far from the samples predictions return to `m` rather than to 0, and the
-//! marginal likelihood is that of `y - m`; data with a large offset then need no inflated
-//! signal variance. [`FitOptions::normalize_output`] standardises the
+//! growable factor as well as in [`GridPosterior`] observations), or a fixed value. Every back
+//! end fits `y - m` and predicts `m + ...`, so far from the samples predictions return to `m`
+//! rather than to 0, and the marginal likelihood is that of `y - m`; data with a large offset
+//! then need no inflated signal variance. [`FitOptions::normalize_output`] standardises the
 //! targets instead (its offset is the sample mean).
 //!
 //! Dense linear algebra is faer's (re-exported as [`faer`]), single-threaded unless

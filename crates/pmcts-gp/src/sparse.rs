@@ -417,6 +417,16 @@ impl SparseGp {
         &self.options
     }
 
+    /// `K(Z, X) 1`, the sum of the kernel columns of the samples (`M` values).
+    pub(crate) fn kernel_column_sum(&self) -> &[f64] {
+        &self.sum_k
+    }
+
+    /// The sum of the targets.
+    pub(crate) fn target_sum(&self) -> f64 {
+        self.sum_y
+    }
+
     /// Recomputes everything from the stored data (after a hyperparameter change).
     fn refit(&mut self) -> Result<(), GpError> {
         let m = self.n_inducing;

@@ -17,6 +17,7 @@ use faer::linalg::matmul::triangular::{self as triangular_matmul, BlockStructure
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
+use super::offset::SampleMeanOffset;
 use super::{Conditioning, GridPosterior, mirror_lower};
 use crate::error::{GpError, Hyperparameter};
 use crate::exact::check_points;
@@ -107,6 +108,23 @@ impl InducingConditioning {
         solve_lower_transpose_vector(self.b_factor.as_ref(), &mut self.whitened_mean, par);
         self.n_samples += 1;
     }
+
+    /// Raises the offset of the targets by `shift`: `y~ -> y~ - shift` for every sample
+    /// absorbed, given the unit targets' `B E_1[v]` (`unit_information`) and `E_1[v]`
+    /// (`unit_mean`). `O(M)`.
+    pub(super) fn shift_targets(
+        &mut self,
+        shift: f64,
+        unit_information: &[f64],
+        unit_mean: &[f64],
+    ) {
+        for (info, &unit) in self.information.iter_mut().zip(unit_information) {
+            *info -= shift * unit;
+        }
+        for (mean, &unit) in self.whitened_mean.iter_mut().zip(unit_mean) {
+            *mean -= shift * unit;
+        }
+    }
 }
 
 impl GridPosterior {
@@ -123,7 +141,8 @@ impl GridPosterior {
     ///
     /// Conventions, as for [`GridPosterior::new`]: means and variances are reported in
     /// target units with the sparse GP's output standardisation as it is now (observations
-    /// are standardised with it, not with a recomputed one); observations use the sparse
+    /// are standardised with it, not with a recomputed one), and a sample-mean prior mean
+    /// without standardisation follows the observations; observations use the sparse
     /// GP's noise variance (its jitter is on `K(Z, Z)`, inside `L_uu`, not on the noise), and
     /// an explicit noise variance must be positive. The [crate docs](crate) have an example.
     pub fn from_sparse(gp: &SparseGp, grid: &[f64]) -> Result<GridPosterior, GpError> {
@@ -199,6 +218,14 @@ impl GridPosterior {
             par,
         );
         let (y_offset, y_scale) = gp.output_transform();
+        let sample_mean = SampleMeanOffset::sparse(
+            gp,
+            kuu_factor.as_ref(),
+            b_factor.as_ref(),
+            &grid_whitened,
+            m,
+            par,
+        );
         Ok(GridPosterior {
             kernel,
             dim,
@@ -211,6 +238,7 @@ impl GridPosterior {
             mean,
             y_offset,
             y_scale,
+            sample_mean,
             conditioning: Conditioning::Sparse(InducingConditioning {
                 n_inducing,
                 scaled_inducing,
