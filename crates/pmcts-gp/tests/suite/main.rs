@@ -1,6 +1,6 @@
 //! Integration tests of pmcts-gp: golden values from scikit-learn, finite-difference gradient
 //! checks, incremental updates against refits, grid variance reduction, sparse models, the
-//! sparse grid posterior and point predictions for maps.
+//! sparse grid posterior, point predictions for maps and the prior mean.
 
 mod abuse;
 mod exact;
@@ -8,6 +8,7 @@ mod golden;
 mod gradients;
 mod grid;
 mod predictor;
+mod prior_mean;
 mod sparse;
 mod sparse_grid;
 
