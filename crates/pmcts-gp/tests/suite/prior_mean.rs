@@ -109,35 +109,65 @@ fn with_observations(x: &[f64], y: &[f64], grid: &[f64]) -> (Vec<f64>, Vec<f64>)
     (x, y)
 }
 
-#[test]
-fn a_constant_prior_mean_is_a_zero_prior_fit_on_shifted_targets() {
+/// A posterior with the prior mean `constant` against the zero-prior one on the targets less
+/// `constant`, as built and after [`observe_all`]: the means (grid and predictor) differ by the
+/// constant, the variances not at all.
+fn assert_shifted_posteriors(
+    mut posterior: GridPosterior,
+    mut posterior_0: GridPosterior,
+    constant: f64,
+    tolerance: f64,
+    context: &str,
+) {
     let points = test_points();
-    let cells = grid(7);
+    for stage in ["built", "observed"] {
+        let [mean, variance, point_mean, point_variance] = grid_moments(&posterior, &points);
+        let [mean_0, variance_0, point_mean_0, point_variance_0] =
+            grid_moments(&posterior_0, &points);
+        let mean_error = relative_diff(&mean, &shifted(&mean_0, constant));
+        assert!(
+            mean_error < tolerance,
+            "{context}, {stage}: grid mean {mean_error:e}"
+        );
+        let point_error = relative_diff(&point_mean, &shifted(&point_mean_0, constant));
+        assert!(
+            point_error < tolerance,
+            "{context}, {stage}: predictor {point_error:e}"
+        );
+        assert_eq!(variance, variance_0, "{context}, {stage}: grid variance");
+        assert_eq!(point_variance, point_variance_0, "{context}, {stage}");
+        observe_all(&mut posterior, 0.0);
+        observe_all(&mut posterior_0, -constant);
+    }
+    assert_eq!(posterior.output_transform(), (constant, 1.0), "{context}");
+}
+
+/// The constants of the tests of [`PriorMean::Constant`]: the data's offset and one far off.
+const CONSTANTS: [f64; 2] = [OFFSET, -2.5];
+
+#[test]
+fn a_constant_prior_mean_is_a_zero_prior_exact_fit_on_shifted_targets() {
+    let points = test_points();
+    let zero = FitOptions::default();
     for (case, kind) in KINDS.into_iter().enumerate() {
         let (x, y) = offset_data(80 + case as u64, 40);
         let kernel = Kernel::isotropic(kind, 0.8, 1.7).unwrap();
-        for constant in [OFFSET, -2.5] {
-            let residuals = shifted(&y, -constant);
-            let with_constant = options(PriorMean::Constant(constant));
-            let zero = FitOptions::default();
+        let raw = ExactGp::fit(kernel.clone(), 0.01, &x, 2, &y, zero).unwrap();
+        for constant in CONSTANTS {
             let context = format!("{kind:?}, constant {constant}");
-
-            // Exact GP: mean shifted by the constant, the same variance, the same likelihood.
+            let with_constant = options(PriorMean::Constant(constant));
             let gp = ExactGp::fit(kernel.clone(), 0.01, &x, 2, &y, with_constant).unwrap();
+            let residuals = shifted(&y, -constant);
             let reference = ExactGp::fit(kernel.clone(), 0.01, &x, 2, &residuals, zero).unwrap();
             assert_eq!(gp.output_transform(), (constant, 1.0));
+            // The mean shifted by the constant, the same variance, the same likelihood.
             let (mean, variance) = exact_predictions(&gp, &points);
             let (mean_0, variance_0) = exact_predictions(&reference, &points);
-            let expected = shifted(&mean_0, constant);
-            assert!(
-                relative_diff(&mean, &expected) < 1e-12,
-                "{context}: exact mean"
-            );
-            assert_eq!(variance, variance_0, "{context}: exact variance");
-            let (lml, lml_0) = (
-                gp.log_marginal_likelihood(),
-                reference.log_marginal_likelihood(),
-            );
+            let mean_error = relative_diff(&mean, &shifted(&mean_0, constant));
+            assert!(mean_error < 1e-12, "{context}: mean {mean_error:e}");
+            assert_eq!(variance, variance_0, "{context}: variance");
+            let lml = gp.log_marginal_likelihood();
+            let lml_0 = reference.log_marginal_likelihood();
             assert!(
                 (lml - lml_0).abs() < 1e-9 * lml_0.abs(),
                 "{context}: {lml} {lml_0}"
@@ -148,92 +178,65 @@ fn a_constant_prior_mean_is_a_zero_prior_fit_on_shifted_targets() {
             reference
                 .log_marginal_likelihood_gradient(&mut gradient_0)
                 .unwrap();
+            let gradient_error = relative_diff(&gradient, &gradient_0);
             assert!(
-                relative_diff(&gradient, &gradient_0) < 1e-9,
-                "{context}: gradient"
+                gradient_error < 1e-9,
+                "{context}: gradient {gradient_error:e}"
             );
             // The zero prior on the raw targets is a different model.
-            assert!(
-                max_abs_diff(
-                    &mean,
-                    &exact_predictions(
-                        &ExactGp::fit(kernel.clone(), 0.01, &x, 2, &y, zero).unwrap(),
-                        &points
-                    )
-                    .0
-                ) > 1e-3
+            assert!(max_abs_diff(&mean, &exact_predictions(&raw, &points).0) > 1e-3);
+            // The grid posteriors, on and off the grid.
+            let cells = grid(7);
+            assert_shifted_posteriors(
+                GridPosterior::new(&gp, &cells).unwrap(),
+                GridPosterior::new(&reference, &cells).unwrap(),
+                constant,
+                1e-12,
+                &context,
             );
+        }
+    }
+}
 
-            // Its grid posterior, before and after observations (on and off the grid).
-            let mut posterior = GridPosterior::new(&gp, &cells).unwrap();
-            let mut posterior_0 = GridPosterior::new(&reference, &cells).unwrap();
-            for stage in ["built", "observed"] {
-                let [mean, variance, point_mean, point_variance] =
-                    grid_moments(&posterior, &points);
-                let [mean_0, variance_0, point_mean_0, point_variance_0] =
-                    grid_moments(&posterior_0, &points);
-                assert!(
-                    relative_diff(&mean, &shifted(&mean_0, constant)) < 1e-12,
-                    "{context}, {stage}: grid mean"
-                );
-                assert!(
-                    relative_diff(&point_mean, &shifted(&point_mean_0, constant)) < 1e-12,
-                    "{context}, {stage}: predictor mean"
-                );
-                assert_eq!(variance, variance_0, "{context}, {stage}: grid variance");
-                assert_eq!(point_variance, point_variance_0, "{context}, {stage}");
-                observe_all(&mut posterior, 0.0);
-                observe_all(&mut posterior_0, -constant);
-            }
-            assert_eq!(posterior.output_transform(), (constant, 1.0));
-
-            // Sparse GP (half the inputs as inducing points) and its grid posterior.
-            let inducing = &x[..40];
-            let sparse =
-                SparseGp::with_inducing(kernel.clone(), 0.01, &x, 2, &y, inducing, with_constant)
-                    .unwrap();
-            let sparse_0 =
-                SparseGp::with_inducing(kernel.clone(), 0.01, &x, 2, &residuals, inducing, zero)
-                    .unwrap();
-            assert_eq!(sparse.output_transform(), (constant, 1.0));
-            let (mean, variance) = sparse_predictions(&sparse, &points);
-            let (mean_0, variance_0) = sparse_predictions(&sparse_0, &points);
-            assert!(
-                relative_diff(&mean, &shifted(&mean_0, constant)) < 1e-11,
-                "{context}: sparse mean"
-            );
-            assert_eq!(variance, variance_0, "{context}: sparse variance");
-            let (bound, bound_0) = (
-                sparse.log_marginal_likelihood(),
-                sparse_0.log_marginal_likelihood(),
-            );
+#[test]
+fn a_constant_prior_mean_is_a_zero_prior_sparse_fit_on_shifted_targets() {
+    let points = test_points();
+    let zero = FitOptions::default();
+    for (case, kind) in KINDS.into_iter().enumerate() {
+        let (x, y) = offset_data(85 + case as u64, 40);
+        let kernel = Kernel::isotropic(kind, 0.8, 1.7).unwrap();
+        // Half the inputs as inducing points.
+        let inducing = &x[..40];
+        for constant in CONSTANTS {
+            let context = format!("sparse, {kind:?}, constant {constant}");
+            let with_constant = options(PriorMean::Constant(constant));
+            let gp =
+                SparseGp::with_inducing(kernel.clone(), 0.01, &x, 2, &y, inducing, with_constant);
+            let gp = gp.unwrap();
+            let residuals = shifted(&y, -constant);
+            let reference =
+                SparseGp::with_inducing(kernel.clone(), 0.01, &x, 2, &residuals, inducing, zero);
+            let reference = reference.unwrap();
+            assert_eq!(gp.output_transform(), (constant, 1.0));
+            let (mean, variance) = sparse_predictions(&gp, &points);
+            let (mean_0, variance_0) = sparse_predictions(&reference, &points);
+            let mean_error = relative_diff(&mean, &shifted(&mean_0, constant));
+            assert!(mean_error < 1e-11, "{context}: mean {mean_error:e}");
+            assert_eq!(variance, variance_0, "{context}: variance");
+            let bound = gp.log_marginal_likelihood();
+            let bound_0 = reference.log_marginal_likelihood();
             assert!(
                 (bound - bound_0).abs() < 1e-9 * bound_0.abs(),
                 "{context}: bound"
             );
-            let mut posterior = GridPosterior::from_sparse(&sparse, &cells).unwrap();
-            let mut posterior_0 = GridPosterior::from_sparse(&sparse_0, &cells).unwrap();
-            for stage in ["built", "observed"] {
-                let [mean, variance, point_mean, point_variance] =
-                    grid_moments(&posterior, &points);
-                let [mean_0, variance_0, point_mean_0, point_variance_0] =
-                    grid_moments(&posterior_0, &points);
-                assert!(
-                    relative_diff(&mean, &shifted(&mean_0, constant)) < 1e-11,
-                    "{context}, sparse {stage}: grid mean"
-                );
-                assert!(
-                    relative_diff(&point_mean, &shifted(&point_mean_0, constant)) < 1e-11,
-                    "{context}, sparse {stage}: predictor mean"
-                );
-                assert_eq!(variance, variance_0, "{context}, sparse {stage}: variance");
-                assert_eq!(
-                    point_variance, point_variance_0,
-                    "{context}, sparse {stage}"
-                );
-                observe_all(&mut posterior, 0.0);
-                observe_all(&mut posterior_0, -constant);
-            }
+            let cells = grid(7);
+            assert_shifted_posteriors(
+                GridPosterior::from_sparse(&gp, &cells).unwrap(),
+                GridPosterior::from_sparse(&reference, &cells).unwrap(),
+                constant,
+                1e-11,
+                &context,
+            );
         }
     }
 }
@@ -307,29 +310,39 @@ fn the_sample_mean_is_the_constant_prior_of_the_current_mean() {
     );
 }
 
+/// `offset_data` whose later samples (from the 31st) sit 2 higher, so that the mean moves as
+/// they are added.
+fn rising_data(seed: u64, n: usize) -> (Vec<f64>, Vec<f64>) {
+    let (x, mut y) = offset_data(seed, n);
+    for value in &mut y[30..] {
+        *value += 2.0;
+    }
+    (x, y)
+}
+
+/// `offset` is the mean of `targets` (to 1e-10 relative), and so is that of a model `fresh`
+/// fitted on them.
+fn assert_sample_mean(offset: f64, fresh: f64, targets: &[f64], context: &str) {
+    assert!(
+        (offset - mean_of(targets)).abs() < 1e-10 * offset.abs(),
+        "{context}: {offset}"
+    );
+    assert!(
+        (offset - fresh).abs() < 1e-10 * offset.abs(),
+        "{context}: {offset} {fresh}"
+    );
+}
+
 #[test]
 fn the_sample_mean_follows_added_and_removed_samples_like_a_refit() {
     let points = test_points();
-    let (x, y) = offset_data(91, 50);
-    // The later samples sit higher, so that the mean moves.
-    let y: Vec<f64> = y
-        .iter()
-        .enumerate()
-        .map(|(i, v)| if i >= 30 { v + 2.0 } else { *v })
-        .collect();
+    let (x, y) = rising_data(91, 50);
     let sample_mean = options(PriorMean::SampleMean);
     for kind in KINDS {
         let kernel = Kernel::isotropic(kind, 0.8, 1.7).unwrap();
         let refit = |from: usize, to: usize| {
-            ExactGp::fit(
-                kernel.clone(),
-                0.01,
-                &x[2 * from..2 * to],
-                2,
-                &y[from..to],
-                sample_mean,
-            )
-            .unwrap()
+            let (x, y) = (&x[2 * from..2 * to], &y[from..to]);
+            ExactGp::fit(kernel.clone(), 0.01, x, 2, y, sample_mean).unwrap()
         };
         let mut gp = refit(0, 30);
         let before = gp.output_transform().0;
@@ -342,8 +355,7 @@ fn the_sample_mean_follows_added_and_removed_samples_like_a_refit() {
             after - before > 0.5,
             "{kind:?}: the mean moved from {before} to {after}"
         );
-        assert!((after - mean_of(&y)).abs() < 1e-10 * after);
-        assert!((after - fresh.output_transform().0).abs() < 1e-10 * after);
+        assert_sample_mean(after, fresh.output_transform().0, &y, &format!("{kind:?}"));
         let (mean, variance) = exact_predictions(&gp, &points);
         let (mean_f, variance_f) = exact_predictions(&fresh, &points);
         assert!(
@@ -365,36 +377,40 @@ fn the_sample_mean_follows_added_and_removed_samples_like_a_refit() {
         // The sliding window: the offset is the mean of the samples that remain.
         gp.remove_oldest(20).unwrap();
         let window = refit(20, 50);
-        assert!((gp.output_transform().0 - mean_of(&y[20..])).abs() < 1e-10 * after);
+        let context = format!("{kind:?}, window");
+        assert_sample_mean(
+            gp.output_transform().0,
+            window.output_transform().0,
+            &y[20..],
+            &context,
+        );
         let (mean, _) = exact_predictions(&gp, &points);
         let (mean_w, _) = exact_predictions(&window, &points);
-        assert!(
-            relative_diff(&mean, &mean_w) < 1e-10,
-            "{kind:?}: removed, mean"
-        );
+        assert!(relative_diff(&mean, &mean_w) < 1e-10, "{context}: mean");
     }
+}
 
-    // The streaming sparse GP against a batch fit with the same inducing points.
+#[test]
+fn the_sample_mean_follows_streamed_samples_like_a_batch_sparse_fit() {
+    let points = test_points();
+    let (x, y) = rising_data(91, 50);
+    let sample_mean = options(PriorMean::SampleMean);
     let kernel = Kernel::ard(KernelKind::Matern52, 0.7, &[1.8, 2.4]).unwrap();
     let inducing = &x[..40];
     let batch = |n: usize| {
-        SparseGp::with_inducing(
-            kernel.clone(),
-            0.02,
-            &x[..2 * n],
-            2,
-            &y[..n],
-            inducing,
-            sample_mean,
-        )
-        .unwrap()
+        let (x, y) = (&x[..2 * n], &y[..n]);
+        SparseGp::with_inducing(kernel.clone(), 0.02, x, 2, y, inducing, sample_mean).unwrap()
     };
     let mut streamed = batch(30);
+    let before = streamed.output_transform().0;
     streamed.add_samples(&x[60..], &y[30..]).unwrap();
     let fresh = batch(50);
     let offset = streamed.output_transform().0;
-    assert!((offset - mean_of(&y)).abs() < 1e-10 * offset);
-    assert!((offset - fresh.output_transform().0).abs() < 1e-10 * offset);
+    assert!(
+        offset - before > 0.5,
+        "the mean moved from {before} to {offset}"
+    );
+    assert_sample_mean(offset, fresh.output_transform().0, &y, "streamed");
     let (mean, variance) = sparse_predictions(&streamed, &points);
     let (mean_f, variance_f) = sparse_predictions(&fresh, &points);
     assert!(relative_diff(&mean, &mean_f) < 1e-10, "sparse mean");
@@ -404,35 +420,35 @@ fn the_sample_mean_follows_added_and_removed_samples_like_a_refit() {
     );
 }
 
-#[test]
-fn grid_observations_move_a_sample_mean_offset_like_a_rebuild() {
+/// A posterior that observed the samples after its build against one `rebuilt` from a model
+/// that holds them all (`targets`): the same offset, means and variances (grid and predictor)
+/// to 1e-10 relative.
+fn assert_rebuilt(
+    observed: &GridPosterior,
+    rebuilt: &GridPosterior,
+    targets: &[f64],
+    context: &str,
+) {
+    let offset = observed.output_transform().0;
+    assert_sample_mean(offset, rebuilt.output_transform().0, targets, context);
     let points = test_points();
+    let got = grid_moments(observed, &points);
+    let want = grid_moments(rebuilt, &points);
+    let names = ["mean", "variance", "point mean", "point variance"];
+    for (what, (got, want)) in names.iter().zip(got.iter().zip(&want)) {
+        let error = relative_diff(got, want);
+        assert!(error < 1e-10, "{context}: {what} {error:e}");
+    }
+}
+
+#[test]
+fn exact_grid_observations_move_a_sample_mean_offset_like_a_rebuild() {
     let cells = grid(7);
     let (x, y) = offset_data(92, 40);
     let (x_all, y_all) = with_observations(&x, &y, &cells);
     let sample_mean = options(PriorMean::SampleMean);
-    let check = |observed: &GridPosterior, rebuilt: &GridPosterior, context: &str| {
-        let (offset, rebuilt_offset) =
-            (observed.output_transform().0, rebuilt.output_transform().0);
-        assert!(
-            (offset - mean_of(&y_all)).abs() < 1e-10 * offset,
-            "{context}"
-        );
-        assert!(
-            (offset - rebuilt_offset).abs() < 1e-10 * offset,
-            "{context}"
-        );
-        let got = grid_moments(observed, &points);
-        let want = grid_moments(rebuilt, &points);
-        for (what, (got, want)) in ["mean", "variance", "point mean", "point variance"]
-            .iter()
-            .zip(got.iter().zip(&want))
-        {
-            let error = relative_diff(got, want);
-            assert!(error < 1e-10, "{context}: {what} {error:e}");
-        }
-    };
     for kind in KINDS {
+        let context = format!("{kind:?}");
         let kernel = Kernel::isotropic(kind, 0.8, 1.7).unwrap();
         let gp = ExactGp::fit(kernel.clone(), 0.01, &x, 2, &y, sample_mean).unwrap();
         let mut observed = GridPosterior::new(&gp, &cells).unwrap();
@@ -442,64 +458,52 @@ fn grid_observations_move_a_sample_mean_offset_like_a_rebuild() {
         // A checkpoint: the GP with the samples added, and the posterior rebuilt from it.
         let mut added = gp.clone();
         added.add_samples(&x_all[80..], &y_all[40..]).unwrap();
-        check(
-            &observed,
-            &GridPosterior::new(&added, &cells).unwrap(),
-            &format!("{kind:?}"),
-        );
+        let rebuilt = GridPosterior::new(&added, &cells).unwrap();
+        assert_rebuilt(&observed, &rebuilt, &y_all, &context);
         let refit = ExactGp::fit(kernel.clone(), 0.01, &x_all, 2, &y_all, sample_mean).unwrap();
-        check(
-            &observed,
-            &GridPosterior::new(&refit, &cells).unwrap(),
-            &format!("{kind:?}"),
-        );
+        let rebuilt = GridPosterior::new(&refit, &cells).unwrap();
+        assert_rebuilt(&observed, &rebuilt, &y_all, &context);
         // Observing from an empty model: the first sample sets the offset.
         let prior = ExactGp::prior(kernel.clone(), 0.01, 2, sample_mean).unwrap();
         let mut from_prior = GridPosterior::new(&prior, &cells).unwrap();
         assert_eq!(from_prior.output_transform().0, 0.0);
-        for i in 0..x.len() / 2 {
-            from_prior
-                .observe_point(&x[2 * i..2 * i + 2], y[i])
-                .unwrap();
+        for (point, &value) in x.chunks(2).zip(&y) {
+            from_prior.observe_point(point, value).unwrap();
         }
         observe_all(&mut from_prior, 0.0);
-        check(
+        assert_rebuilt(
             &from_prior,
-            &GridPosterior::new(&refit, &cells).unwrap(),
-            "from the prior",
+            &rebuilt,
+            &y_all,
+            &format!("{context}, from the prior"),
         );
     }
+}
 
-    // The sparse back end: observations at the inducing points keep the DTC update exact,
-    // so the rebuild is a batch fit with the same inducing points.
+#[test]
+fn sparse_grid_observations_move_a_sample_mean_offset_like_a_rebuild() {
+    let cells = grid(7);
+    let (x, y) = offset_data(92, 40);
+    let (x_all, y_all) = with_observations(&x, &y, &cells);
+    let sample_mean = options(PriorMean::SampleMean);
     let kernel = Kernel::isotropic(KernelKind::Matern32, 0.8, 1.7).unwrap();
+    // Observations at the inducing points keep the DTC update exact, so the rebuild is a
+    // batch fit with the same inducing points.
     let inducing: Vec<f64> = x.iter().chain(&x_all[80..]).copied().collect();
-    let gp =
-        SparseGp::with_inducing(kernel.clone(), 0.01, &x, 2, &y, &inducing, sample_mean).unwrap();
+    let fit = |x: &[f64], y: &[f64]| {
+        SparseGp::with_inducing(kernel.clone(), 0.01, x, 2, y, &inducing, sample_mean).unwrap()
+    };
+    let gp = fit(&x, &y);
     let mut observed = GridPosterior::from_sparse(&gp, &cells).unwrap();
+    let before = observed.output_transform().0;
     observe_all(&mut observed, 0.0);
-    let batch = SparseGp::with_inducing(
-        kernel.clone(),
-        0.01,
-        &x_all,
-        2,
-        &y_all,
-        &inducing,
-        sample_mean,
-    )
-    .unwrap();
-    check(
-        &observed,
-        &GridPosterior::from_sparse(&batch, &cells).unwrap(),
-        "sparse",
-    );
+    assert_ne!(observed.output_transform().0, before);
+    let batch = GridPosterior::from_sparse(&fit(&x_all, &y_all), &cells).unwrap();
+    assert_rebuilt(&observed, &batch, &y_all, "sparse, batch");
     let mut streamed = gp.clone();
     streamed.add_samples(&x_all[80..], &y_all[40..]).unwrap();
-    check(
-        &observed,
-        &GridPosterior::from_sparse(&streamed, &cells).unwrap(),
-        "sparse streamed",
-    );
+    let rebuilt = GridPosterior::from_sparse(&streamed, &cells).unwrap();
+    assert_rebuilt(&observed, &rebuilt, &y_all, "sparse, streamed");
 }
 
 #[test]
