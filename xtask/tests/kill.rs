@@ -165,7 +165,8 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 
 /// The decision records a mission checkpoint holds, read from its leading fields: the format
 /// version, the fingerprint, then the mission's progress, which starts with the robot's pose
-/// (three floats) and the records (`decision`, `samples`, then eight floats each). The file's
+/// (three floats) and the records (`decision`, `samples`, eight floats, `early_ends`, three
+/// floats each). The file's
 /// checksum is checked first, and the records must be numbered 0, 1, ..., so a change of the
 /// layout fails here, loudly, rather than giving a wrong count.
 fn checkpoint_records(name: &str, bytes: &[u8]) -> Vec<DecisionRecord> {
@@ -191,6 +192,10 @@ fn checkpoint_records(name: &str, bytes: &[u8]) -> Vec<DecisionRecord> {
                 hotspot_rmse: reader.f64(),
                 hotspot_mae: reader.f64(),
                 hotspot_fraction: reader.f64(),
+                peak_rmse: reader.f64(),
+                peak_mae: reader.f64(),
+                peak_fraction: reader.f64(),
+                early_ends: reader.varint(),
                 x: reader.f64(),
                 y: reader.f64(),
                 theta: reader.f64(),

@@ -19,6 +19,7 @@ pub(crate) fn decision(index: usize, samples: usize, value: f64) -> DecisionReco
         peak_rmse: value * 2.0,
         peak_mae: value,
         peak_fraction: 0.5 / (1.0 + value),
+        early_ends: index as u64 % 3,
         x: 100.0 * index as f64,
         y: 50.0 * index as f64,
         theta: 0.1 * index as f64,

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 /// Version of the trial-file layout written today, and the only one read. Format 2 added a
 /// checksum; format 3 how the mission ended, the readings it dropped and the distance it drove
 /// (which files of formats 1 and 2 do not hold: their trials are run again); format 4 the
-/// peak-cell metrics of every decision.
+/// peak-cell metrics and the early-ended trajectories of every decision.
 pub const TRIAL_FORMAT: u32 = 4;
 
 /// Version of what a trial file holds (its fields and their meaning), part of the configuration
@@ -325,6 +325,8 @@ struct StoredDecision {
     peak_mae: JsonFloat,
     #[serde(default)]
     peak_fraction: JsonFloat,
+    #[serde(default)]
+    early_ends: u64,
     x: JsonFloat,
     y: JsonFloat,
     theta: JsonFloat,
@@ -439,6 +441,7 @@ impl From<&DecisionRecord> for StoredDecision {
             peak_rmse,
             peak_mae,
             peak_fraction,
+            early_ends,
             x,
             y,
             theta,
@@ -454,6 +457,7 @@ impl From<&DecisionRecord> for StoredDecision {
             peak_rmse: JsonFloat(peak_rmse),
             peak_mae: JsonFloat(peak_mae),
             peak_fraction: JsonFloat(peak_fraction),
+            early_ends,
             x: JsonFloat(x),
             y: JsonFloat(y),
             theta: JsonFloat(theta),
@@ -474,6 +478,7 @@ impl From<StoredDecision> for DecisionRecord {
             peak_rmse: stored.peak_rmse.0,
             peak_mae: stored.peak_mae.0,
             peak_fraction: stored.peak_fraction.0,
+            early_ends: stored.early_ends,
             x: stored.x.0,
             y: stored.y.0,
             theta: stored.theta.0,

@@ -100,6 +100,7 @@ impl TrialRunner for WalkRunner {
                 peak_rmse: 1.5 * error,
                 peak_mae: 1.1 * error,
                 peak_fraction: 0.1 + 0.1 * spec.planner_index as f64 + 0.05 * uniform(&mut rng),
+                early_ends: decisions.len() as u64 % 4,
                 x,
                 y,
                 theta,

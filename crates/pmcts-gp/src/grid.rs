@@ -666,6 +666,8 @@ pub struct SequentialConditioner<'a> {
     /// `totals[k]`: the total reduction after candidate `k` (so that a truncation restores the
     /// running total bit for bit).
     totals: Vec<f64>,
+    /// The grid points whose variance reductions count (`None`: all of them).
+    gain_points: Option<&'a [bool]>,
 }
 
 /// The candidates a [`SequentialConditioner`] added after a given prefix, saved so that the same
@@ -748,7 +750,26 @@ impl<'a> SequentialConditioner<'a> {
             solve: Vec::with_capacity(capacity),
             total: 0.0,
             totals: Vec::with_capacity(capacity),
+            gain_points: None,
         }
+    }
+
+    /// Counts the variance reduction of the grid points where `points` is true only (`None`:
+    /// all points, the default), e.g. the cells of a planning grid a robot may enter, so that
+    /// variance removed on land adds nothing. Conditioning itself is unchanged: every grid
+    /// point's posterior is still updated, only the sum that a gain reports is restricted.
+    /// Empties the scratch, whose totals were counted under the previous rule.
+    ///
+    /// # Errors
+    /// [`GpError::DimensionMismatch`] when `points` does not hold
+    /// one entry per grid point; the scratch is then unchanged.
+    pub fn set_gain_points(&mut self, points: Option<&'a [bool]>) -> Result<(), GpError> {
+        if let Some(points) = points {
+            GpError::check_length(self.posterior.n_points(), points.len())?;
+        }
+        self.reset();
+        self.gain_points = points;
+        Ok(())
     }
 
     /// Sets the noise variance of the candidates that follow (GP units).
@@ -1014,7 +1035,15 @@ impl<'a> SequentialConditioner<'a> {
         for out in new_row.iter_mut() {
             *out *= inverse;
         }
-        let norm2 = ColRef::from_slice(new_row).squared_norm_l2();
+        let norm2 = match self.gain_points {
+            None => ColRef::from_slice(new_row).squared_norm_l2(),
+            Some(points) => new_row
+                .iter()
+                .zip(points)
+                .filter(|&(_, &counted)| counted)
+                .map(|(u, _)| u * u)
+                .sum(),
+        };
         self.factor.extend_from_slice(&self.solve);
         self.factor.push(pivot);
         self.candidates.push(candidate);

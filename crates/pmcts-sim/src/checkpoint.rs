@@ -26,8 +26,9 @@ use crate::SimError;
 /// Bumped whenever the layout of [`Checkpoint`] changes (2: the checksum trailer; 3: the sparse
 /// model's inducing points and their random stream; 4: the online planner's state apart from
 /// the mission's progress; 5: the loiter length and how a mission ended; 6: a refit owed by a
-/// deadline-bound plan).
-pub(crate) const FORMAT_VERSION: u32 = 6;
+/// deadline-bound plan; 7: the peak metrics and early-ended trajectories of each decision
+/// record).
+pub(crate) const FORMAT_VERSION: u32 = 7;
 
 /// Bytes of the checksum after the encoded checkpoint.
 const CHECKSUM_BYTES: usize = 8;

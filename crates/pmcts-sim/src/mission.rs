@@ -199,6 +199,7 @@ pub fn run_mission_with(
 
         // Drive and sample.
         let samples_before = online.samples().len();
+        let early_ends = plan.early_ends;
         state.drive(plan, &mut online, world, &sensor, budget, &mut path_poses)?;
 
         // Refit the hyperparameters, or switch to the sparse model, when due.
@@ -217,7 +218,8 @@ pub fn run_mission_with(
         } else {
             None
         };
-        let record = record(world, decision - 1, samples, state.position, mean)?;
+        let mut record = record(world, decision - 1, samples, state.position, mean)?;
+        record.early_ends = early_ends;
         if let Some(callback) = options.on_decision {
             callback(&record);
         }
@@ -251,6 +253,7 @@ pub fn run_mission_with(
         && last.rmse.is_nan()
     {
         let position = [last.x, last.y, last.theta];
+        let early_ends = last.early_ends;
         *last = record(
             world,
             last.decision,
@@ -258,6 +261,7 @@ pub fn run_mission_with(
             position,
             Some(map.mean()),
         )?;
+        last.early_ends = early_ends;
     }
     Ok(MissionStatus::Finished(Box::new(MissionOutcome {
         planner: planner_config.label().to_owned(),
@@ -428,6 +432,7 @@ fn record(
         peak_rmse: metrics.peak_rmse,
         peak_mae: metrics.peak_mae,
         peak_fraction: metrics.peak_fraction,
+        early_ends: 0,
         x: position[0],
         y: position[1],
         theta: position[2],

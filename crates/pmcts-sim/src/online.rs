@@ -54,7 +54,7 @@ use std::time::{Duration, Instant};
 use pmcts_core::search::{Budget, ChildStats};
 use pmcts_gp::{
     ExactGp, FitOptions, GridPosterior, HyperparameterSearch, InducingSelection, Kernel,
-    KernelKind as GpKernelKind, SparseGp, select_inducing_points,
+    KernelKind as GpKernelKind, PriorMean, SparseGp, select_inducing_points,
 };
 use pmcts_motion::{DubinsPath, Pose2, Workspace};
 use rand_chacha::ChaCha8Rng;
@@ -62,7 +62,7 @@ use rand_core::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
-use crate::config::{GpConfig, KernelKind, MissionConfig, PlannerConfig};
+use crate::config::{GpConfig, KernelKind, MissionConfig, PlannerConfig, PriorMeanConfig};
 use crate::planner::{DecisionInputs, LawnmowerState, Mask, Motion, Planner, Surroundings};
 use crate::problem::PrimitiveTable;
 use crate::record::{GridSpec, Sample};
@@ -187,6 +187,9 @@ pub struct Plan {
     pub iterations: u64,
     /// Trajectories whose return was not finite.
     pub non_finite_returns: u64,
+    /// Trajectories of the search that ended early, at a pose with no admissible primitive
+    /// before the horizon.
+    pub early_ends: u64,
     /// What became of a model update due before this decision.
     pub model_update: ModelUpdate,
     /// Wall time of the decision (model update, if applied, included).
@@ -612,6 +615,7 @@ impl OnlinePlanner {
             pareto_front: choice.pareto_front,
             iterations: choice.iterations,
             non_finite_returns: choice.non_finite_returns,
+            early_ends: choice.early_ends,
             model_update,
             elapsed: started.elapsed(),
         })
@@ -729,6 +733,12 @@ fn gp_kernel_kind(kind: KernelKind) -> GpKernelKind {
 fn fit_options(config: &GpConfig) -> FitOptions {
     FitOptions {
         normalize_output: config.normalize_output,
+        prior_mean: match config.prior_mean {
+            PriorMeanConfig::SampleMean => PriorMean::SampleMean,
+            PriorMeanConfig::Zero if config.normalize_output => PriorMean::SampleMean,
+            PriorMeanConfig::Zero => PriorMean::Zero,
+            PriorMeanConfig::Constant(value) => PriorMean::Constant(value),
+        },
         ..FitOptions::default()
     }
 }

@@ -37,7 +37,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 use crate::config::{
-    MissionConfig, ParetoChooser, PlannerConfig, PlanningHorizon, ReturnsKind, SearchSettings,
+    InformationCells, InformativeRoot, MissionConfig, ParetoChooser, PlannerConfig,
+    PlanningHorizon, ReturnsKind, SearchSettings,
 };
 use crate::problem::{CacheStore, InformativePlanning, PlanningState, PrimitiveTable, RewardKind};
 use crate::record::GridSpec;
@@ -225,6 +226,9 @@ pub struct Choice {
     pub iterations: u64,
     /// Trajectories whose return was not finite (see pmcts-core).
     pub non_finite_returns: u64,
+    /// Trajectories that ended early, at a pose with no admissible primitive before the
+    /// horizon (see pmcts-core's `SearchResult::early_ends`).
+    pub early_ends: u64,
     /// The root's children that the search tried: primitive index, visits and mean return
     /// vector (raw, per objective of the planner: `[variance reduction, hotspot value]` for
     /// Pareto MCTS). Empty for the lawnmower.
@@ -284,6 +288,12 @@ pub const LAWNMOWER_MAX_DETOURS: u32 = 8;
 pub struct Planner {
     config: PlannerConfig,
     horizon: PlanningHorizon,
+    max_tree_samples: Option<usize>,
+    informative_root: InformativeRoot,
+    information_cells: InformationCells,
+    /// With `information_cells = "observable"`, once known: which planning cells the robot may
+    /// enter (`None` inside: every cell, so nothing to restrict).
+    observable: Option<Option<Vec<bool>>>,
     search: Option<Search<usize>>,
     lawnmower: Option<Lawnmower>,
     path_cache_bytes: usize,
@@ -313,15 +323,25 @@ impl Planner {
                 )),
             ),
             _ => {
-                let n_objectives = reward_template(config).n_objectives();
-                let search = Search::new(search_config(&mission.search), n_objectives)
-                    .map_err(|error| SimError::config("mission.search", error.to_string()))?;
+                let template = reward_template(config);
+                let mut search =
+                    Search::new(search_config(&mission.search), template.n_objectives())
+                        .map_err(|error| SimError::config("mission.search", error.to_string()))?;
+                search
+                    .set_range_floor(&template.range_floor(mission.search.normalization_floor))
+                    .map_err(|error| {
+                        SimError::config("mission.search.normalization_floor", error.to_string())
+                    })?;
                 (Some(search), None)
             }
         };
         Ok(Planner {
             config: config.clone(),
             horizon: mission.search.horizon,
+            max_tree_samples: mission.search.max_tree_samples,
+            informative_root: mission.search.informative_root,
+            information_cells: mission.search.information_cells,
+            observable: None,
             search,
             lawnmower,
             path_cache_bytes: crate::problem::DEFAULT_PATH_CACHE_BYTES,
@@ -404,7 +424,20 @@ impl Planner {
             RewardKind::Information,
             samples_remaining,
         );
-        let reward = decision_reward(&self.config, inputs, &mut problem, pose);
+        problem.set_max_tree_samples(self.max_tree_samples);
+        let observable = match self.information_cells {
+            InformationCells::Observable => self
+                .observable
+                .get_or_insert_with(|| observable_cells(inputs.area, inputs.planning)),
+            InformationCells::All => &None,
+        };
+        if let Some(cells) = observable {
+            problem.set_information_cells(cells)?;
+        }
+        let n_cells = observable.as_ref().map_or(inputs.mean.len(), |cells| {
+            cells.iter().filter(|&&c| c).count()
+        });
+        let reward = decision_reward(&self.config, inputs, n_cells, &mut problem, pose);
         problem.set_reward(reward);
         problem.set_path_cache_budget(self.path_cache_bytes);
         if let Some(store) = self.cache.take() {
@@ -433,7 +466,11 @@ impl Planner {
         let root = PlanningState::root(pose);
         let result = run_search(search, &mut problem, &root, &mut chooser, inputs, rng)?;
         let chosen = if informative_phase {
-            result.best_in_front_by(0).or(result.best)
+            match self.informative_root {
+                InformativeRoot::MostVisited => result.most_visited_in_front(),
+                InformativeRoot::LargestMean => result.best_in_front_by(0),
+            }
+            .or(result.best)
         } else {
             result.best
         };
@@ -462,6 +499,7 @@ impl Planner {
             motion: Motion::Primitive,
             iterations: result.iterations,
             non_finite_returns: result.non_finite_returns,
+            early_ends: result.early_ends,
             root: result.children,
             pareto_front: result.pareto_front,
         })
@@ -513,11 +551,24 @@ fn run_search<R: RngCore>(
     Ok(result)
 }
 
-/// The reward of this decision for `config`: UCB MCTS's `beta_t` at the decision number,
-/// weighted-sum MCTS's scales from the one-primitive objectives at `pose`.
+/// Which cells of `planning` the robot may enter (their centres allowed by `area`); `None`
+/// when every cell is.
+fn observable_cells(area: &SafeArea, planning: GridSpec) -> Option<Vec<bool>> {
+    let cells: Vec<bool> = (0..planning.len())
+        .map(|cell| {
+            let (x, y) = planning.centre(cell);
+            area.allows(x, y)
+        })
+        .collect();
+    (!cells.iter().all(|&allowed| allowed)).then_some(cells)
+}
+
+/// The reward of this decision for `config`: UCB MCTS's `beta_t` at the decision number over
+/// `n_cells` cells, weighted-sum MCTS's scales from the one-primitive objectives at `pose`.
 fn decision_reward(
     config: &PlannerConfig,
     inputs: &DecisionInputs<'_>,
+    n_cells: usize,
     problem: &mut InformativePlanning<'_>,
     pose: Pose2,
 ) -> RewardKind {
@@ -526,7 +577,7 @@ fn decision_reward(
         PlannerConfig::UcbMcts {
             delta, beta_scale, ..
         } => {
-            let beta = beta_scale * gp_ucb_beta(inputs.mean.len(), inputs.decision + 1, *delta);
+            let beta = beta_scale * gp_ucb_beta(n_cells, inputs.decision + 1, *delta);
             RewardKind::Ucb {
                 beta_sqrt: beta.max(0.0).sqrt(),
             }
@@ -563,6 +614,7 @@ fn plain_choice(path: DubinsPath, primitive: Option<usize>, motion: Motion) -> C
         motion,
         iterations: 0,
         non_finite_returns: 0,
+        early_ends: 0,
         root: Vec::new(),
         pareto_front: Vec::new(),
     }

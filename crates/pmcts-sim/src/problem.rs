@@ -67,7 +67,7 @@ use pmcts_gp::{ConditionerSegment, GridPosterior, SequentialConditioner};
 use pmcts_motion::{Pose2, PrimitiveLibrary, PrimitiveSet, Robot};
 
 use crate::SimError;
-use crate::config::MissionConfig;
+use crate::config::{MissionConfig, NormalizationFloor};
 use crate::record::GridSpec;
 use crate::safety::SafeArea;
 
@@ -204,6 +204,19 @@ impl RewardKind {
         match self {
             RewardKind::Pareto => 2,
             _ => 1,
+        }
+    }
+
+    /// The normalisation floor of each objective (see
+    /// [`SearchSettings::normalization_floor`](crate::config::SearchSettings::normalization_floor)):
+    /// `information` for variance reduction, `value` for the objectives in field units, none
+    /// for the weighted sum (its terms are already divided by per-decision scales).
+    pub fn range_floor(&self, floor: NormalizationFloor) -> Vec<f64> {
+        match self {
+            RewardKind::Information => vec![floor.information],
+            RewardKind::Ucb { .. } => vec![floor.value],
+            RewardKind::Pareto => vec![floor.information, floor.value],
+            RewardKind::WeightedSum { .. } => vec![0.0],
         }
     }
 
@@ -369,6 +382,8 @@ pub struct InformativePlanning<'a> {
     /// Scratch: the distinct cells of one step's samples and how many samples fell in each.
     step_cells: Vec<(usize, u32)>,
     samples_remaining: u32,
+    /// The tree stops below a path of this many samples (`u32::MAX`: no limit).
+    max_tree_samples: u32,
     cache: PathCache,
     in_rollout: bool,
 }
@@ -408,9 +423,28 @@ impl<'a> InformativePlanning<'a> {
             noise_variance: posterior.noise_variance(),
             step_cells: Vec::with_capacity(table.max_samples_per_primitive()),
             samples_remaining: u32::try_from(samples_remaining).unwrap_or(u32::MAX),
+            max_tree_samples: u32::MAX,
             cache: PathCache::new(DEFAULT_PATH_CACHE_BYTES),
             in_rollout: false,
         }
+    }
+
+    /// The tree grows below a node only while its path holds fewer than `limit` samples
+    /// (`None`: no limit; see
+    /// [`SearchSettings::max_tree_samples`](crate::config::SearchSettings::max_tree_samples)).
+    pub fn set_max_tree_samples(&mut self, limit: Option<usize>) {
+        self.max_tree_samples = limit.map_or(u32::MAX, |n| u32::try_from(n).unwrap_or(u32::MAX));
+    }
+
+    /// Counts the variance reduction over the cells where `cells` is true only (the cells the
+    /// robot may enter; see
+    /// [`SearchSettings::information_cells`](crate::config::SearchSettings::information_cells)).
+    ///
+    /// # Errors
+    /// [`SimError::Model`] when `cells` does not hold one entry per planning cell.
+    pub fn set_information_cells(&mut self, cells: &'a [bool]) -> Result<(), SimError> {
+        self.cache.clear();
+        Ok(self.conditioner.set_gain_points(Some(cells))?)
     }
 
     /// Takes over the allocations of an earlier decision's tree-path cache: the cache is
@@ -624,6 +658,10 @@ impl Problem for InformativePlanning<'_> {
 
     fn is_terminal(&self, state: &PlanningState) -> bool {
         state.samples >= self.samples_remaining
+    }
+
+    fn ends_tree(&self, state: &PlanningState) -> bool {
+        state.samples >= self.max_tree_samples
     }
 
     /// The samples the step takes, so that per-cost returns are returns per sample.

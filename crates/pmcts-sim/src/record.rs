@@ -29,6 +29,9 @@ pub struct DecisionRecord {
     pub peak_mae: f64,
     /// Fraction of all samples so far that lie in peak cells.
     pub peak_fraction: f64,
+    /// Trajectories of the decision's search that ended early, at a pose with no admissible
+    /// primitive before the horizon (0 for a decision without a search).
+    pub early_ends: u64,
     /// Robot pose after executing the decision: x (metres).
     pub x: f64,
     /// Robot pose after executing the decision: y (metres).

@@ -221,11 +221,15 @@ fn invalid_missions_are_errors_that_name_the_key() {
 
 #[test]
 fn ucb_mcts_samples_hotspots_more_than_information_mcts() {
-    // The paper's qualitative result on a small budget, summed over a few worlds.
+    // The paper's qualitative result on a small budget, summed over a few worlds, in the
+    // paper's setting: a zero background and a zero prior mean. (With the sample-mean prior,
+    // the default, this small test finds the opposite order; experiments/study-controls.toml
+    // measures the prior's effect.)
     let mut mission = MissionConfig {
         sample_budget: 150,
         ..MissionConfig::default()
     };
+    mission.gp.prior_mean = pmcts_sim::config::PriorMeanConfig::Zero;
     mission.search.iterations = 100;
     let information = PlannerConfig::InformationMcts { name: None };
     let ucb = &PlannerConfig::paper_planners()[1];

@@ -60,6 +60,10 @@ fn the_planning_and_estimation_grids_are_apart() {
 
     let mut mission = sparse_mission();
     mission.gp.model = GpModelKind::Exact;
+    // The sources' background is zero: with a zero prior the map must improve over this short
+    // mission. (The sample-mean prior, the default, follows the samples, which a Pareto planner
+    // takes mostly on the sources, so it can predict the background too high early on.)
+    mission.gp.prior_mean = pmcts_sim::config::PriorMeanConfig::Zero;
     let outcome = run_mission(&mission, &pareto(), &world, 3, None).unwrap();
     // The outcome and its metrics are on the estimation grid.
     assert_eq!(outcome.grid, world.grid());

@@ -221,9 +221,17 @@ pub struct GpConfig {
     pub noise_variance: f64,
     /// Standardise the samples (subtract their mean, divide by their standard deviation) each
     /// time the model is rebuilt, so that the prior mean is the sample mean; the
-    /// hyperparameters then refer to standardised values. Default: false (zero prior mean, raw
-    /// units), which suits a field with a zero background such as the Gaussian sources.
+    /// hyperparameters then refer to standardised values. Default: false (raw units, the prior
+    /// mean of `prior_mean`). With `true`, `prior_mean` must be `"sample_mean"` (the
+    /// standardisation's own offset) or `"zero"` (read as the same).
     pub normalize_output: bool,
+    /// The GP's prior mean, what the map shows far from every sample: `"sample_mean"`
+    /// (default), `"zero"`, or `{ constant = c }` in the field's units. Default: the sample
+    /// mean, because it assumes nothing about the field: a zero prior predicts the synthetic
+    /// sources' flat zero background for free (a planner that never samples the background
+    /// loses nothing by it) and makes unvisited cells of a grid normalised to `[0, 1]` look
+    /// like its minimum. A user who knows the background says so with `"zero"` or a constant.
+    pub prior_mean: PriorMeanConfig,
     /// Refit the hyperparameters by marginal likelihood every this many decisions (0: never).
     pub refit_every: usize,
     /// Do not refit before the model holds this many samples.
@@ -260,6 +268,19 @@ pub struct GpConfig {
     pub refit_growth: f64,
 }
 
+/// The GP's prior mean (see [`GpConfig::prior_mean`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum PriorMeanConfig {
+    /// The mean of the samples the model holds (it follows every new sample).
+    #[default]
+    SampleMean,
+    /// Zero.
+    Zero,
+    /// A constant, in the field's units.
+    Constant(f64),
+}
+
 /// Which GP a mission keeps (see [`GpConfig::model`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -294,6 +315,7 @@ impl Default for GpConfig {
             length_scale: 1_000.0,
             noise_variance: 0.0025,
             normalize_output: false,
+            prior_mean: PriorMeanConfig::SampleMean,
             refit_every: 10,
             refit_min_samples: 30,
             refit_max_iterations: 50,
@@ -346,6 +368,30 @@ pub struct SearchSettings {
     /// choice: the bound of Eq. 3 assumes rewards in `[0, 1]`, which raw variance reductions and
     /// sums of means are not.
     pub normalization: bool,
+    /// The smallest range the min/max normalisation divides each objective by, in the
+    /// objective's own units: `{ information = a, value = b }`, `a` for the variance-reduction
+    /// objective (Information and Pareto MCTS), `b` for the objectives in field units (Pareto
+    /// MCTS's hotspot value, UCB MCTS's `mu + sqrt(beta) sigma`), both summed over a
+    /// trajectory. Default 0 and 0 (the plain stretch, as in the paper): no value suits every
+    /// field, since both objectives scale with the field's amplitude and the horizon.
+    pub normalization_floor: NormalizationFloor,
+    /// The tree grows below a node only while its path holds fewer than this many samples
+    /// (besides `max_depth` in primitives); the rollout fills up the rest of the horizon.
+    /// Default: none (the tree is bounded by `max_depth` alone), so the random tail of a
+    /// 20-sample horizon is 0 to 11 samples depending on the primitives on the path.
+    pub max_tree_samples: Option<usize>,
+    /// Which root child the most-informative phase of Pareto MCTS takes (`chooser = {
+    /// most_informative_first = N }`): `"most_visited"` (default: the most visited member of
+    /// the root's Pareto set, the standard "robust child" of MCTS, whose mean return rests on
+    /// the most trajectories) or `"largest_mean"` (the member with the largest mean variance
+    /// reduction, which a child visited once with a lucky rollout can win; this project's rule
+    /// before).
+    pub informative_root: InformativeRoot,
+    /// Which planning cells the information objective and UCB MCTS's `beta_t` count:
+    /// `"observable"` (default: cells the robot may enter, the unmasked ones, so land of an
+    /// ocean grid neither adds variance reduction nor widens `beta_t`) or `"all"` (every cell
+    /// of the planning grid, this project's rule before). The same on a world without a mask.
+    pub information_cells: InformationCells,
     /// Keep the chosen subtree as the next root. Its statistics were computed on the model of
     /// the previous decision, so the default is false.
     pub reuse_tree: bool,
@@ -363,6 +409,38 @@ pub enum PlanningHorizon {
     /// Exactly this many samples per trajectory (fewer only at the mission's end or where no
     /// primitive is admissible); the primitive that crosses the count is cut short.
     Samples(usize),
+}
+
+/// The normalisation floors of [`SearchSettings::normalization_floor`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NormalizationFloor {
+    /// Floor of the variance-reduction objective (GP units squared, summed over a trajectory).
+    pub information: f64,
+    /// Floor of the objectives in field units (summed over a trajectory).
+    pub value: f64,
+}
+
+/// The root rule of the most-informative phase (see [`SearchSettings::informative_root`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InformativeRoot {
+    /// The most visited member of the root's Pareto set.
+    #[default]
+    MostVisited,
+    /// The member of the root's Pareto set with the largest mean variance reduction.
+    LargestMean,
+}
+
+/// The cells of the information objective (see [`SearchSettings::information_cells`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InformationCells {
+    /// The cells the robot may enter.
+    #[default]
+    Observable,
+    /// Every cell of the planning grid.
+    All,
 }
 
 /// What a trajectory backs up (see [`SearchSettings::returns`]).
@@ -386,6 +464,10 @@ impl Default for SearchSettings {
             returns: ReturnsKind::Total,
             exploration: 1.0,
             normalization: true,
+            normalization_floor: NormalizationFloor::default(),
+            max_tree_samples: None,
+            informative_root: InformativeRoot::MostVisited,
+            information_cells: InformationCells::Observable,
             reuse_tree: false,
         }
     }
@@ -496,6 +578,24 @@ impl MissionConfig {
                 format!("must be finite and >= 1, got {}", self.gp.refit_growth),
             ));
         }
+        match self.gp.prior_mean {
+            PriorMeanConfig::Constant(value) if !value.is_finite() => {
+                return Err(SimError::config(
+                    format!("{gp}.prior_mean"),
+                    format!("a constant prior mean must be finite, got {value}"),
+                ));
+            }
+            PriorMeanConfig::Constant(value) if self.gp.normalize_output => {
+                return Err(SimError::config(
+                    format!("{gp}.prior_mean"),
+                    format!(
+                        "a constant prior mean ({value}) cannot be combined with \
+                         {gp}.normalize_output = true, whose prior mean is the sample mean"
+                    ),
+                ));
+            }
+            _ => {}
+        }
         if self.gp.model == GpModelKind::Sparse && self.gp.inducing_points > self.sample_budget {
             return Err(SimError::config(
                 format!("{gp}.inducing_points"),
@@ -530,6 +630,16 @@ impl MissionConfig {
                 format!("{search}.exploration"),
                 format!("must be finite and >= 0, got {}", self.search.exploration),
             ));
+        }
+        let floor = format!("{search}.normalization_floor");
+        non_negative(
+            &floor,
+            "information",
+            self.search.normalization_floor.information,
+        )?;
+        non_negative(&floor, "value", self.search.normalization_floor.value)?;
+        if let Some(samples) = self.search.max_tree_samples {
+            at_least(&search, "max_tree_samples", samples, 1)?;
         }
         Ok(())
     }
@@ -763,7 +873,12 @@ pub(super) fn finite(prefix: &str, key: &str, value: f64) -> Result<(), SimError
     }
 }
 
-pub(super) fn at_least(prefix: &str, key: &str, value: usize, minimum: usize) -> Result<(), SimError> {
+pub(super) fn at_least(
+    prefix: &str,
+    key: &str,
+    value: usize,
+    minimum: usize,
+) -> Result<(), SimError> {
     if value >= minimum {
         Ok(())
     } else {
