@@ -20,7 +20,19 @@ const BUILT_IN: &[(&str, &str)] = &[
     ),
     ("real", include_str!("../../experiments/real.toml")),
     ("ocean", include_str!("../../experiments/ocean.toml")),
+    (
+        "real-worlds",
+        include_str!("../../experiments/real-worlds.toml"),
+    ),
+    (
+        "ocean-worlds",
+        include_str!("../../experiments/ocean-worlds.toml"),
+    ),
     ("study", include_str!("../../experiments/study.toml")),
+    (
+        "study-controls",
+        include_str!("../../experiments/study-controls.toml"),
+    ),
     ("horizon", include_str!("../../experiments/horizon.toml")),
     ("large", include_str!("../../experiments/large.toml")),
     ("sparse", include_str!("../../experiments/sparse.toml")),
@@ -29,10 +41,10 @@ const BUILT_IN: &[(&str, &str)] = &[
 /// Arguments of `cargo xtask experiment`.
 #[derive(Debug, Args)]
 pub(crate) struct ExperimentArgs {
-    /// The experiment: `synthetic`, `real`, `ocean`, `large`, `study`, `horizon` or `sparse`
-    /// (built in), or any name with `--config FILE`. A file with a `[study]` table is a study: every
-    /// condition it lists runs as an experiment under `DIR/<study>/<condition>/`, then the
-    /// study's report.
+    /// The experiment: `synthetic`, `real`, `ocean`, `real-worlds`, `ocean-worlds`, `large`,
+    /// `study`, `study-controls`, `horizon` or `sparse` (built in), or any name with `--config FILE`. A file with
+    /// a `[study]` table is a study: every condition it lists runs as an experiment under
+    /// `DIR/<study>/<condition>/`, then the study's report.
     name: String,
     /// Number of seeds (seed indices 0..N).
     #[arg(long, value_name = "N")]

@@ -114,9 +114,12 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
             "horizon",
             "large",
             "ocean",
+            "ocean-worlds",
             "real",
+            "real-worlds",
             "sparse",
             "study",
+            "study-controls",
             "synthetic"
         ]
     );
