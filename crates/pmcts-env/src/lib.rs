@@ -5,7 +5,8 @@
 //!
 //! * [`GaussianSources`], the paper's synthetic world: a 10 km x 10 km workspace with three
 //!   Gaussian sources of random placement, spread and amplitude, drawn from a seeded RNG by
-//!   [`GaussianSourcesConfig::sample`];
+//!   [`GaussianSourcesConfig::sample`], optionally on a [`SmoothBackground`] (an offset, a
+//!   planar trend and a broad bump, drawn by [`SmoothBackgroundConfig::sample`]);
 //! * [`GridField`], a raster over a georeferenced [`Extent`] with bilinear interpolation, read
 //!   from real data by [`load_grid`] / [`load_grid_with`] (`.npy`, `.npz`, CSV, and NetCDF
 //!   classic or netCDF-4, with a slice of a variable's leading dimensions chosen by
@@ -63,12 +64,14 @@
 //! ```
 #![deny(missing_docs)]
 
+mod background;
 mod error;
 mod field;
 mod grid;
 mod load;
 mod sources;
 
+pub use background::{SmoothBackground, SmoothBackgroundConfig};
 pub use error::{Error, ErrorKind, LoadError};
 pub use field::{Extent, Field};
 pub use grid::{AffineMap, Georeferencing, GridField, RowOrder};
