@@ -1,11 +1,11 @@
 //! The world's configuration: its extent, its two grids and the field the robot measures.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{at_least, non_negative, positive, range};
+use super::{at_least, finite, non_negative, positive, range};
 use crate::SimError;
 
 // ---------------------------------------------------------------------------------------------
@@ -37,8 +37,9 @@ pub struct WorldConfig {
     /// grid of up to 11,585 cells, e.g. 100 x 100); project's choice, to fail before a mission
     /// starts rather than run out of memory in one.
     pub planning_memory_limit_mb: usize,
-    /// The estimation grid: `"native"` (default: a grid field's own cells, after any crop; a
-    /// synthetic field, which has no resolution of its own, is estimated on the planning grid)
+    /// The estimation grid: `"native"` (default: a grid field's own cells, after any crop, so a
+    /// grid-crops field's crop; a synthetic field, which has no resolution of its own, is
+    /// estimated on the planning grid)
     /// or `{ rows = R, cols = C }`, onto which a grid field is down-sampled by whole blocks (the
     /// paper's real-data run: 30 x 30).
     pub estimation_grid: EstimationGrid,
@@ -143,6 +144,43 @@ pub enum FieldConfig {
     /// A real grid from a file, cropped, down-sampled to the estimation grid if one is given, and
     /// stretched over the world's extent.
     Grid(GridConfig),
+    /// One crop of one of several real grids, drawn from the world seed (source, time step and
+    /// position), then built as a [`FieldConfig::Grid`] with that crop would be.
+    GridCrops(GridCropsConfig),
+}
+
+impl FieldConfig {
+    /// Every data file the field reads, in the order of the configuration (none for a
+    /// synthetic field).
+    pub fn data_paths(&self) -> Vec<&Path> {
+        match self {
+            FieldConfig::Synthetic(_) => Vec::new(),
+            FieldConfig::Grid(grid) => vec![grid.path.as_path()],
+            FieldConfig::GridCrops(crops) => crops
+                .sources
+                .iter()
+                .map(|source| source.path.as_path())
+                .collect(),
+        }
+    }
+
+    /// Makes every relative data path absolute against `base` (e.g. the project root).
+    pub fn resolve_paths(&mut self, base: &Path) {
+        let paths: Vec<&mut PathBuf> = match self {
+            FieldConfig::Synthetic(_) => Vec::new(),
+            FieldConfig::Grid(grid) => vec![&mut grid.path],
+            FieldConfig::GridCrops(crops) => crops
+                .sources
+                .iter_mut()
+                .map(|source| &mut source.path)
+                .collect(),
+        };
+        for path in paths {
+            if path.is_relative() {
+                *path = base.join(&*path);
+            }
+        }
+    }
 }
 
 impl Default for FieldConfig {
@@ -179,6 +217,70 @@ pub struct SyntheticConfig {
     /// anisotropic source (unused for isotropic ones). Project's choice, `[1.5, 3]`: it holds
     /// the demo's covariance `[[100, 70], [70, 100]]`, whose ratio is 2.4.
     pub aspect: [f64; 2],
+    /// A smooth background added to the sources, e.g. `background = { offset = 0.2, trend =
+    /// 0.3, bump = 0.15, bump_spread = [2500.0, 4000.0] }`. Default: none (every amplitude 0),
+    /// and then the world is the sources alone, bit for bit. Left out of the serialized
+    /// configuration while it is the default, so configurations without one keep their form.
+    #[serde(skip_serializing_if = "BackgroundConfig::is_default")]
+    pub background: BackgroundConfig,
+}
+
+/// A smooth background of a synthetic world (`pmcts_env::SmoothBackground`): `offset + trend *
+/// t(p) + bump * exp(-|p - b|^2 / (2 s^2))`.
+///
+/// `t(p) = ((p - c) . u) / D + 1/2` is a planar trend along a random unit vector `u` (direction
+/// uniform in `[0, 2 pi)`), with `c` the world's centre and `D = width |u_x| + height |u_y|` the
+/// world's length along `u`: it rises from 0 at one corner to 1 at the opposite one, so the
+/// trend spans exactly `[0, trend]` over the world. The bump is one broad isotropic Gaussian of
+/// peak `bump`, centre `b` uniform in the world and spread `s` uniform in `bump_spread`.
+///
+/// The background is drawn from a ChaCha8 stream of its own (the world seed, stream
+/// `fnv1a64("background")`), after and apart from the sources: the same world seed gives the
+/// same sources with and without a background, so that a paired comparison differs only by the
+/// background. The direction, centre and spread are drawn whatever the amplitudes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BackgroundConfig {
+    /// A constant added everywhere (field units); finite, any sign. Default 0.
+    pub offset: f64,
+    /// The rise of the planar trend across the world (field units); finite, `>= 0`. Default 0.
+    pub trend: f64,
+    /// The peak of the broad bump (field units); finite, `>= 0`. Default 0.
+    pub bump: f64,
+    /// Range `[min, max]` of the bump's spread (metres), drawn uniformly; `0 < min <= max`.
+    /// Project's choice, `[2500, 4000]`: a quarter to two fifths of the paper's 10 km side,
+    /// broader than the largest source (2 km), so that the bump reads as a large-scale swell
+    /// rather than a fourth hotspot.
+    pub bump_spread: [f64; 2],
+}
+
+impl Default for BackgroundConfig {
+    fn default() -> Self {
+        BackgroundConfig {
+            offset: 0.0,
+            trend: 0.0,
+            bump: 0.0,
+            bump_spread: [2_500.0, 4_000.0],
+        }
+    }
+}
+
+impl BackgroundConfig {
+    /// Whether every amplitude is 0: the world then has no background at all.
+    pub fn is_zero(&self) -> bool {
+        self.offset == 0.0 && self.trend == 0.0 && self.bump == 0.0
+    }
+
+    fn is_default(&self) -> bool {
+        *self == BackgroundConfig::default()
+    }
+
+    fn validate_at(&self, prefix: &str) -> Result<(), SimError> {
+        finite(prefix, "offset", self.offset)?;
+        non_negative(prefix, "trend", self.trend)?;
+        non_negative(prefix, "bump", self.bump)?;
+        range(prefix, "bump_spread", self.bump_spread, true)
+    }
 }
 
 /// The shape of synthetic sources.
@@ -201,6 +303,7 @@ impl Default for SyntheticConfig {
             margin: 1_000.0,
             shape: SourceShapeKind::Isotropic,
             aspect: [1.5, 3.0],
+            background: BackgroundConfig::default(),
         }
     }
 }
@@ -243,6 +346,107 @@ pub struct CropConfig {
     pub rows: usize,
     /// Number of columns kept.
     pub cols: usize,
+}
+
+/// Crops of real grids, one per world: `World::build` draws, from the world seed, one of
+/// `sources` (uniformly), its time step (uniformly in `0..times`, when given) and the crop's
+/// position (uniformly among the positions whose masked fraction lies in `land`, and whose
+/// field is observable over `water_disc` when one is given, and whose ground truth has
+/// hotspots), then builds what a [`FieldConfig::Grid`] with that path, array, selection, crop
+/// and `normalise` builds. A crop whose truth has no cell above its median (a constant crop,
+/// or one mostly at its maximum, such as a saturated plateau of an 8-bit terrain preview)
+/// could not be scored and is drawn again, as is a crop with no observable cell.
+///
+/// ```toml
+/// [world.field]
+/// kind = "grid_crops"
+/// crop = { rows = 60, cols = 60 }
+/// land = [0.0, 0.5]
+/// [[world.field.sources]]
+/// path = "../shared/data/srtm_N17E073.npy"
+/// [[world.field.sources]]
+/// path = "../shared/data/ostia_sst_monthly.nc"
+/// array = "surface_temperature"
+/// times = 54
+/// crop = { rows = 18, cols = 18 }
+/// ```
+///
+/// The draws use a ChaCha8 stream of their own (the world seed, stream `fnv1a64("grid_crops")`);
+/// `World::field_description` names what was drawn. The source and time step are drawn once;
+/// then the position up to 10,000 times, until one is accepted, else the world is an error
+/// naming `world.field.land`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridCropsConfig {
+    /// The grids to draw from (at least one), each equally likely.
+    pub sources: Vec<CropSource>,
+    /// The size of each crop, in the stored grid's cells; a source's own `crop` replaces it.
+    /// Every source needs one or the other.
+    #[serde(default)]
+    pub crop: Option<CropSize>,
+    /// Range `[min, max]` of the crop's masked (NaN: land, no data) fraction of cells, within
+    /// `[0, 1]`. Default `[0, 1]`: any crop.
+    #[serde(default = "any_land")]
+    pub land: [f64; 2],
+    /// Optional: a disc of the world (after stretching) that must be observable, e.g. around the
+    /// mission's start, so that the robot starts on water with room to turn. Positions whose
+    /// field has a masked cell meeting the disc are drawn again.
+    #[serde(default)]
+    pub water_disc: Option<WaterDisc>,
+    /// Scale the cropped values to `[0, 1]` (masked cells stay masked). Default: true.
+    #[serde(default = "default_true")]
+    pub normalise: bool,
+    /// Flip the rows of each crop, as [`GridConfig::flip_rows`]. Default: false.
+    #[serde(default)]
+    pub flip_rows: bool,
+}
+
+/// One grid that [`GridCropsConfig`] draws crops from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CropSource {
+    /// The file, as [`GridConfig::path`].
+    pub path: PathBuf,
+    /// The array of an `.npz` or the variable of a NetCDF file, as [`GridConfig::array`].
+    #[serde(default)]
+    pub array: Option<String>,
+    /// Fixed indices of leading dimensions, as [`GridConfig::select`].
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub select: BTreeMap<String, usize>,
+    /// Draw the index of the leading dimension `time` uniformly from `0..times` (e.g. 54 for
+    /// the 54 months of `ostia_sst_monthly.nc`); `select` must then not fix `time`.
+    #[serde(default)]
+    pub times: Option<usize>,
+    /// This source's crop size, replacing [`GridCropsConfig::crop`] (e.g. for a grid smaller
+    /// than the others).
+    #[serde(default)]
+    pub crop: Option<CropSize>,
+}
+
+/// The size of a crop, in the stored grid's cells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CropSize {
+    /// Rows (at least 2).
+    pub rows: usize,
+    /// Columns (at least 2).
+    pub cols: usize,
+}
+
+/// A disc of the world, in metres: centre `(x, y)`, radius `radius`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaterDisc {
+    /// Centre x (metres, in `[0, width]`).
+    pub x: f64,
+    /// Centre y (metres, in `[0, height]`).
+    pub y: f64,
+    /// Radius (metres, `>= 0`; 0 checks the centre's cell only).
+    pub radius: f64,
+}
+
+fn any_land() -> [f64; 2] {
+    [0.0, 1.0]
 }
 
 /// The most cells an estimation grid may have (4096 x 4096).
@@ -316,6 +520,9 @@ impl WorldConfig {
                     }
                 }
                 non_negative(&prefix, "margin", synthetic.margin)?;
+                synthetic
+                    .background
+                    .validate_at(&format!("{prefix}.background"))?;
                 let smallest = self.width.min(self.height);
                 if 2.0 * synthetic.margin >= smallest {
                     return Err(SimError::config(
@@ -342,7 +549,89 @@ impl WorldConfig {
                     at_least(&prefix, "cols", crop.cols, 2)?;
                 }
             }
+            FieldConfig::GridCrops(crops) => {
+                crops.validate_at(&format!("{prefix}.field"), self.width, self.height)?;
+            }
         }
         Ok(())
+    }
+}
+
+impl GridCropsConfig {
+    /// The crop size of source `index` (its own, else the field's); `None` when neither is
+    /// given (which validation rejects).
+    pub fn crop_of(&self, index: usize) -> Option<CropSize> {
+        self.sources
+            .get(index)
+            .and_then(|source| source.crop.or(self.crop))
+    }
+
+    fn validate_at(&self, prefix: &str, width: f64, height: f64) -> Result<(), SimError> {
+        if self.sources.is_empty() {
+            return Err(SimError::config(
+                format!("{prefix}.sources"),
+                "must list at least one grid ([[world.field.sources]] with a path), got none",
+            ));
+        }
+        if let Some(crop) = &self.crop {
+            crop.validate_at(&format!("{prefix}.crop"))?;
+        }
+        for (index, source) in self.sources.iter().enumerate() {
+            let key = format!("{prefix}.sources[{index}]");
+            if source.path.as_os_str().is_empty() {
+                return Err(SimError::config(
+                    format!("{key}.path"),
+                    "must name a file, got an empty path",
+                ));
+            }
+            if let Some(crop) = &source.crop {
+                crop.validate_at(&format!("{key}.crop"))?;
+            } else if self.crop.is_none() {
+                return Err(SimError::config(
+                    format!("{prefix}.crop"),
+                    format!(
+                        "must be given ({{ rows = R, cols = C }}) for {}, which has no crop of \
+                         its own",
+                        source.path.display()
+                    ),
+                ));
+            }
+            if let Some(times) = source.times {
+                at_least(&key, "times", times, 1)?;
+                if source.select.contains_key("time") {
+                    return Err(SimError::config(
+                        format!("{key}.times"),
+                        "draws the index of `time`, which select also fixes: give one of them",
+                    ));
+                }
+            }
+        }
+        let [low, high] = self.land;
+        if !(low.is_finite() && high.is_finite() && 0.0 <= low && low <= high && high <= 1.0) {
+            return Err(SimError::config(
+                format!("{prefix}.land"),
+                format!("must be [min, max] with 0 <= min <= max <= 1, got [{low}, {high}]"),
+            ));
+        }
+        if let Some(disc) = &self.water_disc {
+            let key = format!("{prefix}.water_disc");
+            for (name, value, extent) in [("x", disc.x, width), ("y", disc.y, height)] {
+                if !(value.is_finite() && (0.0..=extent).contains(&value)) {
+                    return Err(SimError::config(
+                        format!("{key}.{name}"),
+                        format!("must lie in the world [0, {extent}], got {value}"),
+                    ));
+                }
+            }
+            non_negative(&key, "radius", disc.radius)?;
+        }
+        Ok(())
+    }
+}
+
+impl CropSize {
+    fn validate_at(&self, prefix: &str) -> Result<(), SimError> {
+        at_least(prefix, "rows", self.rows, 2)?;
+        at_least(prefix, "cols", self.cols, 2)
     }
 }
