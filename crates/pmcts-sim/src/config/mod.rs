@@ -39,8 +39,9 @@ pub use pmcts_env::parse_selection;
 mod world;
 
 pub use world::{
-    CropConfig, EstimationGrid, FieldConfig, GridConfig, MAX_ESTIMATION_CELLS, SourceShapeKind,
-    SyntheticConfig, WorldConfig,
+    BackgroundConfig, CropConfig, CropSize, CropSource, EstimationGrid, FieldConfig, GridConfig,
+    GridCropsConfig, MAX_ESTIMATION_CELLS, SourceShapeKind, SyntheticConfig, WaterDisc,
+    WorldConfig,
 };
 
 // ---------------------------------------------------------------------------------------------
