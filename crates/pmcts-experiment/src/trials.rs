@@ -620,17 +620,19 @@ mod tests {
         };
         let text = String::from_utf8(record.to_json(path).unwrap()).unwrap();
         assert!(text.contains("\"checksum\": \"fnv1a64:"), "{text}");
-        let future = text.replacen("\"format\": 3", "\"format\": 99", 1);
+        let format = format!("\"format\": {TRIAL_FORMAT}");
+        let future = text.replacen(&format, "\"format\": 99", 1);
         let error = TrialRecord::from_json(future.as_bytes(), path).unwrap_err();
         assert!(matches!(
             error,
             SimError::TrialFormat {
                 found: 99,
-                expected: 3,
+                expected: TRIAL_FORMAT,
                 ..
             }
         ));
-        let extra = text.replacen("\"format\": 3", "\"format\": 3, \"surprise\": 0", 1);
+        let extra = text.replacen(&format, &format!("{format}, \"surprise\": 0"), 1);
+        assert_ne!(extra, text);
         assert!(TrialRecord::from_json(extra.as_bytes(), path).is_err());
         let bad_float = text.replacen("\"x_min\": 0.0", "\"x_min\": \"zero\"", 1);
         assert_ne!(bad_float, text);
@@ -689,12 +691,18 @@ mod tests {
             TrialRecord::from_json(stripped.as_bytes(), path),
             Err(SimError::TrialChecksum { found, .. }) if found == "none"
         ));
-        // Formats 1 and 2, written before the mission's end was recorded, are run again.
-        for old in [1, 2] {
-            let legacy = stripped.replacen("\"format\": 3", &format!("\"format\": {old}"), 1);
+        // Earlier formats (1 and 2 without the mission's end, 3 without the peak metrics) are
+        // run again.
+        for old in 1..TRIAL_FORMAT {
+            let legacy = stripped.replacen(
+                &format!("\"format\": {TRIAL_FORMAT}"),
+                &format!("\"format\": {old}"),
+                1,
+            );
+            assert_ne!(legacy, stripped);
             assert!(matches!(
                 TrialRecord::from_json(legacy.as_bytes(), path),
-                Err(SimError::TrialFormat { found, expected: 3, .. }) if found == old
+                Err(SimError::TrialFormat { found, expected: TRIAL_FORMAT, .. }) if found == old
             ));
         }
     }
