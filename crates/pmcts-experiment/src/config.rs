@@ -96,7 +96,8 @@ pub struct Overrides {
     pub seeds: Option<u64>,
     /// `--samples N`: the mission's sample budget.
     pub samples: Option<usize>,
-    /// `--field FILE`: a real grid as the world's field. It replaces a synthetic field, or the
+    /// `--field FILE`: a real grid as the world's field. It replaces a synthetic or a
+    /// `grid_crops` field, or the
     /// configured grid together with its array name and crop (give `--array` for the new file).
     pub field: Option<PathBuf>,
     /// `--array NAME`: the array of an `.npz` or the variable of a NetCDF file.
@@ -141,6 +142,29 @@ pub(super) fn deep_merge(base: &mut toml::Table, overrides: &toml::Table) {
             }
         }
     }
+}
+
+/// `fnv1a64:<16 hex digits>` of the bytes of the data file `path`, which stands for the path in
+/// the configuration hash; an error naming `key` if the file cannot be read.
+fn content_hash(path: &Path, key: &str) -> Result<serde_json::Value, SimError> {
+    let bytes = std::fs::read(path).map_err(|source| SimError::ConfigValue {
+        origin: "of this run".to_owned(),
+        key: key.to_owned(),
+        message: format!("cannot read {}: {source}", path.display()),
+    })?;
+    Ok(serde_json::Value::String(format!(
+        "fnv1a64:{:016x}",
+        fnv1a64(&bytes)
+    )))
+}
+
+/// Why `--array` and `--select` do not apply to a `grid_crops` world: its sources each name
+/// their own array and selection, and one option cannot say which source it means.
+fn crops_override_message() -> String {
+    "does not apply to a grid_crops world, whose sources each name their own array and \
+     selection: set them in the experiment file's [[world.field.sources]], or give --field FILE \
+     to use one grid instead"
+        .to_owned()
 }
 
 pub(super) fn is_label(text: &str) -> bool {
@@ -243,13 +267,11 @@ impl ExperimentConfig {
         Ok(())
     }
 
-    /// Makes a relative grid path absolute against `base` (e.g. the project root).
+    /// Makes every relative data path of the field absolute against `base` (e.g. the project
+    /// root): a grid's path, and each path of a `grid_crops` field's sources, by the one rule of
+    /// [`FieldConfig::resolve_paths`].
     pub fn resolve_paths(&mut self, base: &Path) {
-        if let FieldConfig::Grid(grid) = &mut self.world.field
-            && grid.path.is_relative()
-        {
-            grid.path = base.join(&grid.path);
-        }
+        self.world.field.resolve_paths(base);
     }
 
     /// Applies command-line overrides and validates the result.
@@ -286,7 +308,9 @@ impl ExperimentConfig {
                     grid.select.clear();
                     grid.crop = None;
                 }
-                field @ FieldConfig::Synthetic(_) => {
+                // A file given on the command line is one grid, whatever the configured field
+                // drew from.
+                field @ (FieldConfig::Synthetic(_) | FieldConfig::GridCrops(_)) => {
                     *field = FieldConfig::Grid(GridConfig {
                         path: path.clone(),
                         array: None,
@@ -309,6 +333,9 @@ impl ExperimentConfig {
                         ),
                     ));
                 }
+                FieldConfig::GridCrops(_) => {
+                    return Err(option_error("--array", crops_override_message()));
+                }
             }
         }
         if !overrides.select.is_empty() {
@@ -320,6 +347,9 @@ impl ExperimentConfig {
                         "needs a grid field: give --field FILE or use an experiment with a grid world"
                             .to_owned(),
                     ));
+                }
+                FieldConfig::GridCrops(_) => {
+                    return Err(option_error("--select", crops_override_message()));
                 }
             }
         }
@@ -336,8 +366,9 @@ impl ExperimentConfig {
     }
 
     /// The hash of everything that determines a trial's result: the trial-file format, the
-    /// base seed, the world (with a grid file's path replaced by a hash of its bytes, so the
-    /// same data anywhere gives the same hash), the mission and the planners. It leaves out
+    /// base seed, the world (with every data file's path, of a grid or of a `grid_crops`
+    /// source, replaced by a hash of its bytes, so the same data anywhere gives the same hash),
+    /// the mission and the planners. It leaves out
     /// the number of seeds (more seeds reuse the finished ones), the summary and figure
     /// settings, and the code itself (the manifest records the git revision).
     ///
@@ -345,21 +376,25 @@ impl ExperimentConfig {
     /// cryptographic hash.
     ///
     /// # Errors
-    /// [`SimError::ConfigValue`] for `world.field.path` when a grid file cannot be read.
+    /// [`SimError::ConfigValue`] for `world.field.path` (or `world.field.sources[i].path`)
+    /// when a grid file cannot be read.
     pub fn config_hash(&self) -> Result<String, SimError> {
         let json_error = |source| SimError::Json {
             path: PathBuf::from("<configuration>"),
             source,
         };
         let mut world = serde_json::to_value(&self.world).map_err(json_error)?;
-        if let FieldConfig::Grid(grid) = &self.world.field {
-            let bytes = std::fs::read(&grid.path).map_err(|source| SimError::ConfigValue {
-                origin: "of this run".to_owned(),
-                key: "world.field.path".to_owned(),
-                message: format!("cannot read {}: {source}", grid.path.display()),
-            })?;
-            world["field"]["path"] =
-                serde_json::Value::String(format!("fnv1a64:{:016x}", fnv1a64(&bytes)));
+        match &self.world.field {
+            FieldConfig::Synthetic(_) => {}
+            FieldConfig::Grid(grid) => {
+                world["field"]["path"] = content_hash(&grid.path, "world.field.path")?;
+            }
+            FieldConfig::GridCrops(crops) => {
+                for (index, source) in crops.sources.iter().enumerate() {
+                    let key = format!("world.field.sources[{index}].path");
+                    world["field"]["sources"][index]["path"] = content_hash(&source.path, &key)?;
+                }
+            }
         }
         let hashed = serde_json::json!({
             "trial_format": TRIAL_CONTENT,
@@ -709,6 +744,95 @@ mod tests {
             FieldConfig::Grid(grid) => assert_eq!(grid.path, Path::new("/project/data/a.npz")),
             other => panic!("expected a grid field, got {other:?}"),
         }
+    }
+
+    const CROPS: &str = "[experiment]\nname = \"x\"\n[world.field]\nkind = \"grid_crops\"\n\
+                         crop = { rows = 10, cols = 10 }\n[[world.field.sources]]\n\
+                         path = \"data/a.npy\"\n[[world.field.sources]]\npath = \"/abs/b.nc\"\n\
+                         array = \"sst\"\n";
+
+    #[test]
+    fn grid_crops_sources_resolve_like_a_grid_path() {
+        let mut config = parse(CROPS).unwrap();
+        config.resolve_paths(Path::new("/project"));
+        let FieldConfig::GridCrops(crops) = &config.world.field else {
+            panic!("expected a grid_crops field, got {:?}", config.world.field);
+        };
+        let paths: Vec<&Path> = crops.sources.iter().map(|s| s.path.as_path()).collect();
+        assert_eq!(
+            paths,
+            [Path::new("/project/data/a.npy"), Path::new("/abs/b.nc")]
+        );
+    }
+
+    #[test]
+    fn command_line_fields_on_a_grid_crops_world() {
+        // --field replaces the crops by one plain grid.
+        let mut config = parse(CROPS).unwrap();
+        config
+            .apply(&Overrides {
+                field: Some(PathBuf::from("/data/one.npy")),
+                ..Overrides::default()
+            })
+            .unwrap();
+        match &config.world.field {
+            FieldConfig::Grid(grid) => {
+                assert_eq!(grid.path, Path::new("/data/one.npy"));
+                assert_eq!((grid.array.as_deref(), grid.crop), (None, None));
+            }
+            other => panic!("expected a grid field, got {other:?}"),
+        }
+        // --array and --select cannot say which source they mean: errors naming the option.
+        let table = [
+            (
+                Overrides {
+                    array: Some("sst".to_owned()),
+                    ..Overrides::default()
+                },
+                "--array",
+            ),
+            (
+                Overrides {
+                    select: vec![("time".to_owned(), 1)],
+                    ..Overrides::default()
+                },
+                "--select",
+            ),
+        ];
+        for (overrides, option) in table {
+            let mut config = parse(CROPS).unwrap();
+            let error = config.apply(&overrides).unwrap_err();
+            assert!(
+                matches!(&error, SimError::Option { option: found, message }
+                    if found == option && message.contains("grid_crops")),
+                "{error}"
+            );
+        }
+    }
+
+    #[test]
+    fn grid_crops_sources_enter_the_hash_by_content() {
+        let dir = crate::test_support::temporary_dir("hash-crops");
+        std::fs::create_dir_all(dir.join("data")).unwrap();
+        std::fs::write(dir.join("data/a.npy"), b"first").unwrap();
+        std::fs::create_dir_all(dir.join("elsewhere/data")).unwrap();
+        std::fs::write(dir.join("elsewhere/data/a.npy"), b"first").unwrap();
+        let with_b = |b: &[u8], base: &Path| {
+            std::fs::write(dir.join("b.nc"), b).unwrap();
+            let text = CROPS.replace("/abs/b.nc", &dir.join("b.nc").display().to_string());
+            let mut config = parse(&text).unwrap();
+            config.resolve_paths(base);
+            config.config_hash()
+        };
+        let hash = with_b(b"second", &dir).unwrap();
+        assert_eq!(with_b(b"second", &dir.join("elsewhere")).unwrap(), hash);
+        assert_ne!(with_b(b"changed", &dir).unwrap(), hash);
+        let error = with_b(b"second", &dir.join("nowhere")).unwrap_err();
+        assert!(
+            matches!(&error, SimError::ConfigValue { key, .. } if key == "world.field.sources[0].path"),
+            "{error}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -65,7 +65,7 @@ fn the_registered_study_has_its_seven_conditions_at_fifty_seeds() {
     assert_eq!(config("interval-100").mission.sample_budget, 600);
     let synthetic = |name: &str| match &config(name).world.field {
         FieldConfig::Synthetic(synthetic) => synthetic.clone(),
-        FieldConfig::Grid(_) => panic!("{name} has a grid world"),
+        other => panic!("{name} has a world of real data: {other:?}"),
     };
     assert_eq!(synthetic("default").spread, [800.0, 2_000.0]);
     assert_eq!(synthetic("spread-compact").spread, [300.0, 700.0]);
