@@ -9,6 +9,8 @@
 //! base_seed = 2019            # every world and trial seed derives from it
 //! summary_every = 50          # summary.csv rows every this many samples, and at the budget
 //! figure_seed = 0             # the seed index drawn in the path figures
+//! rescore = false             # also re-score every map under common hyperparameters per seed
+//!                             # (rescored.csv, common_hyperparameters.csv; see crate::rescore)
 //!
 //! [quick]                     # merged over the file for --quick (same layout as the file)
 //! experiment = { seeds = 2 }
@@ -79,6 +81,12 @@ pub struct ExperimentSettings {
     /// The seed index drawn in the path figures (the lowest one present if out of range).
     #[serde(default)]
     pub figure_seed: u64,
+    /// Whether the outputs also hold every trial's maps re-scored under hyperparameters common
+    /// to all planners of a seed (`rescored.csv`, `common_hyperparameters.csv` and a report
+    /// section; see [`crate::rescore`]). A boolean; default false. It does not change the
+    /// trials, so it is not part of the configuration hash. A study always re-scores.
+    #[serde(default)]
+    pub rescore: bool,
 }
 
 fn default_seeds() -> u64 {
@@ -583,6 +591,34 @@ mod tests {
             );
             assert!(error.to_string().contains(key), "{text}: {error}");
             assert!(error.to_string().contains("test.toml"), "{error}");
+        }
+    }
+
+    #[test]
+    fn rescore_is_a_boolean_that_defaults_to_false() {
+        assert!(!parse(MINIMAL).unwrap().experiment.rescore);
+        let on = parse("[experiment]\nname = \"x\"\nrescore = true\n").unwrap();
+        assert!(on.experiment.rescore);
+        // It does not change a trial, so not the hash either.
+        assert_eq!(
+            on.config_hash().unwrap(),
+            parse(MINIMAL).unwrap().config_hash().unwrap()
+        );
+        for (text, key) in [
+            ("[experiment]\nname = \"x\"\nrescore = \"yes\"\n", "rescore"),
+            ("[experiment]\nname = \"x\"\nrescore = 1\n", "rescore"),
+            ("[experiment]\nname = \"x\"\nrescored = true\n", "rescored"),
+            (
+                "[experiment]\nname = \"x\"\n[quick]\nexperiment = { rescore = \"no\" }\n",
+                "rescore",
+            ),
+        ] {
+            let error = parse(text).unwrap_err();
+            assert!(
+                matches!(error, SimError::ConfigSyntax { .. }),
+                "{text}: {error}"
+            );
+            assert!(error.to_string().contains(key), "{text}: {error}");
         }
     }
 

@@ -15,6 +15,7 @@
 //! | `trials/<planner>-seed<k>.json` | one finished trial: identity, seeds, config hash, the whole mission outcome |
 //! | `summary.csv` | `planner,seed,samples,rmse,mae,hotspot_rmse,hotspot_mae,hotspot_fraction` |
 //! | `decisions/<planner>-seed<k>.csv` | the metrics and pose after every decision of one trial |
+//! | `rescored.csv`, `common_hyperparameters.csv` | with `[experiment] rescore = true` (always in a study): every metric point re-scored under hyperparameters common to the planners of a seed ([`rescore`]) |
 //! | `figures/*.png` | paths and estimates per planner, error curves, hotspot-sample fraction |
 //! | `report.md` | final metrics (mean ± std), metrics along the mission, paired comparisons, figures |
 //! | `manifest.json` | git revision and dirty flag, config and its hash, seeds, host, timestamp, wall time |
@@ -53,6 +54,7 @@ mod figures;
 pub mod manifest;
 mod progress;
 mod report;
+pub mod rescore;
 mod runner;
 pub mod seeding;
 pub mod spread;
@@ -80,7 +82,8 @@ pub use study::{
     WorldDiagnostic, run_study, write_study_report,
 };
 pub use tables::{
-    DECISIONS_HEADER, SUMMARY_HEADER, decisions_csv, record_at, recorded_sample_counts, summary_csv,
+    DECISIONS_HEADER, RESCORED_HEADER, SUMMARY_HEADER, decisions_csv, record_at,
+    recorded_sample_counts, summary_csv,
 };
 pub use trials::{
     TRIAL_FORMAT, TrialRecord, TrialSpec, read_all as read_trials, trial_path, write_atomically,

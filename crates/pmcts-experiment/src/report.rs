@@ -6,6 +6,7 @@
 
 use super::curves::Metric;
 use super::figures::{ERRORS_FIGURE, HOTSPOT_FIGURE, paths_figure};
+use super::rescore::Rescoring;
 use super::spread::{REPORT_BLOCKS, sample_spread};
 use super::stats::{PairedComparison, Spread};
 use super::tables::record_at;
@@ -33,6 +34,8 @@ pub struct ReportContext<'a> {
     /// The missions' sample budget and sampling interval (metres), when known: their product
     /// is the least distance a mission drives.
     pub budget_and_interval: Option<(usize, f64)>,
+    /// The trials re-scored under common hyperparameters, when the experiment asks for it.
+    pub rescoring: Option<&'a Rescoring>,
 }
 
 /// Formats `value` with four significant digits (`n/a` when not finite).
@@ -166,11 +169,14 @@ fn driving_section(
     }
 }
 
+/// The trials of each planner, in configuration order.
+type ByPlanner<'r> = Vec<(&'r String, Vec<&'r TrialRecord>)>;
+
 /// Renders the report.
 #[must_use]
 pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
     let mut text = String::new();
-    let by_planner: Vec<(&String, Vec<&TrialRecord>)> = context
+    let by_planner: ByPlanner<'_> = context
         .planners
         .iter()
         .map(|planner| {
@@ -183,13 +189,27 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
             )
         })
         .collect();
+    header_section(&mut text, context, records);
+    final_metrics_section(&mut text, &by_planner);
+    driving_section(&mut text, context, &by_planner);
+    spread_section(&mut text, &by_planner);
+    if let Some(rescoring) = context.rescoring {
+        rescore_section(&mut text, context, rescoring);
+    }
+    along_the_mission_section(&mut text, context, &by_planner);
+    comparisons_section(&mut text, &by_planner);
+    figures_section(&mut text, context, &by_planner);
+    text
+}
+
+/// The title, the description and what was run.
+fn header_section(text: &mut String, context: &ReportContext<'_>, records: &[TrialRecord]) {
     let mut seeds: Vec<u64> = records
         .iter()
         .map(|record| record.spec.seed_index)
         .collect();
     seeds.sort_unstable();
     seeds.dedup();
-
     let _ = writeln!(text, "# Experiment `{}`\n", context.experiment);
     if !context.description.trim().is_empty() {
         let _ = writeln!(text, "{}\n", context.description.trim());
@@ -216,7 +236,24 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
         "- Configuration hash `{}`; the code revision, machine and time are in `manifest.json`.\n",
         context.config_hash
     );
+}
 
+/// The header and alignment rows of a table with `leading` columns and one per metric.
+fn metric_table_header(text: &mut String, leading: &str, alignment: &str) {
+    text.push_str(leading);
+    for metric in Metric::ALL {
+        let _ = write!(text, " {} |", metric.title());
+    }
+    text.push('\n');
+    text.push_str(alignment);
+    for _ in Metric::ALL {
+        text.push_str("---:|");
+    }
+    text.push('\n');
+}
+
+/// "Final metrics": every metric after the last decision, per planner.
+fn final_metrics_section(text: &mut String, by_planner: &ByPlanner<'_>) {
     let _ = writeln!(text, "## Final metrics\n");
     let _ = writeln!(
         text,
@@ -224,16 +261,8 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
          mission (samples: the mean final sample count). Errors: lower is better; hotspot-sample fraction: higher means more samples in \
          the hotspots (cells above the ground truth's median).\n"
     );
-    text.push_str("| planner | seeds | samples |");
-    for metric in Metric::ALL {
-        let _ = write!(text, " {} |", metric.title());
-    }
-    text.push_str("\n|---|---:|---:|");
-    for _ in Metric::ALL {
-        text.push_str("---:|");
-    }
-    text.push('\n');
-    for (planner, own) in &by_planner {
+    metric_table_header(text, "| planner | seeds | samples |", "|---|---:|---:|");
+    for (planner, own) in by_planner {
         let samples: Vec<f64> = own
             .iter()
             .filter_map(|record| {
@@ -259,9 +288,10 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
         }
         text.push('\n');
     }
+}
 
-    driving_section(&mut text, context, &by_planner);
-
+/// "Sample spread": coverage and spread entropy per planner.
+fn spread_section(text: &mut String, by_planner: &ByPlanner<'_>) {
     let _ = writeln!(text, "\n## Sample spread\n");
     let _ = writeln!(
         text,
@@ -271,7 +301,7 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
          the rectangles divided by its maximum (1: perfectly even, 0: all in one rectangle).\n"
     );
     text.push_str("| planner | sample coverage | spread entropy |\n|---|---:|---:|\n");
-    for (planner, own) in &by_planner {
+    for (planner, own) in by_planner {
         let coverage: Vec<f64> = final_values(own, Final::Coverage).into_values().collect();
         let entropy: Vec<f64> = final_values(own, Final::Entropy).into_values().collect();
         let _ = writeln!(
@@ -281,7 +311,74 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
             mean_std(&Spread::of(&entropy))
         );
     }
+}
 
+/// "Under common hyperparameters": the final metrics of the maps re-scored with one fit per
+/// seed ([`crate::rescore`]), the fits, and the trials that were not re-scored.
+fn rescore_section(text: &mut String, context: &ReportContext<'_>, rescoring: &Rescoring) {
+    let _ = writeln!(text, "\n## Under common hyperparameters\n");
+    let _ = writeln!(
+        text,
+        "Every metric point re-scored with the exact GP on the planner's own samples and one set \
+         of hyperparameters per seed, fitted on the union of all planners' final samples of that \
+         seed (`rescored.csv`, `common_hyperparameters.csv`): differences here come from where \
+         the planners sampled, not from what their own refits learned. Mean ± standard \
+         deviation across seeds of the last metric point of each trial.\n"
+    );
+    metric_table_header(text, "| planner | seeds |", "|---|---:|");
+    for planner in context.planners {
+        let seeds: Vec<u64> = rescoring
+            .fits
+            .iter()
+            .map(|fit| fit.seed_index)
+            .filter(|&seed| rescoring.final_value(planner, seed, Metric::Rmse).is_some())
+            .collect();
+        let _ = write!(text, "| {planner} | {} |", seeds.len());
+        for metric in Metric::ALL {
+            let values: Vec<f64> = seeds
+                .iter()
+                .filter_map(|&seed| rescoring.final_value(planner, seed, metric))
+                .collect();
+            let _ = write!(text, " {} |", mean_std(&Spread::of(&values)));
+        }
+        text.push('\n');
+    }
+    let _ = writeln!(
+        text,
+        "\n| seed | signal variance | length scale (m) | noise variance | union samples | fit |\n\
+         |---:|---:|---:|---:|---:|---|"
+    );
+    for fit in &rescoring.fits {
+        let h = fit.hyperparameters;
+        let status = fit.failure.as_deref().map_or_else(
+            || "ok".to_owned(),
+            |failure| format!("**failed, initial values used**: {failure}"),
+        );
+        let _ = writeln!(
+            text,
+            "| {} | {} | {} | {} | {} | {status} |",
+            fit.seed_index,
+            significant(h.signal_variance),
+            significant(h.length_scale),
+            significant(h.noise_variance),
+            fit.union_samples
+        );
+    }
+    for skipped in &rescoring.skipped {
+        let _ = writeln!(
+            text,
+            "\nNot re-scored: {}, seed {}: {}.",
+            skipped.planner, skipped.seed_index, skipped.reason
+        );
+    }
+}
+
+/// "Along the mission": three metrics at every recorded sample count.
+fn along_the_mission_section(
+    text: &mut String,
+    context: &ReportContext<'_>,
+    by_planner: &ByPlanner<'_>,
+) {
     let _ = writeln!(text, "\n## Along the mission\n");
     let _ = writeln!(
         text,
@@ -291,17 +388,17 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
     for metric in [Metric::Rmse, Metric::HotspotRmse, Metric::HotspotFraction] {
         let _ = writeln!(text, "{}:\n", metric.title());
         text.push_str("| samples |");
-        for (planner, _) in &by_planner {
+        for (planner, _) in by_planner {
             let _ = write!(text, " {planner} |");
         }
         text.push_str("\n|---:|");
-        for _ in &by_planner {
+        for _ in by_planner {
             text.push_str("---:|");
         }
         text.push('\n');
         for &count in context.summary_samples {
             let _ = write!(text, "| {count} |");
-            for (_, own) in &by_planner {
+            for (_, own) in by_planner {
                 let values: Vec<f64> = own
                     .iter()
                     .filter_map(|record| {
@@ -314,7 +411,10 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
         }
         text.push('\n');
     }
+}
 
+/// "Paired comparisons across seeds": every later planner against every earlier one.
+fn comparisons_section(text: &mut String, by_planner: &ByPlanner<'_>) {
     let _ = writeln!(text, "## Paired comparisons across seeds\n");
     let _ = writeln!(
         text,
@@ -329,44 +429,57 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
             text.push_str("| metric | pairs | mean B − A | 95% interval | t | p (t) | B > A | B < A | p (sign) |\n");
             text.push_str("|---|---:|---:|---|---:|---:|---:|---:|---:|\n");
             for quantity in Final::ALL {
-                let a_values = final_values(a_records, quantity);
-                let b_values = final_values(b_records, quantity);
-                let (a, b): (Vec<f64>, Vec<f64>) = a_values
-                    .iter()
-                    .filter_map(|(seed, a)| b_values.get(seed).map(|b| (*a, *b)))
-                    .unzip();
-                let comparison = PairedComparison::of(&a, &b);
-                let spread = comparison.difference;
-                let interval = if spread.ci95_half_width.is_finite() {
-                    format!(
-                        "[{}, {}]",
-                        significant(spread.mean - spread.ci95_half_width),
-                        significant(spread.mean + spread.ci95_half_width)
-                    )
-                } else {
-                    "n/a".to_owned()
-                };
-                let t = if comparison.t_statistic.is_finite() {
-                    format!("{:.3}", comparison.t_statistic)
-                } else {
-                    "n/a".to_owned()
-                };
-                let _ = writeln!(
-                    text,
-                    "| {} | {} | {} | {interval} | {t} | {} | {} | {} | {} |",
-                    quantity.title(),
-                    comparison.pairs,
-                    significant(spread.mean),
-                    p_value(comparison.t_p_value),
-                    comparison.b_greater,
-                    comparison.b_less,
-                    p_value(comparison.sign_p_value),
-                );
+                comparison_row(text, quantity, a_records, b_records);
             }
             text.push('\n');
         }
     }
+}
 
+/// One row of a paired comparison: `quantity` of B minus A, seed by seed.
+fn comparison_row(
+    text: &mut String,
+    quantity: Final,
+    a_records: &[&TrialRecord],
+    b_records: &[&TrialRecord],
+) {
+    let a_values = final_values(a_records, quantity);
+    let b_values = final_values(b_records, quantity);
+    let (a, b): (Vec<f64>, Vec<f64>) = a_values
+        .iter()
+        .filter_map(|(seed, a)| b_values.get(seed).map(|b| (*a, *b)))
+        .unzip();
+    let comparison = PairedComparison::of(&a, &b);
+    let spread = comparison.difference;
+    let interval = if spread.ci95_half_width.is_finite() {
+        format!(
+            "[{}, {}]",
+            significant(spread.mean - spread.ci95_half_width),
+            significant(spread.mean + spread.ci95_half_width)
+        )
+    } else {
+        "n/a".to_owned()
+    };
+    let t = if comparison.t_statistic.is_finite() {
+        format!("{:.3}", comparison.t_statistic)
+    } else {
+        "n/a".to_owned()
+    };
+    let _ = writeln!(
+        text,
+        "| {} | {} | {} | {interval} | {t} | {} | {} | {} | {} |",
+        quantity.title(),
+        comparison.pairs,
+        significant(spread.mean),
+        p_value(comparison.t_p_value),
+        comparison.b_greater,
+        comparison.b_less,
+        p_value(comparison.sign_p_value),
+    );
+}
+
+/// "Figures": the error and hotspot curves, and each planner's path figure.
+fn figures_section(text: &mut String, context: &ReportContext<'_>, by_planner: &ByPlanner<'_>) {
     let _ = writeln!(text, "## Figures\n");
     let _ = writeln!(
         text,
@@ -378,7 +491,7 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
         text,
         "![Hotspot-sample fraction](figures/{HOTSPOT_FIGURE})\n"
     );
-    for (planner, own) in &by_planner {
+    for (planner, own) in by_planner {
         let shown = own
             .iter()
             .map(|record| record.spec.seed_index)
@@ -397,7 +510,6 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
             );
         }
     }
-    text
 }
 
 #[cfg(test)]
@@ -477,6 +589,7 @@ mod tests {
             summary_samples: &[10, 30],
             figure_seed: 0,
             budget_and_interval: Some((40, 200.0)),
+            rescoring: None,
         };
         let text = render(&context, &records);
         assert!(text.starts_with("# Experiment `synthetic`\n\nGaussian sources.\n"));

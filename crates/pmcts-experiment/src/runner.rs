@@ -5,6 +5,7 @@ use super::figures;
 use super::manifest::{self, Host, MANIFEST_FILE, Manifest, shard_manifest_file};
 use super::progress::{Progress, TrialProgress};
 use super::report::{self, ReportContext};
+use super::rescore::{self, Rescoring};
 use super::seeding::{trial_seed, world_seed};
 use super::tables;
 use super::trials::{self, TrialRecord, TrialSpec, trial_path, write_atomically};
@@ -265,16 +266,7 @@ pub fn run_plan<R: TrialRunner>(
     let started = Instant::now();
     let started_at = manifest::utc_timestamp(manifest::unix_seconds_now());
     let experiment_dir = options.out_dir.join(&plan.name);
-    let jobs = match options.jobs {
-        Some(0) => {
-            return Err(SimError::Option {
-                option: "--jobs".to_owned(),
-                message: "must be > 0, got 0".to_owned(),
-            });
-        }
-        Some(jobs) => jobs,
-        None => std::thread::available_parallelism().map_or(1, usize::from),
-    };
+    let jobs = thread_count(options.jobs)?;
     let selected: Vec<TrialSpec> = plan
         .trials()
         .into_iter()
@@ -377,7 +369,9 @@ pub fn run_plan<R: TrialRunner>(
             wall_time_seconds: manifest.wall_time_seconds,
         });
     }
-    let (mut outputs, figure_result) = write_outputs(&experiment_dir, &manifest, &finished)?;
+    // On the run's own pool, so that --jobs also bounds the re-scoring.
+    let (mut outputs, figure_result) =
+        pool.install(|| write_outputs(&experiment_dir, &manifest, &finished))?;
     manifest.wall_time_seconds = started.elapsed().as_secs_f64();
     let path = experiment_dir.join(MANIFEST_FILE);
     write_atomically(&path, &manifest.to_json(&path)?)?;
@@ -390,6 +384,18 @@ pub fn run_plan<R: TrialRunner>(
         outputs,
         wall_time_seconds: manifest.wall_time_seconds,
     })
+}
+
+/// The worker threads of `--jobs` (`None`: one per available core).
+fn thread_count(jobs: Option<usize>) -> Result<usize, SimError> {
+    match jobs {
+        Some(0) => Err(SimError::Option {
+            option: "--jobs".to_owned(),
+            message: "must be > 0, got 0".to_owned(),
+        }),
+        Some(jobs) => Ok(jobs),
+        None => Ok(std::thread::available_parallelism().map_or(1, usize::from)),
+    }
 }
 
 fn run_one<R: TrialRunner>(
@@ -418,7 +424,9 @@ fn run_one<R: TrialRunner>(
     Ok(record)
 }
 
-/// Writes `summary.csv`, `decisions/*.csv`, `report.md` and `figures/*.png` for `records`.
+/// Writes `summary.csv`, `decisions/*.csv`, `report.md` and `figures/*.png` for `records`,
+/// and, when the configuration asks for it (`experiment.rescore`), `rescored.csv` and
+/// `common_hyperparameters.csv` (computed on the current rayon pool).
 ///
 /// Returns the files written and, separately, the outcome of drawing the figures, so that a
 /// caller can still write its manifest when drawing fails.
@@ -430,49 +438,12 @@ fn write_outputs(
     let mut ordered: Vec<&TrialRecord> = records.iter().collect();
     ordered.sort_by_key(|record| (record.spec.planner_index, record.spec.seed_index));
     let ordered: Vec<TrialRecord> = ordered.into_iter().cloned().collect();
-    let mut outputs = Vec::new();
-
-    let path = experiment_dir.join("summary.csv");
-    write_atomically(
-        &path,
-        tables::summary_csv(&ordered, &manifest.summary_samples).as_bytes(),
-    )?;
-    outputs.push(path);
-    for record in &ordered {
-        let path = experiment_dir
-            .join("decisions")
-            .join(format!("{}.csv", record.spec.file_stem()));
-        write_atomically(
-            &path,
-            tables::decisions_csv(&record.outcome.decisions).as_bytes(),
-        )?;
-        outputs.push(path);
+    let mut outputs = write_tables(experiment_dir, manifest, &ordered)?;
+    let rescoring = rescore::requested(&manifest.config)?.map(|gp| rescore::rescore(&gp, &ordered));
+    if let Some(rescoring) = &rescoring {
+        outputs.extend(rescoring.write(experiment_dir)?);
     }
-    let experiment_settings = manifest.config.get("experiment");
-    let description = experiment_settings
-        .and_then(|settings| settings.get("description"))
-        .and_then(serde_json::Value::as_str)
-        .unwrap_or_default();
-    let base_seed = experiment_settings
-        .and_then(|settings| settings.get("base_seed"))
-        .and_then(serde_json::Value::as_u64)
-        .unwrap_or_default();
-    let mission_settings = manifest.config.get("mission");
-    let budget_and_interval = mission_settings.and_then(|mission| {
-        let budget = mission.get("sample_budget")?.as_u64()?;
-        let interval = mission.get("robot")?.get("sampling_interval")?.as_f64()?;
-        Some((usize::try_from(budget).ok()?, interval))
-    });
-    let context = ReportContext {
-        experiment: &manifest.experiment,
-        description,
-        planners: &manifest.planners,
-        base_seed,
-        config_hash: &manifest.config_hash,
-        summary_samples: &manifest.summary_samples,
-        figure_seed: manifest.figure_seed,
-        budget_and_interval,
-    };
+    let context = report_context(manifest, rescoring.as_ref());
     let path = experiment_dir.join("report.md");
     write_atomically(&path, report::render(&context, &ordered).as_bytes())?;
     outputs.push(path);
@@ -489,6 +460,65 @@ fn write_outputs(
         Err(error) => Err(error),
     };
     Ok((outputs, figure_result))
+}
+
+/// Writes `summary.csv` and `decisions/*.csv` for `ordered` and returns the files written.
+fn write_tables(
+    experiment_dir: &Path,
+    manifest: &Manifest,
+    ordered: &[TrialRecord],
+) -> Result<Vec<PathBuf>, SimError> {
+    let mut outputs = Vec::with_capacity(ordered.len() + 1);
+    let path = experiment_dir.join("summary.csv");
+    write_atomically(
+        &path,
+        tables::summary_csv(ordered, &manifest.summary_samples).as_bytes(),
+    )?;
+    outputs.push(path);
+    for record in ordered {
+        let path = experiment_dir
+            .join("decisions")
+            .join(format!("{}.csv", record.spec.file_stem()));
+        write_atomically(
+            &path,
+            tables::decisions_csv(&record.outcome.decisions).as_bytes(),
+        )?;
+        outputs.push(path);
+    }
+    Ok(outputs)
+}
+
+/// What the report needs from the manifest (and the re-scoring, if any).
+fn report_context<'a>(
+    manifest: &'a Manifest,
+    rescoring: Option<&'a Rescoring>,
+) -> ReportContext<'a> {
+    let experiment_settings = manifest.config.get("experiment");
+    let description = experiment_settings
+        .and_then(|settings| settings.get("description"))
+        .and_then(serde_json::Value::as_str)
+        .unwrap_or_default();
+    let base_seed = experiment_settings
+        .and_then(|settings| settings.get("base_seed"))
+        .and_then(serde_json::Value::as_u64)
+        .unwrap_or_default();
+    let mission_settings = manifest.config.get("mission");
+    let budget_and_interval = mission_settings.and_then(|mission| {
+        let budget = mission.get("sample_budget")?.as_u64()?;
+        let interval = mission.get("robot")?.get("sampling_interval")?.as_f64()?;
+        Some((usize::try_from(budget).ok()?, interval))
+    });
+    ReportContext {
+        experiment: &manifest.experiment,
+        description,
+        planners: &manifest.planners,
+        base_seed,
+        config_hash: &manifest.config_hash,
+        summary_samples: &manifest.summary_samples,
+        figure_seed: manifest.figure_seed,
+        budget_and_interval,
+        rescoring,
+    }
 }
 
 /// The manifests of an experiment directory: `manifest.json` and any shard manifests.

@@ -8,6 +8,7 @@
 //! undefined metric), so the same records always give the same bytes.
 
 use super::trials::TrialRecord;
+use pmcts_eval::Metric;
 use pmcts_sim::record::DecisionRecord;
 use std::fmt::Write as _;
 
@@ -18,6 +19,27 @@ pub const SUMMARY_HEADER: &str =
 /// The header of a per-decision table.
 pub const DECISIONS_HEADER: &str =
     "decision,samples,rmse,mae,hotspot_rmse,hotspot_mae,hotspot_fraction,x,y,theta";
+
+/// The header of `rescored.csv`: the layout of `summary.csv` with all eight metrics
+/// (`pmcts_eval::Metric::ALL`, in that order).
+pub const RESCORED_HEADER: &str = "planner,seed,samples,rmse,mae,hotspot_rmse,hotspot_mae,\
+                                   hotspot_fraction,peak_rmse,peak_mae,peak_fraction";
+
+/// Appends one row of a metric table (`summary.csv`, `rescored.csv`): `planner,seed,samples`,
+/// then `values`, each in Rust's shortest round-trip formatting (`NaN` when undefined).
+pub(crate) fn write_metric_row(
+    text: &mut String,
+    planner: &str,
+    seed_index: u64,
+    samples: usize,
+    values: impl IntoIterator<Item = f64>,
+) {
+    let _ = write!(text, "{planner},{seed_index},{samples}");
+    for value in values {
+        let _ = write!(text, ",{value}");
+    }
+    text.push('\n');
+}
 
 /// The recorded sample counts: every multiple of `every` up to `budget`, and `budget` itself.
 #[must_use]
@@ -57,17 +79,15 @@ pub fn summary_csv(records: &[TrialRecord], sample_counts: &[usize]) -> String {
     for record in records {
         for &count in sample_counts {
             if let Some(decision) = record_at(&record.outcome.decisions, count) {
-                let _ = writeln!(
-                    text,
-                    "{},{},{},{},{},{},{},{}",
-                    record.spec.planner,
+                write_metric_row(
+                    &mut text,
+                    &record.spec.planner,
                     record.spec.seed_index,
                     count,
-                    decision.rmse,
-                    decision.mae,
-                    decision.hotspot_rmse,
-                    decision.hotspot_mae,
-                    decision.hotspot_fraction,
+                    Metric::ERRORS
+                        .into_iter()
+                        .chain([Metric::HotspotFraction])
+                        .map(|metric| decision.metric(metric)),
                 );
             }
         }
@@ -185,6 +205,15 @@ mod tests {
         assert_eq!(expected.samples, 21);
         assert_eq!(fields[3].parse::<f64>().unwrap(), expected.rmse);
         assert_eq!(fields[7].parse::<f64>().unwrap(), expected.hotspot_fraction);
+    }
+
+    #[test]
+    fn the_rescored_header_names_every_metric_in_order() {
+        let names: Vec<&str> = Metric::ALL.iter().map(|metric| metric.name()).collect();
+        assert_eq!(
+            RESCORED_HEADER,
+            format!("planner,seed,samples,{}", names.join(","))
+        );
     }
 
     #[test]
