@@ -22,16 +22,26 @@
 //!
 //! Every condition is a whole experiment (`<out>/<study>/<condition>/` holds its trials,
 //! summary, figures and report), so a study resumes where it stopped and shards like any
-//! experiment; once every trial is there, [`write_study_report`] writes `<out>/<study>/`:
-//! `report.md`, `conditions.csv` (per condition and planner, each final metric's mean and 95%
-//! interval), `comparisons.csv` (per condition, the paired differences of the focus planner
-//! against each baseline), `world_diagnostics.csv`, and the figures `figures/differences.png`
-//! and `figures/world_diagnostics.png`.
+//! experiment. Every condition re-scores its maps under common hyperparameters
+//! (`experiment.rescore` is set whatever the file says; [`crate::rescore`]), so a difference
+//! between planners can be read apart from what each planner's own hyperparameter fit learned.
+//! Once every trial is there, [`write_study_report`] writes `<out>/<study>/`: `report.md`,
+//! `conditions.csv` (per condition and planner, each final measure's mean and 95% interval),
+//! `comparisons.csv` (per condition, the paired differences of the focus planner against each
+//! baseline), `world_diagnostics.csv`, and the figures `figures/differences.png` and
+//! `figures/world_diagnostics.png`.
+//!
+//! The measures compared: the final RMSE, median-rule hotspot RMSE and hotspot-sample fraction,
+//! peak-rule RMSE and peak-sample fraction of the planners' own maps, and the final RMSE and
+//! peak RMSE under common hyperparameters. `conditions.csv` and `comparisons.csv` name each
+//! row's `metric`, `model` (`own_fit`, `common_hyperparameters`, or `none` for a sample
+//! fraction) and `hotspot_rule` (`median`, `peak`, or `none` for a global error).
 
 use super::config::{ExperimentConfig, deep_merge, is_label};
 use super::curves::{Metric, curve_grid, mean_curve};
 use super::figures::{PngBackend, figure_error, font, register_font};
 use super::report::{p_value, significant};
+use super::rescore::{RESCORED_FILE, RescoredPoint, final_value, read_points};
 use super::runner::{RunOptions, RunSummary};
 use super::stats::{PairedComparison, Spread, student_t_two_sided_p};
 use super::trials::{TrialRecord, read_all, write_atomically};
@@ -42,8 +52,9 @@ use pmcts_sim::world::World;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::error::Error;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+mod report;
 
 /// The `[study]` table.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -109,6 +120,108 @@ fn study_error(origin: &str, key: impl Into<String>, message: impl Into<String>)
     }
 }
 
+/// An error unless condition `index` has a label for a name that no earlier condition has.
+fn check_condition_name(
+    origin: &str,
+    index: usize,
+    condition: &Condition,
+    earlier: &[(Condition, ExperimentConfig)],
+) -> Result<(), SimError> {
+    let key = format!("conditions[{index}].name");
+    if !is_label(&condition.name) {
+        return Err(study_error(
+            origin,
+            key,
+            format!(
+                "must use only ASCII letters, digits, '_' and '-', got {:?}",
+                condition.name
+            ),
+        ));
+    }
+    if earlier.iter().any(|(seen, _)| seen.name == condition.name) {
+        return Err(study_error(
+            origin,
+            key,
+            format!("`{}` names an earlier condition too", condition.name),
+        ));
+    }
+    Ok(())
+}
+
+/// The experiment of condition `index`: the base file with the condition's overrides merged in
+/// and its name as the experiment's, parsed (with `quick`, under the `[quick]` overrides) and
+/// always re-scoring under common hyperparameters ([`crate::rescore`]).
+fn condition_experiment(
+    origin: &str,
+    index: usize,
+    condition: &Condition,
+    base: &toml::Table,
+    quick: bool,
+) -> Result<ExperimentConfig, SimError> {
+    let mut table = base.clone();
+    deep_merge(&mut table, &condition.set);
+    let experiment = table
+        .entry("experiment")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if let toml::Value::Table(experiment) = experiment {
+        experiment.insert("name".to_owned(), condition.name.clone().into());
+    }
+    let text = toml::to_string(&table).map_err(|error| {
+        study_error(
+            origin,
+            format!("conditions[{index}]"),
+            format!("cannot be rendered: {error}"),
+        )
+    })?;
+    let condition_origin = format!("{origin}, condition `{}`", condition.name);
+    let mut config = ExperimentConfig::from_toml(&text, &condition_origin, quick)?;
+    config.experiment.rescore = true;
+    Ok(config)
+}
+
+/// An error unless the study's name is a label, its reference names a condition and its
+/// planners are in every condition.
+fn check_settings(
+    origin: &str,
+    study: &StudySettings,
+    conditions: &[(Condition, ExperimentConfig)],
+) -> Result<(), SimError> {
+    if !is_label(&study.name) {
+        return Err(study_error(
+            origin,
+            "study.name",
+            format!(
+                "must use only ASCII letters, digits, '_' and '-', got {:?}",
+                study.name
+            ),
+        ));
+    }
+    if !conditions.iter().any(|(c, _)| c.name == study.reference) {
+        return Err(study_error(
+            origin,
+            "study.reference",
+            format!("`{}` names no condition", study.reference),
+        ));
+    }
+    for (condition, config) in conditions {
+        let labels = config.planner_labels();
+        for planner in study.baselines.iter().chain([&study.focus]) {
+            if !labels.contains(planner) {
+                return Err(study_error(
+                    origin,
+                    "study.focus",
+                    format!(
+                        "planner `{planner}` is not among the planners of condition `{}` ({})",
+                        condition.name,
+                        labels.join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl StudyConfig {
     /// Whether `text` is a study file (it has a top-level `[study]` table) rather than a plain
     /// experiment file. Invalid TOML is not a study (the experiment parser reports it).
@@ -146,80 +259,17 @@ impl StudyConfig {
         }
         let mut conditions = Vec::with_capacity(parts.conditions.len());
         for (index, condition) in parts.conditions.into_iter().enumerate() {
-            let key = format!("conditions[{index}]");
-            if !is_label(&condition.name) {
-                return Err(study_error(
-                    origin,
-                    format!("{key}.name"),
-                    format!(
-                        "must use only ASCII letters, digits, '_' and '-', got {:?}",
-                        condition.name
-                    ),
-                ));
-            }
-            if conditions
-                .iter()
-                .any(|(seen, _): &(Condition, ExperimentConfig)| seen.name == condition.name)
-            {
-                return Err(study_error(
-                    origin,
-                    format!("{key}.name"),
-                    format!("`{}` names an earlier condition too", condition.name),
-                ));
-            }
-            let mut table = base.clone();
-            deep_merge(&mut table, &condition.set);
-            let experiment = table
-                .entry("experiment")
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-            if let toml::Value::Table(experiment) = experiment {
-                experiment.insert("name".to_owned(), condition.name.clone().into());
-            }
-            let text = toml::to_string(&table).map_err(|error| {
-                study_error(origin, key.clone(), format!("cannot be rendered: {error}"))
-            })?;
-            let condition_origin = format!("{origin}, condition `{}`", condition.name);
-            let config = ExperimentConfig::from_toml(&text, &condition_origin, quick)?;
+            check_condition_name(origin, index, &condition, &conditions)?;
+            let config = condition_experiment(origin, index, &condition, &base, quick)?;
             conditions.push((condition, config));
         }
         let study = parts.study;
-        if !is_label(&study.name) {
-            return Err(study_error(
-                origin,
-                "study.name",
-                format!(
-                    "must use only ASCII letters, digits, '_' and '-', got {:?}",
-                    study.name
-                ),
-            ));
-        }
-        if !conditions.iter().any(|(c, _)| c.name == study.reference) {
-            return Err(study_error(
-                origin,
-                "study.reference",
-                format!("`{}` names no condition", study.reference),
-            ));
-        }
-        for (condition, config) in &conditions {
-            let labels = config.planner_labels();
-            for planner in study.baselines.iter().chain([&study.focus]) {
-                if !labels.contains(planner) {
-                    return Err(study_error(
-                        origin,
-                        "study.focus",
-                        format!(
-                            "planner `{planner}` is not among the planners of condition `{}` ({})",
-                            condition.name,
-                            labels.join(", ")
-                        ),
-                    ));
-                }
-            }
-        }
+        check_settings(origin, &study, &conditions)?;
         Ok(Self { study, conditions })
     }
 
-    /// Makes relative grid paths absolute against `base`, in every condition.
+    /// Makes relative data paths (a grid's, or a `grid_crops` field's sources') absolute
+    /// against `base`, in every condition.
     pub fn resolve_paths(&mut self, base: &Path) {
         for (_, config) in &mut self.conditions {
             config.resolve_paths(base);
@@ -290,14 +340,106 @@ pub fn run_study(
     })
 }
 
-/// The three final metrics the study reports.
-const METRICS: [Metric; 3] = [Metric::Rmse, Metric::HotspotRmse, Metric::HotspotFraction];
+/// Which map a compared value scores.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Model {
+    /// The planner's own map, with the hyperparameters its mission fitted.
+    OwnFit,
+    /// The map re-scored under hyperparameters common to the planners of the seed
+    /// ([`crate::rescore`]).
+    Common,
+}
 
-/// One condition's results, read back from its trials.
+/// A final quantity the study compares: a metric, of the planner's own map or of the map
+/// re-scored under common hyperparameters. The sample fractions depend on the samples only.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Measure {
+    metric: Metric,
+    model: Model,
+}
+
+impl Measure {
+    const fn own(metric: Metric) -> Self {
+        Self {
+            metric,
+            model: Model::OwnFit,
+        }
+    }
+
+    const fn common(metric: Metric) -> Self {
+        Self {
+            metric,
+            model: Model::Common,
+        }
+    }
+
+    /// The model, as written in the CSV tables: `own_fit`, `common_hyperparameters`, or `none`
+    /// for a sample fraction.
+    fn model_name(self) -> &'static str {
+        match (self.metric.higher_is_better(), self.model) {
+            (true, _) => "none",
+            (false, Model::OwnFit) => "own_fit",
+            (false, Model::Common) => "common_hyperparameters",
+        }
+    }
+
+    /// The model, in words.
+    fn model_title(self) -> &'static str {
+        match (self.metric.higher_is_better(), self.model) {
+            (true, _) => "none (samples only)",
+            (false, Model::OwnFit) => "own fit",
+            (false, Model::Common) => "common hyperparameters",
+        }
+    }
+
+    /// The hotspot rule of the metric: `median` (cells above the truth's median), `peak`
+    /// (above the midpoint of its range) or `none` for a global error.
+    fn rule(self) -> &'static str {
+        match self.metric {
+            Metric::HotspotRmse | Metric::HotspotMae | Metric::HotspotFraction => "median",
+            Metric::PeakRmse | Metric::PeakMae | Metric::PeakFraction => "peak",
+            Metric::Rmse | Metric::Mae => "none",
+        }
+    }
+
+    /// A column title naming the metric, its hotspot rule and its model.
+    fn title(self) -> String {
+        let rule = match self.rule() {
+            "none" => String::new(),
+            rule => format!("{rule} rule, "),
+        };
+        if self.metric.higher_is_better() {
+            format!("{} ({})", self.metric.title(), rule.trim_end_matches(", "))
+        } else {
+            format!("{} ({rule}{})", self.metric.title(), self.model_title())
+        }
+    }
+}
+
+/// The final quantities the study reports, in table order: the planners' own maps (global,
+/// median-rule hotspot and peak errors, and the two sample fractions), then the global and peak
+/// errors under common hyperparameters.
+const MEASURES: [Measure; 7] = [
+    Measure::own(Metric::Rmse),
+    Measure::own(Metric::HotspotRmse),
+    Measure::own(Metric::HotspotFraction),
+    Measure::own(Metric::PeakRmse),
+    Measure::own(Metric::PeakFraction),
+    Measure::common(Metric::Rmse),
+    Measure::common(Metric::PeakRmse),
+];
+
+/// The planners' own final RMSE: the measure of the difference figure, the crossings and the
+/// per-world diagnostics.
+const OWN_RMSE: Measure = Measure::own(Metric::Rmse);
+
+/// One condition's results, read back from its trials and its `rescored.csv`.
 struct ConditionResults<'a> {
     condition: &'a Condition,
     /// Per planner label, the trials in seed order.
     trials: BTreeMap<String, Vec<TrialRecord>>,
+    /// The condition's metric points re-scored under common hyperparameters.
+    rescored: Vec<RescoredPoint>,
 }
 
 impl ConditionResults<'_> {
@@ -315,6 +457,28 @@ impl ConditionResults<'_> {
                 })
                 .collect()
         })
+    }
+
+    /// The final value of `measure` per seed of `planner`, in the seed order of its trials
+    /// (NaN where there is none, e.g. a trial that was not re-scored).
+    fn measure_finals(&self, planner: &str, measure: Measure) -> Vec<f64> {
+        match measure.model {
+            Model::OwnFit => self.finals(planner, measure.metric),
+            Model::Common => self.trials.get(planner).map_or_else(Vec::new, |trials| {
+                trials
+                    .iter()
+                    .map(|trial| {
+                        final_value(
+                            &self.rescored,
+                            planner,
+                            trial.spec.seed_index,
+                            measure.metric,
+                        )
+                        .unwrap_or(f64::NAN)
+                    })
+                    .collect()
+            }),
+        }
     }
 
     /// The mean number of samples per decision of each trial of `planner` (the mean length of
@@ -401,7 +565,13 @@ fn read_condition<'a>(
     for list in trials.values_mut() {
         list.sort_by_key(|record| record.spec.seed_index);
     }
-    Ok(ConditionResults { condition, trials })
+    let mut rescored = read_points(&dir.join(RESCORED_FILE))?;
+    rescored.retain(|point| point.seed_index < experiment.experiment.seeds);
+    Ok(ConditionResults {
+        condition,
+        trials,
+        rescored,
+    })
 }
 
 /// Properties of one world of the reference condition, and the focus planner's final RMSE
@@ -564,18 +734,45 @@ fn samples_text(value: Option<usize>) -> String {
 struct ComparisonRow {
     condition: usize,
     baseline: String,
-    metric: Metric,
+    measure: Measure,
     comparison: PairedComparison,
     first_below: Option<usize>,
     stays_below: Option<usize>,
 }
 
+/// Per condition, baseline and measure, the paired comparison of the focus planner against
+/// the baseline, in that order.
+fn comparison_rows(config: &StudyConfig, results: &[ConditionResults<'_>]) -> Vec<ComparisonRow> {
+    let focus = config.study.focus.as_str();
+    let mut rows = Vec::new();
+    for (index, result) in results.iter().enumerate() {
+        for baseline in &config.study.baselines {
+            let (first_below, stays_below) = result.crossings(focus, baseline);
+            for measure in MEASURES {
+                rows.push(ComparisonRow {
+                    condition: index,
+                    baseline: baseline.clone(),
+                    measure,
+                    comparison: PairedComparison::of(
+                        &result.measure_finals(baseline, measure),
+                        &result.measure_finals(focus, measure),
+                    ),
+                    first_below,
+                    stays_below,
+                });
+            }
+        }
+    }
+    rows
+}
+
 /// Writes the study's report, tables and figures into `study_dir` from the conditions' stored
-/// trials, and returns the files written.
+/// trials and re-scored maps, and returns the files written.
 ///
 /// # Errors
-/// [`SimError::Merge`] naming a condition directory that does not hold all its trials yet;
-/// I/O and figure errors naming the file.
+/// [`SimError::Merge`] naming a condition directory that does not hold all its trials yet,
+/// [`SimError::MissingResults`] naming a condition's missing `rescored.csv`; I/O and figure
+/// errors naming the file.
 pub fn write_study_report(
     config: &StudyConfig,
     study_dir: &Path,
@@ -585,86 +782,7 @@ pub fn write_study_report(
     for (condition, experiment) in &config.conditions {
         results.push(read_condition(study_dir, condition, experiment)?);
     }
-
-    let mut conditions_csv = String::from(
-        "condition,factor,level,registered,planner,metric,seeds,mean,ci95_low,ci95_high\n",
-    );
-    let mut rows = Vec::new();
-    for (index, result) in results.iter().enumerate() {
-        let c = result.condition;
-        let (_, experiment) = &config.conditions[index];
-        for planner in experiment.planner_labels() {
-            for metric in METRICS {
-                let spread = Spread::of(&result.finals(&planner, metric));
-                let (low, high) = interval(&spread);
-                writeln!(
-                    conditions_csv,
-                    "{},{},\"{}\",{},{planner},{},{},{},{},{}",
-                    c.name,
-                    c.factor,
-                    c.level,
-                    c.registered,
-                    metric.name(),
-                    spread.count,
-                    spread.mean,
-                    low,
-                    high
-                )
-                .expect("writing to a String");
-            }
-            let spread = Spread::of(&result.samples_per_decision(&planner));
-            let (low, high) = interval(&spread);
-            writeln!(
-                conditions_csv,
-                "{},{},\"{}\",{},{planner},samples_per_decision,{},{},{},{}",
-                c.name, c.factor, c.level, c.registered, spread.count, spread.mean, low, high
-            )
-            .expect("writing to a String");
-        }
-        for baseline in &config.study.baselines {
-            let (first_below, stays_below) = result.crossings(focus, baseline);
-            for metric in METRICS {
-                rows.push(ComparisonRow {
-                    condition: index,
-                    baseline: baseline.clone(),
-                    metric,
-                    comparison: PairedComparison::of(
-                        &result.finals(baseline, metric),
-                        &result.finals(focus, metric),
-                    ),
-                    first_below,
-                    stays_below,
-                });
-            }
-        }
-    }
-    let mut comparisons_csv = String::from(
-        "condition,baseline,metric,pairs,mean_difference,ci95_low,ci95_high,t,t_p,focus_greater,focus_less,sign_p,rmse_first_below,rmse_below_from\n",
-    );
-    for row in &rows {
-        let d = &row.comparison;
-        let (low, high) = interval(&d.difference);
-        writeln!(
-            comparisons_csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            config.conditions[row.condition].0.name,
-            row.baseline,
-            row.metric.name(),
-            d.pairs,
-            d.difference.mean,
-            low,
-            high,
-            d.t_statistic,
-            d.t_p_value,
-            d.b_greater,
-            d.b_less,
-            d.sign_p_value,
-            samples_text(row.first_below),
-            samples_text(row.stays_below)
-        )
-        .expect("writing to a String");
-    }
-
+    let rows = comparison_rows(config, &results);
     let reference = results
         .iter()
         .position(|r| r.condition.name == config.study.reference)
@@ -676,28 +794,17 @@ pub fn write_study_report(
         focus,
         first_baseline,
     )?;
-    let mut diagnostics_csv =
-        String::from("seed,rmse_difference,hotspot_area_fraction,source_separation,field_range\n");
-    for row in &diagnostics {
-        writeln!(
-            diagnostics_csv,
-            "{},{},{},{},{}",
-            row.seed_index,
-            row.rmse_difference,
-            row.hotspot_area_fraction,
-            row.source_separation,
-            row.field_range
-        )
-        .expect("writing to a String");
-    }
 
     std::fs::create_dir_all(study_dir.join("figures"))
         .map_err(|source| SimError::io(study_dir, source))?;
     let mut written = Vec::new();
     for (name, text) in [
-        ("conditions.csv", &conditions_csv),
-        ("comparisons.csv", &comparisons_csv),
-        ("world_diagnostics.csv", &diagnostics_csv),
+        ("conditions.csv", report::conditions_csv(config, &results)),
+        ("comparisons.csv", report::comparisons_csv(config, &rows)),
+        (
+            "world_diagnostics.csv",
+            report::diagnostics_csv(&diagnostics),
+        ),
     ] {
         let path = study_dir.join(name);
         write_atomically(&path, text.as_bytes())?;
@@ -712,9 +819,9 @@ pub fn write_study_report(
         .map_err(|e| figure_error(&figure, e.as_ref()))?;
     written.push(figure);
 
-    let report = render_study(config, &results, &rows, &diagnostics);
+    let text = report::render(config, &results, &rows, &diagnostics);
     let path = study_dir.join("report.md");
-    write_atomically(&path, report.as_bytes())?;
+    write_atomically(&path, text.as_bytes())?;
     written.push(path);
     Ok(written)
 }
@@ -730,166 +837,6 @@ fn condition_label(condition: &Condition) -> String {
     } else {
         format!("{} (added later)", condition.name)
     }
-}
-
-fn render_study(
-    config: &StudyConfig,
-    results: &[ConditionResults<'_>],
-    rows: &[ComparisonRow],
-    diagnostics: &[WorldDiagnostic],
-) -> String {
-    let focus = &config.study.focus;
-    let mut out = String::new();
-    let w = &mut out;
-    let seeds = config
-        .conditions
-        .first()
-        .map_or(0, |(_, e)| e.experiment.seeds);
-    let _ = writeln!(w, "# Study `{}`\n", config.study.name);
-    if !config.study.description.is_empty() {
-        let _ = writeln!(w, "{}\n", config.study.description.trim());
-    }
-    let _ = writeln!(
-        w,
-        "{} conditions, {seeds} seeds each; every condition is reported, favourable or not. \
-         Intervals are 95% Student-t intervals of the mean across seeds; differences are paired \
-         seed by seed (`{focus}` minus the baseline), with the paired t test and the exact sign \
-         test. Final values are at the end of the mission; \"samples per decision\" is the mean \
-         length, in samples, of the primitives a planner chose.\n",
-        config.conditions.len()
-    );
-    let _ = writeln!(w, "## Conditions\n");
-    let _ = writeln!(w, "| condition | factor | level | pre-registered |");
-    let _ = writeln!(w, "|---|---|---|---|");
-    for (condition, _) in &config.conditions {
-        let _ = writeln!(
-            w,
-            "| {} | {} | {} | {} |",
-            condition.name,
-            condition.factor,
-            condition.level,
-            if condition.registered {
-                "yes"
-            } else {
-                "no, added later"
-            }
-        );
-    }
-    let _ = writeln!(w, "\n## Final metrics per planner\n");
-    let _ = writeln!(
-        w,
-        "| condition | planner | RMSE | hotspot RMSE | hotspot-sample fraction | samples per decision |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|");
-    for (result, (_, experiment)) in results.iter().zip(&config.conditions) {
-        for planner in experiment.planner_labels() {
-            let cell = |values: Vec<f64>| {
-                let spread = Spread::of(&values);
-                let (low, high) = interval(&spread);
-                format!(
-                    "{} [{}, {}]",
-                    significant(spread.mean),
-                    significant(low),
-                    significant(high)
-                )
-            };
-            let mut cells: Vec<String> = METRICS
-                .iter()
-                .map(|&metric| cell(result.finals(&planner, metric)))
-                .collect();
-            cells.push(cell(result.samples_per_decision(&planner)));
-            let _ = writeln!(
-                w,
-                "| {} | {planner} | {} |",
-                condition_label(result.condition),
-                cells.join(" | ")
-            );
-        }
-    }
-    for baseline in &config.study.baselines {
-        let _ = writeln!(w, "\n## `{focus}` minus `{baseline}`\n");
-        let _ = writeln!(
-            w,
-            "Negative RMSE differences favour `{focus}`; positive hotspot-fraction differences do. \
-             \"RMSE first below\" is the first sample count at which `{focus}`'s mean RMSE is below \
-             `{baseline}`'s, \"below from\" the count from which it stays below to the end.\n"
-        );
-        let _ = writeln!(
-            w,
-            "| condition | metric | difference [95% interval] | t p | wins / losses | sign p | RMSE first below | below from |"
-        );
-        let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
-        for row in rows.iter().filter(|r| &r.baseline == baseline) {
-            // The crossings are of the RMSE curves: shown on the RMSE row only.
-            let crossing = |samples: Option<usize>| {
-                if row.metric == Metric::Rmse {
-                    samples_text(samples)
-                } else {
-                    String::new()
-                }
-            };
-            let d = &row.comparison;
-            let (low, high) = interval(&d.difference);
-            let (wins, losses) = if row.metric.higher_is_better() {
-                (d.b_greater, d.b_less)
-            } else {
-                (d.b_less, d.b_greater)
-            };
-            let _ = writeln!(
-                w,
-                "| {} | {} | {} [{}, {}] | {} | {wins} / {losses} | {} | {} | {} |",
-                condition_label(&config.conditions[row.condition].0),
-                row.metric.name(),
-                significant(d.difference.mean),
-                significant(low),
-                significant(high),
-                p_value(d.t_p_value),
-                p_value(d.sign_p_value),
-                crossing(row.first_below),
-                crossing(row.stays_below),
-            );
-        }
-    }
-    let _ = writeln!(
-        w,
-        "\n![final RMSE differences per condition](figures/{DIFFERENCES_FIGURE})\n"
-    );
-    let _ = writeln!(w, "## Which worlds favour `{focus}`\n");
-    let baseline = config.study.baselines.first().map_or("", String::as_str);
-    let _ = writeln!(
-        w,
-        "Condition `{}`: per seed, `{focus}` minus `{baseline}` final RMSE against properties of \
-         the world. Hotspot area fraction: the share of estimation cells above the midpoint of \
-         the field's range; source separation: the smallest distance between two source \
-         centres; field range: largest minus smallest value on the grid.\n",
-        config.study.reference
-    );
-    let _ = writeln!(
-        w,
-        "| property | Pearson r (p) | Spearman rho (p) | worlds |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|");
-    let difference: Vec<f64> = diagnostics.iter().map(|d| d.rmse_difference).collect();
-    for (name, values) in diagnostic_properties(diagnostics) {
-        let (r, rp, n) = pearson(&values, &difference);
-        let (rho, rhop, _) = spearman(&values, &difference);
-        let _ = writeln!(
-            w,
-            "| {name} | {} ({}) | {} ({}) | {n} |",
-            significant(r),
-            p_value(rp),
-            significant(rho),
-            p_value(rhop)
-        );
-    }
-    let favoured = difference.iter().filter(|d| **d < 0.0).count();
-    let _ = writeln!(
-        w,
-        "\n`{focus}` has the lower final RMSE on {favoured} of {} worlds.\n",
-        difference.len()
-    );
-    let _ = writeln!(w, "![per-world diagnostics](figures/{DIAGNOSTICS_FIGURE})");
-    out
 }
 
 fn diagnostic_properties(diagnostics: &[WorldDiagnostic]) -> [(&'static str, Vec<f64>); 3] {
@@ -915,81 +862,32 @@ fn diagnostic_properties(diagnostics: &[WorldDiagnostic]) -> [(&'static str, Vec
 type DrawResult = Result<(), Box<dyn Error>>;
 
 /// Per condition, the focus planner's final RMSE difference against each baseline with its
-/// 95% interval: one panel per baseline, one row per condition.
+/// 95% interval: one panel per baseline, one row per condition, each with the own-fit
+/// difference (filled marker, above) and the one under common hyperparameters (open marker,
+/// below).
 fn draw_differences(path: &Path, config: &StudyConfig, rows: &[ComparisonRow]) -> DrawResult {
     let n = config.conditions.len();
     let baselines = &config.study.baselines;
-    let height = 140 + 44 * n as u32;
+    let height = 160 + 44 * n as u32;
     let root = PngBackend::new(path, (520 * baselines.len().max(1) as u32 + 240, height))
         .into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(
         &format!(
-            "final RMSE, {} minus baseline (mean and 95% interval over seeds)",
+            "final RMSE, {} minus baseline (mean and 95% interval over seeds; filled: own fit, \
+             open: common hyperparameters)",
             config.study.focus
         ),
-        font(19),
+        font(17),
     )?;
     let (labels_area, panels_area) = root.split_horizontally(240);
     let panels = panels_area.split_evenly((1, baselines.len().max(1)));
     for (baseline, area) in baselines.iter().zip(panels.iter()) {
         let own: Vec<&ComparisonRow> = rows
             .iter()
-            .filter(|r| &r.baseline == baseline && r.metric == Metric::Rmse)
+            .filter(|r| &r.baseline == baseline && r.measure.metric == Metric::Rmse)
             .collect();
-        let extreme = own
-            .iter()
-            .flat_map(|r| {
-                let (low, high) = interval(&r.comparison.difference);
-                [low.abs(), high.abs(), r.comparison.difference.mean.abs()]
-            })
-            .filter(|v| v.is_finite())
-            .fold(0.0_f64, f64::max)
-            .max(1e-6)
-            * 1.1;
-        let mut chart = ChartBuilder::on(area)
-            .caption(format!("vs {baseline}"), font(17))
-            .margin(12)
-            .x_label_area_size(44)
-            .build_cartesian_2d(-extreme..extreme, -0.5..(n as f64 - 0.5))?;
-        chart
-            .configure_mesh()
-            .disable_y_mesh()
-            .disable_y_axis()
-            .x_labels(6)
-            .x_desc("difference in final RMSE (negative: focus planner better)")
-            .label_style(font(13))
-            .axis_desc_style(font(14))
-            .draw()?;
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(0.0, -0.5), (0.0, n as f64 - 0.5)],
-            BLACK.mix(0.6),
-        )))?;
-        for row in own {
-            let y = (n - 1 - row.condition) as f64;
-            let d = &row.comparison.difference;
-            let (low, high) = interval(d);
-            let colour = if high < 0.0 {
-                RGBColor(44, 160, 44)
-            } else if low > 0.0 {
-                RGBColor(214, 39, 40)
-            } else {
-                RGBColor(90, 90, 90)
-            };
-            if low.is_finite() && high.is_finite() {
-                chart.draw_series(std::iter::once(PathElement::new(
-                    vec![(low, y), (high, y)],
-                    colour.stroke_width(3),
-                )))?;
-            }
-            if d.mean.is_finite() {
-                chart.draw_series(std::iter::once(Circle::new(
-                    (d.mean, y),
-                    6,
-                    colour.filled(),
-                )))?;
-            }
-        }
+        draw_difference_panel(area, baseline, &own, n)?;
     }
     // Condition names, aligned with the rows of the panels' plotting areas.
     let (_, label_height) = labels_area.dim_in_pixel();
@@ -1005,6 +903,72 @@ fn draw_differences(path: &Path, config: &StudyConfig, rows: &[ComparisonRow]) -
         ))?;
     }
     root.present()?;
+    Ok(())
+}
+
+/// One baseline's panel of [`draw_differences`]: `rows` are its RMSE rows (both models) of the
+/// `n` conditions.
+fn draw_difference_panel(
+    area: &DrawingArea<PngBackend, plotters::coord::Shift>,
+    baseline: &str,
+    rows: &[&ComparisonRow],
+    n: usize,
+) -> DrawResult {
+    let extreme = rows
+        .iter()
+        .flat_map(|r| {
+            let (low, high) = interval(&r.comparison.difference);
+            [low.abs(), high.abs(), r.comparison.difference.mean.abs()]
+        })
+        .filter(|v| v.is_finite())
+        .fold(0.0_f64, f64::max)
+        .max(1e-6)
+        * 1.1;
+    let mut chart = ChartBuilder::on(area)
+        .caption(format!("vs {baseline}"), font(17))
+        .margin(12)
+        .x_label_area_size(44)
+        .build_cartesian_2d(-extreme..extreme, -0.5..(n as f64 - 0.5))?;
+    chart
+        .configure_mesh()
+        .disable_y_mesh()
+        .disable_y_axis()
+        .x_labels(6)
+        .x_desc("difference in final RMSE (negative: focus planner better)")
+        .label_style(font(13))
+        .axis_desc_style(font(14))
+        .draw()?;
+    chart.draw_series(std::iter::once(PathElement::new(
+        vec![(0.0, -0.5), (0.0, n as f64 - 0.5)],
+        BLACK.mix(0.6),
+    )))?;
+    for row in rows {
+        let common = row.measure.model == Model::Common;
+        let y = (n - 1 - row.condition) as f64 + if common { -0.18 } else { 0.18 };
+        let d = &row.comparison.difference;
+        let (low, high) = interval(d);
+        let colour = if high < 0.0 {
+            RGBColor(44, 160, 44)
+        } else if low > 0.0 {
+            RGBColor(214, 39, 40)
+        } else {
+            RGBColor(90, 90, 90)
+        };
+        if low.is_finite() && high.is_finite() {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(low, y), (high, y)],
+                colour.stroke_width(if common { 2 } else { 3 }),
+            )))?;
+        }
+        if d.mean.is_finite() {
+            let style = if common {
+                colour.stroke_width(2)
+            } else {
+                colour.filled()
+            };
+            chart.draw_series(std::iter::once(Circle::new((d.mean, y), 6, style)))?;
+        }
+    }
     Ok(())
 }
 

@@ -175,14 +175,21 @@ fn a_tiny_study_writes_its_report_and_resumes_without_rerunning() {
         assert!(dir.join(name).is_file(), "{name} missing");
     }
     let conditions = fs::read_to_string(dir.join("conditions.csv")).unwrap();
-    // 2 conditions x 3 planners x (3 metrics + samples per decision), plus the header.
-    assert_eq!(conditions.lines().count(), 1 + 2 * 3 * 4);
+    // 2 conditions x 3 planners x (7 measures + samples per decision), plus the header.
+    assert_eq!(conditions.lines().count(), 1 + 2 * 3 * 8);
     assert!(
         conditions.contains("old-horizon,horizon,\"tree + rollout\",false,pareto_mcts,rmse,2,")
     );
     let comparisons = fs::read_to_string(dir.join("comparisons.csv")).unwrap();
-    // 2 conditions x 2 baselines x 3 metrics.
-    assert_eq!(comparisons.lines().count(), 1 + 2 * 2 * 3);
+    // 2 conditions x 2 baselines x 7 measures.
+    assert_eq!(comparisons.lines().count(), 1 + 2 * 2 * 7);
+    assert!(
+        comparisons
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with(",model,hotspot_rule")
+    );
     let diagnostics = fs::read_to_string(dir.join("world_diagnostics.csv")).unwrap();
     assert_eq!(diagnostics.lines().count(), 1 + 2);
     for line in diagnostics.lines().skip(1) {
@@ -191,6 +198,7 @@ fn a_tiny_study_writes_its_report_and_resumes_without_rerunning() {
         assert!((0.0..=1.0).contains(&fields[2]), "{line}");
         assert!(fields[3] > 0.0 && fields[4] > 0.0, "{line}");
     }
+    assert_new_comparisons(&dir, &comparisons);
     let report = fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("old-horizon (added later)"), "{report}");
     assert!(report.contains("| old-horizon | horizon | tree + rollout | no, added later |"));
@@ -204,6 +212,70 @@ fn a_tiny_study_writes_its_report_and_resumes_without_rerunning() {
         0
     );
     assert_eq!(files_without_manifests(&dir), before);
+}
+
+/// Every condition is re-scored, and the comparisons against both baselines hold the global
+/// and peak errors under common hyperparameters and the peak-rule error and fraction of the
+/// planners' own maps, besides the median-rule ones, each labelled with its model and rule.
+fn assert_new_comparisons(dir: &Path, comparisons: &str) {
+    for condition in ["base", "old-horizon"] {
+        for name in ["rescored.csv", "common_hyperparameters.csv"] {
+            assert!(
+                dir.join(condition).join(name).is_file(),
+                "{condition}/{name}"
+            );
+        }
+    }
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    for baseline in ["information_mcts", "ucb_mcts"] {
+        let rows: Vec<Vec<&str>> = comparisons
+            .lines()
+            .filter(|line| line.starts_with(&format!("base,{baseline},")))
+            .map(|line| line.split(',').collect())
+            .collect();
+        let labels: Vec<(&str, &str, &str)> = rows
+            .iter()
+            .map(|fields| (fields[2], fields[14], fields[15]))
+            .collect();
+        assert_eq!(
+            labels,
+            [
+                ("rmse", "own_fit", "none"),
+                ("hotspot_rmse", "own_fit", "median"),
+                ("hotspot_fraction", "none", "median"),
+                ("peak_rmse", "own_fit", "peak"),
+                ("peak_fraction", "none", "peak"),
+                ("rmse", "common_hyperparameters", "none"),
+                ("peak_rmse", "common_hyperparameters", "peak"),
+            ],
+            "{baseline}"
+        );
+        // Two seeds: two pairs, and a finite mean difference, under common hyperparameters too.
+        for fields in &rows {
+            assert_eq!(fields[3], "2", "{fields:?}");
+            assert!(fields[4].parse::<f64>().unwrap().is_finite(), "{fields:?}");
+        }
+        let section = report
+            .split(&format!("## `pareto_mcts` minus `{baseline}`"))
+            .nth(1)
+            .unwrap()
+            .split("\n## ")
+            .next()
+            .unwrap();
+        for row in [
+            "| base | rmse | common hyperparameters | none |",
+            "| base | peak_rmse | common hyperparameters | peak |",
+            "| base | peak_rmse | own fit | peak |",
+            "| base | peak_fraction | none (samples only) | peak |",
+            "| base | hotspot_rmse | own fit | median |",
+        ] {
+            assert!(
+                section.contains(row),
+                "{baseline}: {row} missing in {section}"
+            );
+        }
+    }
+    assert!(report.contains("| peak RMSE (peak rule, common hyperparameters) |"));
 }
 
 #[test]
