@@ -62,7 +62,9 @@ use rand_core::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
-use crate::config::{GpConfig, KernelKind, MissionConfig, PlannerConfig, PriorMeanConfig};
+use crate::config::{
+    GpConfig, KernelKind, Lookahead, MissionConfig, PlannerConfig, PriorMeanConfig,
+};
 use crate::planner::{DecisionInputs, LawnmowerState, Mask, Motion, Planner, Surroundings};
 use crate::problem::PrimitiveTable;
 use crate::record::{GridSpec, Sample};
@@ -331,7 +333,8 @@ impl OnlinePlanner {
         let workspace = Workspace::new(area.x_min, area.x_max, area.y_min, area.y_max)
             .map_err(|error| SimError::config("area", error.to_string()))?;
         let table = PrimitiveTable::new(mission)?;
-        let safe_area = SafeArea::new(&table, workspace, mask)?;
+        let mut safe_area = SafeArea::new(&table, workspace, mask)?;
+        safe_area.set_lookahead(mission.robot.lookahead == Lookahead::Always);
         let mut planner = Planner::new(planner_config, mission, area)?;
         if let Some(lawnmower) = state.lawnmower {
             planner.set_lawnmower_state(lawnmower);

@@ -18,9 +18,10 @@
 //!   square test is exact for a cell mask, because a square no wider than a cell meets only
 //!   the cells of its four corners. The start is where the robot already is; it must itself be
 //!   on an allowed cell.
-//! * **Lookahead** (with a mask): a Dubins vehicle can reach a pose, heading for a coast
-//!   within its turning radius, from which every motion hits land. So a primitive is admissible
-//!   only if it also leaves a safe continuation: the left or the right **loiter circle** (the
+//! * **Lookahead** (on every world unless [`SafeArea::set_lookahead`] limits it to masked
+//!   ones): a Dubins vehicle can reach a pose, heading for a coast or the workspace's edge
+//!   within its turning radius, from which every motion hits land or leaves the workspace. So
+//!   a primitive is admissible only if it also leaves a safe continuation: the left or the right **loiter circle** (the
 //!   circle of the turning radius tangent to the end pose) passes the same check, points every
 //!   `s` along it. The robot could circle there for ever; no chosen primitive ends in a dead
 //!   end.
@@ -116,6 +117,8 @@ pub struct SafeArea {
     ends: Vec<Pose2>,
     /// Check points of the left and right loiter circles, in the robot frame.
     circles: [Vec<[f64; 2]>; 2],
+    /// Whether primitives need a safe loiter circle at their end on an unmasked world too.
+    lookahead_always: bool,
 }
 
 impl SafeArea {
@@ -178,6 +181,7 @@ impl SafeArea {
             checks,
             ends,
             circles: [circle(1.0), circle(-1.0)],
+            lookahead_always: true,
         })
     }
 
@@ -269,7 +273,18 @@ impl SafeArea {
     pub fn is_admissible(&self, pose: Pose2, index: usize) -> bool {
         let masked = self.is_masked();
         self.points_safe(pose, &self.checks[index], masked, self.clearance)
-            && (!masked || self.loiter_turn(pose.compose(self.ends[index])).is_some())
+            && (!self.looks_ahead() || self.loiter_turn(pose.compose(self.ends[index])).is_some())
+    }
+
+    /// Requires the lookahead on every world (`true`, the default) or only on a masked one
+    /// (`false`, the rule before; see [`RobotConfig::lookahead`](crate::config::RobotConfig::lookahead)).
+    pub fn set_lookahead(&mut self, always: bool) {
+        self.lookahead_always = always;
+    }
+
+    /// Whether a primitive needs a safe loiter circle at its end.
+    fn looks_ahead(&self) -> bool {
+        self.lookahead_always || self.is_masked()
     }
 
     /// Whether a path (e.g. a lawnmower's) is admissible by the same rule as a primitive.
@@ -280,7 +295,7 @@ impl SafeArea {
         }
         let masked = self.is_masked();
         self.world_points_safe(points.iter().map(|p| (p.x, p.y)), masked, self.clearance)
-            && (!masked || self.loiter_turn(path.end()).is_some())
+            && (!self.looks_ahead() || self.loiter_turn(path.end()).is_some())
     }
 
     /// A loiter circle of `pose` whose every check point is safe (with the lookahead's

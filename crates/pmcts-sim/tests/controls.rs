@@ -209,3 +209,75 @@ fn information_over_observable_cells_leaves_masked_cells_out() {
     );
     assert!(best(&observable) > 0.0);
 }
+
+#[test]
+fn without_a_mask_no_admissible_primitive_ends_where_the_robot_is_stuck() {
+    use pmcts_motion::Workspace;
+    use pmcts_sim::problem::PrimitiveTable;
+    use pmcts_sim::safety::SafeArea;
+
+    let table = PrimitiveTable::new(&MissionConfig::default()).unwrap();
+    let workspace = Workspace::new(0.0, 10_000.0, 0.0, 10_000.0).unwrap();
+    let mut area = SafeArea::new(&table, workspace, None).unwrap();
+    // Poses within 1.5 km of the edge, at every heading: count the admissible primitives whose
+    // end has no safe loiter circle (a dead end: the next decision has nothing to do).
+    let dead_ends = |area: &SafeArea| {
+        let (mut admissible, mut dead) = (0, 0);
+        for i in 0..60 {
+            for j in 0..24 {
+                let along = 250.0 + 9_500.0 * f64::from(i) / 59.0;
+                let inward = 1_500.0 * f64::from(i % 6) / 5.0 + 30.0;
+                let theta = std::f64::consts::TAU * f64::from(j) / 24.0;
+                for pose in [
+                    Pose2::new(along, inward, theta),
+                    Pose2::new(10_000.0 - inward, along, theta),
+                ] {
+                    for index in 0..table.len() {
+                        if area.is_admissible(pose, index) {
+                            admissible += 1;
+                            let end = table.library().path(pose, index).unwrap().end();
+                            dead += usize::from(area.loiter_turn(end).is_none());
+                        }
+                    }
+                }
+            }
+        }
+        (admissible, dead)
+    };
+    let (admissible, dead) = dead_ends(&area);
+    assert!(admissible > 1000, "{admissible}");
+    assert_eq!(dead, 0, "with the lookahead (the default) no primitive ends in a dead end");
+    area.set_lookahead(false);
+    let (_, dead) = dead_ends(&area);
+    assert!(dead > 0, "the paper's rule (no lookahead without a mask) allows dead ends");
+}
+
+#[test]
+fn missions_on_compact_worlds_with_a_zero_prior_do_not_end_stuck() {
+    // The setting in which half of Pareto MCTS's missions ended stuck at the workspace's edge
+    // before the lookahead applied without a mask.
+    use pmcts_sim::World;
+    use pmcts_sim::config::{FieldConfig, SyntheticConfig, WorldConfig};
+    use pmcts_sim::record::MissionEnd;
+
+    let world_config = WorldConfig {
+        field: FieldConfig::Synthetic(SyntheticConfig {
+            spread: [300.0, 700.0],
+            ..SyntheticConfig::default()
+        }),
+        ..WorldConfig::default()
+    };
+    let mut mission = MissionConfig {
+        sample_budget: 200,
+        ..MissionConfig::default()
+    };
+    mission.gp.prior_mean = PriorMeanConfig::Zero;
+    mission.search.iterations = 150;
+    // Without it, seed 4 ends stuck at decision 9, heading out of the south-west corner.
+    for seed in 0..6 {
+        let world = World::build(&world_config, seed).unwrap();
+        let outcome = pmcts_sim::run_mission(&mission, &pareto(), &world, seed, None).unwrap();
+        assert_eq!(outcome.end, MissionEnd::BudgetSpent, "seed {seed}");
+        assert_eq!(outcome.samples.len(), 200, "seed {seed}");
+    }
+}

@@ -246,7 +246,16 @@ fn actions_are_the_primitives_that_stay_in_the_workspace() {
         problem.actions(&PlanningState::root(pose), &mut actions);
         let mut reference = Vec::new();
         library.primitives_from(pose, &workspace(), &mut reference);
-        let reference: Vec<usize> = reference.iter().map(|p| p.index).collect();
+        // The paper's rule (samples in the workspace), less the primitives that end where no
+        // loiter circle fits: the lookahead, on unmasked worlds too.
+        let reference: Vec<usize> = reference
+            .iter()
+            .map(|p| p.index)
+            .filter(|&index| {
+                let end = library.path(pose, index).unwrap().end();
+                fixture.area.loiter_turn(end).is_some()
+            })
+            .collect();
         assert_eq!(actions, reference, "pose {pose:?}");
         if at_most == 15 {
             assert_eq!(actions.len(), 15);

@@ -130,6 +130,24 @@ pub struct RobotConfig {
     pub sampling_interval: f64,
     /// The motion-primitive library.
     pub primitives: PrimitiveConfig,
+    /// Where a primitive must leave a safe continuation (a loiter circle of its end pose that
+    /// passes the admissibility check; see [`crate::safety`]): `"always"` (default) or
+    /// `"masked"` (only on a world with a mask, this project's rule before). Without the
+    /// lookahead a robot can end a primitive at the workspace's edge facing out, where no
+    /// primitive, loiter circle or escape path is admissible, and the mission ends stuck: on
+    /// compact-source worlds with a zero prior mean, half of Pareto MCTS's missions did.
+    pub lookahead: Lookahead,
+}
+
+/// Where primitives need the dead-end lookahead (see [`RobotConfig::lookahead`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Lookahead {
+    /// On every world.
+    #[default]
+    Always,
+    /// Only on a world with a mask.
+    Masked,
 }
 
 impl Default for RobotConfig {
@@ -138,6 +156,7 @@ impl Default for RobotConfig {
             turning_radius: 250.0,
             sampling_interval: 200.0,
             primitives: PrimitiveConfig::default(),
+            lookahead: Lookahead::Always,
         }
     }
 }
