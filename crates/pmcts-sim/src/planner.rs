@@ -410,51 +410,23 @@ impl Planner {
                 format!("{} has no search", self.config.label()),
             ));
         };
-        let mut samples_remaining = inputs.sample_budget.saturating_sub(inputs.samples_taken);
-        if let PlanningHorizon::Samples(horizon) = self.horizon {
-            samples_remaining = samples_remaining.min(horizon);
-        }
-        let mut problem = InformativePlanning::new(
-            table,
-            inputs.area,
-            inputs.planning,
-            inputs.posterior,
-            inputs.mean,
-            inputs.std_dev,
-            RewardKind::Information,
-            samples_remaining,
-        );
-        problem.set_max_tree_samples(self.max_tree_samples);
+        let mut problem = decision_problem(inputs, self.horizon, self.max_tree_samples);
         let observable = match self.information_cells {
             InformationCells::Observable => self
                 .observable
-                .get_or_insert_with(|| observable_cells(inputs.area, inputs.planning)),
-            InformationCells::All => &None,
+                .get_or_insert_with(|| observable_cells(inputs.area, inputs.planning))
+                .as_deref(),
+            InformationCells::All => None,
         };
-        if let Some(cells) = observable {
-            problem.set_information_cells(cells)?;
-        }
-        let n_cells = observable.as_ref().map_or(inputs.mean.len(), |cells| {
-            cells.iter().filter(|&&c| c).count()
-        });
+        let n_cells = problem.restrict_information(observable)?;
         let reward = decision_reward(&self.config, inputs, n_cells, &mut problem, pose);
         problem.set_reward(reward);
         problem.set_path_cache_budget(self.path_cache_bytes);
         if let Some(store) = self.cache.take() {
             problem.reuse_cache(store);
         }
-        let informative_phase = matches!(
-            &self.config,
-            PlannerConfig::ParetoMcts {
-                chooser: ParetoChooser::MostInformativeFirst(first),
-                ..
-            } if inputs.samples_taken < *first
-        );
-        let mut chooser = if informative_phase {
-            PlanningChooser::Prefer(PreferObjective(0))
-        } else {
-            PlanningChooser::Uniform(Uniform)
-        };
+        let informative_phase = in_informative_phase(&self.config, inputs.samples_taken);
+        let mut chooser = PlanningChooser::of_phase(informative_phase);
         // With no admissible primitive there is nothing to search (and a wall-time budget
         // would be spent on empty iterations): loiter, escape or report the robot stuck.
         let mut admissible = Vec::new();
@@ -465,15 +437,7 @@ impl Planner {
         }
         let root = PlanningState::root(pose);
         let result = run_search(search, &mut problem, &root, &mut chooser, inputs, rng)?;
-        let chosen = if informative_phase {
-            match self.informative_root {
-                InformativeRoot::MostVisited => result.most_visited_in_front(),
-                InformativeRoot::LargestMean => result.best_in_front_by(0),
-            }
-            .or(result.best)
-        } else {
-            result.best
-        };
+        let chosen = root_choice(&result, informative_phase, self.informative_root);
         let primitive = match chosen {
             Some(child) => {
                 let primitive = result.children[child].action;
@@ -549,6 +513,60 @@ fn run_search<R: RngCore>(
     );
     set(search, budget)?;
     Ok(result)
+}
+
+/// The informative-planning problem of a decision: trajectories end at the mission's remaining
+/// budget or, for a horizon in samples, at the horizon; the tree stops at `max_tree_samples`.
+fn decision_problem<'a>(
+    inputs: &DecisionInputs<'a>,
+    horizon: PlanningHorizon,
+    max_tree_samples: Option<usize>,
+) -> InformativePlanning<'a> {
+    let mut samples_remaining = inputs.sample_budget.saturating_sub(inputs.samples_taken);
+    if let PlanningHorizon::Samples(horizon) = horizon {
+        samples_remaining = samples_remaining.min(horizon);
+    }
+    let mut problem = InformativePlanning::new(
+        inputs.table,
+        inputs.area,
+        inputs.planning,
+        inputs.posterior,
+        inputs.mean,
+        inputs.std_dev,
+        RewardKind::Information,
+        samples_remaining,
+    );
+    problem.set_max_tree_samples(max_tree_samples);
+    problem
+}
+
+/// Whether a Pareto planner with `chooser = { most_informative_first = N }` has taken fewer
+/// than `N` samples.
+fn in_informative_phase(config: &PlannerConfig, samples_taken: usize) -> bool {
+    matches!(
+        config,
+        PlannerConfig::ParetoMcts {
+            chooser: ParetoChooser::MostInformativeFirst(first),
+            ..
+        } if samples_taken < *first
+    )
+}
+
+/// The root child to take: in the most-informative phase by `rule` within the root's Pareto
+/// set, else (and when the set is empty) the most visited.
+fn root_choice(
+    result: &SearchResult<usize>,
+    informative_phase: bool,
+    rule: InformativeRoot,
+) -> Option<usize> {
+    if !informative_phase {
+        return result.best;
+    }
+    match rule {
+        InformativeRoot::MostVisited => result.most_visited_in_front(),
+        InformativeRoot::LargestMean => result.best_in_front_by(0),
+    }
+    .or(result.best)
 }
 
 /// Which cells of `planning` the robot may enter (their centres allowed by `area`); `None`
@@ -673,6 +691,17 @@ fn reward_template(config: &PlannerConfig) -> RewardKind {
 enum PlanningChooser {
     Uniform(Uniform),
     Prefer(PreferObjective),
+}
+
+impl PlanningChooser {
+    /// The most informative child in the most-informative phase, else a uniform choice.
+    fn of_phase(informative_phase: bool) -> PlanningChooser {
+        if informative_phase {
+            PlanningChooser::Prefer(PreferObjective(0))
+        } else {
+            PlanningChooser::Uniform(Uniform)
+        }
+    }
 }
 
 impl ChildChooser for PlanningChooser {

@@ -447,6 +447,22 @@ impl<'a> InformativePlanning<'a> {
         Ok(self.conditioner.set_gain_points(Some(cells))?)
     }
 
+    /// With `cells`, counts the variance reduction over those cells only (see
+    /// [`set_information_cells`](Self::set_information_cells)); returns the number of cells
+    /// the information objective counts (all planning cells without `cells`).
+    ///
+    /// # Errors
+    /// As [`set_information_cells`](Self::set_information_cells).
+    pub fn restrict_information(&mut self, cells: Option<&'a [bool]>) -> Result<usize, SimError> {
+        match cells {
+            Some(cells) => {
+                self.set_information_cells(cells)?;
+                Ok(cells.iter().filter(|&&counted| counted).count())
+            }
+            None => Ok(self.grid.len()),
+        }
+    }
+
     /// Takes over the allocations of an earlier decision's tree-path cache: the cache is
     /// emptied here, so that freeing thousands of cached steps happens when a decision starts
     /// (inside its wall-time limit) and not after its search (past the limit).
