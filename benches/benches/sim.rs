@@ -250,6 +250,21 @@ fn decision_horizons(c: &mut Criterion) {
             bencher.iter(|| black_box(planner.decide(&inputs, pose, &mut rng).expect("decision")))
         });
     }
+    // The default decision under the rules before the controls of issue 18: no dead-end
+    // lookahead without a mask, so that the cost of the lookahead shows in the same run.
+    let mut area = fixture.area.clone();
+    area.set_lookahead(false);
+    let mut planner =
+        Planner::new(&planner_config, &fixture.mission, fixture.world.grid()).expect("planner");
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let inputs = DecisionInputs {
+        area: &area,
+        ..fixture.inputs(1000)
+    };
+    let pose = Pose2::new(5_000.0, 5_000.0, 0.4);
+    group.bench_function("samples_20_without_lookahead", |bencher| {
+        bencher.iter(|| black_box(planner.decide(&inputs, pose, &mut rng).expect("decision")))
+    });
     group.finish();
 }
 
