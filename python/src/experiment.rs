@@ -176,9 +176,8 @@ fn summary_rows<'py>(py: Python<'py>, path: &Path) -> PyResult<Bound<'py, PyList
 /// rows : list of dict
 ///     The rows of ``summary.csv``: ``planner`` (str), ``seed`` (int, the seed index),
 ///     ``samples`` (int), and the floats ``rmse``, ``mae``, ``hotspot_rmse``,
-///     ``hotspot_mae``, ``hotspot_fraction`` (hotspots: cells above the median),
-///     ``peak_rmse``, ``peak_mae`` and ``peak_fraction`` (peaks: cells above the midpoint of
-///     the field's range) of that planner on that seed after that many samples.
+///     ``hotspot_mae`` and ``hotspot_fraction`` (hotspots: cells above the median) of that
+///     planner on that seed after that many samples.
 ///
 /// Raises
 /// ------

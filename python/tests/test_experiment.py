@@ -11,7 +11,7 @@ from pmcts import run_experiment
 from pmcts.experiment import run_experiment as run_experiment_again
 
 COLUMNS = ["planner", "seed", "samples", "rmse", "mae", "hotspot_rmse", "hotspot_mae",
-           "hotspot_fraction", "peak_rmse", "peak_mae", "peak_fraction"]
+           "hotspot_fraction"]
 
 
 def raises(kind, *fragments):

@@ -246,10 +246,16 @@ fn without_a_mask_no_admissible_primitive_ends_where_the_robot_is_stuck() {
     };
     let (admissible, dead) = dead_ends(&area);
     assert!(admissible > 1000, "{admissible}");
-    assert_eq!(dead, 0, "with the lookahead (the default) no primitive ends in a dead end");
+    assert_eq!(
+        dead, 0,
+        "with the lookahead (the default) no primitive ends in a dead end"
+    );
     area.set_lookahead(false);
     let (_, dead) = dead_ends(&area);
-    assert!(dead > 0, "the paper's rule (no lookahead without a mask) allows dead ends");
+    assert!(
+        dead > 0,
+        "the paper's rule (no lookahead without a mask) allows dead ends"
+    );
 }
 
 #[test]
