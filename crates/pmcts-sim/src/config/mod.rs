@@ -565,6 +565,12 @@ impl MissionConfig {
         let sensor = format!("{prefix}.sensor");
         non_negative(&sensor, "noise_std", self.sensor.noise_std)?;
 
+        self.validate_gp(prefix)?;
+        self.validate_search(prefix)
+    }
+
+    /// The GP's keys, under `prefix.gp`.
+    fn validate_gp(&self, prefix: &str) -> Result<(), SimError> {
         let gp = format!("{prefix}.gp");
         positive(&gp, "signal_variance", self.gp.signal_variance)?;
         positive(&gp, "length_scale", self.gp.length_scale)?;
@@ -626,7 +632,11 @@ impl MissionConfig {
                 ),
             ));
         }
+        Ok(())
+    }
 
+    /// The search's keys, under `prefix.search`.
+    fn validate_search(&self, prefix: &str) -> Result<(), SimError> {
         let search = format!("{prefix}.search");
         at_least(&search, "iterations", self.search.iterations, 1)?;
         at_least(&search, "max_depth", self.search.max_depth, 1)?;

@@ -502,39 +502,7 @@ impl WorldConfig {
             }
         }
         match &self.field {
-            FieldConfig::Synthetic(synthetic) => {
-                let prefix = format!("{prefix}.field");
-                at_least(&prefix, "n_sources", synthetic.n_sources, 1)?;
-                range(&prefix, "amplitude", synthetic.amplitude, false)?;
-                range(&prefix, "spread", synthetic.spread, true)?;
-                if synthetic.shape == SourceShapeKind::Anisotropic {
-                    range(&prefix, "aspect", synthetic.aspect, true)?;
-                    if synthetic.aspect[0] < 1.0 {
-                        return Err(SimError::config(
-                            format!("{prefix}.aspect"),
-                            format!(
-                                "must be >= 1 (major over minor), got {:?}",
-                                synthetic.aspect
-                            ),
-                        ));
-                    }
-                }
-                non_negative(&prefix, "margin", synthetic.margin)?;
-                synthetic
-                    .background
-                    .validate_at(&format!("{prefix}.background"))?;
-                let smallest = self.width.min(self.height);
-                if 2.0 * synthetic.margin >= smallest {
-                    return Err(SimError::config(
-                        format!("{prefix}.margin"),
-                        format!(
-                            "must be < half the smaller world extent ({}), got {}",
-                            smallest / 2.0,
-                            synthetic.margin
-                        ),
-                    ));
-                }
-            }
+            FieldConfig::Synthetic(synthetic) => self.validate_synthetic(synthetic, prefix)?,
             FieldConfig::Grid(grid) => {
                 let prefix = format!("{prefix}.field");
                 if grid.path.as_os_str().is_empty() {
@@ -553,6 +521,47 @@ impl WorldConfig {
                 crops.validate_at(&format!("{prefix}.field"), self.width, self.height)?;
             }
         }
+        Ok(())
+    }
+
+    /// The synthetic field's keys, under `prefix.field`.
+    fn validate_synthetic(
+        &self,
+        synthetic: &SyntheticConfig,
+        prefix: &str,
+    ) -> Result<(), SimError> {
+        let prefix = format!("{prefix}.field");
+        at_least(&prefix, "n_sources", synthetic.n_sources, 1)?;
+        range(&prefix, "amplitude", synthetic.amplitude, false)?;
+        range(&prefix, "spread", synthetic.spread, true)?;
+        if synthetic.shape == SourceShapeKind::Anisotropic {
+            range(&prefix, "aspect", synthetic.aspect, true)?;
+            if synthetic.aspect[0] < 1.0 {
+                return Err(SimError::config(
+                    format!("{prefix}.aspect"),
+                    format!(
+                        "must be >= 1 (major over minor), got {:?}",
+                        synthetic.aspect
+                    ),
+                ));
+            }
+        }
+        non_negative(&prefix, "margin", synthetic.margin)?;
+        synthetic
+            .background
+            .validate_at(&format!("{prefix}.background"))?;
+        let smallest = self.width.min(self.height);
+        if 2.0 * synthetic.margin >= smallest {
+            return Err(SimError::config(
+                format!("{prefix}.margin"),
+                format!(
+                    "must be < half the smaller world extent ({}), got {}",
+                    smallest / 2.0,
+                    synthetic.margin
+                ),
+            ));
+        }
+
         Ok(())
     }
 }
