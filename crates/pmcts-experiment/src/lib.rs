@@ -15,6 +15,7 @@
 //! | `trials/<planner>-seed<k>.json` | one finished trial: identity, seeds, config hash, the whole mission outcome |
 //! | `summary.csv` | `planner,seed,samples,rmse,mae,hotspot_rmse,hotspot_mae,hotspot_fraction` |
 //! | `decisions/<planner>-seed<k>.csv` | the metrics and pose after every decision of one trial |
+//! | `all_decisions.csv` | every field of every decision record of every trial in one table (the eight metrics, early ends, pose); a study reads its conditions from it |
 //! | `rescored.csv`, `common_hyperparameters.csv` | with `[experiment] rescore = true` (always in a study): every metric point re-scored under hyperparameters common to the planners of a seed ([`rescore`]) |
 //! | `figures/*.png` | paths and estimates per planner, error curves, hotspot-sample fraction |
 //! | `report.md` | final metrics (mean ± std), metrics along the mission, paired comparisons, figures |

@@ -107,6 +107,11 @@ pub struct Host {
     pub arch: String,
     /// Logical processors available to the process.
     pub cpus: usize,
+    /// The processor model (the first `model name` of `/proc/cpuinfo`), or empty where it is
+    /// not known (and in manifests written before it was recorded). Results are the same bytes
+    /// on one processor model; another may differ in the last bits (its SIMD path).
+    #[serde(default)]
+    pub cpu_model: String,
 }
 
 impl Host {
@@ -132,8 +137,22 @@ impl Host {
             os: std::env::consts::OS.to_owned(),
             arch: std::env::consts::ARCH.to_owned(),
             cpus: std::thread::available_parallelism().map_or(1, usize::from),
+            cpu_model: cpu_model(),
         }
     }
+}
+
+/// The first `model name` of `/proc/cpuinfo`, or empty.
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|text| {
+            text.lines()
+                .find(|line| line.starts_with("model name"))
+                .and_then(|line| line.split_once(':'))
+                .map(|(_, model)| model.trim().to_owned())
+        })
+        .unwrap_or_default()
 }
 
 /// The source revision of `dir` and whether its working tree is dirty, asked of `git`.

@@ -424,7 +424,8 @@ fn run_one<R: TrialRunner>(
     Ok(record)
 }
 
-/// Writes `summary.csv`, `decisions/*.csv`, `report.md` and `figures/*.png` for `records`,
+/// Writes `summary.csv`, `all_decisions.csv`, `decisions/*.csv`, `report.md` and
+/// `figures/*.png` for `records`,
 /// and, when the configuration asks for it (`experiment.rescore`), `rescored.csv` and
 /// `common_hyperparameters.csv` (computed on the current rayon pool).
 ///
@@ -462,7 +463,8 @@ fn write_outputs(
     Ok((outputs, figure_result))
 }
 
-/// Writes `summary.csv` and `decisions/*.csv` for `ordered` and returns the files written.
+/// Writes `summary.csv`, `all_decisions.csv` and `decisions/*.csv` for `ordered` and returns
+/// the files written.
 fn write_tables(
     experiment_dir: &Path,
     manifest: &Manifest,
@@ -474,6 +476,9 @@ fn write_tables(
         &path,
         tables::summary_csv(ordered, &manifest.summary_samples).as_bytes(),
     )?;
+    outputs.push(path);
+    let path = experiment_dir.join(tables::ALL_DECISIONS_FILE);
+    write_atomically(&path, tables::all_decisions_csv(ordered).as_bytes())?;
     outputs.push(path);
     for record in ordered {
         let path = experiment_dir

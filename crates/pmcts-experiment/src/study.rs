@@ -25,7 +25,17 @@
 //! experiment. Every condition re-scores its maps under common hyperparameters
 //! (`experiment.rescore` is set whatever the file says; [`crate::rescore`]), so a difference
 //! between planners can be read apart from what each planner's own hyperparameter fit learned.
-//! Once every trial is there, [`write_study_report`] writes `<out>/<study>/`: `report.md`,
+//!
+//! A condition is read back from its tables, not its trials: `all_decisions.csv` (every
+//! decision record of every trial) and `rescored.csv`; the per-world diagnostics rebuild the
+//! reference condition's worlds from their seeds. A condition whose directory holds its whole
+//! run's manifest and those tables is finished: a later run of the study neither runs nor
+//! rewrites it, even without its trial files. So a study longer than one sitting can go on
+//! elsewhere from its finished conditions' small files (a few hundred kilobytes each, against
+//! tens of megabytes of trials); delete a condition's `manifest.json` to rewrite its outputs
+//! from its trials.
+//!
+//! Once every condition is there, [`write_study_report`] writes `<out>/<study>/`: `report.md`,
 //! `conditions.csv` (per condition and planner, each final measure's mean and 95% interval),
 //! `comparisons.csv` (per condition, the paired differences of the focus planner against each
 //! baseline), `world_diagnostics.csv`, and the figures `figures/differences.png` and
@@ -40,11 +50,14 @@
 use super::config::{ExperimentConfig, deep_merge, is_label};
 use super::curves::{Metric, curve_grid, mean_curve};
 use super::figures::{PngBackend, figure_error, font, register_font};
+use super::manifest::{MANIFEST_FILE, Manifest};
 use super::report::{p_value, significant};
 use super::rescore::{RESCORED_FILE, RescoredPoint, final_value, read_points};
 use super::runner::{RunOptions, RunSummary};
+use super::seeding;
 use super::stats::{PairedComparison, Spread, student_t_two_sided_p};
-use super::trials::{TrialRecord, read_all, write_atomically};
+use super::tables::{ALL_DECISIONS_FILE, TrialDecisions, read_all_decisions};
+use super::trials::write_atomically;
 use plotters::prelude::*;
 use pmcts_sim::SimError;
 use pmcts_sim::config::FieldConfig;
@@ -326,7 +339,16 @@ pub fn run_study(
     let mut conditions = Vec::with_capacity(config.conditions.len());
     for (index, (condition, experiment)) in config.conditions.iter().enumerate() {
         on_condition(index, condition);
-        conditions.push(super::run_experiment(experiment, &condition_options)?);
+        let dir = study_dir.join(&condition.name);
+        let finished = if options.shard.is_none() {
+            finished_condition(experiment, &dir)?
+        } else {
+            None
+        };
+        match finished {
+            Some(summary) => conditions.push(summary),
+            None => conditions.push(super::run_experiment(experiment, &condition_options)?),
+        }
     }
     let outputs = if options.shard.is_some() {
         Vec::new()
@@ -338,6 +360,42 @@ pub fn run_study(
         conditions,
         outputs,
     })
+}
+
+/// The summary of a condition whose directory `dir` already holds its finished outputs: the
+/// manifest of a whole run (not of a shard) with the condition's configuration hash, its seed
+/// count and every trial, and the tables the study reads (`all_decisions.csv`, `rescored.csv`)
+/// beside its `report.md`. Such a condition is neither run nor rewritten (its re-scoring is not
+/// repeated), and needs no trial files: its tables are its results. `None` for anything else,
+/// which [`super::run_experiment`] then runs or resumes (and rejects trials of another
+/// configuration, as always).
+///
+/// # Errors
+/// [`SimError::Json`] or an I/O error for a manifest that cannot be read.
+fn finished_condition(
+    experiment: &ExperimentConfig,
+    dir: &Path,
+) -> Result<Option<RunSummary>, SimError> {
+    let path = dir.join(MANIFEST_FILE);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let manifest = Manifest::read(&path)?;
+    let trials = manifest.trials_run + manifest.trials_skipped;
+    let complete = manifest.shard.is_none()
+        && manifest.config_hash == experiment.config_hash()?
+        && manifest.seeds.len() as u64 == experiment.experiment.seeds
+        && trials == experiment.experiment.seeds as usize * experiment.planners.len()
+        && [ALL_DECISIONS_FILE, RESCORED_FILE, "report.md"]
+            .iter()
+            .all(|file| dir.join(file).is_file());
+    Ok(complete.then(|| RunSummary {
+        experiment_dir: dir.to_path_buf(),
+        trials_run: 0,
+        trials_skipped: trials,
+        outputs: Vec::new(),
+        wall_time_seconds: 0.0,
+    }))
 }
 
 /// Which map a compared value scores.
@@ -433,11 +491,11 @@ const MEASURES: [Measure; 7] = [
 /// per-world diagnostics.
 const OWN_RMSE: Measure = Measure::own(Metric::Rmse);
 
-/// One condition's results, read back from its trials and its `rescored.csv`.
+/// One condition's results, read back from its `all_decisions.csv` and its `rescored.csv`.
 struct ConditionResults<'a> {
     condition: &'a Condition,
-    /// Per planner label, the trials in seed order.
-    trials: BTreeMap<String, Vec<TrialRecord>>,
+    /// Per planner label, the trials' decision records in seed order.
+    trials: BTreeMap<String, Vec<TrialDecisions>>,
     /// The condition's metric points re-scored under common hyperparameters.
     rescored: Vec<RescoredPoint>,
 }
@@ -450,7 +508,6 @@ impl ConditionResults<'_> {
                 .iter()
                 .map(|trial| {
                     trial
-                        .outcome
                         .decisions
                         .last()
                         .map_or(f64::NAN, |record| record.metric(metric))
@@ -468,13 +525,8 @@ impl ConditionResults<'_> {
                 trials
                     .iter()
                     .map(|trial| {
-                        final_value(
-                            &self.rescored,
-                            planner,
-                            trial.spec.seed_index,
-                            measure.metric,
-                        )
-                        .unwrap_or(f64::NAN)
+                        final_value(&self.rescored, planner, trial.seed_index, measure.metric)
+                            .unwrap_or(f64::NAN)
                     })
                     .collect()
             }),
@@ -487,8 +539,8 @@ impl ConditionResults<'_> {
         self.trials.get(planner).map_or_else(Vec::new, |trials| {
             trials
                 .iter()
-                .map(|trial| match trial.outcome.decisions.last() {
-                    Some(last) => last.samples as f64 / trial.outcome.decisions.len() as f64,
+                .map(|trial| match trial.decisions.last() {
+                    Some(last) => last.samples as f64 / trial.decisions.len() as f64,
                     None => f64::NAN,
                 })
                 .collect()
@@ -502,7 +554,7 @@ impl ConditionResults<'_> {
             self.trials.get(planner).map_or_else(Vec::new, |trials| {
                 trials
                     .iter()
-                    .map(|trial| trial.outcome.decisions.as_slice())
+                    .map(|trial| trial.decisions.as_slice())
                     .collect()
             })
         };
@@ -542,28 +594,34 @@ fn read_condition<'a>(
     experiment: &ExperimentConfig,
 ) -> Result<ConditionResults<'a>, SimError> {
     let dir = study_dir.join(&condition.name);
-    let records = read_all(&dir)?;
     let expected = experiment.experiment.seeds as usize * experiment.planners.len();
-    if records.len() < expected {
+    let path = dir.join(ALL_DECISIONS_FILE);
+    if !path.exists() {
         return Err(SimError::Merge {
             path: dir,
             message: format!(
-                "holds {} of the condition's {expected} trials; run the study (every shard) to the end first",
-                records.len()
+                "has no {ALL_DECISIONS_FILE}: run the study (every shard) to the end first"
             ),
         });
     }
-    let mut trials: BTreeMap<String, Vec<TrialRecord>> = BTreeMap::new();
-    for record in records {
-        if record.spec.seed_index < experiment.experiment.seeds {
-            trials
-                .entry(record.spec.planner.clone())
-                .or_default()
-                .push(record);
+    let mut trials: BTreeMap<String, Vec<TrialDecisions>> = BTreeMap::new();
+    let mut held = 0;
+    for trial in read_all_decisions(&path)? {
+        if trial.seed_index < experiment.experiment.seeds {
+            held += 1;
+            trials.entry(trial.planner.clone()).or_default().push(trial);
         }
     }
+    if held < expected {
+        return Err(SimError::Merge {
+            path: dir,
+            message: format!(
+                "holds {held} of the condition's {expected} trials; run the study (every shard) to the end first"
+            ),
+        });
+    }
     for list in trials.values_mut() {
-        list.sort_by_key(|record| record.spec.seed_index);
+        list.sort_by_key(|trial| trial.seed_index);
     }
     let mut rescored = read_points(&dir.join(RESCORED_FILE))?;
     rescored.retain(|point| point.seed_index < experiment.experiment.seeds);
@@ -607,11 +665,16 @@ fn world_diagnostics(
     let Some(trials) = results.trials.get(focus) else {
         return Ok(Vec::new());
     };
+    let base_seed = experiment.experiment.base_seed;
     let mut rows = Vec::with_capacity(trials.len());
     for (trial, rmse_difference) in trials.iter().zip(difference) {
-        let truth: Vec<f64> = trial
-            .outcome
-            .ground_truth
+        // The world as the trial's mission built it, and the ground truth it scored against.
+        let world = World::build(
+            &experiment.world,
+            seeding::world_seed(base_seed, trial.seed_index),
+        )?;
+        let truth: Vec<f64> = world
+            .ground_truth()
             .iter()
             .copied()
             .filter(|v| v.is_finite())
@@ -625,7 +688,6 @@ fn world_diagnostics(
         let hotspot_area_fraction =
             truth.iter().filter(|&&v| v > midpoint).count() as f64 / truth.len().max(1) as f64;
         let source_separation = if matches!(experiment.world.field, FieldConfig::Synthetic(_)) {
-            let world = World::build(&experiment.world, trial.spec.world_seed)?;
             let sources = world.sources().unwrap_or(&[]);
             let mut closest = f64::NAN;
             for (i, a) in sources.iter().enumerate() {
@@ -643,7 +705,7 @@ fn world_diagnostics(
             f64::NAN
         };
         rows.push(WorldDiagnostic {
-            seed_index: trial.spec.seed_index,
+            seed_index: trial.seed_index,
             rmse_difference,
             hotspot_area_fraction,
             source_separation,

@@ -1,5 +1,6 @@
-//! CSV tables: `summary.csv` (one row per planner, seed and recorded sample count) and one
-//! per-decision table per trial.
+//! CSV tables: `summary.csv` (one row per planner, seed and recorded sample count), one
+//! per-decision table per trial, and `all_decisions.csv` (every field of every decision record
+//! of every trial, in one table: what a study reads back from its conditions).
 //!
 //! The metrics "at `c` samples" of a trial are those recorded after the first decision at which
 //! the robot had taken at least `c` samples: a decision takes several samples at once, so this is
@@ -9,8 +10,10 @@
 
 use super::trials::TrialRecord;
 use pmcts_eval::Metric;
+use pmcts_sim::SimError;
 use pmcts_sim::record::DecisionRecord;
 use std::fmt::Write as _;
+use std::path::Path;
 
 /// The header of `summary.csv` (part of the public contract).
 pub const SUMMARY_HEADER: &str =
@@ -19,6 +22,15 @@ pub const SUMMARY_HEADER: &str =
 /// The header of a per-decision table.
 pub const DECISIONS_HEADER: &str =
     "decision,samples,rmse,mae,hotspot_rmse,hotspot_mae,hotspot_fraction,x,y,theta";
+
+/// The file of every decision record of every trial in an experiment directory.
+pub const ALL_DECISIONS_FILE: &str = "all_decisions.csv";
+
+/// The header of `all_decisions.csv`: the trial (`planner`, `seed` index), then every field of
+/// a decision record, the eight metrics in the order of `pmcts_eval::Metric::ALL`.
+pub const ALL_DECISIONS_HEADER: &str = "planner,seed,decision,samples,rmse,mae,hotspot_rmse,\
+                                        hotspot_mae,hotspot_fraction,peak_rmse,peak_mae,\
+                                        peak_fraction,early_ends,x,y,theta";
 
 /// The header of `rescored.csv`: the layout of `summary.csv` with all eight metrics
 /// (`pmcts_eval::Metric::ALL`, in that order).
@@ -118,6 +130,128 @@ pub fn decisions_csv(decisions: &[DecisionRecord]) -> String {
         );
     }
     text
+}
+
+/// `all_decisions.csv` for `records` (already in the order the trials should appear): one row
+/// per decision record, every field, floats in Rust's shortest round-trip formatting, so that
+/// [`read_all_decisions`] gives back the records bit for bit.
+#[must_use]
+pub fn all_decisions_csv(records: &[TrialRecord]) -> String {
+    let rows: usize = records.iter().map(|r| r.outcome.decisions.len()).sum();
+    let mut text = String::with_capacity(200 * (rows + 1));
+    text.push_str(ALL_DECISIONS_HEADER);
+    text.push('\n');
+    for record in records {
+        for d in &record.outcome.decisions {
+            let _ = writeln!(
+                text,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                record.spec.planner,
+                record.spec.seed_index,
+                d.decision,
+                d.samples,
+                d.rmse,
+                d.mae,
+                d.hotspot_rmse,
+                d.hotspot_mae,
+                d.hotspot_fraction,
+                d.peak_rmse,
+                d.peak_mae,
+                d.peak_fraction,
+                d.early_ends,
+                d.x,
+                d.y,
+                d.theta,
+            );
+        }
+    }
+    text
+}
+
+/// One trial's decision records, as `all_decisions.csv` holds them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrialDecisions {
+    /// The planner's label.
+    pub planner: String,
+    /// The seed index.
+    pub seed_index: u64,
+    /// The decision records, in order.
+    pub decisions: Vec<DecisionRecord>,
+}
+
+/// Reads an `all_decisions.csv` written by [`all_decisions_csv`]: one entry per trial, in file
+/// order (a trial's rows are consecutive).
+///
+/// # Errors
+/// [`SimError::MissingResults`] naming the file when it cannot be read, has another header, a
+/// malformed row, or a trial whose rows are not consecutive.
+pub fn read_all_decisions(path: &Path) -> Result<Vec<TrialDecisions>, SimError> {
+    let missing = |message: String| SimError::MissingResults {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|error| missing(format!("cannot be read ({error})")))?;
+    let mut lines = text.lines();
+    if lines.next() != Some(ALL_DECISIONS_HEADER) {
+        return Err(missing(format!(
+            "does not start with the header `{ALL_DECISIONS_HEADER}`"
+        )));
+    }
+    let mut trials: Vec<TrialDecisions> = Vec::new();
+    for (index, line) in lines.enumerate() {
+        let (planner, seed_index, record) = parse_decision_row(line)
+            .ok_or_else(|| missing(format!("line {} is malformed: {line}", index + 2)))?;
+        match trials.last_mut() {
+            Some(last) if last.planner == planner && last.seed_index == seed_index => {
+                last.decisions.push(record);
+            }
+            _ => {
+                if trials
+                    .iter()
+                    .any(|t| t.planner == planner && t.seed_index == seed_index)
+                {
+                    return Err(missing(format!(
+                        "line {}: the rows of trial {planner} seed {seed_index} are not \
+                         consecutive",
+                        index + 2
+                    )));
+                }
+                trials.push(TrialDecisions {
+                    planner: planner.to_owned(),
+                    seed_index,
+                    decisions: vec![record],
+                });
+            }
+        }
+    }
+    Ok(trials)
+}
+
+/// One row of `all_decisions.csv`: the planner, the seed index and the record.
+fn parse_decision_row(line: &str) -> Option<(&str, u64, DecisionRecord)> {
+    let fields: Vec<&str> = line.split(',').collect();
+    if fields.len() != 16 {
+        return None;
+    }
+    let float = |i: usize| fields[i].parse::<f64>().ok();
+    let record = DecisionRecord {
+        decision: fields[2].parse().ok()?,
+        samples: fields[3].parse().ok()?,
+        rmse: float(4)?,
+        mae: float(5)?,
+        hotspot_rmse: float(6)?,
+        hotspot_mae: float(7)?,
+        hotspot_fraction: float(8)?,
+        peak_rmse: float(9)?,
+        peak_mae: float(10)?,
+        peak_fraction: float(11)?,
+        early_ends: fields[12].parse().ok()?,
+        x: float(13)?,
+        y: float(14)?,
+        theta: float(15)?,
+    };
+    Some((fields[0], fields[1].parse().ok()?, record))
 }
 
 #[cfg(test)]
@@ -227,5 +361,76 @@ mod tests {
         assert_eq!(second.len(), 10);
         assert_eq!(second[3].parse::<f64>().unwrap(), decisions[1].mae);
         assert_eq!(second[5], "NaN");
+    }
+
+    fn record(planner: &str, seed_index: u64, decisions: Vec<DecisionRecord>) -> TrialRecord {
+        let mut outcome = synthetic_outcome(planner, seed_index, 30, 7, 2);
+        outcome.decisions = decisions;
+        TrialRecord {
+            experiment: "e".to_owned(),
+            config_hash: "h".to_owned(),
+            spec: TrialSpec {
+                trial_index: 0,
+                planner_index: 0,
+                planner: planner.to_owned(),
+                seed_index,
+                world_seed: 1,
+                trial_seed: 2,
+            },
+            outcome,
+        }
+    }
+
+    #[test]
+    fn all_decisions_read_back_bit_for_bit() {
+        let mut first = vec![decision(0, 5, 0.125), decision(1, 10, 1.0 / 3.0)];
+        first[1].hotspot_mae = f64::NAN;
+        first[1].peak_rmse = 0.1 + 0.2;
+        first[1].early_ends = 17;
+        first[0].theta = -std::f64::consts::FRAC_PI_3;
+        let second = vec![decision(0, 7, 2.0f64.sqrt())];
+        let records = [
+            record("pareto_mcts", 4, first),
+            record("ucb_mcts", 0, second),
+        ];
+        let dir = std::env::temp_dir().join(format!("pmcts-all-decisions-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(ALL_DECISIONS_FILE);
+        std::fs::write(&path, all_decisions_csv(&records)).unwrap();
+        let read = read_all_decisions(&path).unwrap();
+        assert_eq!(read.len(), 2);
+        for (trial, record) in read.iter().zip(&records) {
+            assert_eq!(trial.planner, record.spec.planner);
+            assert_eq!(trial.seed_index, record.spec.seed_index);
+            assert_eq!(trial.decisions.len(), record.outcome.decisions.len());
+            for (a, b) in trial.decisions.iter().zip(&record.outcome.decisions) {
+                // Bit for bit, NaN included (NaN != NaN under PartialEq).
+                for metric in Metric::ALL {
+                    assert_eq!(a.metric(metric).to_bits(), b.metric(metric).to_bits());
+                }
+                assert_eq!(
+                    (a.decision, a.samples, a.early_ends),
+                    (b.decision, b.samples, b.early_ends)
+                );
+                assert_eq!(
+                    [a.x, a.y, a.theta].map(f64::to_bits),
+                    [b.x, b.y, b.theta].map(f64::to_bits)
+                );
+            }
+        }
+        // A header, a row or an order it does not know is an error naming the file.
+        let text = all_decisions_csv(&records);
+        let lines: Vec<&str> = text.lines().collect();
+        let broken = [
+            text.replacen("planner,seed", "planner,seed_index", 1),
+            format!("{}\n{},extra\n", lines[0], lines[1]),
+            format!("{}\n{}\n{}\n{}\n", lines[0], lines[1], lines[3], lines[2]),
+        ];
+        for text in broken {
+            std::fs::write(&path, &text).unwrap();
+            let error = read_all_decisions(&path).unwrap_err().to_string();
+            assert!(error.contains(ALL_DECISIONS_FILE), "{error}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

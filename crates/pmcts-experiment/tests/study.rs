@@ -214,6 +214,85 @@ fn a_tiny_study_writes_its_report_and_resumes_without_rerunning() {
     assert_eq!(files_without_manifests(&dir), before);
 }
 
+/// A finished condition is kept as its small files (manifest and tables, as a repository keeps
+/// them): a study run elsewhere from those alone runs and rewrites nothing of it, and writes the
+/// same report bytes; a condition without its tables is rewritten from its trials.
+#[test]
+fn a_study_goes_on_from_its_finished_conditions_tables_alone() {
+    let out = scratch_dir("study", "tables");
+    let study = parse(TINY).unwrap();
+    run_study(&study, &options(&out, 2), |_, _| {}).unwrap();
+    let dir = out.join("tiny-study");
+    let study_files = [
+        "report.md",
+        "conditions.csv",
+        "comparisons.csv",
+        "world_diagnostics.csv",
+    ];
+    let read = |root: &Path, name: &str| fs::read(root.join(name)).unwrap();
+    // Elsewhere: only what is not a trial, a checkpoint, a figure or the study's own output.
+    let elsewhere = scratch_dir("study", "tables-elsewhere");
+    let copy = elsewhere.join("tiny-study");
+    for condition in ["base", "old-horizon"] {
+        fs::create_dir_all(copy.join(condition)).unwrap();
+        for name in [
+            "manifest.json",
+            "summary.csv",
+            "all_decisions.csv",
+            "rescored.csv",
+            "common_hyperparameters.csv",
+            "report.md",
+        ] {
+            fs::copy(
+                dir.join(condition).join(name),
+                copy.join(condition).join(name),
+            )
+            .unwrap();
+        }
+    }
+    let again = run_study(&study, &options(&elsewhere, 1), |_, _| {}).unwrap();
+    assert_eq!(
+        again
+            .conditions
+            .iter()
+            .map(|c| (c.trials_run, c.trials_skipped, c.outputs.len()))
+            .collect::<Vec<_>>(),
+        [(0, 6, 0), (0, 6, 0)]
+    );
+    assert!(
+        !copy.join("base/trials").exists(),
+        "the condition ran again"
+    );
+    for name in study_files {
+        assert_eq!(read(&copy, name), read(&dir, name), "{name}");
+    }
+
+    // A condition whose tables are gone is not finished: its trials are read and its outputs
+    // written again, the same bytes.
+    let tables = read(&dir, "base/all_decisions.csv");
+    fs::remove_file(dir.join("base/all_decisions.csv")).unwrap();
+    let rewritten = run_study(&study, &options(&out, 1), |_, _| {}).unwrap();
+    assert_eq!(rewritten.conditions[0].trials_skipped, 6);
+    assert!(!rewritten.conditions[0].outputs.is_empty());
+    assert!(rewritten.conditions[1].outputs.is_empty());
+    assert_eq!(read(&dir, "base/all_decisions.csv"), tables);
+
+    // Nor is one whose manifest is a shard's or of another configuration: its trials decide.
+    let manifest_path = copy.join("old-horizon/manifest.json");
+    let manifest = fs::read_to_string(&manifest_path).unwrap();
+    let hash = serde_json::from_str::<serde_json::Value>(&manifest).unwrap()["config_hash"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    fs::write(&manifest_path, manifest.replace(&hash, "0000000000000000")).unwrap();
+    let other = run_study(&study, &options(&elsewhere, 1), |_, _| {}).unwrap();
+    assert_eq!(other.conditions[1].trials_run, 6);
+    assert!(copy.join("old-horizon/trials").is_dir());
+    for name in study_files {
+        assert_eq!(read(&copy, name), read(&dir, name), "{name}");
+    }
+}
+
 /// Every condition is re-scored, and the comparisons against both baselines hold the global
 /// and peak errors under common hyperparameters and the peak-rule error and fraction of the
 /// planners' own maps, besides the median-rule ones, each labelled with its model and rule.
