@@ -31,9 +31,13 @@ if [[ ! -x $venv/bin/python ]]; then
     step "$python" -m venv "$venv"
 fi
 "$venv/bin/python" --version
-# Builds the abi3 wheel in release mode (the pyproject's maturin settings) and installs it with
-# pytest and mypy. pip always rebuilds and reinstalls a local directory, so no --force-reinstall.
-step "$venv/bin/python" -m pip install --quiet "./python[test,typing]"
+# Builds the abi3 wheel and installs it with pytest and mypy. pip always rebuilds and reinstalls a
+# local directory, so no --force-reinstall. The wheel is built in Cargo.toml's `ci` profile: the
+# code a user's `pip install ./python` builds, at opt-level 1 instead of 3: the cold build, the
+# longest step of this script, takes about a quarter less (295 s against 400 s on two cores),
+# and the test suite runs in seconds either way.
+step "$venv/bin/python" -m pip install --quiet "./python[test,typing]" \
+    --config-settings=build-args="--profile ci"
 # Run from the repository root: inside python/, `python -m pytest` would import the source
 # package (without its compiled module) instead of the installed one.
 step "$venv/bin/python" -m pytest python/tests -q
