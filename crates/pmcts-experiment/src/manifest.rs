@@ -33,10 +33,11 @@ pub struct Manifest {
     pub experiment: String,
     /// Version of pmcts-sim that wrote the results.
     pub crate_version: String,
-    /// The source revision (`git rev-parse HEAD`), or `unknown`.
+    /// The source revision (`git rev-parse HEAD`) when the run started, before any trial ran
+    /// (trials kept from an earlier, resumed run may be of an earlier revision), or `unknown`.
     pub git_revision: String,
-    /// Whether the working tree had uncommitted changes (`git status --porcelain`); `None` when
-    /// git was not available.
+    /// Whether the working tree had uncommitted changes (`git status --porcelain`) when the run
+    /// started; `None` when git was not available.
     pub git_dirty: Option<bool>,
     /// Hash of the trial-relevant configuration (see `ExperimentPlan::config_hash`).
     pub config_hash: String,

@@ -265,6 +265,9 @@ pub fn run_plan<R: TrialRunner>(
 ) -> Result<RunSummary, SimError> {
     let started = Instant::now();
     let started_at = manifest::utc_timestamp(manifest::unix_seconds_now());
+    // The source the trials run from: asked before they run, since a run can take hours and
+    // the working tree can move on meanwhile.
+    let (git_revision, git_dirty) = manifest::git_revision(&options.source_dir);
     let experiment_dir = options.out_dir.join(&plan.name);
     let jobs = thread_count(options.jobs)?;
     let selected: Vec<TrialSpec> = plan
@@ -335,7 +338,6 @@ pub fn run_plan<R: TrialRunner>(
     // was never created or holds someone else's files, and either way it is left alone.
     let _ = std::fs::remove_dir(experiment_dir.join("checkpoints"));
 
-    let (git_revision, git_dirty) = manifest::git_revision(&options.source_dir);
     let mut manifest = Manifest {
         format: manifest::MANIFEST_FORMAT,
         experiment: plan.name.clone(),
