@@ -247,6 +247,33 @@ fn check_stored(
     Ok(())
 }
 
+/// The trials of `plan` selected by `options.shard`: those already stored in `experiment_dir`
+/// (read and checked against the plan) and those still to run.
+fn stored_and_pending(
+    plan: &ExperimentPlan,
+    options: &RunOptions,
+    experiment_dir: &Path,
+) -> Result<(Vec<TrialRecord>, Vec<TrialSpec>), SimError> {
+    let mut stored = Vec::new();
+    let mut pending = Vec::new();
+    let selected = plan.trials().into_iter().filter(|spec| {
+        options
+            .shard
+            .is_none_or(|shard| shard.contains(spec.trial_index))
+    });
+    for spec in selected {
+        let path = trial_path(experiment_dir, &spec);
+        if path.exists() {
+            let record = TrialRecord::read(&path)?;
+            check_stored(&path, &record, plan, &spec)?;
+            stored.push(record);
+        } else {
+            pending.push(spec);
+        }
+    }
+    Ok((stored, pending))
+}
+
 /// Runs the trials of `plan` (those of `options.shard`), skipping finished ones, then writes the
 /// summary, per-decision tables, report, figures and manifest (for a shard: the shard manifest).
 ///
@@ -270,28 +297,7 @@ pub fn run_plan<R: TrialRunner>(
     let (git_revision, git_dirty) = manifest::git_revision(&options.source_dir);
     let experiment_dir = options.out_dir.join(&plan.name);
     let jobs = thread_count(options.jobs)?;
-    let selected: Vec<TrialSpec> = plan
-        .trials()
-        .into_iter()
-        .filter(|spec| {
-            options
-                .shard
-                .is_none_or(|shard| shard.contains(spec.trial_index))
-        })
-        .collect();
-
-    let mut finished = Vec::new();
-    let mut pending = Vec::new();
-    for spec in selected {
-        let path = trial_path(&experiment_dir, &spec);
-        if path.exists() {
-            let stored = TrialRecord::read(&path)?;
-            check_stored(&path, &stored, plan, &spec)?;
-            finished.push(stored);
-        } else {
-            pending.push(spec);
-        }
-    }
+    let (mut finished, pending) = stored_and_pending(plan, options, &experiment_dir)?;
     let trials_skipped = finished.len();
     let trials_run = pending.len();
     std::fs::create_dir_all(trials::trials_dir(&experiment_dir))
