@@ -383,29 +383,49 @@ fn exited_before(child: &mut Child, deadline: Instant) -> bool {
 
 /// The trial files in `dir`, and whether its summary is written.
 fn progress(dir: &Path) -> (usize, bool) {
-    let stored = fs::read_dir(dir.join("trials")).map_or(0, |entries| {
-        entries
-            .filter_map(Result::ok)
-            .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
-            .count()
-    });
-    (stored, dir.join("summary.csv").exists())
+    (
+        count_files(&dir.join("trials"), "json"),
+        dir.join("summary.csv").exists(),
+    )
 }
 
-/// Waits until the run in `experiment_dir` has `wanted` trial files (and, if `summary`, its
-/// summary), or exits, or `timeout` passes; then kills it after a further `delay`, unless it
-/// exits first. Returns whether it finished, and its standard error.
+/// Files in `dir` with the extension `extension` (0 when `dir` does not exist).
+fn count_files(dir: &Path, extension: &str) -> usize {
+    fs::read_dir(dir).map_or(0, |entries| {
+        entries
+            .filter_map(Result::ok)
+            .filter(|e| e.path().extension().is_some_and(|x| x == extension))
+            .count()
+    })
+}
+
+/// What a kill waits for: at least `trials` trial files, the summary if `summary`, and a
+/// checkpoint of a running trial if `checkpoint`.
+#[derive(Clone, Copy, Debug)]
+struct Moment {
+    trials: usize,
+    summary: bool,
+    checkpoint: bool,
+}
+
+/// Waits until the run in `experiment_dir` has reached `moment`, or exits, or `timeout` passes;
+/// then kills it after a further `delay`, unless it exits first. Returns whether it finished,
+/// and its standard error.
 fn run_until(
     mut child: Child,
     experiment_dir: &Path,
-    (wanted, summary): (usize, bool),
+    moment: Moment,
     timeout: Duration,
     delay: Duration,
 ) -> (bool, String) {
     let progress_deadline = Instant::now() + timeout;
     while Instant::now() < progress_deadline && child.try_wait().unwrap().is_none() {
         let (stored, written) = progress(experiment_dir);
-        if stored >= wanted && (written || !summary) {
+        let checkpointed = count_files(&experiment_dir.join("checkpoints"), "bin") > 0;
+        if stored >= moment.trials
+            && (written || !moment.summary)
+            && (checkpointed || !moment.checkpoint)
+        {
             break;
         }
         std::thread::sleep(Duration::from_millis(2));
@@ -449,16 +469,28 @@ fn reference_run(config: &Path, out: &Path) -> (Reference, Duration) {
     (reference, duration)
 }
 
-/// When kill `kills` comes, by progress, not by the clock (machines differ): once at least
-/// `[0, 1, 2, 3, 4, 5, 6, 6][kills]` trial files exist (kill 7: once the summary is written),
-/// plus a random delay (a fraction `uniform` of 5%, for kill 7 of 30%, of the uninterrupted
-/// run), so that the kills land at start-up, inside trials and their checkpoint writes, between
-/// trials, in the summary and in the figures. After the eighth kill, the run goes to its end.
-fn kill_moment(kills: usize, uniform: f64, duration: Duration) -> ((usize, bool), Duration) {
+/// When kill `kills` comes, by progress, not by the clock (machines differ, and so does the
+/// load beside the test): once at least `[0, 1, 2, 3, 4, 5, 6, 6][kills]` trial files exist
+/// (kill 7: once the summary is written), plus a random delay (a fraction `uniform` of 5%, for
+/// kill 7 of 30%, of the uninterrupted run), so that the kills land at start-up, inside trials
+/// and their checkpoint writes, between trials, in the summary and in the figures. Kills 1, 3
+/// and 5 also wait for a checkpoint of a running trial (and then at most 1% of the run), so
+/// that resumes from a checkpoint are checked however fast the trials run. After the eighth
+/// kill, the run goes to its end.
+fn kill_moment(kills: usize, uniform: f64, duration: Duration) -> (Moment, Duration) {
+    let moment = |trials, summary, checkpoint| Moment {
+        trials,
+        summary,
+        checkpoint,
+    };
     match kills {
-        0..7 => ((kills, false), duration.mul_f64(0.05 * uniform)),
-        7 => ((6, true), duration.mul_f64(0.3 * uniform)),
-        _ => ((usize::MAX, true), Duration::ZERO),
+        1 | 3 | 5 => (moment(kills, false, true), duration.mul_f64(0.01 * uniform)),
+        0..7 => (
+            moment(kills, false, false),
+            duration.mul_f64(0.05 * uniform),
+        ),
+        7 => (moment(6, true, false), duration.mul_f64(0.3 * uniform)),
+        _ => (moment(usize::MAX, true, false), Duration::ZERO),
     }
 }
 
