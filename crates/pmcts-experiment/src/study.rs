@@ -31,9 +31,9 @@
 //! reference condition's worlds from their seeds. A condition whose directory holds its whole
 //! run's manifest and those tables is finished: a later run of the study neither runs nor
 //! rewrites it, even without its trial files. So a study longer than one sitting can go on
-//! elsewhere from its finished conditions' small files (a few hundred kilobytes each, against
-//! tens of megabytes of trials); delete a condition's `manifest.json` to rewrite its outputs
-//! from its trials.
+//! elsewhere from its finished conditions' tables (about 6 MB for 150 trials of 600 samples,
+//! against 43 MB of trials); delete a condition's `manifest.json` to rewrite its outputs from
+//! its trials.
 //!
 //! Once every condition is there, [`write_study_report`] writes `<out>/<study>/`: `report.md`,
 //! `conditions.csv` (per condition and planner, each final measure's mean and 95% interval),
