@@ -367,11 +367,12 @@ pub fn run_study(
 /// count and every trial, and the tables the study reads (`all_decisions.csv`, `rescored.csv`)
 /// beside its `report.md`. Such a condition is neither run nor rewritten (its re-scoring is not
 /// repeated), and needs no trial files: its tables are its results. `None` for anything else,
-/// which [`super::run_experiment`] then runs or resumes (and rejects trials of another
-/// configuration, as always).
+/// which [`super::run_experiment`] then runs or resumes.
 ///
 /// # Errors
-/// [`SimError::Json`] or an I/O error for a manifest that cannot be read.
+/// [`SimError::ConfigMismatch`] naming the manifest when it is of another configuration (its
+/// results are never overwritten, with or without their trials); [`SimError::Json`] or an I/O
+/// error for a manifest that cannot be read.
 fn finished_condition(
     experiment: &ExperimentConfig,
     dir: &Path,
@@ -381,9 +382,18 @@ fn finished_condition(
         return Ok(None);
     }
     let manifest = Manifest::read(&path)?;
+    let expected = experiment.config_hash()?;
+    if manifest.shard.is_none() && manifest.config_hash != expected {
+        // The results of another configuration: never overwritten, whether or not their
+        // trials are there (the runner refuses stored trials of another hash the same way).
+        return Err(SimError::ConfigMismatch {
+            path,
+            stored: manifest.config_hash,
+            expected,
+        });
+    }
     let trials = manifest.trials_run + manifest.trials_skipped;
     let complete = manifest.shard.is_none()
-        && manifest.config_hash == experiment.config_hash()?
         && manifest.seeds.len() as u64 == experiment.experiment.seeds
         && trials == experiment.experiment.seeds as usize * experiment.planners.len()
         && [ALL_DECISIONS_FILE, RESCORED_FILE, "report.md"]

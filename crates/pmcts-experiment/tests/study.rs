@@ -216,7 +216,8 @@ fn a_tiny_study_writes_its_report_and_resumes_without_rerunning() {
 
 /// A finished condition is kept as its small files (manifest and tables, as a repository keeps
 /// them): a study run elsewhere from those alone runs and rewrites nothing of it, and writes the
-/// same report bytes; a condition without its tables is rewritten from its trials.
+/// same report bytes; a condition without its tables is rewritten from its trials; the tables
+/// of another configuration stop the run.
 #[test]
 fn a_study_goes_on_from_its_finished_conditions_tables_alone() {
     let out = scratch_dir("study", "tables");
@@ -277,7 +278,8 @@ fn a_study_goes_on_from_its_finished_conditions_tables_alone() {
     assert!(rewritten.conditions[1].outputs.is_empty());
     assert_eq!(read(&dir, "base/all_decisions.csv"), tables);
 
-    // Nor is one whose manifest is a shard's or of another configuration: its trials decide.
+    // The results of another configuration are never overwritten, even without their trials:
+    // the run stops before running anything and names the manifest.
     let manifest_path = copy.join("old-horizon/manifest.json");
     let manifest = fs::read_to_string(&manifest_path).unwrap();
     let hash = serde_json::from_str::<serde_json::Value>(&manifest).unwrap()["config_hash"]
@@ -285,12 +287,13 @@ fn a_study_goes_on_from_its_finished_conditions_tables_alone() {
         .unwrap()
         .to_owned();
     fs::write(&manifest_path, manifest.replace(&hash, "0000000000000000")).unwrap();
-    let other = run_study(&study, &options(&elsewhere, 1), |_, _| {}).unwrap();
-    assert_eq!(other.conditions[1].trials_run, 6);
-    assert!(copy.join("old-horizon/trials").is_dir());
-    for name in study_files {
-        assert_eq!(read(&copy, name), read(&dir, name), "{name}");
-    }
+    let tables = read(&copy, "old-horizon/all_decisions.csv");
+    let error = run_study(&study, &options(&elsewhere, 1), |_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("old-horizon/manifest.json"), "{error}");
+    assert!(!copy.join("old-horizon/trials").exists());
+    assert_eq!(read(&copy, "old-horizon/all_decisions.csv"), tables);
 }
 
 /// Every condition is re-scored, and the comparisons against both baselines hold the global

@@ -155,14 +155,15 @@ pub enum SimError {
         /// What is wrong with its value.
         message: String,
     },
-    /// A stored trial was produced by another configuration than the current run's.
+    /// A stored trial, or a study condition's manifest, was produced by another configuration
+    /// than the current run's.
     #[error(
-        "{}: stored trial has configuration hash {stored}, this run has {expected}; \
+        "{}: stored results have configuration hash {stored}, this run has {expected}; \
          remove the old results or choose another output directory",
         path.display()
     )]
     ConfigMismatch {
-        /// The trial file.
+        /// The trial file or manifest.
         path: PathBuf,
         /// The hash stored in the file.
         stored: String,
