@@ -7,7 +7,8 @@
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use pmcts_experiment::{
-    ExperimentConfig, Overrides, RunOptions, Shard, StudyConfig, redraw, run_experiment, run_study,
+    ExperimentConfig, Overrides, RunOptions, Shard, StudyConfig, redraw, run_experiment,
+    run_study_conditions,
 };
 use pmcts_sim::SimError;
 use std::path::{Path, PathBuf};
@@ -52,9 +53,10 @@ pub(crate) struct ExperimentArgs {
     /// Samples per mission (the mission's sample budget).
     #[arg(long, value_name = "N")]
     samples: Option<usize>,
-    /// Output root; results go to `DIR/<name>/`.
-    #[arg(long, value_name = "DIR", default_value = "results")]
-    out: PathBuf,
+    /// Output root; results go to `DIR/<name>/` (default: `results`, and `results/quick` for a
+    /// `--quick` run, so a smoke run never meets a full run's results).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
     /// A real grid as the world's field (.npy, .npz, .csv or .nc).
     #[arg(long, value_name = "FILE")]
     field: Option<PathBuf>,
@@ -81,6 +83,10 @@ pub(crate) struct ExperimentArgs {
     /// Do not draw progress bars (they are drawn only on a terminal anyway).
     #[arg(long)]
     no_progress: bool,
+    /// Run only this condition of a study (repeatable): the others are left as they are, and
+    /// the study's report is written once every condition has finished.
+    #[arg(long, value_name = "NAME")]
+    condition: Vec<String>,
 }
 
 /// Runs `cargo xtask experiment`.
@@ -110,6 +116,12 @@ pub(crate) fn run(root: &Path, args: ExperimentArgs) -> Result<()> {
     };
     if StudyConfig::is_study(&text) {
         return run_study_command(root, &args, &text, &origin);
+    }
+    if !args.condition.is_empty() {
+        bail!(
+            "--condition applies to a study only; `{}` is an experiment",
+            args.name
+        );
     }
     let mut config = ExperimentConfig::from_toml(&text, &origin, args.quick)?;
     if args.config.is_some() {
@@ -166,8 +178,12 @@ pub(crate) fn run(root: &Path, args: ExperimentArgs) -> Result<()> {
 
 /// The run options shared by experiments and studies.
 fn run_options(root: &Path, args: &ExperimentArgs) -> RunOptions {
+    let default_out = if args.quick { "results/quick" } else { "results" };
     RunOptions {
-        out_dir: args.out.clone(),
+        out_dir: args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(default_out)),
         jobs: args.jobs,
         shard: args.shard,
         show_progress: !args.no_progress,
@@ -206,7 +222,8 @@ fn run_study_command(root: &Path, args: &ExperimentArgs, text: &str, origin: &st
             .unwrap_or_default(),
     );
     let count = study.conditions.len();
-    let summary = run_study(&study, &run_options(root, args), |index, condition| {
+    let options = run_options(root, args);
+    let summary = run_study_conditions(&study, &options, &args.condition, |index, condition| {
         eprintln!(
             "condition {}/{count}: {} ({}: {})",
             index + 1,
@@ -221,6 +238,12 @@ fn run_study_command(root: &Path, args: &ExperimentArgs, text: &str, origin: &st
     eprintln!("{run} trials run, {skipped} already finished, {seconds:.1} s");
     if args.shard.is_some() {
         eprintln!("shard done: rerun without --shard once every shard has finished");
+    } else if !summary.waiting.is_empty() {
+        eprintln!(
+            "the study's report waits for {} more condition(s): {}",
+            summary.waiting.len(),
+            summary.waiting.join(", ")
+        );
     } else {
         eprintln!("see {}", summary.study_dir.join("report.md").display());
     }

@@ -80,7 +80,7 @@ pub use runner::{
 };
 pub use study::{
     Condition, DIAGNOSTICS_FIGURE, DIFFERENCES_FIGURE, StudyConfig, StudySettings, StudySummary,
-    WorldDiagnostic, run_study, write_study_report,
+    WorldDiagnostic, run_study, run_study_conditions, write_study_report,
 };
 pub use tables::{
     DECISIONS_HEADER, RESCORED_HEADER, SUMMARY_HEADER, decisions_csv, record_at,

@@ -312,10 +312,13 @@ impl StudyConfig {
 pub struct StudySummary {
     /// The study's directory.
     pub study_dir: PathBuf,
-    /// Each condition's run.
+    /// Each condition's run (those run or finished; not the waiting ones).
     pub conditions: Vec<RunSummary>,
-    /// The study's own outputs (empty for a shard).
+    /// The study's own outputs (empty for a shard, and while conditions are waiting).
     pub outputs: Vec<PathBuf>,
+    /// The conditions neither run by this call nor finished before it (see
+    /// [`run_study_conditions`]); the study's report waits for them.
+    pub waiting: Vec<String>,
 }
 
 /// Runs every condition of a study as an experiment under `<out>/<study>/` (finished trials are
@@ -329,28 +332,74 @@ pub struct StudySummary {
 pub fn run_study(
     config: &StudyConfig,
     options: &RunOptions,
+    on_condition: impl FnMut(usize, &Condition),
+) -> Result<StudySummary, SimError> {
+    run_study_conditions(config, options, &[], on_condition)
+}
+
+/// As [`run_study`], for the conditions named in `only` (every condition when it is empty): a
+/// study longer than one sitting can run a few conditions at a time, in any order, on one
+/// machine or several. The others are left as they are; the study's report is written once
+/// every condition has finished (this run's or an earlier one's), and until then
+/// [`StudySummary::waiting`] names the conditions it waits for.
+///
+/// # Errors
+/// [`SimError::InvalidConfig`] on `condition` for a name the study does not have (nothing runs);
+/// otherwise as [`run_study`].
+pub fn run_study_conditions(
+    config: &StudyConfig,
+    options: &RunOptions,
+    only: &[String],
     mut on_condition: impl FnMut(usize, &Condition),
 ) -> Result<StudySummary, SimError> {
+    if let Some(unknown) = only
+        .iter()
+        .find(|name| !config.conditions.iter().any(|(c, _)| &c.name == *name))
+    {
+        let known: Vec<&str> = config
+            .conditions
+            .iter()
+            .map(|(c, _)| c.name.as_str())
+            .collect();
+        return Err(SimError::config(
+            "condition",
+            format!(
+                "`{unknown}` is not a condition of the study `{}` (it has: {})",
+                config.study.name,
+                known.join(", ")
+            ),
+        ));
+    }
     let study_dir = config.dir(&options.out_dir);
     let condition_options = RunOptions {
         out_dir: study_dir.clone(),
         ..options.clone()
     };
     let mut conditions = Vec::with_capacity(config.conditions.len());
+    let mut waiting = Vec::new();
     for (index, (condition, experiment)) in config.conditions.iter().enumerate() {
-        on_condition(index, condition);
         let dir = study_dir.join(&condition.name);
         let finished = if options.shard.is_none() {
             finished_condition(experiment, &dir)?
         } else {
             None
         };
+        let selected = only.is_empty() || only.contains(&condition.name);
         match finished {
-            Some(summary) => conditions.push(summary),
-            None => conditions.push(super::run_experiment(experiment, &condition_options)?),
+            Some(summary) => {
+                if selected {
+                    on_condition(index, condition);
+                }
+                conditions.push(summary);
+            }
+            None if selected => {
+                on_condition(index, condition);
+                conditions.push(super::run_experiment(experiment, &condition_options)?);
+            }
+            None => waiting.push(condition.name.clone()),
         }
     }
-    let outputs = if options.shard.is_some() {
+    let outputs = if options.shard.is_some() || !waiting.is_empty() {
         Vec::new()
     } else {
         write_study_report(config, &study_dir)?
@@ -359,6 +408,7 @@ pub fn run_study(
         study_dir,
         conditions,
         outputs,
+        waiting,
     })
 }
 

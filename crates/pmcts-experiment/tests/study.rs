@@ -4,7 +4,7 @@
 mod common;
 
 use common::{files_without_manifests, options, scratch_dir};
-use pmcts_experiment::{Overrides, Shard, StudyConfig, run_study};
+use pmcts_experiment::{Overrides, Shard, StudyConfig, run_study, run_study_conditions};
 use pmcts_sim::SimError;
 use pmcts_sim::config::{FieldConfig, PlanningHorizon, ReturnsKind, SourceShapeKind};
 use std::fs;
@@ -294,6 +294,72 @@ fn a_study_goes_on_from_its_finished_conditions_tables_alone() {
     assert!(error.contains("old-horizon/manifest.json"), "{error}");
     assert!(!copy.join("old-horizon/trials").exists());
     assert_eq!(read(&copy, "old-horizon/all_decisions.csv"), tables);
+}
+
+/// A study run a condition at a time, in any order: the named condition runs and no other, the
+/// report waits until every condition has finished, and then it is the report of a whole run;
+/// an unknown name stops the run before anything runs.
+#[test]
+fn a_study_runs_the_conditions_it_is_given_and_reports_once_all_have_run() {
+    let study = parse(TINY).unwrap();
+    let whole = scratch_dir("study", "select-whole");
+    run_study(&study, &options(&whole, 2), |_, _| {}).unwrap();
+
+    let out = scratch_dir("study", "select");
+    let dir = out.join("tiny-study");
+    let error = run_study_conditions(
+        &study,
+        &options(&out, 2),
+        &["no-such".to_owned()],
+        |_, _| panic!("a condition ran"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(error.starts_with("condition "), "{error}");
+    assert!(
+        error.contains("`no-such`") && error.contains("base, old-horizon"),
+        "{error}"
+    );
+    assert!(!dir.exists());
+
+    let mut seen = Vec::new();
+    let later = ["old-horizon".to_owned()];
+    let first = run_study_conditions(&study, &options(&out, 2), &later, |_, c| {
+        seen.push(c.name.clone());
+    })
+    .unwrap();
+    assert_eq!(seen, ["old-horizon"]);
+    assert_eq!(first.waiting, ["base"]);
+    assert!(first.outputs.is_empty());
+    assert_eq!(first.conditions.len(), 1);
+    assert_eq!(first.conditions[0].trials_run, 6);
+    assert!(!dir.join("base").exists(), "an unselected condition ran");
+    assert!(!dir.join("report.md").exists());
+
+    let second =
+        run_study_conditions(&study, &options(&out, 1), &["base".to_owned()], |_, _| {}).unwrap();
+    assert!(second.waiting.is_empty());
+    assert_eq!(
+        second
+            .conditions
+            .iter()
+            .map(|c| (c.trials_run, c.trials_skipped))
+            .collect::<Vec<_>>(),
+        [(6, 0), (0, 6)]
+    );
+    assert!(!second.outputs.is_empty());
+    for name in [
+        "report.md",
+        "conditions.csv",
+        "comparisons.csv",
+        "world_diagnostics.csv",
+    ] {
+        assert_eq!(
+            fs::read(dir.join(name)).unwrap(),
+            fs::read(whole.join("tiny-study").join(name)).unwrap(),
+            "{name}"
+        );
+    }
 }
 
 /// Every condition is re-scored, and the comparisons against both baselines hold the global
