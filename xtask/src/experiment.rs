@@ -178,7 +178,11 @@ pub(crate) fn run(root: &Path, args: ExperimentArgs) -> Result<()> {
 
 /// The run options shared by experiments and studies.
 fn run_options(root: &Path, args: &ExperimentArgs) -> RunOptions {
-    let default_out = if args.quick { "results/quick" } else { "results" };
+    let default_out = if args.quick {
+        "results/quick"
+    } else {
+        "results"
+    };
     RunOptions {
         out_dir: args
             .out
