@@ -12,7 +12,7 @@ from pmcts import Plan, Planner, RootChild, planner as planner_module
 from pmcts.pareto import non_dominated
 
 # The online loop's golden file, committed with the Rust test that reads it and blesses it
-# (crates/pmcts-sim/tests/online_golden.rs, which states the tolerances used below).
+# (crates/pmcts-sim/tests/suite/online_golden.rs, which states the tolerances used below).
 GOLDEN = (pathlib.Path(__file__).resolve().parents[2] / "crates" / "pmcts-sim" / "tests" / "data"
           / "online_loop.json")
 REAL_TOLERANCE = 1e-9
@@ -21,7 +21,7 @@ START = (1000.0, 1000.0, 0.8)
 
 
 def golden_field(x, y):
-    """The field of crates/pmcts-sim/tests/online_golden.rs, operation for operation (``exp``
+    """The field of crates/pmcts-sim/tests/suite/online_golden.rs, operation for operation (``exp``
     from the C library, as Rust's ``f64::exp``): two Gaussian bumps."""
 
     def bump(centre_x, centre_y, spread, amplitude):

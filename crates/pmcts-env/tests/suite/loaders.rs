@@ -1,13 +1,11 @@
 //! Loader tests: a round trip per format and element type, and one test per error kind.
 
-mod support;
-
 use std::path::Path;
 
+use crate::support::{NpzEntry, TempDir, npz_entry, write_npy, write_npz};
 use npyz::Order;
 use pmcts_env::{Error, ErrorKind, Field, GridField, GridFormat, RowOrder, load_grid};
 use proptest::prelude::*;
-use support::{NpzEntry, TempDir, npz_entry, write_npy, write_npz};
 
 /// Loads a file that must fail, and checks that the error names the file.
 fn load_error(path: &Path, array: Option<&str>) -> Error {
@@ -445,7 +443,7 @@ fn formats_come_from_the_extension() {
 }
 
 /// Without the feature `netcdf` a NetCDF file is a format error that says why (the file itself
-/// is fine: it loads with the feature, in `tests/netcdf.rs`).
+/// is fine: it loads with the feature, in `tests/suite/netcdf.rs`).
 #[cfg(not(feature = "netcdf"))]
 #[test]
 fn without_the_netcdf_feature_a_netcdf_file_is_an_error_that_says_so() {

@@ -2,9 +2,7 @@
 //! writes `rescored.csv` and `common_hyperparameters.csv`, the same bytes on every run, and
 //! with hyperparameters that no mission changed the re-scored maps are the missions' own.
 
-mod common;
-
-use common::{options, scratch_dir};
+use crate::common::{options, scratch_dir};
 use pmcts_eval::Metric;
 use pmcts_experiment::rescore::{COMMON_HYPERPARAMETERS_FILE, RESCORED_FILE, read_points};
 use pmcts_experiment::{ExperimentConfig, Overrides, RESCORED_HEADER, read_trials, run_experiment};

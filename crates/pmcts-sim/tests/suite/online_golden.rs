@@ -20,7 +20,7 @@
 //! the differences last bits make, and far below anything a behaviour change makes: a changed
 //! reward, rollout, chooser or refit moves the visits or the returns at once.
 //!
-//! **Blessing an intended change:** `PMCTS_BLESS=1 cargo test -p pmcts-sim --test online_golden`
+//! **Blessing an intended change:** `PMCTS_BLESS=1 cargo test -p pmcts-sim --test suite online_golden`
 //! rewrites `crates/pmcts-sim/tests/data/online_loop.json`; commit it with the change that
 //! explains it.
 
@@ -124,8 +124,8 @@ fn run_loop() -> Value {
     let std_dev = estimate.std_dev.unwrap();
     let h = online.state().hyperparameters();
     json!({
-        "about": "OnlinePlanner closed loop (crates/pmcts-sim/tests/online_golden.rs); \
-                  bless with PMCTS_BLESS=1 cargo test -p pmcts-sim --test online_golden",
+        "about": "OnlinePlanner closed loop (crates/pmcts-sim/tests/suite/online_golden.rs); \
+                  bless with PMCTS_BLESS=1 cargo test -p pmcts-sim --test suite online_golden",
         "planner": "pareto_mcts",
         "iterations": ITERATIONS,
         "seed": SEED,
@@ -214,7 +214,7 @@ fn the_online_loop_matches_the_committed_golden_file() {
     assert!(
         differences.is_empty(),
         "the online loop differs from {} in {} places (first ones below); if the change is \
-         intended, bless it with PMCTS_BLESS=1 cargo test -p pmcts-sim --test online_golden:\n{}",
+         intended, bless it with PMCTS_BLESS=1 cargo test -p pmcts-sim --test suite online_golden:\n{}",
         golden_path().display(),
         differences.len(),
         differences[..differences.len().min(12)].join("\n")

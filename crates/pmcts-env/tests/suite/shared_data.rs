@@ -3,15 +3,13 @@
 //! Expected numbers were computed with NumPy 2.4 from the same files, e.g.
 //! `python3 -c "import numpy as np; a = np.load('helens.npy'); print(repr(a[0, 0]), a.mean())"`;
 //! the command for each group is quoted next to it. The two NetCDF files are tested in
-//! `tests/netcdf.rs`.
-
-mod support;
+//! `tests/suite/netcdf.rs`.
 
 use std::path::Path;
 
+use crate::support::shared_data;
 use approx::assert_relative_eq;
 use pmcts_env::{Field, Georeferencing, GridField, RowOrder, load_grid};
-use support::shared_data;
 
 fn load(dir: &Path, name: &str, array: Option<&str>) -> GridField {
     load_grid(&dir.join(name), array).unwrap_or_else(|error| panic!("{error}"))

@@ -2,9 +2,8 @@
 //! experiment gives byte-identical outputs with one and with two threads, and the real-grid
 //! experiment runs on the shared data.
 
-mod common;
-
-use common::{files_without_manifests, options};
+use crate::common;
+use crate::common::{files_without_manifests, options};
 use pmcts_experiment::checkpoint_path;
 use pmcts_experiment::{
     ExperimentConfig, MissionTrials, Overrides, SUMMARY_HEADER, StudyConfig, TrialProgress,
@@ -58,7 +57,7 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
             let text = fs::read_to_string(&path).unwrap();
             let origin = path.display().to_string();
             let configs = if StudyConfig::is_study(&text) {
-                // A study: every condition is an experiment of its own (tests/study.rs).
+                // A study: every condition is an experiment of its own (tests/suite/study.rs).
                 let full = StudyConfig::from_toml(&text, &origin, false).unwrap();
                 let quick = StudyConfig::from_toml(&text, &origin, true).unwrap();
                 assert_eq!(

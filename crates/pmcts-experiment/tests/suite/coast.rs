@@ -12,7 +12,7 @@ use proptest::prelude::*;
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 
-mod common;
+use crate::common;
 
 fn mission(start: (f64, f64, f64)) -> MissionConfig {
     let mut mission = MissionConfig {

@@ -5,20 +5,19 @@
 //! are the small committed fixtures of `tests/fixtures/` (made by netCDF-C through
 //! netCDF4-python, see `make_fixtures.py`) and the real grids of the shared data folder.
 //!
-//! All of them need the reader (the default feature `netcdf`); `tests/loaders.rs` checks the
+//! All of them need the reader (the default feature `netcdf`); `tests/suite/loaders.rs` checks the
 //! error of a build without it.
 #![cfg(feature = "netcdf")]
 
-mod support;
-
 use std::path::Path;
 
+use crate::support;
+use crate::support::{ClassicNc, NcValues, NcVar, TempDir, fixture, shared_data};
 use approx::assert_relative_eq;
 use pmcts_env::{
     Error, ErrorKind, Field, Georeferencing, GridField, LoadOptions, RowOrder, load_grid,
     load_grid_with, parse_selection,
 };
-use support::{ClassicNc, NcValues, NcVar, TempDir, fixture, shared_data};
 
 const FILL: f32 = -999.0;
 const LAT_UP: [f64; 3] = [30.0, 30.5, 31.0];

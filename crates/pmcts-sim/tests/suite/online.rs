@@ -9,9 +9,8 @@ use pmcts_sim::online::OnlinePlanner;
 use pmcts_sim::planner::{CellMask, Motion};
 use pmcts_sim::{GridSpec, SimError};
 
-mod common;
-
-use common::pareto;
+use crate::common;
+use crate::common::pareto;
 
 fn mission() -> MissionConfig {
     common::quick_mission(120, 8)

@@ -6,7 +6,7 @@ use pmcts_sim::config::FieldConfig;
 use pmcts_sim::record::MissionEnd;
 use pmcts_sim::{SimError, World};
 
-mod common;
+use crate::common;
 
 /// `experiments/ocean.toml`, its field read from the shared data folder `data`.
 fn ocean_config(data: &Path) -> pmcts_experiment::ExperimentConfig {

@@ -2,9 +2,8 @@
 //! thread count, reruns that skip finished trials, configuration mismatches, shards and merging,
 //! failures that keep finished trials, and redrawing from stored trials.
 
-mod common;
-
-use common::{files_without_manifests, options};
+use crate::common;
+use crate::common::{files_without_manifests, options};
 use pmcts_experiment::{
     ExperimentPlan, SUMMARY_HEADER, Shard, TrialProgress, TrialRecord, TrialRunner, TrialSpec,
     merge, redraw, run_plan,

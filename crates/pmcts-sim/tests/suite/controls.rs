@@ -2,9 +2,7 @@
 //! the tree's depth in samples, the root rule of the most-informative phase, information over
 //! observable cells only, and the count of early-ended trajectories.
 
-mod common;
-
-use common::{pareto, quick_mission};
+use crate::common::{pareto, quick_mission};
 use pmcts_motion::Pose2;
 use pmcts_sim::SimError;
 use pmcts_sim::config::{

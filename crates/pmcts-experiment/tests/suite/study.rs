@@ -1,9 +1,7 @@
 //! Studies: the checked-in study files parse, a tiny study runs every condition, writes its
 //! tables, figures and report, resumes without rerunning anything, and rejects bad files.
 
-mod common;
-
-use common::{files_without_manifests, options, scratch_dir};
+use crate::common::{files_without_manifests, options, scratch_dir};
 use pmcts_experiment::{Overrides, Shard, StudyConfig, run_study, run_study_conditions};
 use pmcts_sim::SimError;
 use pmcts_sim::config::{FieldConfig, PlanningHorizon, ReturnsKind, SourceShapeKind};

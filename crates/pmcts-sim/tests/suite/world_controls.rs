@@ -1,7 +1,7 @@
 //! Controls of a world's difficulty: the background of a synthetic world, and grid-crops worlds
 //! that draw one crop of a real grid per world seed.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};

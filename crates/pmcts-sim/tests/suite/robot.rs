@@ -13,9 +13,8 @@ use pmcts_sim::online::{Estimate, ModelUpdate, OnlinePlanner, Plan};
 use pmcts_sim::planner::CellMask;
 use pmcts_sim::{GridSpec, SimError};
 
-mod common;
-
-use common::pareto;
+use crate::common;
+use crate::common::pareto;
 
 fn mission() -> MissionConfig {
     common::quick_mission(80, 6)

@@ -1,6 +1,6 @@
 //! Worlds: seeded synthetic sources, real grids from the shared data, and their errors.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 
