@@ -32,10 +32,15 @@
 //! sampling interval, so that it keeps sampling, and a whole number of the circle's check
 //! intervals, so that the next pose checks the same points) and plans again. A point of a safe
 //! circle keeps that circle, so loitering never leaves water. If a whole circle
-//! of loitering finds no admissible primitive, or the pose has no safe circle at all (a start
-//! that the lookahead never checked, a pose given by hand), the planner reports
-//! [`SimError::Stuck`] instead of choosing a motion that would leave water; a mission ends there
-//! and records it ([`crate::record::MissionEnd::Stuck`]).
+//! of loitering finds no admissible primitive, the robot takes an **escape path**
+//! ([`SafeArea::escape_path`]) to a pose from which a primitive is admissible; if there is none
+//! from where it is, it goes round its circle once more and looks for one from every pose of
+//! that second circle (a Dubins escape depends on the heading it starts with: in a pocket whose
+//! way out points one way, only some poses of the circle face it). If none of them has an
+//! escape, or the pose has no safe circle at all (a start that the lookahead never checked, a
+//! pose given by hand), the planner reports [`SimError::Stuck`] instead of choosing a motion
+//! that would leave water; a mission ends there and records it
+//! ([`crate::record::MissionEnd::Stuck`]).
 
 use std::f64::consts::TAU;
 

@@ -267,7 +267,8 @@ fn a_robot_in_a_pond_too_small_to_turn_in_is_stuck_and_nothing_changes() {
 fn a_robot_with_no_admissible_primitive_loiters_on_water() {
     // 4 x 4 cells (1333 m): room for a loiter circle from the centre, and for a primitive only
     // at some headings. Whatever the robot does, it stays in the pond; it loiters, and
-    // loitering a whole circle without a primitive ends in Stuck.
+    // loitering a whole circle without a primitive, then a second without an escape, ends in
+    // Stuck.
     let mask = pond(13, 13, 4, 4);
     let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 1).unwrap();
     let mut pose = Pose2::new(5_000.0, 5_000.0, 0.0);
@@ -295,7 +296,7 @@ fn a_robot_with_no_admissible_primitive_loiters_on_water() {
             assert!(plan.primitive.is_none());
             loiters += 1;
             loitered += plan.path.length();
-            assert!(loitered <= circle + 1e-6, "loitered {loitered} m");
+            assert!(loitered <= 2.0 * circle + 1e-6, "loitered {loitered} m");
         } else {
             primitives += 1;
             loitered = 0.0;
@@ -303,6 +304,94 @@ fn a_robot_with_no_admissible_primitive_loiters_on_water() {
         pose = plan.path.end();
     }
     assert!(loiters > 0, "{loiters} loiters, {primitives} primitives");
+}
+
+/// The land of a 30 x 30 crop of the NEMO field (`#`, north up: the first row is row 29) on
+/// which a Pareto MCTS mission of the `ocean-worlds` experiment (world 5) ended stuck after
+/// 376 samples, in the pocket at rows 22-23, columns 23-27 (x 7667-9333 m, y 7333-8000 m),
+/// whose ways out are a channel one cell wide to the west (row 23, columns 21-22) and a gap to
+/// the north-east: after a whole loiter circle with no admissible primitive, the pose where the
+/// robot finished it had no escape path either, and the mission ended there.
+const POCKET: [&str; 30] = [
+    "...................#########..",
+    "...................#########..",
+    "...................#########..",
+    "...................#########..",
+    "...................########...",
+    ".....................#####....",
+    "............................##",
+    "......................#....###",
+    "......................########",
+    ".....................#########",
+    "...................###########",
+    "...................###########",
+    "..................############",
+    "..................############",
+    "..................############",
+    ".................#############",
+    "...............###############",
+    "...............###############",
+    "..............################",
+    ".............#################",
+    ".............#################",
+    "............##################",
+    "............##################",
+    "............##################",
+    "............##################",
+    "............##################",
+    "............##################",
+    "............##################",
+    "............##################",
+    "...........###################",
+];
+
+#[test]
+fn a_robot_in_a_pocket_goes_round_again_and_leaves_instead_of_ending_stuck() {
+    let grid = area();
+    let allowed: Vec<bool> = (0..grid.len())
+        .map(|cell| POCKET[29 - cell / 30].as_bytes()[cell % 30] == b'.')
+        .collect();
+    let mask = CellMask::new(grid, allowed.clone()).unwrap();
+    let on_water = |x: f64, y: f64| {
+        let cell = (10_000.0 / 30.0_f64).recip();
+        let (row, col) = ((y * cell) as usize, (x * cell) as usize);
+        row < 30 && col < 30 && allowed[row * 30 + col]
+    };
+    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 1).unwrap();
+    // Where the mission ended stuck, after its loiter circle.
+    let mut pose = Pose2::new(
+        8_211.508_818_881_14,
+        7_866.610_529_182_976,
+        0.392_699_081_698_733_5,
+    );
+    let mut motions = Vec::new();
+    let mut ends = Vec::new();
+    for _ in 0..30 {
+        let plan = match online.plan(pose) {
+            Ok(plan) => plan,
+            Err(error) => panic!("after {:?}: {error}", motions),
+        };
+        let mut points = Vec::new();
+        plan.path.sample_every(5.0, &mut points).unwrap();
+        for p in &points {
+            assert!(
+                on_water(p.x, p.y),
+                "{:?} at {p:?} is not on water",
+                plan.motion
+            );
+        }
+        motions.push(plan.motion);
+        pose = plan.path.end();
+        ends.push((pose.x.round() as i64, pose.y.round() as i64));
+    }
+    // A whole circle (5 steps) without a primitive, then the second circle, from whose poses
+    // the robot finds its way out (a primitive, or an escape path) and leaves the pocket.
+    assert!(
+        motions[..6].iter().all(|m| *m == Motion::Loiter),
+        "{motions:?}"
+    );
+    let out = |&(x, y): &(i64, i64)| !(7_667..=9_333).contains(&x) || !(7_333..=8_000).contains(&y);
+    assert!(ends.iter().any(out), "never left the pocket: {ends:?}");
 }
 
 #[test]
@@ -327,16 +416,18 @@ fn a_whole_loiter_circle_without_a_primitive_ends_in_stuck() {
         }
     };
     // The circle (1571 m) is checked every 98.2 m (16 points); a step is the fewest of those
-    // that make a sampling interval, 3 (294.5 m): 5 steps fit, the 6th would not.
+    // that make a sampling interval, 3 (294.5 m): 5 steps fit, the 6th would not; then a second
+    // circle of 5 steps looks for an escape path from each of its poses.
     let unit = 2.0 * std::f64::consts::PI * 250.0 / 16.0;
-    assert_eq!(online.state().decisions(), 5);
-    assert!((loitered - 15.0 * unit).abs() < 1e-6, "{loitered}");
+    assert_eq!(online.state().decisions(), 10);
+    assert!((loitered - 30.0 * unit).abs() < 1e-6, "{loitered}");
     match error {
         SimError::Stuck { reason, .. } => {
             assert!(reason.contains("whole loiter circle"), "{reason}")
         }
         other => panic!("expected Stuck, got {other}"),
     }
-    // The robot went round its circle: it is back within one check interval of its start.
-    assert!(pose.distance(start) < unit + 1e-6);
+    // The robot went round its circle twice: it is back within two check intervals of its
+    // start.
+    assert!(pose.distance(start) < 2.0 * unit + 1e-6);
 }
