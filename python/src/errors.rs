@@ -32,8 +32,8 @@ pyo3::create_exception!(
     PmctsError,
     "No motion from the robot's pose stays on water (or in the area).\n\n\
      Raised by ``Planner.plan`` when every primitive would leave the allowed cells and the\n\
-     robot cannot loiter there, or has loitered a whole circle without finding one and a\n\
-     second without an escape path from any of its poses. The\n\
+     robot cannot loiter there, or has loitered a whole circle without finding one and no\n\
+     pose of that circle has an escape path. The\n\
      planner never returns a motion that leaves water instead; nothing changed, so the robot\n\
      may be moved (by hand, or by its own recovery behaviour) and ``plan`` called again."
 );

@@ -244,12 +244,11 @@ def test_the_whole_driven_path_stays_on_water_and_a_boxed_in_robot_is_stuck():
 def test_without_an_admissible_primitive_the_robot_loiters_then_is_stuck():
     # Primitives 3 km long never fit a 1333 m pond; the 250 m loiter circle does. Its 1571 m
     # are checked every 98.2 m; a loiter step is three of those (at least one 200 m sampling
-    # interval): five steps, one sample each, a second circle of five more looking for an
-    # escape path, then StuckError.
+    # interval): five steps, one sample each, then StuckError.
     mission = small_mission(robot={"primitives": {"lengths": [3000.0]}})
     planner = Planner(mission=mission, mask=pond(13, 13, 4, 4), seed=1)
     pose = (5000.0, 5000.0, 0.0)
-    for _ in range(10):
+    for _ in range(5):
         plan = planner.plan(pose)
         assert plan.motion == "loiter" and plan.primitive is None
         assert plan.path_length == pytest.approx(3 * 2 * math.pi * 250.0 / 16)

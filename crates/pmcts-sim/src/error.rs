@@ -70,8 +70,7 @@ pub enum SimError {
     },
     /// No admissible motion from the robot's pose: every primitive would leave water (or the
     /// workspace), and the robot cannot loiter there, or has loitered a whole circle without
-    /// finding one and a second without an escape path from any of its poses (see
-    /// [`crate::safety`]). The planner never chooses a motion that leaves
+    /// finding one, and no pose of that circle has an escape path (see [`crate::safety`]). The planner never chooses a motion that leaves
     /// water instead; a mission ends here with [`crate::record::MissionEnd::Stuck`].
     #[error("stuck at ({x}, {y}, heading {theta}): {reason}")]
     Stuck {

@@ -639,26 +639,25 @@ fn plain_choice(path: DubinsPath, primitive: Option<usize>, motion: Motion) -> C
 }
 
 /// The motion when no primitive is admissible from `pose`: one loiter step along a safe
-/// circle; after a whole circle of them, or without a safe circle, an escape path; on a second
-/// circle, an escape path from each pose it visits (an escape along a Dubins path depends on the
+/// circle; after a whole circle of them, or without a safe circle, an escape path; without one
+/// from `pose`, the arc to the next pose of the circle (in the direction of loitering, at its
+/// check points) from which an escape path leaves (an escape along a Dubins path depends on the
 /// heading it starts with); else stuck.
 fn loiter_or_stuck(inputs: &DecisionInputs<'_>, pose: Pose2) -> Result<Choice, SimError> {
     let area = inputs.area;
-    let after = inputs.loitered + area.loiter_step();
-    let circled = after > area.loiter_circle() * (1.0 + 1e-9);
-    let circled_twice = after > 2.0 * area.loiter_circle() * (1.0 + 1e-9);
+    let circled = inputs.loitered + area.loiter_step() > area.loiter_circle() * (1.0 + 1e-9);
     if !circled && let Some(path) = area.loiter_path(pose) {
         return Ok(plain_choice(path, None, Motion::Loiter));
     }
     if let Some(path) = area.escape_path(pose) {
         return Ok(plain_choice(path, None, Motion::Escape));
     }
-    if !circled_twice && let Some(path) = area.loiter_path(pose) {
+    if circled && let Some(path) = area.arc_to_escape(pose) {
         return Ok(plain_choice(path, None, Motion::Loiter));
     }
     let reason = if circled {
-        "no primitive became admissible during a whole loiter circle, and no escape path exists \
-         from any pose of a second one"
+        "no primitive became admissible during a whole loiter circle, and no escape path leaves \
+         from any pose of it"
     } else {
         "no primitive is admissible, neither loiter circle at the turning radius is clear, and \
          no escape path exists"

@@ -34,9 +34,10 @@
 //! circle keeps that circle, so loitering never leaves water. If a whole circle
 //! of loitering finds no admissible primitive, the robot takes an **escape path**
 //! ([`SafeArea::escape_path`]) to a pose from which a primitive is admissible; if there is none
-//! from where it is, it goes round its circle once more and looks for one from every pose of
-//! that second circle (a Dubins escape depends on the heading it starts with: in a pocket whose
-//! way out points one way, only some poses of the circle face it). If none of them has an
+//! from where it is, it loiters on to the next pose of its circle (one of the circle's check
+//! points) that has one ([`SafeArea::arc_to_escape`]): a Dubins escape depends on the heading
+//! it starts with, and in a pocket whose way out points one way only some poses of the circle
+//! face it. If no pose of the circle has an
 //! escape, or the pose has no safe circle at all (a start that the lookahead never checked, a
 //! pose given by hand), the planner reports [`SimError::Stuck`] instead of choosing a motion
 //! that would leave water; a mission ends there and records it
@@ -335,25 +336,43 @@ impl SafeArea {
 
     /// An escape from a dead end: the shortest Dubins path (of any of the six words) from
     /// `pose` to one of the goal poses (the centres of a lattice of cells two turning radii
-    /// wide, eight headings each) that is admissible, as a primitive is (every point on water, a safe circle at its end),
-    /// and from whose end some primitive is admissible; `None` if there is none. It tries about
-    /// 19,000 paths in the paper's world: milliseconds, spent only when the robot would
-    /// otherwise be stuck.
+    /// wide, eight headings each) that is admissible, as a primitive is (every point on water, a
+    /// safe circle at its end), and from whose end some primitive is admissible. It tries
+    /// about 19,000 paths in the paper's world: milliseconds, spent only when the robot would
+    /// otherwise be stuck. Where that lattice has none, a finer one (cells one turning radius
+    /// wide, sixteen headings: about eight times the paths) is tried, with goals at least two
+    /// loiter circles' widths (four turning radii) away: its goals reach narrow channels, such
+    /// as a strip between a coast and the workspace's edge, that the coarse lattice's centres
+    /// miss, and the distance takes the robot out of the pocket it was trapped in rather than
+    /// to another pose of it. `None` if neither has an escape.
     pub fn escape_path(&self, pose: Pose2) -> Option<DubinsPath> {
+        self.escape_on_lattice(pose, 2.0 * self.radius, 8, 0.0)
+            .or_else(|| self.escape_on_lattice(pose, self.radius, 16, 4.0 * self.radius))
+    }
+
+    /// The shortest escape to the goals of a lattice of `cell`-wide cells with `headings`
+    /// headings each, at least `min_distance` from `pose` (see [`SafeArea::escape_path`]).
+    fn escape_on_lattice(
+        &self,
+        pose: Pose2,
+        cell: f64,
+        headings: usize,
+        min_distance: f64,
+    ) -> Option<DubinsPath> {
         let ws = &self.workspace;
         let (width, height) = (ws.x_max() - ws.x_min(), ws.y_max() - ws.y_min());
-        let nx = ((width / (2.0 * self.radius)).floor() as usize).max(1);
-        let ny = ((height / (2.0 * self.radius)).floor() as usize).max(1);
+        let nx = ((width / cell).floor() as usize).max(1);
+        let ny = ((height / cell).floor() as usize).max(1);
         let mut best: Option<DubinsPath> = None;
         for j in 0..ny {
             for i in 0..nx {
                 let x = ws.x_min() + (i as f64 + 0.5) * width / nx as f64;
                 let y = ws.y_min() + (j as f64 + 0.5) * height / ny as f64;
-                if !self.is_clear(x, y) {
+                if !self.is_clear(x, y) || (x - pose.x).hypot(y - pose.y) < min_distance {
                     continue;
                 }
-                for k in 0..8 {
-                    let goal = Pose2::new(x, y, TAU * k as f64 / 8.0);
+                for k in 0..headings {
+                    let goal = Pose2::new(x, y, TAU * k as f64 / headings as f64);
                     let paths = pmcts_motion::dubins::all_paths(pose, goal, self.radius);
                     for path in paths.into_iter().flatten() {
                         let shorter = best.as_ref().is_none_or(|b| path.length() < b.length());
@@ -373,6 +392,25 @@ impl SafeArea {
 
     /// One loiter step from `pose` along its safe circle, if it has one.
     pub fn loiter_path(&self, pose: Pose2) -> Option<DubinsPath> {
+        self.loiter_arc(pose, self.loiter_step())
+    }
+
+    /// The arc along the safe circle of `pose` to the nearest pose ahead on it, at a whole
+    /// number of the circle's check intervals (so that the circle stays checked at the same
+    /// points), from which [`SafeArea::escape_path`] has an escape; `None` if no pose of the
+    /// circle has one. Up to one escape search per check point: for a robot that has loitered
+    /// a whole circle without an admissible primitive and has no escape where it is.
+    pub fn arc_to_escape(&self, pose: Pose2) -> Option<DubinsPath> {
+        let points = self.circles[0].len();
+        let unit = self.loiter_circle() / points as f64;
+        (1..points).find_map(|k| {
+            let arc = self.loiter_arc(pose, k as f64 * unit)?;
+            self.escape_path(arc.end()).is_some().then_some(arc)
+        })
+    }
+
+    /// An arc of `length` from `pose` along its safe circle, if it has one.
+    fn loiter_arc(&self, pose: Pose2, length: f64) -> Option<DubinsPath> {
         // The lookahead promised the circle with a tolerance; here, where the robot already
         // is, the plain clearance is enough.
         let turn = self
@@ -382,7 +420,7 @@ impl SafeArea {
             Turn::Left => Word::LSL,
             Turn::Right => Word::RSR,
         };
-        DubinsPath::new(pose, self.radius, word, [self.loiter_step(), 0.0, 0.0]).ok()
+        DubinsPath::new(pose, self.radius, word, [length, 0.0, 0.0]).ok()
     }
 }
 

@@ -267,8 +267,7 @@ fn a_robot_in_a_pond_too_small_to_turn_in_is_stuck_and_nothing_changes() {
 fn a_robot_with_no_admissible_primitive_loiters_on_water() {
     // 4 x 4 cells (1333 m): room for a loiter circle from the centre, and for a primitive only
     // at some headings. Whatever the robot does, it stays in the pond; it loiters, and
-    // loitering a whole circle without a primitive, then a second without an escape, ends in
-    // Stuck.
+    // loitering a whole circle without a primitive ends in Stuck.
     let mask = pond(13, 13, 4, 4);
     let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 1).unwrap();
     let mut pose = Pose2::new(5_000.0, 5_000.0, 0.0);
@@ -296,7 +295,7 @@ fn a_robot_with_no_admissible_primitive_loiters_on_water() {
             assert!(plan.primitive.is_none());
             loiters += 1;
             loitered += plan.path.length();
-            assert!(loitered <= 2.0 * circle + 1e-6, "loitered {loitered} m");
+            assert!(loitered <= circle + 1e-6, "loitered {loitered} m");
         } else {
             primitives += 1;
             loitered = 0.0;
@@ -345,31 +344,66 @@ const POCKET: [&str; 30] = [
     "...........###################",
 ];
 
-#[test]
-fn a_robot_in_a_pocket_goes_round_again_and_leaves_instead_of_ending_stuck() {
+/// Another `ocean-worlds` crop (world 14), where Pareto MCTS ended stuck after 531 samples in
+/// the pocket at rows 1-2, columns 21-24 (x 7000-8333 m, y 333-1000 m): its only way out is
+/// the strip of row 0 to the west, 333 m between a coast and the workspace's edge, too narrow
+/// for a loiter circle for 1.3 km. No Dubins path to a goal of the coarse escape lattice (cell
+/// centres 250 m from the edge) stays in the strip, and only from a few poses of the loiter
+/// circle does one to a goal of the finer lattice (125 m from the edge).
+const STRIP: [&str; 30] = [
+    "........................##..##",
+    ".......................#######",
+    "......................########",
+    "......................########",
+    ".....................#########",
+    "....................##########",
+    "....................##########",
+    "....................##########",
+    "....................##########",
+    "....................##########",
+    "....................#######..#",
+    "....................#######..#",
+    "....................#######..#",
+    "....................#######..#",
+    "....................#######..#",
+    "....................#######..#",
+    "....................#######..#",
+    "...................#######....",
+    "...................#######....",
+    "...................########...",
+    "..................#########...",
+    "..................##########..",
+    ".................############.",
+    ".................############.",
+    "......#..........############.",
+    "..................##########..",
+    "..................##########..",
+    "...................###..#####.",
+    "...................##....####.",
+    ".........................####.",
+];
+
+/// The motions of 30 decisions from `pose` on the 30 x 30 `land` map (`#`, north up), and the
+/// robot's position after each; every point of every plan (each 5 m) is checked to be on water,
+/// and none may end in `Stuck`.
+fn drive_on(land: &[&str; 30], mut pose: Pose2) -> (Vec<Motion>, Vec<(i64, i64)>) {
     let grid = area();
     let allowed: Vec<bool> = (0..grid.len())
-        .map(|cell| POCKET[29 - cell / 30].as_bytes()[cell % 30] == b'.')
+        .map(|cell| land[29 - cell / 30].as_bytes()[cell % 30] == b'.')
         .collect();
     let mask = CellMask::new(grid, allowed.clone()).unwrap();
     let on_water = |x: f64, y: f64| {
-        let cell = (10_000.0 / 30.0_f64).recip();
-        let (row, col) = ((y * cell) as usize, (x * cell) as usize);
+        let per_metre = 30.0 / 10_000.0;
+        let (row, col) = ((y * per_metre) as usize, (x * per_metre) as usize);
         row < 30 && col < 30 && allowed[row * 30 + col]
     };
     let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 1).unwrap();
-    // Where the mission ended stuck, after its loiter circle.
-    let mut pose = Pose2::new(
-        8_211.508_818_881_14,
-        7_866.610_529_182_976,
-        0.392_699_081_698_733_5,
-    );
     let mut motions = Vec::new();
     let mut ends = Vec::new();
     for _ in 0..30 {
         let plan = match online.plan(pose) {
             Ok(plan) => plan,
-            Err(error) => panic!("after {:?}: {error}", motions),
+            Err(error) => panic!("after {motions:?}: {error}"),
         };
         let mut points = Vec::new();
         plan.path.sample_every(5.0, &mut points).unwrap();
@@ -384,14 +418,65 @@ fn a_robot_in_a_pocket_goes_round_again_and_leaves_instead_of_ending_stuck() {
         pose = plan.path.end();
         ends.push((pose.x.round() as i64, pose.y.round() as i64));
     }
-    // A whole circle (5 steps) without a primitive, then the second circle, from whose poses
-    // the robot finds its way out (a primitive, or an escape path) and leaves the pocket.
+    (motions, ends)
+}
+
+/// A whole loiter circle without a primitive, then an escape (from the robot's pose, or from
+/// the pose of the circle it loiters on to), and out of the pocket.
+fn assert_escapes(motions: &[Motion], ends: &[(i64, i64)], out: impl Fn(i64, i64) -> bool) {
     assert!(
-        motions[..6].iter().all(|m| *m == Motion::Loiter),
+        motions[..5].iter().all(|m| *m == Motion::Loiter),
         "{motions:?}"
     );
-    let out = |&(x, y): &(i64, i64)| !(7_667..=9_333).contains(&x) || !(7_333..=8_000).contains(&y);
-    assert!(ends.iter().any(out), "never left the pocket: {ends:?}");
+    let escape = motions
+        .iter()
+        .position(|m| *m == Motion::Escape)
+        .unwrap_or_else(|| panic!("no escape: {motions:?}"));
+    assert!(escape <= 6, "{motions:?}");
+    assert!(
+        motions[..escape].iter().all(|m| *m == Motion::Loiter),
+        "{motions:?}"
+    );
+    assert_eq!(motions[escape + 1], Motion::Primitive, "{motions:?}");
+    assert!(
+        ends[escape..].iter().any(|&(x, y)| out(x, y)),
+        "never left the pocket: {motions:?} {ends:?}"
+    );
+}
+
+#[test]
+fn a_robot_in_a_pocket_escapes_instead_of_ending_stuck() {
+    // Where the mission ended stuck, after its loiter circle.
+    let start = Pose2::new(
+        8_211.508_818_881_14,
+        7_866.610_529_182_976,
+        0.392_699_081_698_733_5,
+    );
+    let (motions, ends) = drive_on(&POCKET, start);
+    assert_escapes(&motions, &ends, |x, y| {
+        !(7_667..=9_333).contains(&x) || !(7_333..=8_000).contains(&y)
+    });
+}
+
+#[test]
+fn a_robot_in_a_pocket_off_a_narrow_strip_loiters_to_the_pose_that_faces_it_and_escapes() {
+    // Where the mission ended stuck.
+    for start in [
+        Pose2::new(
+            7_879.272_432_710_397,
+            505.559_087_559_095_25,
+            1.439_896_632_895_327_3,
+        ),
+        Pose2::new(
+            7_872.892_673_939_212,
+            602.895_396_889_738_3,
+            1.832_595_714_594_052,
+        ),
+    ] {
+        let (motions, ends) = drive_on(&STRIP, start);
+        // Out along the strip, west of the coast at columns 19-20.
+        assert_escapes(&motions, &ends, |x, y| x < 6_333 && y < 1_000);
+    }
 }
 
 #[test]
@@ -416,18 +501,16 @@ fn a_whole_loiter_circle_without_a_primitive_ends_in_stuck() {
         }
     };
     // The circle (1571 m) is checked every 98.2 m (16 points); a step is the fewest of those
-    // that make a sampling interval, 3 (294.5 m): 5 steps fit, the 6th would not; then a second
-    // circle of 5 steps looks for an escape path from each of its poses.
+    // that make a sampling interval, 3 (294.5 m): 5 steps fit, the 6th would not.
     let unit = 2.0 * std::f64::consts::PI * 250.0 / 16.0;
-    assert_eq!(online.state().decisions(), 10);
-    assert!((loitered - 30.0 * unit).abs() < 1e-6, "{loitered}");
+    assert_eq!(online.state().decisions(), 5);
+    assert!((loitered - 15.0 * unit).abs() < 1e-6, "{loitered}");
     match error {
         SimError::Stuck { reason, .. } => {
             assert!(reason.contains("whole loiter circle"), "{reason}")
         }
         other => panic!("expected Stuck, got {other}"),
     }
-    // The robot went round its circle twice: it is back within two check intervals of its
-    // start.
-    assert!(pose.distance(start) < 2.0 * unit + 1e-6);
+    // The robot went round its circle: it is back within one check interval of its start.
+    assert!(pose.distance(start) < unit + 1e-6);
 }
