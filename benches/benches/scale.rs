@@ -26,7 +26,7 @@ use pmcts_motion::{Pose2, Workspace};
 use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig, WorldConfig};
 use pmcts_sim::map::posterior_map;
 use pmcts_sim::planner::{DecisionInputs, Planner};
-use pmcts_sim::problem::PrimitiveTable;
+use pmcts_sim::primitives::PrimitiveTable;
 use pmcts_sim::safety::SafeArea;
 use pmcts_sim::{GridSpec, World, run_mission};
 use rand_chacha::ChaCha8Rng;

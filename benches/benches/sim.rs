@@ -12,9 +12,10 @@ use pmcts_motion::{Pose2, Workspace};
 use pmcts_sim::config::{
     MissionConfig, ParetoChooser, PlannerConfig, PlanningHorizon, ReturnsKind, WorldConfig,
 };
-use pmcts_sim::planner::{CellMask, DecisionInputs, Planner};
-use pmcts_sim::problem::PrimitiveTable;
+use pmcts_sim::planner::{DecisionInputs, Planner};
+use pmcts_sim::primitives::PrimitiveTable;
 use pmcts_sim::safety::SafeArea;
+use pmcts_sim::world::CellMask;
 use pmcts_sim::{GridSpec, World};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};

@@ -24,7 +24,7 @@ use pmcts_motion::Pose2;
 use pmcts_sim::GridSpec;
 use pmcts_sim::config::{MAX_ESTIMATION_CELLS, MissionConfig, PlannerConfig};
 use pmcts_sim::online::{Estimate, ModelUpdate, OnlinePlanner, Plan as OnlinePlan};
-use pmcts_sim::planner::{CellMask, Mask};
+use pmcts_sim::world::{CellMask, Mask};
 use pyo3::IntoPyObjectExt;
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;

@@ -8,7 +8,8 @@
 //! rectangle. Rectangles that are wholly masked cannot be sampled, so on a masked real grid
 //! neither number reaches 1.
 
-use pmcts_sim::record::{GridSpec, Sample};
+use pmcts_sim::GridSpec;
+use pmcts_sim::record::Sample;
 
 /// Rectangles per side used by the report.
 pub const REPORT_BLOCKS: usize = 10;

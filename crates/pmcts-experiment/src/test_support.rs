@@ -1,7 +1,8 @@
 //! Shared helpers of the experiment module's unit tests: synthetic mission outcomes and scratch
 //! directories.
 
-use pmcts_sim::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
+use pmcts_sim::GridSpec;
+use pmcts_sim::record::{DecisionRecord, MissionOutcome, Sample};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use std::path::PathBuf;

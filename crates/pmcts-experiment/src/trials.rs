@@ -6,8 +6,9 @@
 //! for NaN and the strings `"inf"` / `"-inf"` for infinities. The file is written to a temporary
 //! name in the same directory, synced and renamed, so a reader never sees half a trial.
 
+use pmcts_sim::GridSpec;
 use pmcts_sim::SimError;
-use pmcts_sim::record::{DecisionRecord, GridSpec, MissionEnd, MissionOutcome, Sample};
+use pmcts_sim::record::{DecisionRecord, MissionEnd, MissionOutcome, Sample};
 use serde::de::{self, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;

@@ -69,6 +69,7 @@ pub mod map;
 pub mod mission;
 pub mod online;
 pub mod planner;
+pub mod primitives;
 pub mod problem;
 pub mod record;
 pub mod safety;
@@ -76,5 +77,5 @@ pub mod world;
 
 pub use error::SimError;
 pub use mission::{MissionOptions, MissionStatus, run_mission, run_mission_with};
-pub use record::GridSpec;
+pub use world::GridSpec;
 pub use world::World;

@@ -65,10 +65,11 @@ use crate::SimError;
 use crate::config::{
     GpConfig, KernelKind, Lookahead, MissionConfig, PlannerConfig, PriorMeanConfig,
 };
-use crate::planner::{DecisionInputs, LawnmowerState, Mask, Motion, Planner, Surroundings};
-use crate::problem::PrimitiveTable;
-use crate::record::{GridSpec, Sample};
+use crate::planner::{DecisionInputs, LawnmowerState, Motion, Planner};
+use crate::primitives::PrimitiveTable;
+use crate::record::Sample;
 use crate::safety::SafeArea;
+use crate::world::{GridSpec, Mask, Surroundings};
 
 mod saved;
 

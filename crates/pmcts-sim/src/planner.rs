@@ -40,104 +40,10 @@ use crate::config::{
     InformationCells, InformativeRoot, MissionConfig, ParetoChooser, PlannerConfig,
     PlanningHorizon, ReturnsKind, SearchSettings,
 };
-use crate::problem::{CacheStore, InformativePlanning, PlanningState, PrimitiveTable, RewardKind};
-use crate::record::GridSpec;
+use crate::primitives::PrimitiveTable;
+use crate::problem::{CacheStore, InformativePlanning, PlanningState, RewardKind};
 use crate::safety::SafeArea;
-use crate::world::World;
-
-/// Points the robot must keep off (land, a no-go zone): a primitive that crosses one is not
-/// admissible. A grid [`World`] with masked cells is one; [`CellMask`] is one a robot's operator
-/// gives.
-///
-/// A mask is made of grid cells, each allowed or forbidden whole: [`crate::safety::SafeArea`]
-/// reads it once, cell by cell, and checks paths against those cells exactly.
-pub trait Mask: Sync + std::fmt::Debug {
-    /// Whether the robot may be at, and sample, `(x, y)`.
-    fn allows(&self, x: f64, y: f64) -> bool;
-
-    /// The grid on whose cells the mask is constant (points outside it are forbidden to the
-    /// robot).
-    fn cells(&self) -> GridSpec;
-}
-
-impl Mask for World {
-    fn allows(&self, x: f64, y: f64) -> bool {
-        self.is_observable(x, y)
-    }
-
-    fn cells(&self) -> GridSpec {
-        self.mask_cells()
-    }
-}
-
-/// A mask given cell by cell on a grid: `allowed[cell]` for the row-major cells of `grid` (row
-/// 0 in the south). [`Mask::allows`] gives a point outside the grid its nearest edge cell; the
-/// planner keeps the robot inside the grid ([`crate::safety`]).
-#[derive(Clone, Debug, PartialEq)]
-pub struct CellMask {
-    grid: GridSpec,
-    allowed: Vec<bool>,
-}
-
-impl CellMask {
-    /// The mask of `allowed` (one flag per cell of `grid`, row-major).
-    ///
-    /// # Errors
-    /// [`SimError::InvalidConfig`] (key `mask`) when the lengths differ or no cell is allowed.
-    pub fn new(grid: GridSpec, allowed: Vec<bool>) -> Result<CellMask, SimError> {
-        if allowed.len() != grid.len() {
-            return Err(SimError::config(
-                "mask",
-                format!(
-                    "must hold one flag per cell of its {} x {} grid ({}), got {}",
-                    grid.rows,
-                    grid.cols,
-                    grid.len(),
-                    allowed.len()
-                ),
-            ));
-        }
-        if !allowed.iter().any(|&a| a) {
-            return Err(SimError::config("mask", "allows no cell"));
-        }
-        Ok(CellMask { grid, allowed })
-    }
-
-    /// The grid of the mask.
-    pub fn grid(&self) -> GridSpec {
-        self.grid
-    }
-}
-
-impl Mask for CellMask {
-    fn allows(&self, x: f64, y: f64) -> bool {
-        self.allowed[self.grid.cell_of(x, y)]
-    }
-
-    fn cells(&self) -> GridSpec {
-        self.grid
-    }
-}
-
-/// What a decision knows of the robot's surroundings: the planning grid (whose extent is the
-/// workspace's) and the points to keep off.
-#[derive(Clone, Copy, Debug)]
-pub struct Surroundings<'a> {
-    /// The planning grid: where variance reduction is scored.
-    pub planning: GridSpec,
-    /// Points the robot must keep off, if any.
-    pub mask: Option<&'a dyn Mask>,
-}
-
-impl World {
-    /// The planning grid and, for a grid with masked cells, the mask.
-    pub fn surroundings(&self) -> Surroundings<'_> {
-        Surroundings {
-            planning: self.planning_grid(),
-            mask: self.has_mask().then_some(self as &dyn Mask),
-        }
-    }
-}
+use crate::world::GridSpec;
 
 /// The GP-UCB exploration weight `beta_t = 2 ln(n_cells t^2 pi^2 / (6 delta))` of Srinivas et
 /// al. (2010), Theorem 1, for a finite decision set of `n_cells` points at time `t >= 1`.
@@ -838,6 +744,7 @@ impl Lawnmower {
 mod tests {
     use super::*;
     use crate::config::WorldConfig;
+    use crate::world::World;
 
     #[test]
     fn beta_grows_with_time_and_shrinks_with_confidence() {

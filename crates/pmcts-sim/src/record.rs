@@ -6,6 +6,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::world::GridSpec;
+
 /// The metrics recorded after one planning decision (and the execution of its primitive).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DecisionRecord {
@@ -66,24 +68,6 @@ pub struct Sample {
     pub y: f64,
     /// Measured (noisy) value.
     pub value: f64,
-}
-
-/// A grid (the planning or the estimation grid): `rows x cols` cell centres over a rectangle, stored row-major with row 0
-/// at `y_min` (south) and column 0 at `x_min` (west).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct GridSpec {
-    /// Number of rows (along y).
-    pub rows: usize,
-    /// Number of columns (along x).
-    pub cols: usize,
-    /// West edge of the grid (metres).
-    pub x_min: f64,
-    /// East edge of the grid (metres).
-    pub x_max: f64,
-    /// South edge of the grid (metres).
-    pub y_min: f64,
-    /// North edge of the grid (metres).
-    pub y_max: f64,
 }
 
 /// Everything one mission (one planner on one seed) produced.

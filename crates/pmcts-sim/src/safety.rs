@@ -48,9 +48,8 @@ use std::f64::consts::TAU;
 use pmcts_motion::{DubinsPath, Pose2, Word, Workspace};
 
 use crate::SimError;
-use crate::planner::Mask;
-use crate::problem::PrimitiveTable;
-use crate::record::GridSpec;
+use crate::primitives::PrimitiveTable;
+use crate::world::{GridSpec, Mask};
 
 /// Which way a loiter circle turns.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -428,7 +427,7 @@ impl SafeArea {
 mod tests {
     use super::*;
     use crate::config::MissionConfig;
-    use crate::planner::CellMask;
+    use crate::world::CellMask;
 
     /// A 10 km square, 30 x 30 cells, land where `land(row, col)`.
     fn area(land: impl Fn(usize, usize) -> bool) -> SafeArea {

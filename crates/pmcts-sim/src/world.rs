@@ -37,7 +37,7 @@ use crate::config::{
     CropConfig, EstimationGrid, FieldConfig, GridConfig, SourceShapeKind, SyntheticConfig,
     WorldConfig,
 };
-use crate::record::GridSpec;
+use serde::{Deserialize, Serialize};
 
 /// The ChaCha stream the world is drawn from (the mission uses other streams of the same seed).
 pub(crate) const WORLD_STREAM: u64 = 0;
@@ -63,6 +63,24 @@ const fn fnv1a64(bytes: &[u8]) -> u64 {
         index += 1;
     }
     hash
+}
+
+/// A grid (the planning or the estimation grid): `rows x cols` cell centres over a rectangle, stored row-major with row 0
+/// at `y_min` (south) and column 0 at `x_min` (west).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GridSpec {
+    /// Number of rows (along y).
+    pub rows: usize,
+    /// Number of columns (along x).
+    pub cols: usize,
+    /// West edge of the grid (metres).
+    pub x_min: f64,
+    /// East edge of the grid (metres).
+    pub x_max: f64,
+    /// South edge of the grid (metres).
+    pub y_min: f64,
+    /// North edge of the grid (metres).
+    pub y_max: f64,
 }
 
 impl GridSpec {
@@ -819,4 +837,98 @@ fn is_disc_observable(grid: &GridField, x: f64, y: f64, radius: f64) -> bool {
             gap_x.hypot(gap_y) > radius
         })
     })
+}
+
+/// Points the robot must keep off (land, a no-go zone): a primitive that crosses one is not
+/// admissible. A grid [`World`] with masked cells is one; [`CellMask`] is one a robot's operator
+/// gives.
+///
+/// A mask is made of grid cells, each allowed or forbidden whole: [`crate::safety::SafeArea`]
+/// reads it once, cell by cell, and checks paths against those cells exactly.
+pub trait Mask: Sync + std::fmt::Debug {
+    /// Whether the robot may be at, and sample, `(x, y)`.
+    fn allows(&self, x: f64, y: f64) -> bool;
+
+    /// The grid on whose cells the mask is constant (points outside it are forbidden to the
+    /// robot).
+    fn cells(&self) -> GridSpec;
+}
+
+impl Mask for World {
+    fn allows(&self, x: f64, y: f64) -> bool {
+        self.is_observable(x, y)
+    }
+
+    fn cells(&self) -> GridSpec {
+        self.mask_cells()
+    }
+}
+
+/// A mask given cell by cell on a grid: `allowed[cell]` for the row-major cells of `grid` (row
+/// 0 in the south). [`Mask::allows`] gives a point outside the grid its nearest edge cell; the
+/// planner keeps the robot inside the grid ([`crate::safety`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellMask {
+    grid: GridSpec,
+    allowed: Vec<bool>,
+}
+
+impl CellMask {
+    /// The mask of `allowed` (one flag per cell of `grid`, row-major).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] (key `mask`) when the lengths differ or no cell is allowed.
+    pub fn new(grid: GridSpec, allowed: Vec<bool>) -> Result<CellMask, SimError> {
+        if allowed.len() != grid.len() {
+            return Err(SimError::config(
+                "mask",
+                format!(
+                    "must hold one flag per cell of its {} x {} grid ({}), got {}",
+                    grid.rows,
+                    grid.cols,
+                    grid.len(),
+                    allowed.len()
+                ),
+            ));
+        }
+        if !allowed.iter().any(|&a| a) {
+            return Err(SimError::config("mask", "allows no cell"));
+        }
+        Ok(CellMask { grid, allowed })
+    }
+
+    /// The grid of the mask.
+    pub fn grid(&self) -> GridSpec {
+        self.grid
+    }
+}
+
+impl Mask for CellMask {
+    fn allows(&self, x: f64, y: f64) -> bool {
+        self.allowed[self.grid.cell_of(x, y)]
+    }
+
+    fn cells(&self) -> GridSpec {
+        self.grid
+    }
+}
+
+/// What a decision knows of the robot's surroundings: the planning grid (whose extent is the
+/// workspace's) and the points to keep off.
+#[derive(Clone, Copy, Debug)]
+pub struct Surroundings<'a> {
+    /// The planning grid: where variance reduction is scored.
+    pub planning: GridSpec,
+    /// Points the robot must keep off, if any.
+    pub mask: Option<&'a dyn Mask>,
+}
+
+impl World {
+    /// The planning grid and, for a grid with masked cells, the mask.
+    pub fn surroundings(&self) -> Surroundings<'_> {
+        Surroundings {
+            planning: self.planning_grid(),
+            mask: self.has_mask().then_some(self as &dyn Mask),
+        }
+    }
 }

@@ -7,7 +7,8 @@ use pmcts_experiment::{
     Metric, TrialRecord, TrialSpec, curve_grid, interpolate, mean_curve, recorded_sample_counts,
     seeding,
 };
-use pmcts_sim::record::{DecisionRecord, GridSpec, MissionEnd, MissionOutcome, Sample};
+use pmcts_sim::GridSpec;
+use pmcts_sim::record::{DecisionRecord, MissionEnd, MissionOutcome, Sample};
 use proptest::prelude::*;
 use std::collections::HashSet;
 use std::path::Path;

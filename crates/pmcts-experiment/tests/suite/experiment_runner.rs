@@ -8,8 +8,9 @@ use pmcts_experiment::{
     ExperimentPlan, SUMMARY_HEADER, Shard, TrialProgress, TrialRecord, TrialRunner, TrialSpec,
     merge, redraw, run_plan,
 };
+use pmcts_sim::GridSpec;
 use pmcts_sim::SimError;
-use pmcts_sim::record::{DecisionRecord, GridSpec, MissionOutcome, Sample};
+use pmcts_sim::record::{DecisionRecord, MissionOutcome, Sample};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use std::collections::{BTreeMap, BTreeSet};

@@ -23,8 +23,7 @@ use super::{OnlinePlanner, PlannerState};
 use crate::SimError;
 use crate::checkpoint::{self, Checkpoint, FORMAT_VERSION};
 use crate::config::{MissionConfig, PlannerConfig};
-use crate::planner::{CellMask, Mask};
-use crate::record::GridSpec;
+use crate::world::{CellMask, GridSpec, Mask};
 
 /// Marks a saved planner where a mission checkpoint has its mission's fingerprint
 /// (`b"pmctsOPL"` read as a little-endian `u64`).

@@ -9,8 +9,7 @@ use pmcts_sim::config::{
     InformationCells, InformativeRoot, MissionConfig, ParetoChooser, PlannerConfig, PriorMeanConfig,
 };
 use pmcts_sim::online::OnlinePlanner;
-use pmcts_sim::planner::CellMask;
-use pmcts_sim::record::GridSpec;
+use pmcts_sim::world::{CellMask, GridSpec};
 
 fn area() -> GridSpec {
     GridSpec::over(30, 30, 10_000.0, 10_000.0)
@@ -211,7 +210,7 @@ fn information_over_observable_cells_leaves_masked_cells_out() {
 #[test]
 fn without_a_mask_no_admissible_primitive_ends_where_the_robot_is_stuck() {
     use pmcts_motion::Workspace;
-    use pmcts_sim::problem::PrimitiveTable;
+    use pmcts_sim::primitives::PrimitiveTable;
     use pmcts_sim::safety::SafeArea;
 
     let table = PrimitiveTable::new(&MissionConfig::default()).unwrap();

@@ -6,7 +6,8 @@ use pmcts_core::search::Budget;
 use pmcts_motion::Pose2;
 use pmcts_sim::config::MissionConfig;
 use pmcts_sim::online::OnlinePlanner;
-use pmcts_sim::planner::{CellMask, Motion};
+use pmcts_sim::planner::Motion;
+use pmcts_sim::world::CellMask;
 use pmcts_sim::{GridSpec, SimError};
 
 use crate::common;
@@ -112,7 +113,7 @@ fn a_restored_state_plans_as_the_original() {
     let mut restored = OnlinePlanner::resume(
         &mission(),
         &pareto(),
-        pmcts_sim::planner::Surroundings {
+        pmcts_sim::world::Surroundings {
             planning: area(),
             mask: None,
         },

@@ -6,7 +6,8 @@ use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
 use pmcts_motion::{Pose2, Workspace};
 use pmcts_sim::World;
 use pmcts_sim::config::MissionConfig;
-use pmcts_sim::problem::{InformativePlanning, PlanningState, PrimitiveTable, RewardKind};
+use pmcts_sim::primitives::PrimitiveTable;
+use pmcts_sim::problem::{InformativePlanning, PlanningState, RewardKind};
 use pmcts_sim::safety::SafeArea;
 use proptest::prelude::*;
 

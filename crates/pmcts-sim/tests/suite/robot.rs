@@ -10,7 +10,7 @@ use pmcts_core::search::Budget;
 use pmcts_motion::Pose2;
 use pmcts_sim::config::{GpModelKind, MissionConfig};
 use pmcts_sim::online::{Estimate, ModelUpdate, OnlinePlanner, Plan};
-use pmcts_sim::planner::CellMask;
+use pmcts_sim::world::CellMask;
 use pmcts_sim::{GridSpec, SimError};
 
 use crate::common;
@@ -252,7 +252,7 @@ fn restores_bit_for_bit(mission: &MissionConfig, mask: Option<&CellMask>, before
             mission,
             &pareto(),
             area(),
-            mask.map(|m| m as &dyn pmcts_sim::planner::Mask),
+            mask.map(|m| m as &dyn pmcts_sim::world::Mask),
             5,
         )
         .unwrap()
