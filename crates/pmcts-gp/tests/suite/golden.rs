@@ -1,27 +1,9 @@
 //! scikit-learn's GaussianProcessRegressor on `shared/golden/gp_sklearn.json`.
 
-use std::path::{Path, PathBuf};
-
 use pmcts_gp::{ExactGp, FitOptions, HyperparameterSearch, Kernel, KernelKind, PredictiveVariance};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use serde_json::Value;
-
-/// `/work/shared` next to the checkout, or `None` (with a notice) when it is absent outside CI.
-fn shared_dir() -> Option<PathBuf> {
-    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared"));
-    if path.is_dir() {
-        return Some(path.to_path_buf());
-    }
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("shared directory {} is missing in CI", path.display());
-    }
-    eprintln!(
-        "notice: {} not found; skipping the golden-file test",
-        path.display()
-    );
-    None
-}
 
 struct Case {
     name: String,
@@ -49,7 +31,7 @@ fn floats(value: &Value) -> Vec<f64> {
 }
 
 fn cases() -> Option<Vec<Case>> {
-    let path = shared_dir()?.join("golden/gp_sklearn.json");
+    let path = pmcts_test_support::shared_golden()?.join("gp_sklearn.json");
     let text = std::fs::read_to_string(&path).expect("golden file readable");
     let json: Value = serde_json::from_str(&text).expect("golden file is JSON");
     let cases = json["cases"].as_array().expect("cases").iter().map(|case| {

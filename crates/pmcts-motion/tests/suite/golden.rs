@@ -1,29 +1,8 @@
 //! The Dubins solver against Walker's C library on `golden/dubins_shortest.csv`.
 
 use std::f64::consts::TAU;
-use std::io::Write;
-use std::path::PathBuf;
 
 use pmcts_motion::{Pose2, Word, dubins};
-
-/// `/work/shared` next to the repository, or `None` (with a notice) when it is missing outside CI.
-fn shared_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared"));
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("CI").is_ok_and(|value| value == "true") {
-        panic!("shared data directory {} is missing", dir.display());
-    }
-    // Written to the process's stderr, not the test's captured output, so that the skip
-    // shows in the summary of a passing run.
-    let _ = writeln!(
-        std::io::stderr(),
-        "SKIPPED (notice): shared data directory {} is missing; the golden test did not run",
-        dir.display()
-    );
-    None
-}
 
 /// One row of the golden file.
 #[derive(Debug)]
@@ -38,7 +17,7 @@ struct Query {
 }
 
 fn read_golden(dir: &std::path::Path) -> Vec<Query> {
-    let path = dir.join("golden/dubins_shortest.csv");
+    let path = dir.join("dubins_shortest.csv");
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|error| panic!("{}: {error}", path.display()));
     let mut lines = text.lines();
@@ -95,7 +74,9 @@ fn angle_gap(a: f64, b: f64) -> f64 {
 
 #[test]
 fn shortest_matches_walker_library() {
-    let Some(dir) = shared_dir() else { return };
+    let Some(dir) = pmcts_test_support::shared_golden() else {
+        return;
+    };
     let queries = read_golden(&dir);
     assert_eq!(queries.len(), 400);
     let mut n_ccc = 0;

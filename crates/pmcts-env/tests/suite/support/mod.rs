@@ -109,22 +109,7 @@ pub fn write_npz(path: &Path, entries: &[NpzEntry], deflated: bool) {
     zip.finish().expect("finish npz");
 }
 
-/// The shared data folder (`../shared/data` next to the repository), or `None` (with a
-/// printed notice) when it is absent outside CI; in CI (`CI=true`) its absence fails the test.
-pub fn shared_data() -> Option<PathBuf> {
-    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")).join("data");
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("shared data folder {} is missing in CI", dir.display());
-    }
-    eprintln!(
-        "notice: {} not found; skipping the shared-data test",
-        dir.display()
-    );
-    None
-}
+pub use pmcts_test_support::shared_data;
 
 /// A committed test fixture under `tests/fixtures/`.
 pub fn fixture(name: &str) -> PathBuf {
