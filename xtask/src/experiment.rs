@@ -91,7 +91,23 @@ pub(crate) struct ExperimentArgs {
 
 /// Runs `cargo xtask experiment`.
 pub(crate) fn run(root: &Path, args: ExperimentArgs) -> Result<()> {
-    let (text, origin) = match &args.config {
+    let (text, origin) = experiment_text(&args)?;
+    if StudyConfig::is_study(&text) {
+        return run_study_command(root, &args, &text, &origin);
+    }
+    if !args.condition.is_empty() {
+        bail!(
+            "--condition applies to a study only; `{}` is an experiment",
+            args.name
+        );
+    }
+    run_experiment_command(root, &args, &text, &origin)
+}
+
+/// The experiment file's text (`--config FILE`, or the built-in one of that name) and where it
+/// came from, for messages.
+fn experiment_text(args: &ExperimentArgs) -> Result<(String, String)> {
+    Ok(match &args.config {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("cannot read {}", path.display()))?;
@@ -113,17 +129,17 @@ pub(crate) fn run(root: &Path, args: ExperimentArgs) -> Result<()> {
                 .into());
             }
         },
-    };
-    if StudyConfig::is_study(&text) {
-        return run_study_command(root, &args, &text, &origin);
-    }
-    if !args.condition.is_empty() {
-        bail!(
-            "--condition applies to a study only; `{}` is an experiment",
-            args.name
-        );
-    }
-    let mut config = ExperimentConfig::from_toml(&text, &origin, args.quick)?;
+    })
+}
+
+/// Runs a plain experiment file.
+fn run_experiment_command(
+    root: &Path,
+    args: &ExperimentArgs,
+    text: &str,
+    origin: &str,
+) -> Result<()> {
+    let mut config = ExperimentConfig::from_toml(text, origin, args.quick)?;
     if args.config.is_some() {
         config.experiment.name.clone_from(&args.name);
     } else if config.experiment.name != args.name {
@@ -148,7 +164,7 @@ pub(crate) fn run(root: &Path, args: ExperimentArgs) -> Result<()> {
         select: args.select.clone(),
     };
     config.apply(&overrides)?;
-    let options = run_options(root, &args);
+    let options = run_options(root, args);
     let trials = config.experiment.seeds as usize * config.planners.len();
     eprintln!(
         "experiment {}: {} planners x {} seeds = {trials} trials of {} samples{}",

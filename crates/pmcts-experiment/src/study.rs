@@ -364,7 +364,7 @@ pub fn run_study_conditions(
         return Err(SimError::config(
             "condition",
             format!(
-                "`{unknown}` is not a condition of the study `{}` (it has: {})",
+                "`{unknown}`: the study `{}` has no such condition (it has: {})",
                 config.study.name,
                 known.join(", ")
             ),
