@@ -116,12 +116,16 @@ pub fn run_mission(
         checkpoint,
         ..MissionOptions::default()
     };
-    match run_mission_with(config, planner, world, seed, &options)? {
+    finished(run_mission_with(config, planner, world, seed, &options)?)
+}
+
+/// The outcome of a finished mission; [`SimError::Unfinished`] for one that stopped before
+/// spending its budget (which [`run_mission`] never asks for: a stop there is a fault of the
+/// loop, not of the configuration).
+fn finished(status: MissionStatus) -> Result<MissionOutcome, SimError> {
+    match status {
         MissionStatus::Finished(outcome) => Ok(*outcome),
-        MissionStatus::Stopped { decisions } => Err(SimError::config(
-            "mission",
-            format!("stopped after {decisions} decisions without a stop request"),
-        )),
+        MissionStatus::Stopped { decisions } => Err(SimError::Unfinished { decisions }),
     }
 }
 
@@ -496,4 +500,22 @@ pub fn fuzz_checkpoint(bytes: &[u8], sealed: bool) -> Result<(), SimError> {
         bytes.to_vec()
     };
     checkpoint::decode::<MissionState>(&bytes, path, 0).map(drop)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stopped_mission_is_unfinished_not_misconfigured() {
+        let error = finished(MissionStatus::Stopped { decisions: 3 }).unwrap_err();
+        assert!(
+            matches!(error, SimError::Unfinished { decisions: 3 }),
+            "{error:?}"
+        );
+        assert_eq!(
+            error.to_string(),
+            "the mission stopped after 3 decisions without finishing"
+        );
+    }
 }
