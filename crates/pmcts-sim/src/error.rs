@@ -83,6 +83,18 @@ pub enum SimError {
         /// Why no motion is admissible.
         reason: String,
     },
+    /// No Dubins path from the robot's pose: a pose the motion model cannot plan from (one that
+    /// is not finite, say), reached while the mission runs. Not a configuration error: the start
+    /// pose is checked before the mission ([`SimError::InvalidConfig`] on `mission.start`).
+    #[error("no Dubins path from ({x}, {y}, heading {theta})")]
+    NoPath {
+        /// The robot's x (metres).
+        x: f64,
+        /// The robot's y (metres).
+        y: f64,
+        /// The robot's heading (radians).
+        theta: f64,
+    },
     /// A JSON file (trial or manifest) could not be parsed or written.
     #[error("{}: {source}", path.display())]
     Json {

@@ -576,14 +576,14 @@ fn loiter_or_stuck(inputs: &DecisionInputs<'_>, pose: Pose2) -> Result<Choice, S
     })
 }
 
+/// The error of a pose with no Dubins path (a non-finite one): a run-time failure, not a
+/// configuration error.
 fn non_finite_pose(pose: Pose2) -> SimError {
-    SimError::config(
-        "mission.start",
-        format!(
-            "the robot reached a pose with no Dubins path ({}, {}, {})",
-            pose.x, pose.y, pose.theta
-        ),
-    )
+    SimError::NoPath {
+        x: pose.x,
+        y: pose.y,
+        theta: pose.theta,
+    }
 }
 
 /// The reward kind of a planner, with placeholder parameters (for `D`).
@@ -789,5 +789,23 @@ mod tests {
             }
         }
         assert!(reversed_at.is_some());
+    }
+
+    #[test]
+    fn a_pose_with_no_dubins_path_is_no_path_not_a_configuration_error() {
+        let world = World::build(&WorldConfig::default(), 0).unwrap();
+        let mut lawnmower = Lawnmower::new(world.grid(), 2_000.0, 250.0);
+        let pose = Pose2::new(f64::NAN, 500.0, 0.0);
+        // What the planners meet at such a pose: no path, which they report as below.
+        assert!(lawnmower.next_path(pose, 250.0, 1_500.0).is_none());
+        let error = non_finite_pose(pose);
+        assert!(
+            matches!(error, SimError::NoPath { x, y, theta } if x.is_nan() && y == 500.0 && theta == 0.0),
+            "{error:?}"
+        );
+        assert_eq!(
+            error.to_string(),
+            "no Dubins path from (NaN, 500, heading 0)"
+        );
     }
 }
