@@ -10,6 +10,7 @@
 //! into "bad input" and "failure".
 
 use pmcts_core::pareto::ParetoError;
+use pmcts_experiment::ExperimentError;
 use pmcts_gp::GpError;
 use pmcts_sim::SimError;
 use pyo3::exceptions::{PyException, PyValueError};
@@ -77,20 +78,38 @@ impl<T> IntoPyResult<T> for Result<T, ParetoError> {
     }
 }
 
+/// A simulator error as the matching Python exception.
+fn sim_error(error: SimError) -> PyErr {
+    match error {
+        // A setting, a sample, a grid file: input.
+        SimError::InvalidConfig { .. } | SimError::LoadGrid { .. } | SimError::Field { .. } => {
+            value_error(error.to_string())
+        }
+        SimError::Stuck { .. } => StuckError::new_err(error.to_string()),
+        // A model that cannot be factorised, files that cannot be written, a pose with no path,
+        // and any variant added later.
+        _ => pmcts_error(error.to_string()),
+    }
+}
+
 impl<T> IntoPyResult<T> for Result<T, SimError> {
     fn into_py_result(self) -> PyResult<T> {
+        self.map_err(sim_error)
+    }
+}
+
+impl<T> IntoPyResult<T> for Result<T, ExperimentError> {
+    fn into_py_result(self) -> PyResult<T> {
         self.map_err(|error| match error {
-            // A setting, a sample, an experiment file or name, an option, a grid file: input.
-            SimError::InvalidConfig { .. }
-            | SimError::ConfigSyntax { .. }
-            | SimError::ConfigValue { .. }
-            | SimError::UnknownExperiment { .. }
-            | SimError::Option { .. }
-            | SimError::LoadGrid { .. }
-            | SimError::Field { .. } => value_error(error.to_string()),
-            SimError::Stuck { .. } => StuckError::new_err(error.to_string()),
-            // A model that cannot be factorised, failed trials, files that cannot be written,
-            // stored results of another configuration, and any variant added later.
+            // An experiment file or name, an option: input.
+            ExperimentError::ConfigSyntax { .. }
+            | ExperimentError::ConfigValue { .. }
+            | ExperimentError::UnknownExperiment { .. }
+            | ExperimentError::Option { .. } => value_error(error.to_string()),
+            // The simulator's own error, outside any trial: by the simulator's rules.
+            ExperimentError::Sim(error) => sim_error(error),
+            // Failed trials (whatever their cause), files that cannot be read or written, stored
+            // results of another configuration, and any variant added later.
             _ => pmcts_error(error.to_string()),
         })
     }

@@ -9,9 +9,9 @@
 use std::path::{Path, PathBuf};
 
 use pmcts_experiment::{
-    ExperimentConfig, Overrides, RunOptions, SUMMARY_HEADER, StudyConfig, run_experiment as run,
+    ExperimentConfig, ExperimentError, Overrides, RunOptions, SUMMARY_HEADER, StudyConfig,
+    run_experiment as run,
 };
-use pmcts_sim::SimError;
 use pyo3::exceptions::{PyFileNotFoundError, PyOSError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
@@ -79,7 +79,7 @@ fn experiment_text(config: &Bound<'_, PyAny>, root: &Path) -> PyResult<(String, 
         .collect();
     known.sort();
     if !known.contains(&name) {
-        return Err::<(String, String), _>(SimError::UnknownExperiment { name, known })
+        return Err::<(String, String), _>(ExperimentError::UnknownExperiment { name, known })
             .into_py_result();
     }
     let path = directory.join(format!("{name}.toml"));

@@ -7,10 +7,9 @@
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use pmcts_experiment::{
-    ExperimentConfig, Overrides, RunOptions, Shard, StudyConfig, redraw, run_experiment,
-    run_study_conditions,
+    ExperimentConfig, ExperimentError, Overrides, RunOptions, Shard, StudyConfig, redraw,
+    run_experiment, run_study_conditions,
 };
-use pmcts_sim::SimError;
 use std::path::{Path, PathBuf};
 
 /// The built-in experiments: name and file contents.
@@ -119,7 +118,7 @@ fn experiment_text(args: &ExperimentArgs) -> Result<(String, String)> {
                 format!("built-in {name} (experiments/{name}.toml)"),
             ),
             None => {
-                return Err(SimError::UnknownExperiment {
+                return Err(ExperimentError::UnknownExperiment {
                     name: args.name.clone(),
                     known: BUILT_IN
                         .iter()

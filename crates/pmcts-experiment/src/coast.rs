@@ -14,10 +14,12 @@ use std::collections::btree_map::Entry;
 use std::ops::RangeInclusive;
 use std::path::Path;
 
+use pmcts_sim::World;
 use pmcts_sim::config::{ParetoChooser, PlannerConfig, WorldConfig};
-use pmcts_sim::{SimError, World};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
+
+use crate::ExperimentError;
 
 /// One coastal crop and its world configuration.
 #[derive(Clone, Debug)]
@@ -80,8 +82,8 @@ fn world_toml(
     text
 }
 
-fn parse_world(text: &str) -> Result<WorldConfig, SimError> {
-    toml::from_str(text).map_err(|error| SimError::ConfigSyntax {
+fn parse_world(text: &str) -> Result<WorldConfig, ExperimentError> {
+    toml::from_str(text).map_err(|error| ExperimentError::ConfigSyntax {
         origin: "coastal crop".to_owned(),
         message: error.to_string(),
     })
@@ -91,14 +93,15 @@ fn parse_world(text: &str) -> Result<WorldConfig, SimError> {
 /// from `seed` (ChaCha8). `data` is the folder holding the two files (`../shared/data`).
 ///
 /// # Errors
-/// [`SimError::LoadGrid`] when a file cannot be read; [`SimError::InvalidConfig`] (key
-/// `land`) when 10,000 draws find no crop in the range.
+/// [`SimError::LoadGrid`](pmcts_sim::SimError::LoadGrid) (as [`ExperimentError::Sim`]) when a
+/// file cannot be read; [`SimError::InvalidConfig`](pmcts_sim::SimError::InvalidConfig) (key
+/// `land`, likewise) when 10,000 draws find no crop in the range.
 pub fn coastal_crops(
     data: &Path,
     count: usize,
     seed: u64,
     land: RangeInclusive<f64>,
-) -> Result<Vec<CoastalCrop>, SimError> {
+) -> Result<Vec<CoastalCrop>, ExperimentError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // The whole field of each (file, month), at its own resolution.
     let mut fields: BTreeMap<(usize, Option<usize>), WholeField> = BTreeMap::new();
@@ -138,7 +141,7 @@ pub fn coastal_crops(
             }
         }
         let Some((month, row, col, fraction)) = found else {
-            return Err(SimError::config(
+            return Err(ExperimentError::config(
                 "land",
                 format!("no crop of {file} has a land fraction in {land:?}"),
             ));

@@ -26,6 +26,7 @@
 //! out-of-range values (the dotted key, e.g. `mission.sample_budget`). The `[quick]` overrides
 //! are checked on every parse, not only when `--quick` is given.
 
+use super::error::ExperimentError;
 use super::manifest::fnv1a64;
 use super::progress::TrialProgress;
 use super::runner::{ExperimentPlan, RunOptions, RunSummary, TrialRunner, run_plan};
@@ -114,15 +115,19 @@ pub struct Overrides {
     pub select: Vec<(String, usize)>,
 }
 
-fn syntax_error(origin: &str, error: &toml::de::Error) -> SimError {
-    SimError::ConfigSyntax {
+fn syntax_error(origin: &str, error: &toml::de::Error) -> ExperimentError {
+    ExperimentError::ConfigSyntax {
         origin: origin.to_owned(),
         message: error.to_string().trim_end().to_owned(),
     }
 }
 
-fn value_error(origin: &str, key: impl Into<String>, message: impl Into<String>) -> SimError {
-    SimError::ConfigValue {
+fn value_error(
+    origin: &str,
+    key: impl Into<String>,
+    message: impl Into<String>,
+) -> ExperimentError {
+    ExperimentError::ConfigValue {
         origin: origin.to_owned(),
         key: key.into(),
         message: message.into(),
@@ -130,11 +135,12 @@ fn value_error(origin: &str, key: impl Into<String>, message: impl Into<String>)
 }
 
 /// A validation error of a world, mission or planner configuration, with `origin` added to a
-/// [`SimError::InvalidConfig`]; any other error is passed on as it is.
-fn with_origin(origin: &str, error: SimError) -> SimError {
+/// [`SimError::InvalidConfig`]; any other error is passed on as it is
+/// ([`ExperimentError::Sim`]).
+fn with_origin(origin: &str, error: SimError) -> ExperimentError {
     match error {
         SimError::InvalidConfig { key, reason } => value_error(origin, key, reason),
-        other => other,
+        other => ExperimentError::Sim(other),
     }
 }
 
@@ -154,8 +160,8 @@ pub(super) fn deep_merge(base: &mut toml::Table, overrides: &toml::Table) {
 
 /// `fnv1a64:<16 hex digits>` of the bytes of the data file `path`, which stands for the path in
 /// the configuration hash; an error naming `key` if the file cannot be read.
-fn content_hash(path: &Path, key: &str) -> Result<serde_json::Value, SimError> {
-    let bytes = std::fs::read(path).map_err(|source| SimError::ConfigValue {
+fn content_hash(path: &Path, key: &str) -> Result<serde_json::Value, ExperimentError> {
+    let bytes = std::fs::read(path).map_err(|source| ExperimentError::ConfigValue {
         origin: "of this run".to_owned(),
         key: key.to_owned(),
         message: format!("cannot read {}: {source}", path.display()),
@@ -187,10 +193,10 @@ impl ExperimentConfig {
     /// in first. `origin` names the source in error messages (a path, or `built-in synthetic`).
     ///
     /// # Errors
-    /// [`SimError::ConfigSyntax`] for invalid TOML, unknown keys or wrong types (the
-    /// message names the key and line), [`SimError::ConfigValue`] for a value out of
+    /// [`ExperimentError::ConfigSyntax`] for invalid TOML, unknown keys or wrong types (the
+    /// message names the key and line), [`ExperimentError::ConfigValue`] for a value out of
     /// range (naming the dotted key).
-    pub fn from_toml(text: &str, origin: &str, quick: bool) -> Result<Self, SimError> {
+    pub fn from_toml(text: &str, origin: &str, quick: bool) -> Result<Self, ExperimentError> {
         let mut plain: ExperimentConfig =
             toml::from_str(text).map_err(|error| syntax_error(origin, &error))?;
         let overrides = std::mem::take(&mut plain.quick);
@@ -215,8 +221,8 @@ impl ExperimentConfig {
     /// Checks every value; errors name the dotted key and `origin`.
     ///
     /// # Errors
-    /// [`SimError::ConfigValue`] for the first value out of range.
-    pub fn validate(&self, origin: &str) -> Result<(), SimError> {
+    /// [`ExperimentError::ConfigValue`] for the first value out of range.
+    pub fn validate(&self, origin: &str) -> Result<(), ExperimentError> {
         let settings = &self.experiment;
         if !is_label(&settings.name) {
             return Err(value_error(
@@ -285,10 +291,10 @@ impl ExperimentConfig {
     /// Applies command-line overrides and validates the result.
     ///
     /// # Errors
-    /// [`SimError::Option`] naming the option for a value out of range or an `--array`
-    /// without a grid field; [`SimError::ConfigValue`] if the result is invalid.
-    pub fn apply(&mut self, overrides: &Overrides) -> Result<(), SimError> {
-        let option_error = |option: &str, message: String| SimError::Option {
+    /// [`ExperimentError::Option`] naming the option for a value out of range or an `--array`
+    /// without a grid field; [`ExperimentError::ConfigValue`] if the result is invalid.
+    pub fn apply(&mut self, overrides: &Overrides) -> Result<(), ExperimentError> {
+        let option_error = |option: &str, message: String| ExperimentError::Option {
             option: option.to_owned(),
             message,
         };
@@ -384,10 +390,10 @@ impl ExperimentConfig {
     /// cryptographic hash.
     ///
     /// # Errors
-    /// [`SimError::ConfigValue`] for `world.field.path` (or `world.field.sources[i].path`)
+    /// [`ExperimentError::ConfigValue`] for `world.field.path` (or `world.field.sources[i].path`)
     /// when a grid file cannot be read.
-    pub fn config_hash(&self) -> Result<String, SimError> {
-        let json_error = |source| SimError::Json {
+    pub fn config_hash(&self) -> Result<String, ExperimentError> {
+        let json_error = |source| ExperimentError::Json {
             path: PathBuf::from("<configuration>"),
             source,
         };
@@ -419,8 +425,8 @@ impl ExperimentConfig {
     ///
     /// # Errors
     /// As [`ExperimentConfig::config_hash`].
-    pub fn plan(&self) -> Result<ExperimentPlan, SimError> {
-        let config = serde_json::to_value(self).map_err(|source| SimError::Json {
+    pub fn plan(&self) -> Result<ExperimentPlan, ExperimentError> {
+        let config = serde_json::to_value(self).map_err(|source| ExperimentError::Json {
             path: PathBuf::from("<configuration>"),
             source,
         })?;
@@ -459,8 +465,9 @@ impl<'a> MissionTrials<'a> {
 impl TrialRunner for MissionTrials<'_> {
     /// Builds the world of `first` (loading its field file, if any), so that a field that
     /// cannot be loaded is reported once, before any trial runs.
-    fn prepare(&self, first: &TrialSpec) -> Result<(), SimError> {
-        World::build(&self.config.world, first.world_seed).map(drop)
+    fn prepare(&self, first: &TrialSpec) -> Result<(), ExperimentError> {
+        World::build(&self.config.world, first.world_seed)?;
+        Ok(())
     }
 
     fn run_trial(
@@ -468,8 +475,8 @@ impl TrialRunner for MissionTrials<'_> {
         spec: &TrialSpec,
         checkpoint: &Path,
         progress: &TrialProgress,
-    ) -> Result<MissionOutcome, SimError> {
-        let mission_error = |error: SimError| SimError::Mission {
+    ) -> Result<MissionOutcome, ExperimentError> {
+        let mission_error = |error: SimError| ExperimentError::Mission {
             trial: spec.file_stem(),
             source: Box::new(error),
         };
@@ -533,7 +540,7 @@ impl TrialRunner for MissionTrials<'_> {
 pub fn run_experiment(
     config: &ExperimentConfig,
     options: &RunOptions,
-) -> Result<RunSummary, SimError> {
+) -> Result<RunSummary, ExperimentError> {
     let plan = config.plan()?;
     run_plan(&plan, &MissionTrials::new(config), options)
 }
@@ -544,7 +551,7 @@ mod tests {
 
     const MINIMAL: &str = "[experiment]\nname = \"tiny\"\n";
 
-    fn parse(text: &str) -> Result<ExperimentConfig, SimError> {
+    fn parse(text: &str) -> Result<ExperimentConfig, ExperimentError> {
         ExperimentConfig::from_toml(text, "test.toml", false)
     }
 
@@ -586,7 +593,7 @@ mod tests {
         for (text, key) in table {
             let error = parse(text).unwrap_err();
             assert!(
-                matches!(error, SimError::ConfigSyntax { .. }),
+                matches!(error, ExperimentError::ConfigSyntax { .. }),
                 "{text}: {error}"
             );
             assert!(error.to_string().contains(key), "{text}: {error}");
@@ -615,7 +622,7 @@ mod tests {
         ] {
             let error = parse(text).unwrap_err();
             assert!(
-                matches!(error, SimError::ConfigSyntax { .. }),
+                matches!(error, ExperimentError::ConfigSyntax { .. }),
                 "{text}: {error}"
             );
             assert!(error.to_string().contains(key), "{text}: {error}");
@@ -658,7 +665,7 @@ mod tests {
         ];
         for (text, key) in table {
             match parse(text).unwrap_err() {
-                SimError::ConfigValue { key: found, .. } => assert_eq!(found, key, "{text}"),
+                ExperimentError::ConfigValue { key: found, .. } => assert_eq!(found, key, "{text}"),
                 other => panic!("{text}: expected a value error, got {other}"),
             }
         }
@@ -743,7 +750,7 @@ mod tests {
             let mut fresh = parse(MINIMAL).unwrap();
             let error = fresh.apply(&overrides).unwrap_err();
             assert!(
-                matches!(&error, SimError::Option { option: found, .. } if found == option),
+                matches!(&error, ExperimentError::Option { option: found, .. } if found == option),
                 "{error}"
             );
         }
@@ -839,7 +846,7 @@ mod tests {
             let mut config = parse(CROPS).unwrap();
             let error = config.apply(&overrides).unwrap_err();
             assert!(
-                matches!(&error, SimError::Option { option: found, message }
+                matches!(&error, ExperimentError::Option { option: found, message }
                     if found == option && message.contains("grid_crops")),
                 "{error}"
             );
@@ -865,7 +872,8 @@ mod tests {
         assert_ne!(with_b(b"changed", &dir).unwrap(), hash);
         let error = with_b(b"second", &dir.join("nowhere")).unwrap_err();
         assert!(
-            matches!(&error, SimError::ConfigValue { key, .. } if key == "world.field.sources[0].path"),
+            matches!(&error, ExperimentError::ConfigValue { key, .. }
+                if key == "world.field.sources[0].path"),
             "{error}"
         );
         std::fs::remove_dir_all(&dir).unwrap();
@@ -914,7 +922,7 @@ mod tests {
         assert_ne!(hash_of(&first).unwrap(), hash_of(&third).unwrap());
         let error = hash_of(&dir.join("missing.npy")).unwrap_err();
         assert!(
-            matches!(&error, SimError::ConfigValue { key, message, .. }
+            matches!(&error, ExperimentError::ConfigValue { key, message, .. }
                 if key == "world.field.path" && message.contains("missing.npy")),
             "{error}"
         );

@@ -26,6 +26,7 @@
 //! and ticks stay sharp. Rendering is deterministic: the same data give byte-identical PNGs.
 
 use super::curves::{CurvePoint, Metric, curve_grid, mean_curve};
+use super::error::ExperimentError;
 use super::trials::{TrialRecord, write_atomically};
 use plotters::coord::Shift;
 use plotters::coord::combinators::BindKeyPoints;
@@ -33,7 +34,6 @@ use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters_backend::{BackendColor, BackendCoord, BackendTextStyle, DrawingErrorKind};
-use pmcts_sim::SimError;
 use pmcts_sim::record::{DecisionRecord, MissionOutcome};
 use resvg::tiny_skia;
 use resvg::usvg;
@@ -108,8 +108,8 @@ pub fn field_colour(value: f64, low: f64, high: f64) -> RGBColor {
     RGBColor(blend(a.0, b.0), blend(a.1, b.1), blend(a.2, b.2))
 }
 
-pub(super) fn figure_error(path: &Path, error: &dyn Error) -> SimError {
-    SimError::Figure {
+pub(super) fn figure_error(path: &Path, error: &dyn Error) -> ExperimentError {
+    ExperimentError::Figure {
         path: path.to_path_buf(),
         message: error.to_string(),
     }
@@ -121,14 +121,14 @@ pub(super) fn figure_error(path: &Path, error: &dyn Error) -> SimError {
 /// figures (the lowest seed index present when `figure_seed` has no trial).
 ///
 /// # Errors
-/// [`SimError::Figure`] naming the PNG that could not be drawn (e.g. a full disk).
+/// [`ExperimentError::Figure`] naming the PNG that could not be drawn (e.g. a full disk).
 pub fn draw_all(
     dir: &Path,
     planners: &[String],
     records: &[TrialRecord],
     figure_seed: u64,
-) -> Result<Vec<PathBuf>, SimError> {
-    std::fs::create_dir_all(dir).map_err(|source| SimError::io(dir, source))?;
+) -> Result<Vec<PathBuf>, ExperimentError> {
+    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::io(dir, source))?;
     register_font()?;
     let mut written = Vec::new();
     for (planner_index, planner) in planners.iter().enumerate() {
@@ -218,8 +218,8 @@ fn font_database() -> &'static Arc<fontdb::Database> {
 /// file. Drawing sets it up on first use too; calling this first reports a broken font early.
 ///
 /// # Errors
-/// [`SimError::Figure`] when the embedded font could not be parsed.
-pub(super) fn register_font() -> Result<(), SimError> {
+/// [`ExperimentError::Figure`] when the embedded font could not be parsed.
+pub(super) fn register_font() -> Result<(), ExperimentError> {
     let faces = font_database()
         .faces()
         .filter(|face| {
@@ -231,7 +231,7 @@ pub(super) fn register_font() -> Result<(), SimError> {
     if faces >= 2 {
         Ok(())
     } else {
-        Err(SimError::Figure {
+        Err(ExperimentError::Figure {
             path: PathBuf::new(),
             message: "the embedded DejaVu Sans font could not be parsed".to_owned(),
         })

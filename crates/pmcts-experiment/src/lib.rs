@@ -23,6 +23,12 @@
 //!
 //! Only the manifest differs between two runs of the same configuration.
 //!
+//! Every fallible function returns the crate's one error type, [`ExperimentError`], naming the
+//! key, option, file or trial at fault. An error of the simulator passes through as
+//! [`ExperimentError::Sim`] with its own message, and a failed trial
+//! ([`ExperimentError::Mission`]) keeps the mission's [`pmcts_sim::SimError`] as its
+//! [`source`](std::error::Error::source).
+//!
 //! ```
 //! use pmcts_experiment::{ExperimentPlan, seeding};
 //!
@@ -51,6 +57,7 @@
 pub mod coast;
 mod config;
 mod curves;
+mod error;
 mod figures;
 pub mod manifest;
 mod progress;
@@ -68,6 +75,7 @@ mod trials;
 
 pub use config::{ExperimentConfig, ExperimentSettings, MissionTrials, Overrides, run_experiment};
 pub use curves::{CurvePoint, Metric, curve_grid, interpolate, mean_curve};
+pub use error::ExperimentError;
 pub use figures::{
     ERRORS_FIGURE, HOTSPOT_FIGURE, draw_all as draw_figures, field_colour, paths_figure,
 };

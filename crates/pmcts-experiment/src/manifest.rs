@@ -5,7 +5,7 @@
 //! the timestamp, the wall time and the thread count); every other output file is a function of
 //! the configuration and the seeds alone.
 
-use pmcts_sim::SimError;
+use super::error::ExperimentError;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::process::Command;
@@ -73,12 +73,13 @@ impl Manifest {
     /// Pretty JSON with a trailing newline.
     ///
     /// # Errors
-    /// [`SimError::Json`] if a value cannot be represented (a non-finite float).
-    pub fn to_json(&self, path: &Path) -> Result<Vec<u8>, SimError> {
-        let mut bytes = serde_json::to_vec_pretty(self).map_err(|source| SimError::Json {
-            path: path.to_path_buf(),
-            source,
-        })?;
+    /// [`ExperimentError::Json`] if a value cannot be represented (a non-finite float).
+    pub fn to_json(&self, path: &Path) -> Result<Vec<u8>, ExperimentError> {
+        let mut bytes =
+            serde_json::to_vec_pretty(self).map_err(|source| ExperimentError::Json {
+                path: path.to_path_buf(),
+                source,
+            })?;
         bytes.push(b'\n');
         Ok(bytes)
     }
@@ -86,10 +87,10 @@ impl Manifest {
     /// Reads a manifest file.
     ///
     /// # Errors
-    /// [`SimError::Io`] or [`SimError::Json`] naming the file.
-    pub fn read(path: &Path) -> Result<Self, SimError> {
-        let bytes = std::fs::read(path).map_err(|source| SimError::io(path, source))?;
-        serde_json::from_slice(&bytes).map_err(|source| SimError::Json {
+    /// [`ExperimentError::Io`] or [`ExperimentError::Json`] naming the file.
+    pub fn read(path: &Path) -> Result<Self, ExperimentError> {
+        let bytes = std::fs::read(path).map_err(|source| ExperimentError::io(path, source))?;
+        serde_json::from_slice(&bytes).map_err(|source| ExperimentError::Json {
             path: path.to_path_buf(),
             source,
         })

@@ -34,6 +34,7 @@
 //! | `rescored.csv` | [`RESCORED_HEADER`]: one row per planner, seed and metric point |
 //! | `common_hyperparameters.csv` | [`COMMON_HYPERPARAMETERS_HEADER`]: one row per seed; `fit` is `ok` or the failure |
 
+use super::error::ExperimentError;
 use super::tables::{RESCORED_HEADER, write_metric_row};
 use super::trials::{TrialRecord, write_atomically};
 use pmcts_eval::{GroundTruth, Metric, Metrics};
@@ -163,8 +164,8 @@ impl Rescoring {
     /// Writes `rescored.csv` and `common_hyperparameters.csv` into `experiment_dir`.
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the file.
-    pub fn write(&self, experiment_dir: &Path) -> Result<Vec<PathBuf>, SimError> {
+    /// [`ExperimentError::Io`] naming the file.
+    pub fn write(&self, experiment_dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
         let mut written = Vec::with_capacity(2);
         for (name, text) in [
             (RESCORED_FILE, self.rescored_csv()),
@@ -196,10 +197,10 @@ pub fn final_value(
 /// Reads the metric points of a `rescored.csv` written by [`Rescoring::write`].
 ///
 /// # Errors
-/// [`SimError::MissingResults`] naming the file when it is missing (the experiment was run
-/// without `rescore = true`, or before it existed), has another header or a malformed row.
-pub fn read_points(path: &Path) -> Result<Vec<RescoredPoint>, SimError> {
-    let missing = |message: String| SimError::MissingResults {
+/// [`ExperimentError::MissingResults`] naming the file when it is missing (the experiment was
+/// run without `rescore = true`, or before it existed), has another header or a malformed row.
+pub fn read_points(path: &Path) -> Result<Vec<RescoredPoint>, ExperimentError> {
+    let missing = |message: String| ExperimentError::MissingResults {
         path: path.to_path_buf(),
         message,
     };
@@ -256,8 +257,8 @@ fn parse_point(line: &str) -> Option<RescoredPoint> {
 /// otherwise, also for a configuration written before the key existed.
 ///
 /// # Errors
-/// [`SimError::Json`] if its `mission` table cannot be read as a mission configuration.
-pub fn requested(config: &serde_json::Value) -> Result<Option<GpConfig>, SimError> {
+/// [`ExperimentError::Json`] if its `mission` table cannot be read as a mission configuration.
+pub fn requested(config: &serde_json::Value) -> Result<Option<GpConfig>, ExperimentError> {
     let asked = config
         .get("experiment")
         .and_then(|experiment| experiment.get("rescore"))
@@ -271,7 +272,7 @@ pub fn requested(config: &serde_json::Value) -> Result<Option<GpConfig>, SimErro
         .cloned()
         .unwrap_or_else(|| serde_json::json!({}));
     let mission: MissionConfig =
-        serde_json::from_value(mission).map_err(|source| SimError::Json {
+        serde_json::from_value(mission).map_err(|source| ExperimentError::Json {
             path: PathBuf::from("<the manifest's mission configuration>"),
             source,
         })?;
@@ -335,41 +336,44 @@ fn metric_points(outcome: &MissionOutcome) -> impl Iterator<Item = usize> + '_ {
 ///
 /// # Errors
 /// [`SimError::Model`] if the GP cannot be built or predict, [`SimError::Metrics`] if the map
-/// cannot be scored (a non-finite estimate).
+/// cannot be scored (a non-finite estimate), each as [`ExperimentError::Sim`].
 pub fn rescore_point(
     config: &GpConfig,
     hyperparameters: Hyperparameters,
     outcome: &MissionOutcome,
     truth: &GroundTruth,
     samples: usize,
-) -> Result<Metrics, SimError> {
+) -> Result<Metrics, ExperimentError> {
     let taken = &outcome.samples[..samples.min(outcome.samples.len())];
     let gp = exact_gp(config, hyperparameters, taken)?;
     let grid = outcome.grid;
     let mut mean = vec![0.0; grid.len()];
-    gp.predict_mean(&grid.centres(), &mut mean)?;
+    gp.predict_mean(&grid.centres(), &mut mean)
+        .map_err(SimError::Model)?;
     let cells: Vec<usize> = taken
         .iter()
         .map(|sample| grid.cell_of(sample.x, sample.y))
         .collect();
-    Ok(if cells.is_empty() {
+    let metrics = if cells.is_empty() {
         truth.metrics_with_fractions(&mean, 0.0, 0.0)
     } else {
         truth.metrics(&mean, &cells)
-    }?)
+    };
+    Ok(metrics.map_err(SimError::Metrics)?)
 }
 
 /// Every metric point of `outcome` re-scored with `hyperparameters`: `(samples, metrics)` in
 /// mission order (sequential; [`rescore`] spreads the points of many trials over threads).
 ///
 /// # Errors
-/// [`SimError::Metrics`] for a ground truth that cannot be scored, else as [`rescore_point`].
+/// [`SimError::Metrics`] (as [`ExperimentError::Sim`]) for a ground truth that cannot be
+/// scored, else as [`rescore_point`].
 pub fn rescore_trial(
     config: &GpConfig,
     hyperparameters: Hyperparameters,
     outcome: &MissionOutcome,
-) -> Result<Vec<(usize, Metrics)>, SimError> {
-    let truth = GroundTruth::new(&outcome.ground_truth)?;
+) -> Result<Vec<(usize, Metrics)>, ExperimentError> {
+    let truth = GroundTruth::new(&outcome.ground_truth).map_err(SimError::Metrics)?;
     metric_points(outcome)
         .map(|samples| {
             rescore_point(config, hyperparameters, outcome, &truth, samples)
@@ -432,7 +436,7 @@ pub fn rescore(config: &GpConfig, records: &[TrialRecord]) -> Rescoring {
         .filter(|&index| truths[index].is_ok())
         .flat_map(|index| metric_points(&records[index].outcome).map(move |n| (index, n)))
         .collect();
-    let scored: Vec<Result<Metrics, SimError>> = tasks
+    let scored: Vec<Result<Metrics, ExperimentError>> = tasks
         .par_iter()
         .map(|&(index, samples)| {
             let (record, truth) = (&records[index], &truths[index]);

@@ -1,6 +1,7 @@
 //! Running an experiment: trials in parallel on a local thread pool, each stored as it finishes;
 //! finished trials skipped on a rerun; shards; merging shards; redrawing outputs.
 
+use super::error::ExperimentError;
 use super::figures;
 use super::manifest::{self, Host, MANIFEST_FILE, Manifest, shard_manifest_file};
 use super::progress::{Progress, TrialProgress};
@@ -9,7 +10,6 @@ use super::rescore::{self, Rescoring};
 use super::seeding::{trial_seed, world_seed};
 use super::tables;
 use super::trials::{self, TrialRecord, TrialSpec, trial_path, write_atomically};
-use pmcts_sim::SimError;
 use pmcts_sim::record::MissionOutcome;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -78,14 +78,14 @@ pub trait TrialRunner: Sync {
     /// `progress` takes the sample count as the mission advances.
     ///
     /// # Errors
-    /// Whatever stops the mission, as a [`SimError`] naming the trial (usually a
-    /// [`SimError::Mission`] holding the mission's own error as its source).
+    /// Whatever stops the mission, as an [`ExperimentError`] naming the trial (usually an
+    /// [`ExperimentError::Mission`] holding the mission's own error as its source).
     fn run_trial(
         &self,
         spec: &TrialSpec,
         checkpoint: &Path,
         progress: &TrialProgress,
-    ) -> Result<MissionOutcome, SimError>;
+    ) -> Result<MissionOutcome, ExperimentError>;
 
     /// Checks, once and before any trial runs, what every trial needs (for missions: that the
     /// world, with its field file, builds), so that a bad input is reported once instead of by
@@ -93,7 +93,7 @@ pub trait TrialRunner: Sync {
     ///
     /// # Errors
     /// What would make the trials fail, naming the input.
-    fn prepare(&self, first: &TrialSpec) -> Result<(), SimError> {
+    fn prepare(&self, first: &TrialSpec) -> Result<(), ExperimentError> {
         let _ = first;
         Ok(())
     }
@@ -112,8 +112,8 @@ impl Shard {
     /// A shard, checked.
     ///
     /// # Errors
-    /// [`SimError::Option`] unless `count > 0` and `index < count`.
-    pub fn new(index: usize, count: usize) -> Result<Self, SimError> {
+    /// [`ExperimentError::Option`] unless `count > 0` and `index < count`.
+    pub fn new(index: usize, count: usize) -> Result<Self, ExperimentError> {
         if count == 0 {
             return Err(shard_error(format!(
                 "the shard count must be > 0, got {index}/{count}"
@@ -134,15 +134,15 @@ impl Shard {
     }
 }
 
-fn shard_error(message: String) -> SimError {
-    SimError::Option {
+fn shard_error(message: String) -> ExperimentError {
+    ExperimentError::Option {
         option: "--shard".to_owned(),
         message,
     }
 }
 
 impl FromStr for Shard {
-    type Err = SimError;
+    type Err = ExperimentError;
 
     /// Parses `i/n`.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
@@ -211,14 +211,14 @@ pub fn checkpoint_path(experiment_dir: &Path, spec: &TrialSpec) -> PathBuf {
 /// The probe is named like the temporary files of [`write_atomically`](crate::trials::write_atomically)
 /// (`.<name>.<pid>.tmp`), so a process killed between its creation and its removal leaves the same
 /// harmless, never-read leftover as a killed write.
-fn check_writable(dir: &Path) -> Result<(), SimError> {
+fn check_writable(dir: &Path) -> Result<(), ExperimentError> {
     let probe = dir.join(format!(".write-probe.{}.tmp", std::process::id()));
     let result = std::fs::File::create(&probe).and_then(|mut file| {
         std::io::Write::write_all(&mut file, b"probe")?;
         file.sync_all()
     });
     let _ = std::fs::remove_file(&probe);
-    result.map_err(|source| SimError::io(dir, source))
+    result.map_err(|source| ExperimentError::io(dir, source))
 }
 
 /// Checks that a stored trial belongs to this plan and is the trial `spec`.
@@ -227,16 +227,16 @@ fn check_stored(
     stored: &TrialRecord,
     plan: &ExperimentPlan,
     spec: &TrialSpec,
-) -> Result<(), SimError> {
+) -> Result<(), ExperimentError> {
     if stored.config_hash != plan.config_hash {
-        return Err(SimError::ConfigMismatch {
+        return Err(ExperimentError::ConfigMismatch {
             path: path.to_path_buf(),
             stored: stored.config_hash.clone(),
             expected: plan.config_hash.clone(),
         });
     }
     if stored.experiment != plan.name || &stored.spec != spec {
-        return Err(SimError::Merge {
+        return Err(ExperimentError::Merge {
             path: path.to_path_buf(),
             message: format!(
                 "the file holds trial {:?} of experiment `{}`, expected {:?} of `{}`",
@@ -253,7 +253,7 @@ fn stored_and_pending(
     plan: &ExperimentPlan,
     options: &RunOptions,
     experiment_dir: &Path,
-) -> Result<(Vec<TrialRecord>, Vec<TrialSpec>), SimError> {
+) -> Result<(Vec<TrialRecord>, Vec<TrialSpec>), ExperimentError> {
     let mut stored = Vec::new();
     let mut pending = Vec::new();
     let selected = plan.trials().into_iter().filter(|spec| {
@@ -279,9 +279,9 @@ fn stored_and_pending(
 ///
 /// Every finished trial is written to `<out>/<name>/trials/<planner>-seed<k>.json` as soon as it
 /// finishes. A stored trial with another configuration hash is an error
-/// ([`SimError::ConfigMismatch`]) raised before any trial runs, so results are never
+/// ([`ExperimentError::ConfigMismatch`]) raised before any trial runs, so results are never
 /// overwritten or mixed. A failing trial does not stop the others; the run then reports every
-/// failure ([`SimError::Trials`]) and writes no summary.
+/// failure ([`ExperimentError::Trials`]) and writes no summary.
 ///
 /// # Errors
 /// As described above, plus I/O errors naming the file.
@@ -289,7 +289,7 @@ pub fn run_plan<R: TrialRunner>(
     plan: &ExperimentPlan,
     runner: &R,
     options: &RunOptions,
-) -> Result<RunSummary, SimError> {
+) -> Result<RunSummary, ExperimentError> {
     let started = Instant::now();
     let started_at = manifest::utc_timestamp(manifest::unix_seconds_now());
     // The source the trials run from: asked before they run, since a run can take hours and
@@ -301,7 +301,7 @@ pub fn run_plan<R: TrialRunner>(
     let trials_skipped = finished.len();
     let trials_run = pending.len();
     std::fs::create_dir_all(trials::trials_dir(&experiment_dir))
-        .map_err(|source| SimError::io(&experiment_dir, source))?;
+        .map_err(|source| ExperimentError::io(&experiment_dir, source))?;
     // A read-only or full output directory, and an input every trial needs, are errors before
     // any trial runs.
     check_writable(&trials::trials_dir(&experiment_dir))?;
@@ -313,11 +313,11 @@ pub fn run_plan<R: TrialRunner>(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
-        .map_err(|error| SimError::ThreadPool {
+        .map_err(|error| ExperimentError::ThreadPool {
             message: error.to_string(),
         })?;
     let progress = Progress::new(options.show_progress, pending.len(), plan.sample_budget);
-    let results: Vec<Result<TrialRecord, SimError>> = pool.install(|| {
+    let results: Vec<Result<TrialRecord, ExperimentError>> = pool.install(|| {
         pending
             .par_iter()
             .map(|spec| {
@@ -337,7 +337,7 @@ pub fn run_plan<R: TrialRunner>(
         }
     }
     if !failures.is_empty() {
-        return Err(SimError::Trials { failures });
+        return Err(ExperimentError::Trials { failures });
     }
     finished.sort_by_key(|record| record.spec.trial_index);
     // Every trial finished, so no checkpoint is left; an error here only means the directory
@@ -395,9 +395,9 @@ pub fn run_plan<R: TrialRunner>(
 }
 
 /// The worker threads of `--jobs` (`None`: one per available core).
-fn thread_count(jobs: Option<usize>) -> Result<usize, SimError> {
+fn thread_count(jobs: Option<usize>) -> Result<usize, ExperimentError> {
     match jobs {
-        Some(0) => Err(SimError::Option {
+        Some(0) => Err(ExperimentError::Option {
             option: "--jobs".to_owned(),
             message: "must be > 0, got 0".to_owned(),
         }),
@@ -412,10 +412,10 @@ fn run_one<R: TrialRunner>(
     experiment_dir: &Path,
     spec: &TrialSpec,
     progress: &TrialProgress,
-) -> Result<TrialRecord, SimError> {
+) -> Result<TrialRecord, ExperimentError> {
     let checkpoint = checkpoint_path(experiment_dir, spec);
     if let Some(dir) = checkpoint.parent() {
-        std::fs::create_dir_all(dir).map_err(|source| SimError::io(dir, source))?;
+        std::fs::create_dir_all(dir).map_err(|source| ExperimentError::io(dir, source))?;
     }
     let outcome = runner.run_trial(spec, &checkpoint, progress)?;
     let record = TrialRecord {
@@ -427,7 +427,8 @@ fn run_one<R: TrialRunner>(
     let path = trial_path(experiment_dir, spec);
     write_atomically(&path, &record.to_json(&path)?)?;
     if checkpoint.exists() {
-        std::fs::remove_file(&checkpoint).map_err(|source| SimError::io(&checkpoint, source))?;
+        std::fs::remove_file(&checkpoint)
+            .map_err(|source| ExperimentError::io(&checkpoint, source))?;
     }
     Ok(record)
 }
@@ -443,7 +444,7 @@ fn write_outputs(
     experiment_dir: &Path,
     manifest: &Manifest,
     records: &[TrialRecord],
-) -> Result<(Vec<PathBuf>, Result<(), SimError>), SimError> {
+) -> Result<(Vec<PathBuf>, Result<(), ExperimentError>), ExperimentError> {
     let mut ordered: Vec<&TrialRecord> = records.iter().collect();
     ordered.sort_by_key(|record| (record.spec.planner_index, record.spec.seed_index));
     let ordered: Vec<TrialRecord> = ordered.into_iter().cloned().collect();
@@ -477,7 +478,7 @@ fn write_tables(
     experiment_dir: &Path,
     manifest: &Manifest,
     ordered: &[TrialRecord],
-) -> Result<Vec<PathBuf>, SimError> {
+) -> Result<Vec<PathBuf>, ExperimentError> {
     let mut outputs = Vec::with_capacity(ordered.len() + 1);
     let path = experiment_dir.join("summary.csv");
     write_atomically(
@@ -535,11 +536,13 @@ fn report_context<'a>(
 }
 
 /// The manifests of an experiment directory: `manifest.json` and any shard manifests.
-fn read_manifests(dir: &Path) -> Result<Vec<(PathBuf, Manifest)>, SimError> {
-    let entries = std::fs::read_dir(dir).map_err(|source| SimError::io(dir, source))?;
+fn read_manifests(dir: &Path) -> Result<Vec<(PathBuf, Manifest)>, ExperimentError> {
+    let entries = std::fs::read_dir(dir).map_err(|source| ExperimentError::io(dir, source))?;
     let mut paths = Vec::new();
     for entry in entries {
-        let path = entry.map_err(|source| SimError::io(dir, source))?.path();
+        let path = entry
+            .map_err(|source| ExperimentError::io(dir, source))?
+            .path();
         let name = path
             .file_name()
             .map(|name| name.to_string_lossy().into_owned())
@@ -551,7 +554,7 @@ fn read_manifests(dir: &Path) -> Result<Vec<(PathBuf, Manifest)>, SimError> {
     }
     paths.sort();
     if paths.is_empty() {
-        return Err(SimError::MissingResults {
+        return Err(ExperimentError::MissingResults {
             path: dir.to_path_buf(),
             message: "no manifest.json or manifest-shard-*.json: not an experiment directory"
                 .to_owned(),
@@ -572,17 +575,17 @@ fn read_manifests(dir: &Path) -> Result<Vec<(PathBuf, Manifest)>, SimError> {
 /// manifests must be present.
 ///
 /// # Errors
-/// [`SimError::Merge`] or [`SimError::MissingResults`] naming the directory or file
+/// [`ExperimentError::Merge`] or [`ExperimentError::MissingResults`] naming the directory or file
 /// at fault, I/O errors, figure errors.
 pub fn merge(
     shard_dirs: &[PathBuf],
     out_dir: &Path,
     source_dir: &Path,
-) -> Result<RunSummary, SimError> {
+) -> Result<RunSummary, ExperimentError> {
     let started = Instant::now();
     let started_at = manifest::utc_timestamp(manifest::unix_seconds_now());
     let Some(first_dir) = shard_dirs.first() else {
-        return Err(SimError::Option {
+        return Err(ExperimentError::Option {
             option: "merge".to_owned(),
             message: "no directory given".to_owned(),
         });
@@ -596,7 +599,7 @@ pub fn merge(
         if manifest.experiment != reference.experiment
             || manifest.config_hash != reference.config_hash
         {
-            return Err(SimError::Merge {
+            return Err(ExperimentError::Merge {
                 path: path.clone(),
                 message: format!(
                     "experiment `{}` with configuration hash {}, but {} holds `{}` with hash {}",
@@ -626,7 +629,7 @@ pub fn merge(
             if record.config_hash != reference.config_hash
                 || record.experiment != reference.experiment
             {
-                return Err(SimError::ConfigMismatch {
+                return Err(ExperimentError::ConfigMismatch {
                     path,
                     stored: record.config_hash,
                     expected: reference.config_hash.clone(),
@@ -636,7 +639,7 @@ pub fn merge(
             let stem = record.spec.file_stem();
             if let Some((other_path, _, other_bytes)) = by_stem.get(&stem) {
                 if *other_bytes != bytes {
-                    return Err(SimError::Merge {
+                    return Err(ExperimentError::Merge {
                         path,
                         message: format!(
                             "differs from {} (the same trial with other results)",
@@ -674,7 +677,7 @@ pub fn merge(
             })
             .map(|(planner, seed)| format!("{planner}-seed{seed:04}"))
             .collect();
-        return Err(SimError::MissingResults {
+        return Err(ExperimentError::MissingResults {
             path: first_dir.clone(),
             message: format!(
                 "{} of {expected} trials missing (first: {}); merge every shard",
@@ -749,12 +752,12 @@ pub fn merge(
 /// trials and `manifest.json` (the manifest itself is left as it is).
 ///
 /// # Errors
-/// [`SimError::MissingResults`] without a manifest or with missing trials; trial-file,
+/// [`ExperimentError::MissingResults`] without a manifest or with missing trials; trial-file,
 /// I/O and figure errors.
-pub fn redraw(experiment_dir: &Path) -> Result<Vec<PathBuf>, SimError> {
+pub fn redraw(experiment_dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
     let path = experiment_dir.join(MANIFEST_FILE);
     if !path.exists() {
-        return Err(SimError::MissingResults {
+        return Err(ExperimentError::MissingResults {
             path: experiment_dir.to_path_buf(),
             message: format!("no {MANIFEST_FILE}: run the experiment, or merge its shards, first"),
         });
@@ -768,7 +771,7 @@ pub fn redraw(experiment_dir: &Path) -> Result<Vec<PathBuf>, SimError> {
             continue;
         }
         if record.config_hash != manifest.config_hash {
-            return Err(SimError::ConfigMismatch {
+            return Err(ExperimentError::ConfigMismatch {
                 path: trial_path(experiment_dir, &record.spec),
                 stored: record.config_hash,
                 expected: manifest.config_hash,
@@ -778,7 +781,7 @@ pub fn redraw(experiment_dir: &Path) -> Result<Vec<PathBuf>, SimError> {
     }
     let expected = manifest.seeds.len() * manifest.planners.len();
     if records.len() != expected {
-        return Err(SimError::MissingResults {
+        return Err(ExperimentError::MissingResults {
             path: experiment_dir.to_path_buf(),
             message: format!(
                 "{} of the manifest's {expected} trials are stored",

@@ -49,6 +49,7 @@
 
 use super::config::{ExperimentConfig, deep_merge, is_label};
 use super::curves::{Metric, curve_grid, mean_curve};
+use super::error::ExperimentError;
 use super::figures::{PngBackend, figure_error, font, register_font};
 use super::manifest::{MANIFEST_FILE, Manifest};
 use super::report::{p_value, significant};
@@ -59,7 +60,6 @@ use super::stats::{PairedComparison, Spread, student_t_two_sided_p};
 use super::tables::{ALL_DECISIONS_FILE, TrialDecisions, read_all_decisions};
 use super::trials::write_atomically;
 use plotters::prelude::*;
-use pmcts_sim::SimError;
 use pmcts_sim::config::FieldConfig;
 use pmcts_sim::world::World;
 use serde::{Deserialize, Serialize};
@@ -125,8 +125,12 @@ struct StudyParts {
     conditions: Vec<Condition>,
 }
 
-fn study_error(origin: &str, key: impl Into<String>, message: impl Into<String>) -> SimError {
-    SimError::ConfigValue {
+fn study_error(
+    origin: &str,
+    key: impl Into<String>,
+    message: impl Into<String>,
+) -> ExperimentError {
+    ExperimentError::ConfigValue {
         origin: origin.to_owned(),
         key: key.into(),
         message: message.into(),
@@ -139,7 +143,7 @@ fn check_condition_name(
     index: usize,
     condition: &Condition,
     earlier: &[(Condition, ExperimentConfig)],
-) -> Result<(), SimError> {
+) -> Result<(), ExperimentError> {
     let key = format!("conditions[{index}].name");
     if !is_label(&condition.name) {
         return Err(study_error(
@@ -170,7 +174,7 @@ fn condition_experiment(
     condition: &Condition,
     base: &toml::Table,
     quick: bool,
-) -> Result<ExperimentConfig, SimError> {
+) -> Result<ExperimentConfig, ExperimentError> {
     let mut table = base.clone();
     deep_merge(&mut table, &condition.set);
     let experiment = table
@@ -198,7 +202,7 @@ fn check_settings(
     origin: &str,
     study: &StudySettings,
     conditions: &[(Condition, ExperimentConfig)],
-) -> Result<(), SimError> {
+) -> Result<(), ExperimentError> {
     if !is_label(&study.name) {
         return Err(study_error(
             origin,
@@ -247,11 +251,12 @@ impl StudyConfig {
     /// condition (after the condition's own overrides).
     ///
     /// # Errors
-    /// [`SimError::ConfigSyntax`] for invalid TOML or unknown keys, [`SimError::ConfigValue`]
-    /// for a bad value (naming `conditions[i]` and the key), a duplicate condition name, a
-    /// reference that names no condition, or planners that are not in every condition.
-    pub fn from_toml(text: &str, origin: &str, quick: bool) -> Result<Self, SimError> {
-        let syntax = |error: toml::de::Error| SimError::ConfigSyntax {
+    /// [`ExperimentError::ConfigSyntax`] for invalid TOML or unknown keys,
+    /// [`ExperimentError::ConfigValue`] for a bad value (naming `conditions[i]` and the key), a
+    /// duplicate condition name, a reference that names no condition, or planners that are not
+    /// in every condition.
+    pub fn from_toml(text: &str, origin: &str, quick: bool) -> Result<Self, ExperimentError> {
+        let syntax = |error: toml::de::Error| ExperimentError::ConfigSyntax {
             origin: origin.to_owned(),
             message: error.to_string().trim_end().to_owned(),
         };
@@ -293,7 +298,7 @@ impl StudyConfig {
     ///
     /// # Errors
     /// As [`ExperimentConfig::apply`], for the first condition that rejects them.
-    pub fn apply(&mut self, overrides: &super::config::Overrides) -> Result<(), SimError> {
+    pub fn apply(&mut self, overrides: &super::config::Overrides) -> Result<(), ExperimentError> {
         for (_, config) in &mut self.conditions {
             config.apply(overrides)?;
         }
@@ -333,7 +338,7 @@ pub fn run_study(
     config: &StudyConfig,
     options: &RunOptions,
     on_condition: impl FnMut(usize, &Condition),
-) -> Result<StudySummary, SimError> {
+) -> Result<StudySummary, ExperimentError> {
     run_study_conditions(config, options, &[], on_condition)
 }
 
@@ -344,14 +349,15 @@ pub fn run_study(
 /// [`StudySummary::waiting`] names the conditions it waits for.
 ///
 /// # Errors
-/// [`SimError::InvalidConfig`] on `condition` for a name the study does not have (nothing runs);
-/// otherwise as [`run_study`].
+/// [`SimError::InvalidConfig`](pmcts_sim::SimError::InvalidConfig) on `condition` (as
+/// [`ExperimentError::Sim`]) for a name the study does not have (nothing runs); otherwise as
+/// [`run_study`].
 pub fn run_study_conditions(
     config: &StudyConfig,
     options: &RunOptions,
     only: &[String],
     mut on_condition: impl FnMut(usize, &Condition),
-) -> Result<StudySummary, SimError> {
+) -> Result<StudySummary, ExperimentError> {
     if let Some(unknown) = only
         .iter()
         .find(|name| !config.conditions.iter().any(|(c, _)| &c.name == *name))
@@ -361,7 +367,7 @@ pub fn run_study_conditions(
             .iter()
             .map(|(c, _)| c.name.as_str())
             .collect();
-        return Err(SimError::config(
+        return Err(ExperimentError::config(
             "condition",
             format!(
                 "`{unknown}`: the study `{}` has no such condition (it has: {})",
@@ -420,13 +426,13 @@ pub fn run_study_conditions(
 /// which [`super::run_experiment`] then runs or resumes.
 ///
 /// # Errors
-/// [`SimError::ConfigMismatch`] naming the manifest when it is of another configuration (its
-/// results are never overwritten, with or without their trials); [`SimError::Json`] or an I/O
-/// error for a manifest that cannot be read.
+/// [`ExperimentError::ConfigMismatch`] naming the manifest when it is of another configuration
+/// (its results are never overwritten, with or without their trials); [`ExperimentError::Json`]
+/// or an I/O error for a manifest that cannot be read.
 fn finished_condition(
     experiment: &ExperimentConfig,
     dir: &Path,
-) -> Result<Option<RunSummary>, SimError> {
+) -> Result<Option<RunSummary>, ExperimentError> {
     let path = dir.join(MANIFEST_FILE);
     if !path.exists() {
         return Ok(None);
@@ -436,7 +442,7 @@ fn finished_condition(
     if manifest.shard.is_none() && manifest.config_hash != expected {
         // The results of another configuration: never overwritten, whether or not their
         // trials are there (the runner refuses stored trials of another hash the same way).
-        return Err(SimError::ConfigMismatch {
+        return Err(ExperimentError::ConfigMismatch {
             path,
             stored: manifest.config_hash,
             expected,
@@ -652,12 +658,12 @@ fn read_condition<'a>(
     study_dir: &Path,
     condition: &'a Condition,
     experiment: &ExperimentConfig,
-) -> Result<ConditionResults<'a>, SimError> {
+) -> Result<ConditionResults<'a>, ExperimentError> {
     let dir = study_dir.join(&condition.name);
     let expected = experiment.experiment.seeds as usize * experiment.planners.len();
     let path = dir.join(ALL_DECISIONS_FILE);
     if !path.exists() {
-        return Err(SimError::Merge {
+        return Err(ExperimentError::Merge {
             path: dir,
             message: format!(
                 "has no {ALL_DECISIONS_FILE}: run the study (every shard) to the end first"
@@ -673,7 +679,7 @@ fn read_condition<'a>(
         }
     }
     if held < expected {
-        return Err(SimError::Merge {
+        return Err(ExperimentError::Merge {
             path: dir,
             message: format!(
                 "holds {held} of the condition's {expected} trials; run the study (every shard) to the end first"
@@ -715,7 +721,7 @@ fn world_diagnostics(
     experiment: &ExperimentConfig,
     focus: &str,
     baseline: &str,
-) -> Result<Vec<WorldDiagnostic>, SimError> {
+) -> Result<Vec<WorldDiagnostic>, ExperimentError> {
     let difference: Vec<f64> = results
         .finals(baseline, Metric::Rmse)
         .iter()
@@ -892,13 +898,13 @@ fn comparison_rows(config: &StudyConfig, results: &[ConditionResults<'_>]) -> Ve
 /// trials and re-scored maps, and returns the files written.
 ///
 /// # Errors
-/// [`SimError::Merge`] naming a condition directory that does not hold all its trials yet,
-/// [`SimError::MissingResults`] naming a condition's missing `rescored.csv`; I/O and figure
-/// errors naming the file.
+/// [`ExperimentError::Merge`] naming a condition directory that does not hold all its trials
+/// yet, [`ExperimentError::MissingResults`] naming a condition's missing `rescored.csv`; I/O and
+/// figure errors naming the file.
 pub fn write_study_report(
     config: &StudyConfig,
     study_dir: &Path,
-) -> Result<Vec<PathBuf>, SimError> {
+) -> Result<Vec<PathBuf>, ExperimentError> {
     let focus = config.study.focus.as_str();
     let mut results = Vec::with_capacity(config.conditions.len());
     for (condition, experiment) in &config.conditions {
@@ -918,7 +924,7 @@ pub fn write_study_report(
     )?;
 
     std::fs::create_dir_all(study_dir.join("figures"))
-        .map_err(|source| SimError::io(study_dir, source))?;
+        .map_err(|source| ExperimentError::io(study_dir, source))?;
     let mut written = Vec::new();
     for (name, text) in [
         ("conditions.csv", report::conditions_csv(config, &results)),

@@ -8,9 +8,9 @@
 //! has no row for `c`. Floats are written with Rust's shortest round-trip formatting (`NaN` for an
 //! undefined metric), so the same records always give the same bytes.
 
+use super::error::ExperimentError;
 use super::trials::TrialRecord;
 use pmcts_eval::Metric;
-use pmcts_sim::SimError;
 use pmcts_sim::record::DecisionRecord;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -183,10 +183,10 @@ pub struct TrialDecisions {
 /// order (a trial's rows are consecutive).
 ///
 /// # Errors
-/// [`SimError::MissingResults`] naming the file when it cannot be read, has another header, a
-/// malformed row, or a trial whose rows are not consecutive.
-pub fn read_all_decisions(path: &Path) -> Result<Vec<TrialDecisions>, SimError> {
-    let missing = |message: String| SimError::MissingResults {
+/// [`ExperimentError::MissingResults`] naming the file when it cannot be read, has another
+/// header, a malformed row, or a trial whose rows are not consecutive.
+pub fn read_all_decisions(path: &Path) -> Result<Vec<TrialDecisions>, ExperimentError> {
+    let missing = |message: String| ExperimentError::MissingResults {
         path: path.to_path_buf(),
         message,
     };

@@ -6,8 +6,8 @@
 //! for NaN and the strings `"inf"` / `"-inf"` for infinities. The file is written to a temporary
 //! name in the same directory, synced and renamed, so a reader never sees half a trial.
 
+use super::error::ExperimentError;
 use pmcts_sim::GridSpec;
-use pmcts_sim::SimError;
 use pmcts_sim::record::{DecisionRecord, MissionEnd, MissionOutcome, Sample};
 use serde::de::{self, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -79,9 +79,9 @@ impl TrialRecord {
     /// Serialises the record as pretty-printed JSON (deterministic: same record, same bytes).
     ///
     /// # Errors
-    /// [`SimError::Json`] if serialisation fails (it does not for well-formed records).
-    pub fn to_json(&self, path: &Path) -> Result<Vec<u8>, SimError> {
-        let json_error = |source| SimError::Json {
+    /// [`ExperimentError::Json`] if serialisation fails (it does not for well-formed records).
+    pub fn to_json(&self, path: &Path) -> Result<Vec<u8>, ExperimentError> {
+        let json_error = |source| ExperimentError::Json {
             path: path.to_path_buf(),
             source,
         };
@@ -102,11 +102,12 @@ impl TrialRecord {
     /// Parses a record written by [`TrialRecord::to_json`]; `path` names the file in errors.
     ///
     /// # Errors
-    /// [`SimError::Json`] for malformed (for example truncated) files,
-    /// [`SimError::TrialFormat`] for another layout version, [`SimError::TrialChecksum`] for a
-    /// file whose content does not match its checksum (altered or damaged).
-    pub fn from_json(bytes: &[u8], path: &Path) -> Result<Self, SimError> {
-        let json_error = |source| SimError::Json {
+    /// [`ExperimentError::Json`] for malformed (for example truncated) files,
+    /// [`ExperimentError::TrialFormat`] for another layout version,
+    /// [`ExperimentError::TrialChecksum`] for a file whose content does not match its checksum
+    /// (altered or damaged).
+    pub fn from_json(bytes: &[u8], path: &Path) -> Result<Self, ExperimentError> {
+        let json_error = |source| ExperimentError::Json {
             path: path.to_path_buf(),
             source,
         };
@@ -114,7 +115,7 @@ impl TrialRecord {
         match stored.format {
             TRIAL_FORMAT => {
                 let Some(found) = stored.checksum.take() else {
-                    return Err(SimError::TrialChecksum {
+                    return Err(ExperimentError::TrialChecksum {
                         path: path.to_path_buf(),
                         found: "none".to_owned(),
                         computed: checksum(&stored).map_err(json_error)?,
@@ -122,7 +123,7 @@ impl TrialRecord {
                 };
                 let computed = checksum(&stored).map_err(json_error)?;
                 if found != computed {
-                    return Err(SimError::TrialChecksum {
+                    return Err(ExperimentError::TrialChecksum {
                         path: path.to_path_buf(),
                         found,
                         computed,
@@ -130,7 +131,7 @@ impl TrialRecord {
                 }
             }
             found => {
-                return Err(SimError::TrialFormat {
+                return Err(ExperimentError::TrialFormat {
                     path: path.to_path_buf(),
                     found,
                     expected: TRIAL_FORMAT,
@@ -148,9 +149,9 @@ impl TrialRecord {
     /// Reads and parses a trial file.
     ///
     /// # Errors
-    /// [`SimError::Io`] if the file cannot be read, else as [`TrialRecord::from_json`].
-    pub fn read(path: &Path) -> Result<Self, SimError> {
-        let bytes = fs::read(path).map_err(|source| SimError::io(path, source))?;
+    /// [`ExperimentError::Io`] if the file cannot be read, else as [`TrialRecord::from_json`].
+    pub fn read(path: &Path) -> Result<Self, ExperimentError> {
+        let bytes = fs::read(path).map_err(|source| ExperimentError::io(path, source))?;
         Self::from_json(&bytes, path)
     }
 }
@@ -170,13 +171,15 @@ pub fn trial_path(experiment_dir: &Path, spec: &TrialSpec) -> PathBuf {
 /// Every trial file (`*.json`) of an experiment directory, sorted by file name.
 ///
 /// # Errors
-/// [`SimError::Io`] if the directory cannot be listed, or a file cannot be read or parsed.
-pub fn read_all(experiment_dir: &Path) -> Result<Vec<TrialRecord>, SimError> {
+/// [`ExperimentError::Io`] if the directory cannot be listed, or a file cannot be read or parsed.
+pub fn read_all(experiment_dir: &Path) -> Result<Vec<TrialRecord>, ExperimentError> {
     let dir = trials_dir(experiment_dir);
-    let entries = fs::read_dir(&dir).map_err(|source| SimError::io(&dir, source))?;
+    let entries = fs::read_dir(&dir).map_err(|source| ExperimentError::io(&dir, source))?;
     let mut paths = Vec::new();
     for entry in entries {
-        let path = entry.map_err(|source| SimError::io(&dir, source))?.path();
+        let path = entry
+            .map_err(|source| ExperimentError::io(&dir, source))?
+            .path();
         if path
             .extension()
             .is_some_and(|extension| extension == "json")
@@ -194,10 +197,10 @@ pub fn read_all(experiment_dir: &Path) -> Result<Vec<TrialRecord>, SimError> {
 /// never write the same temporary file.
 ///
 /// # Errors
-/// [`SimError::Io`] naming the path that failed.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
+/// [`ExperimentError::Io`] naming the path that failed.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
     let dir = path.parent().unwrap_or_else(|| Path::new("."));
-    fs::create_dir_all(dir).map_err(|source| SimError::io(dir, source))?;
+    fs::create_dir_all(dir).map_err(|source| ExperimentError::io(dir, source))?;
     let file_name = path
         .file_name()
         .map(|name| name.to_string_lossy().into_owned());
@@ -215,9 +218,9 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
         // Best effort: a leftover temporary file is harmless (it is never read), so a failure to
         // remove it must not hide the original error.
         let _ = fs::remove_file(&temporary);
-        return Err(SimError::io(&temporary, source));
+        return Err(ExperimentError::io(&temporary, source));
     }
-    fs::rename(&temporary, path).map_err(|source| SimError::io(path, source))
+    fs::rename(&temporary, path).map_err(|source| ExperimentError::io(path, source))
 }
 
 #[derive(Serialize, Deserialize)]
@@ -608,7 +611,7 @@ mod tests {
         let path = Path::new("results/x/trials/a.json");
         let error = TrialRecord::from_json(b"{ not json", path).unwrap_err();
         assert!(
-            matches!(&error, SimError::Json { path: p, .. } if p == path),
+            matches!(&error, ExperimentError::Json { path: p, .. } if p == path),
             "{error}"
         );
         assert!(error.to_string().contains("results/x/trials/a.json"));
@@ -626,7 +629,7 @@ mod tests {
         let error = TrialRecord::from_json(future.as_bytes(), path).unwrap_err();
         assert!(matches!(
             error,
-            SimError::TrialFormat {
+            ExperimentError::TrialFormat {
                 found: 99,
                 expected: TRIAL_FORMAT,
                 ..
@@ -670,7 +673,7 @@ mod tests {
             match TrialRecord::from_json(&altered, path) {
                 // Only a digit past a float's precision, which leaves every value as it was.
                 Ok(read) => assert!(read == record, "digit {position} changed a value unnoticed"),
-                Err(SimError::TrialChecksum { .. }) => altered_values += 1,
+                Err(ExperimentError::TrialChecksum { .. }) => altered_values += 1,
                 // A digit of the format or the checksum itself, or one that breaks a number.
                 Err(_) => {}
             }
@@ -690,7 +693,7 @@ mod tests {
             .join("\n");
         assert!(matches!(
             TrialRecord::from_json(stripped.as_bytes(), path),
-            Err(SimError::TrialChecksum { found, .. }) if found == "none"
+            Err(ExperimentError::TrialChecksum { found, .. }) if found == "none"
         ));
         // Earlier formats (1 and 2 without the mission's end, 3 without the peak metrics) are
         // run again.
@@ -703,7 +706,8 @@ mod tests {
             assert_ne!(legacy, stripped);
             assert!(matches!(
                 TrialRecord::from_json(legacy.as_bytes(), path),
-                Err(SimError::TrialFormat { found, expected: TRIAL_FORMAT, .. }) if found == old
+                Err(ExperimentError::TrialFormat { found, expected: TRIAL_FORMAT, .. })
+                    if found == old
             ));
         }
     }

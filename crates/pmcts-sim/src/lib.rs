@@ -26,9 +26,10 @@
 //! without its default features `parallel` (rayon, for large maps) and `netcdf` (NetCDF grid
 //! worlds, whose reader brings rayon), depends on no thread pool.
 //!
-//! Every fallible function, from a configuration check to an experiment run, returns the one
-//! error type [`SimError`]; a failed trial ([`SimError::Mission`]) keeps the mission's error as
-//! its [`source`](std::error::Error::source).
+//! Every fallible function, from a configuration check to a whole mission, returns the one
+//! error type [`SimError`], naming the key, file or pose at fault. The experiment harness's
+//! failures (trial files, shards, figures, failed trials) are its own error type,
+//! `pmcts_experiment::ExperimentError`, which passes a [`SimError`] through unchanged.
 //!
 //! **Central design decision: the GP is frozen per decision and conditioned, never refitted, in
 //! the tree.** Each decision starts from the grid posterior (mean and full covariance over the

@@ -6,8 +6,8 @@ use crate::common;
 use crate::common::{files_without_manifests, options};
 use pmcts_experiment::checkpoint_path;
 use pmcts_experiment::{
-    ExperimentConfig, MissionTrials, Overrides, SUMMARY_HEADER, StudyConfig, TrialProgress,
-    TrialRunner, TrialSpec, redraw, run_experiment,
+    ExperimentConfig, ExperimentError, MissionTrials, Overrides, SUMMARY_HEADER, StudyConfig,
+    TrialProgress, TrialRunner, TrialSpec, redraw, run_experiment,
 };
 use pmcts_sim::{MissionOptions, MissionStatus, SimError, World, run_mission_with};
 use std::fs;
@@ -18,7 +18,7 @@ fn experiments_dir() -> PathBuf {
 }
 
 /// The error that `error` reports through [`std::error::Error::source`], as a `SimError`.
-fn mission_cause(error: &SimError) -> &SimError {
+fn mission_cause(error: &ExperimentError) -> &SimError {
     std::error::Error::source(error)
         .and_then(|cause| cause.downcast_ref::<Box<SimError>>())
         .unwrap_or_else(|| panic!("no SimError source in {error:?}"))
@@ -229,11 +229,12 @@ fn an_interrupted_trial_resumes_from_its_checkpoint_with_the_same_result() {
     fs::create_dir_all(damaged.parent().unwrap()).unwrap();
     fs::write(&damaged, b"not a checkpoint").unwrap();
     match run_experiment(&config, &options(&root.join("damaged"), 2)) {
-        Err(SimError::Trials { failures }) => {
+        Err(ExperimentError::Trials { failures }) => {
             assert_eq!(failures.len(), 1, "{failures:?}");
             let failure = &failures[0];
             assert!(
-                matches!(failure, SimError::Mission { trial, .. } if *trial == spec.file_stem()),
+                matches!(failure, ExperimentError::Mission { trial, .. }
+                    if *trial == spec.file_stem()),
                 "{failure:?}"
             );
             let message = failure.to_string();
@@ -269,7 +270,7 @@ fn a_trial_that_cannot_start_names_the_trial_and_keeps_the_cause() {
     let error = MissionTrials::new(&config)
         .run_trial(&spec, &checkpoint, &TrialProgress::hidden())
         .unwrap_err();
-    let SimError::Mission { trial, source } = &error else {
+    let ExperimentError::Mission { trial, source } = &error else {
         panic!("expected a failed mission, got {error:?}");
     };
     assert_eq!(trial, "absent-seed0002");
@@ -393,7 +394,10 @@ fn a_bad_field_file_fails_once_before_any_trial() {
         .unwrap();
     let error = run_experiment(&config, &options(&root.join("out"), 2)).unwrap_err();
     assert!(
-        !matches!(error, SimError::Trials { .. } | SimError::Mission { .. }),
+        !matches!(
+            error,
+            ExperimentError::Trials { .. } | ExperimentError::Mission { .. }
+        ),
         "reported per trial: {error:?}"
     );
     let message = error.to_string();

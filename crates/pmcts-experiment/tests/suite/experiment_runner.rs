@@ -5,8 +5,8 @@
 use crate::common;
 use crate::common::{files_without_manifests, options};
 use pmcts_experiment::{
-    ExperimentPlan, SUMMARY_HEADER, Shard, TrialProgress, TrialRecord, TrialRunner, TrialSpec,
-    merge, redraw, run_plan,
+    ExperimentError, ExperimentPlan, SUMMARY_HEADER, Shard, TrialProgress, TrialRecord,
+    TrialRunner, TrialSpec, merge, redraw, run_plan,
 };
 use pmcts_sim::GridSpec;
 use pmcts_sim::SimError;
@@ -46,13 +46,13 @@ impl TrialRunner for WalkRunner {
         spec: &TrialSpec,
         checkpoint: &Path,
         progress: &TrialProgress,
-    ) -> Result<MissionOutcome, SimError> {
+    ) -> Result<MissionOutcome, ExperimentError> {
         self.checkpoints
             .lock()
             .unwrap()
             .push(checkpoint.to_path_buf());
         if self.fail_planner.as_deref() == Some(spec.planner.as_str()) && spec.seed_index == 1 {
-            return Err(SimError::Mission {
+            return Err(ExperimentError::Mission {
                 trial: spec.file_stem(),
                 source: Box::new(SimError::InvalidConfig {
                     key: "stand-in".to_owned(),
@@ -283,7 +283,7 @@ fn stored_trials_of_another_configuration_are_an_error_and_stay_untouched() {
     changed.config_hash = "00000000000000bb".to_owned();
     let error = run_plan(&changed, &WalkRunner::new(60), &options(&root, 1)).unwrap_err();
     match &error {
-        SimError::ConfigMismatch {
+        ExperimentError::ConfigMismatch {
             stored,
             expected,
             path,
@@ -332,7 +332,10 @@ fn shards_merge_into_the_same_outputs_as_a_whole_run() {
     }
     // Merging only one shard is refused: trials would be missing.
     let error = merge(&shard_dirs[..1], &root.join("partial"), Path::new(".")).unwrap_err();
-    assert!(matches!(error, SimError::MissingResults { .. }), "{error}");
+    assert!(
+        matches!(error, ExperimentError::MissingResults { .. }),
+        "{error}"
+    );
     assert!(
         error.to_string().contains("4 of 9 trials missing"),
         "{error}"
@@ -376,7 +379,7 @@ fn merge_refuses_shards_of_different_configurations_or_conflicting_trials() {
         Path::new("."),
     )
     .unwrap_err();
-    assert!(matches!(error, SimError::Merge { .. }), "{error}");
+    assert!(matches!(error, ExperimentError::Merge { .. }), "{error}");
 
     // The same configuration, but one trial edited by hand: its checksum no longer matches.
     let copy = run_plan(&plan(1), &WalkRunner::new(60), &options(&root.join("c"), 1)).unwrap();
@@ -392,7 +395,7 @@ fn merge_refuses_shards_of_different_configurations_or_conflicting_trials() {
     )
     .unwrap_err();
     assert!(
-        matches!(&error, SimError::TrialChecksum { path, .. } if *path == trial),
+        matches!(&error, ExperimentError::TrialChecksum { path, .. } if *path == trial),
         "{error}"
     );
     // Rewritten with a valid checksum (another run's different result): the duplicate differs.
@@ -406,7 +409,7 @@ fn merge_refuses_shards_of_different_configurations_or_conflicting_trials() {
     )
     .unwrap_err();
     assert!(
-        matches!(&error, SimError::Merge { message, .. } if message.contains("differs")),
+        matches!(&error, ExperimentError::Merge { message, .. } if message.contains("differs")),
         "{error}"
     );
     assert!(
@@ -426,11 +429,11 @@ fn failed_trials_are_reported_and_the_others_kept_for_the_rerun() {
     failing.fail_planner = Some("ucb_mcts".to_owned());
     let error = run_plan(&plan(2), &failing, &options(&root, 2)).unwrap_err();
     match &error {
-        SimError::Trials { failures } => {
+        ExperimentError::Trials { failures } => {
             assert_eq!(failures.len(), 1, "{failures:?}");
             // The runner passes the trial's error on as it is, cause included.
             match &failures[0] {
-                SimError::Mission { trial, source } => {
+                ExperimentError::Mission { trial, source } => {
                     assert_eq!(trial, "ucb_mcts-seed0001");
                     assert!(
                         matches!(&**source, SimError::InvalidConfig { key, .. } if key == "stand-in"),
@@ -471,7 +474,10 @@ fn redraw_rebuilds_tables_report_and_figures_from_stored_trials() {
     );
     assert_same_files(&before, &files_without_manifests(&run.experiment_dir));
     let error = redraw(&root.join("missing")).unwrap_err();
-    assert!(matches!(error, SimError::MissingResults { .. }), "{error}");
+    assert!(
+        matches!(error, ExperimentError::MissingResults { .. }),
+        "{error}"
+    );
 }
 
 #[test]

@@ -2,8 +2,9 @@
 //! tables, figures and report, resumes without rerunning anything, and rejects bad files.
 
 use crate::common::{files_without_manifests, options, scratch_dir};
-use pmcts_experiment::{Overrides, Shard, StudyConfig, run_study, run_study_conditions};
-use pmcts_sim::SimError;
+use pmcts_experiment::{
+    ExperimentError, Overrides, Shard, StudyConfig, run_study, run_study_conditions,
+};
 use pmcts_sim::config::{FieldConfig, PlanningHorizon, ReturnsKind, SourceShapeKind};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -12,8 +13,7 @@ fn experiments_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments")
 }
 
-#[allow(clippy::result_large_err)] // SimError is large; a test helper returns it unboxed.
-fn parse(text: &str) -> Result<StudyConfig, SimError> {
+fn parse(text: &str) -> Result<StudyConfig, ExperimentError> {
     StudyConfig::from_toml(text, "test-study.toml", false)
 }
 
