@@ -17,15 +17,20 @@ use crate::linalg::{
 use crate::math;
 use crate::optimize::{HyperparameterFit, HyperparameterSearch, minimize_with_restarts};
 
-/// How faer's dense kernels run. The default is sequential; `Threads(n)` uses the rayon thread
-/// pool when the crate feature `rayon` is on and is sequential otherwise.
+/// How faer's dense kernels run. The default is sequential; `Threads(n)`, which exists only
+/// with the crate feature `rayon`, runs them on the rayon thread pool.
+///
+/// Without the feature there is no way to ask for threads, rather than a request that quietly
+/// runs on one: code that names `Threads` does not compile, and a serialised `Threads` is an
+/// unknown variant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Parallelism {
     /// One thread (`faer::Par::Seq`).
     #[default]
     Sequential,
-    /// Up to this many threads (0 = rayon's default), with the `rayon` feature.
+    /// Up to this many threads (0 = rayon's default).
+    #[cfg(feature = "rayon")]
     Threads(usize),
 }
 
@@ -36,8 +41,6 @@ impl Parallelism {
             Parallelism::Sequential => Par::Seq,
             #[cfg(feature = "rayon")]
             Parallelism::Threads(n) => Par::rayon(n),
-            #[cfg(not(feature = "rayon"))]
-            Parallelism::Threads(_) => Par::Seq,
         }
     }
 }

@@ -35,7 +35,7 @@
 //! targets instead (its offset is the sample mean).
 //!
 //! Dense linear algebra is faer's (re-exported as [`faer`]), single-threaded unless
-//! [`Parallelism::Threads`] is chosen with the `rayon` feature. Errors are the small `Copy`
+//! `Parallelism::Threads` is chosen (a variant that exists only with the `rayon` feature). Errors are the small `Copy`
 //! enum [`GpError`]; NaN or infinite inputs are rejected with the offending sample's index.
 //!
 //! # Example: a planning decision
@@ -105,7 +105,7 @@
 //! - `std` (default): `std::error::Error` for [`GpError`] and the platform's float functions
 //!   (`libm` otherwise).
 //! - `serde`: `Serialize`/`Deserialize` for kernels, hyperparameters and configurations.
-//! - `rayon`: lets [`Parallelism::Threads`] use faer's rayon back end.
+//! - `rayon`: adds `Parallelism::Threads`, which runs faer's kernels on the rayon thread pool.
 #![no_std]
 #![deny(missing_docs)]
 

@@ -1,8 +1,7 @@
 //! Exact GP: incremental updates against refits, numerical robustness and input errors.
 
 use pmcts_gp::{
-    ExactGp, FitOptions, GpError, Hyperparameter, Kernel, KernelKind, Parallelism,
-    PredictiveVariance,
+    ExactGp, FitOptions, GpError, Hyperparameter, Kernel, KernelKind, PredictiveVariance,
 };
 
 use super::{KINDS, fitted, grid, max_abs_diff, smooth_data};
@@ -393,10 +392,13 @@ fn predictions_interpolate_and_latent_variance_excludes_noise() {
     assert_eq!(mean_only, mean);
 }
 
-/// `Parallelism::Threads` runs faer's kernels on the rayon pool with the `rayon` feature (and
-/// sequentially without it): the model is the same either way, to rounding.
+/// `Parallelism::Threads` (the `rayon` feature, on in the workspace's test build through
+/// pmcts-experiment's dev-dependency) runs faer's kernels on the rayon pool: the model is the
+/// same as the sequential one, to rounding.
+#[cfg(feature = "rayon")]
 #[test]
 fn threaded_fits_equal_sequential_ones() {
+    use pmcts_gp::Parallelism;
     let (x, y) = smooth_data(60, 600);
     let kernel = Kernel::isotropic(KernelKind::Matern32, 0.8, 1.5).unwrap();
     let fit = |parallelism| {
