@@ -119,6 +119,7 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
             "sparse",
             "study",
             "study-controls",
+            "study-lookahead",
             "synthetic"
         ]
     );
