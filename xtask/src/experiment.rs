@@ -33,6 +33,10 @@ const BUILT_IN: &[(&str, &str)] = &[
         "study-controls",
         include_str!("../../experiments/study-controls.toml"),
     ),
+    (
+        "study-lookahead",
+        include_str!("../../experiments/study-lookahead.toml"),
+    ),
     ("horizon", include_str!("../../experiments/horizon.toml")),
     ("large", include_str!("../../experiments/large.toml")),
     ("sparse", include_str!("../../experiments/sparse.toml")),
@@ -42,9 +46,9 @@ const BUILT_IN: &[(&str, &str)] = &[
 #[derive(Debug, Args)]
 pub(crate) struct ExperimentArgs {
     /// The experiment: `synthetic`, `real`, `ocean`, `real-worlds`, `ocean-worlds`, `large`,
-    /// `study`, `study-controls`, `horizon` or `sparse` (built in), or any name with `--config FILE`. A file with
-    /// a `[study]` table is a study: every condition it lists runs as an experiment under
-    /// `DIR/<study>/<condition>/`, then the study's report.
+    /// `study`, `study-controls`, `study-lookahead`, `horizon` or `sparse` (built in), or any
+    /// name with `--config FILE`. A file with a `[study]` table is a study: every condition it
+    /// lists runs as an experiment under `DIR/<study>/<condition>/`, then the study's report.
     name: String,
     /// Number of seeds (seed indices 0..N).
     #[arg(long, value_name = "N")]
