@@ -122,24 +122,14 @@ fn syntax_error(origin: &str, error: &toml::de::Error) -> ExperimentError {
     }
 }
 
-fn value_error(
-    origin: &str,
-    key: impl Into<String>,
-    message: impl Into<String>,
-) -> ExperimentError {
-    ExperimentError::ConfigValue {
-        origin: origin.to_owned(),
-        key: key.into(),
-        message: message.into(),
-    }
-}
-
 /// A validation error of a world, mission or planner configuration, with `origin` added to a
 /// [`SimError::InvalidConfig`]; any other error is passed on as it is
 /// ([`ExperimentError::Sim`]).
 fn with_origin(origin: &str, error: SimError) -> ExperimentError {
     match error {
-        SimError::InvalidConfig { key, reason } => value_error(origin, key, reason),
+        SimError::InvalidConfig { key, reason } => {
+            ExperimentError::config_value(origin, key, reason)
+        }
         other => ExperimentError::Sim(other),
     }
 }
@@ -225,7 +215,7 @@ impl ExperimentConfig {
     pub fn validate(&self, origin: &str) -> Result<(), ExperimentError> {
         let settings = &self.experiment;
         if !is_label(&settings.name) {
-            return Err(value_error(
+            return Err(ExperimentError::config_value(
                 origin,
                 "experiment.name",
                 format!(
@@ -235,14 +225,14 @@ impl ExperimentConfig {
             ));
         }
         if !(1..=1_000_000).contains(&settings.seeds) {
-            return Err(value_error(
+            return Err(ExperimentError::config_value(
                 origin,
                 "experiment.seeds",
                 format!("must be in 1..=1000000, got {}", settings.seeds),
             ));
         }
         if settings.summary_every == 0 {
-            return Err(value_error(
+            return Err(ExperimentError::config_value(
                 origin,
                 "experiment.summary_every",
                 "must be > 0, got 0",
@@ -255,7 +245,7 @@ impl ExperimentConfig {
             .validate()
             .map_err(|error| with_origin(origin, error))?;
         if self.planners.is_empty() {
-            return Err(value_error(
+            return Err(ExperimentError::config_value(
                 origin,
                 "planners",
                 "must list at least one planner, got none",
@@ -268,7 +258,7 @@ impl ExperimentConfig {
                 .validate_at(&prefix)
                 .map_err(|error| with_origin(origin, error))?;
             if !labels.insert(planner.label()) {
-                return Err(value_error(
+                return Err(ExperimentError::config_value(
                     origin,
                     format!("{prefix}.name"),
                     format!(

@@ -177,6 +177,16 @@ impl ExperimentError {
         ExperimentError::Sim(SimError::config(key, reason))
     }
 
+    /// An [`ExperimentError::ConfigValue`]: the value of `key` in the configuration from
+    /// `origin` is out of range.
+    pub fn config_value(origin: &str, key: impl Into<String>, message: impl Into<String>) -> Self {
+        ExperimentError::ConfigValue {
+            origin: origin.to_owned(),
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+
     /// An [`ExperimentError::Io`] on `path`.
     pub fn io(path: &Path, source: std::io::Error) -> Self {
         ExperimentError::Io {

@@ -125,18 +125,6 @@ struct StudyParts {
     conditions: Vec<Condition>,
 }
 
-fn study_error(
-    origin: &str,
-    key: impl Into<String>,
-    message: impl Into<String>,
-) -> ExperimentError {
-    ExperimentError::ConfigValue {
-        origin: origin.to_owned(),
-        key: key.into(),
-        message: message.into(),
-    }
-}
-
 /// An error unless condition `index` has a label for a name that no earlier condition has.
 fn check_condition_name(
     origin: &str,
@@ -146,7 +134,7 @@ fn check_condition_name(
 ) -> Result<(), ExperimentError> {
     let key = format!("conditions[{index}].name");
     if !is_label(&condition.name) {
-        return Err(study_error(
+        return Err(ExperimentError::config_value(
             origin,
             key,
             format!(
@@ -156,7 +144,7 @@ fn check_condition_name(
         ));
     }
     if earlier.iter().any(|(seen, _)| seen.name == condition.name) {
-        return Err(study_error(
+        return Err(ExperimentError::config_value(
             origin,
             key,
             format!("`{}` names an earlier condition too", condition.name),
@@ -184,7 +172,7 @@ fn condition_experiment(
         experiment.insert("name".to_owned(), condition.name.clone().into());
     }
     let text = toml::to_string(&table).map_err(|error| {
-        study_error(
+        ExperimentError::config_value(
             origin,
             format!("conditions[{index}]"),
             format!("cannot be rendered: {error}"),
@@ -204,7 +192,7 @@ fn check_settings(
     conditions: &[(Condition, ExperimentConfig)],
 ) -> Result<(), ExperimentError> {
     if !is_label(&study.name) {
-        return Err(study_error(
+        return Err(ExperimentError::config_value(
             origin,
             "study.name",
             format!(
@@ -214,7 +202,7 @@ fn check_settings(
         ));
     }
     if !conditions.iter().any(|(c, _)| c.name == study.reference) {
-        return Err(study_error(
+        return Err(ExperimentError::config_value(
             origin,
             "study.reference",
             format!("`{}` names no condition", study.reference),
@@ -224,7 +212,7 @@ fn check_settings(
         let labels = config.planner_labels();
         for planner in study.baselines.iter().chain([&study.focus]) {
             if !labels.contains(planner) {
-                return Err(study_error(
+                return Err(ExperimentError::config_value(
                     origin,
                     "study.focus",
                     format!(
@@ -269,7 +257,7 @@ impl StudyConfig {
         }
         let parts: StudyParts = toml::Value::Table(parts).try_into().map_err(syntax)?;
         if parts.conditions.is_empty() {
-            return Err(study_error(
+            return Err(ExperimentError::config_value(
                 origin,
                 "conditions",
                 "must list at least one condition",
