@@ -122,6 +122,11 @@ pub struct SafeArea {
     ends: Vec<Pose2>,
     /// Check points of the left and right loiter circles, in the robot frame.
     circles: [Vec<[f64; 2]>; 2],
+    /// Per primitive, the farthest distance from its start of its check points, and of those
+    /// and its end's left loiter circle's check points: without a mask, a start at least that far
+    /// inside the workspace admits the primitive without transforming a point (see
+    /// [`SafeArea::surely_inside`]).
+    reach: Vec<[f64; 2]>,
     /// Whether primitives need a safe loiter circle at their end on an unmasked world too.
     lookahead_always: bool,
 }
@@ -173,6 +178,8 @@ impl SafeArea {
                 })
                 .collect()
         };
+        let circles = [circle(1.0), circle(-1.0)];
+        let reach = primitive_reach(&checks, &ends, &circles[0]);
         Ok(SafeArea {
             workspace,
             raster,
@@ -185,7 +192,8 @@ impl SafeArea {
             sampling_interval: interval,
             checks,
             ends,
-            circles: [circle(1.0), circle(-1.0)],
+            circles,
+            reach,
             lookahead_always: true,
         })
     }
@@ -277,8 +285,26 @@ impl SafeArea {
     /// included).
     pub fn is_admissible(&self, pose: Pose2, index: usize) -> bool {
         let masked = self.is_masked();
+        if !masked && self.surely_inside(pose, self.reach[index][usize::from(self.looks_ahead())]) {
+            return true;
+        }
         self.points_safe(pose, &self.checks[index], masked, self.clearance)
             && (!self.looks_ahead() || self.loiter_turn(pose.compose(self.ends[index])).is_some())
+    }
+
+    /// Whether every point within `reach` of `pose`, and so every check point that far from it
+    /// however rounded, is inside the workspace: the disc of `reach` plus a margin far above
+    /// rounding (1e-9 of the coordinates and of the workspace's span) lies in it. Without a mask
+    /// that is what [`SafeArea::is_admissible`] checks point by point, so a start this far from
+    /// the edges answers the same at no cost; the others are checked point by point.
+    #[inline]
+    fn surely_inside(&self, pose: Pose2, reach: f64) -> bool {
+        let margin = reach + self.tolerance + 1e-9 * (pose.x.abs() + pose.y.abs() + reach);
+        let workspace = &self.workspace;
+        pose.x - margin >= workspace.x_min()
+            && pose.x + margin <= workspace.x_max()
+            && pose.y - margin >= workspace.y_min()
+            && pose.y + margin <= workspace.y_max()
     }
 
     /// Requires the lookahead on every world (`true`, the default) or only on a masked one
@@ -423,6 +449,31 @@ impl SafeArea {
     }
 }
 
+/// Per primitive, `[reach of its check points, reach of those and of its end's loiter circle]`
+/// from its start (robot frame), the distances [`SafeArea::surely_inside`] takes. Only the
+/// left circle counts: the lookahead accepts a primitive whose left circle is safe.
+fn primitive_reach(checks: &[Vec<[f64; 2]>], ends: &[Pose2], left: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let norm = |p: &[f64; 2]| p[0].hypot(p[1]);
+    checks
+        .iter()
+        .zip(ends)
+        .map(|(points, end)| {
+            let path = points.iter().map(norm).fold(0.0, f64::max);
+            let (sin_theta, cos_theta) = end.theta.sin_cos();
+            let circle = left
+                .iter()
+                .map(|p| {
+                    norm(&[
+                        end.x + cos_theta * p[0] - sin_theta * p[1],
+                        end.y + sin_theta * p[0] + cos_theta * p[1],
+                    ])
+                })
+                .fold(0.0, f64::max);
+            [path, path.max(circle)]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -474,6 +525,50 @@ mod tests {
                 .iter()
                 .any(|&(r, c, size)| (row as f64 - r).abs() + (col as f64 - c).abs() < size)
         })
+    }
+
+    #[test]
+    fn without_a_mask_the_reach_shortcut_answers_as_the_check_points_do() {
+        // Starts near the edges and corners of the workspace, where the shortcut must give
+        // way to the point-by-point rule, and farther in, where it answers alone: both rules
+        // (the lookahead on and off) must agree with the check points for every primitive.
+        let table = PrimitiveTable::new(&MissionConfig::default()).unwrap();
+        let workspace = Workspace::new(-3_000.0, 7_000.0, 2_000.0, 12_000.0).unwrap();
+        let mut area = SafeArea::new(&table, workspace, None).unwrap();
+        let mut uniform = uniform(17);
+        let (mut shortcut, mut rejected) = (0, 0);
+        for lookahead in [true, false] {
+            area.set_lookahead(lookahead);
+            for _ in 0..3_000 {
+                let edge = 2_500.0 * uniform();
+                let along = 10_000.0 * uniform();
+                let (x, y) = match (4.0 * uniform()) as u32 {
+                    0 => (-3_000.0 + edge, 2_000.0 + along),
+                    1 => (7_000.0 - edge, 2_000.0 + along),
+                    2 => (-3_000.0 + along, 2_000.0 + edge),
+                    _ => (-3_000.0 + along, 12_000.0 - edge),
+                };
+                let pose = Pose2::new(x, y, TAU * uniform() - 0.5 * TAU);
+                for index in 0..area.ends.len() {
+                    let by_points = area.points_safe(pose, &area.checks[index], false, 0.0)
+                        && (!lookahead
+                            || area.loiter_turn(pose.compose(area.ends[index])).is_some());
+                    assert_eq!(
+                        area.is_admissible(pose, index),
+                        by_points,
+                        "{pose:?} {index}"
+                    );
+                    let reach = area.reach[index][usize::from(lookahead)];
+                    shortcut += usize::from(area.surely_inside(pose, reach));
+                    rejected += usize::from(!by_points);
+                }
+            }
+        }
+        // Both branches ran: the test would not notice a shortcut that never applies.
+        assert!(
+            shortcut > 10_000 && rejected > 10_000,
+            "{shortcut} {rejected}"
+        );
     }
 
     /// The index of the straight primitive of `length`.
