@@ -134,6 +134,26 @@ impl SearchConfig {
         }
         Ok(())
     }
+
+    /// The deepest a tree path may reach: [`max_depth`](Self::max_depth), capped by a fixed
+    /// horizon.
+    #[inline]
+    pub(crate) fn tree_depth_limit(&self) -> Option<u32> {
+        match self.horizon {
+            Horizon::TreePlusRollout => self.max_depth,
+            Horizon::Fixed(steps) => Some(self.max_depth.map_or(steps, |max| max.min(steps))),
+        }
+    }
+
+    /// The most rollout steps after a tree path of `tree_depth` steps: a fixed horizon fills up
+    /// what the tree path left.
+    #[inline]
+    pub(crate) fn rollout_steps(&self, tree_depth: u32) -> u32 {
+        match self.horizon {
+            Horizon::TreePlusRollout => self.rollout_depth,
+            Horizon::Fixed(steps) => steps.saturating_sub(tree_depth),
+        }
+    }
 }
 
 /// A search configuration that cannot be used.
@@ -186,3 +206,38 @@ impl fmt::Display for ConfigError {
 
 #[cfg(feature = "std")]
 impl std::error::Error for ConfigError {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fixed_horizon_caps_the_tree_and_fills_up_the_rollout() {
+        // (horizon, max_depth, tree path length, tree depth limit, rollout steps)
+        let table = [
+            (Horizon::TreePlusRollout, None, 3, None, 5),
+            (Horizon::TreePlusRollout, Some(2), 2, Some(2), 5),
+            (Horizon::Fixed(10), None, 3, Some(10), 7),
+            (Horizon::Fixed(10), Some(4), 4, Some(4), 6),
+            (Horizon::Fixed(3), Some(8), 3, Some(3), 0),
+        ];
+        for (horizon, max_depth, tree_depth, limit, rollout_steps) in table {
+            let config = SearchConfig {
+                horizon,
+                max_depth,
+                rollout_depth: 5,
+                ..SearchConfig::default()
+            };
+            assert_eq!(
+                config.tree_depth_limit(),
+                limit,
+                "{horizon:?} {max_depth:?}"
+            );
+            assert_eq!(
+                config.rollout_steps(tree_depth),
+                rollout_steps,
+                "{horizon:?}"
+            );
+        }
+    }
+}

@@ -56,14 +56,17 @@
 //!
 //! # Layout
 //!
-//! [`Search`] (this file) holds the tree and runs the loop of iterations. Beside it: `problem`
-//! (the traits a problem implements), `config` (the parameters and their validation), `clock`
-//! (injected time) and `result` (what a search reports).
+//! [`Search`] (this file) holds a search's state and runs the loop of iterations. Beside it:
+//! `problem` (the traits a problem implements), `config` (the parameters and their
+//! validation), `clock` (injected time), `tree` (the arena), `normalize` (the range of returns
+//! seen) and `result` (what a search reports).
 
 mod clock;
 mod config;
+mod normalize;
 mod problem;
 mod result;
+mod tree;
 
 #[cfg(feature = "std")]
 pub use crate::search::clock::StdClock;
@@ -73,44 +76,17 @@ pub use crate::search::config::{
 };
 pub use crate::search::problem::{Problem, RolloutPolicy, UniformRollout};
 pub use crate::search::result::{ChildStats, SearchResult};
+pub use crate::search::tree::NodeId;
 
 use crate::bandit::pareto_ucb_bonus;
 use crate::chooser::{Candidates, ChildChooser};
 use crate::pareto::non_dominated_into;
 use crate::random::uniform_index;
+use crate::search::normalize::ReturnRange;
+use crate::search::tree::{Node, Tree, add_assign};
 use alloc::vec;
 use alloc::vec::Vec;
 use rand_core::RngCore;
-
-/// The index of a node in the search tree's arena. The root is always `NodeId(0)`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-#[repr(transparent)]
-pub struct NodeId(pub u32);
-
-impl NodeId {
-    /// The root of the tree.
-    pub const ROOT: Self = Self(0);
-}
-
-/// Children not yet listed (the node was never reached with expansion allowed).
-const UNLISTED: u32 = u32::MAX;
-
-#[derive(Clone, Copy, Debug)]
-struct Node {
-    first_child: u32,
-    n_children: u32,
-    n_expanded: u32,
-    n_visits: u32,
-}
-
-impl Node {
-    const NEW: Self = Self {
-        first_child: 0,
-        n_children: UNLISTED,
-        n_expanded: 0,
-        n_visits: 0,
-    };
-}
 
 /// A Pareto MCTS search over problems with actions of type `A`, with its tree and scratch
 /// buffers.
@@ -146,23 +122,15 @@ impl Node {
 #[derive(Clone, Debug)]
 pub struct Search<A> {
     config: SearchConfig,
-    n_objectives: usize,
-    nodes: Vec<Node>,
-    /// Row-major per node: `reward_sums[i * D..(i + 1) * D]`.
-    reward_sums: Vec<f64>,
-    /// The action leading to node `i` is `incoming[i - 1]` (the root has none).
-    incoming: Vec<A>,
-    return_min: Vec<f64>,
-    return_max: Vec<f64>,
-    /// The smallest range of each objective that min-max normalisation divides by.
-    range_floor: Vec<f64>,
-    has_returns: bool,
+    tree: Tree<A>,
+    /// The returns seen, for normalisation and the non-finite rule.
+    returns: ReturnRange,
     scratch: Scratch<A>,
 }
 
 #[derive(Clone, Debug)]
 struct Scratch<A> {
-    path: Vec<u32>,
+    path: Vec<NodeId>,
     actions: Vec<A>,
     step_reward: Vec<f64>,
     trajectory_return: Vec<f64>,
@@ -184,16 +152,10 @@ impl<A: Clone> Search<A> {
         if n_objectives == 0 {
             return Err(ConfigError::ZeroObjectives);
         }
-        let mut search = Self {
+        Ok(Self {
             config,
-            n_objectives,
-            nodes: Vec::new(),
-            reward_sums: Vec::new(),
-            incoming: Vec::new(),
-            return_min: vec![0.0; n_objectives],
-            return_max: vec![0.0; n_objectives],
-            range_floor: vec![0.0; n_objectives],
-            has_returns: false,
+            tree: Tree::new(n_objectives),
+            returns: ReturnRange::new(n_objectives),
             scratch: Scratch {
                 path: Vec::new(),
                 actions: Vec::new(),
@@ -207,9 +169,7 @@ impl<A: Clone> Search<A> {
                 means: Vec::new(),
                 front: Vec::new(),
             },
-        };
-        search.reset();
-        Ok(search)
+        })
     }
 
     /// The configuration.
@@ -243,46 +203,33 @@ impl<A: Clone> Search<A> {
     /// [`ConfigError::RangeFloor`] when `floor` does not hold one finite, non-negative value
     /// per objective, leaving the floor as it was.
     pub fn set_range_floor(&mut self, floor: &[f64]) -> Result<(), ConfigError> {
-        if floor.len() != self.n_objectives || floor.iter().any(|f| !(f.is_finite() && *f >= 0.0)) {
-            return Err(ConfigError::RangeFloor {
-                len: floor.len(),
-                n_objectives: self.n_objectives,
-            });
-        }
-        self.range_floor.copy_from_slice(floor);
-        Ok(())
+        self.returns.set_floor(floor)
     }
 
     /// The range floor of each objective (see [`set_range_floor`](Self::set_range_floor)).
     pub fn range_floor(&self) -> &[f64] {
-        &self.range_floor
+        self.returns.floor()
     }
 
     /// The number of objectives `D`.
     pub fn n_objectives(&self) -> usize {
-        self.n_objectives
+        self.tree.n_objectives()
     }
 
     /// The number of nodes in the tree (at least 1, the root).
     pub fn n_nodes(&self) -> usize {
-        self.nodes.len()
+        self.tree.len()
     }
 
     /// How many iterations went through `node`, or `None` if there is no such node.
     pub fn n_visits(&self, node: NodeId) -> Option<u64> {
-        self.nodes
-            .get(node.0 as usize)
-            .map(|n| u64::from(n.n_visits))
+        self.tree.n_visits(node)
     }
 
     /// Empties the tree (keeping its allocations) and forgets the normalisation range.
     pub fn reset(&mut self) {
-        self.nodes.clear();
-        self.reward_sums.clear();
-        self.incoming.clear();
-        self.nodes.push(Node::NEW);
-        self.reward_sums.resize(self.n_objectives, 0.0);
-        self.has_returns = false;
+        self.tree.clear();
+        self.returns.forget();
     }
 
     /// Runs a search from `root` with the default policies: uniform child chooser, uniformly
@@ -329,7 +276,7 @@ impl<A: Clone> Search<A> {
     {
         assert_eq!(
             problem.n_objectives(),
-            self.n_objectives,
+            self.n_objectives(),
             "the problem's number of objectives differs from the search's"
         );
         let start = clock.now();
@@ -350,50 +297,19 @@ impl<A: Clone> Search<A> {
             }
             iterations += 1;
         }
-        let mut result = self.result(iterations, non_finite_returns);
-        result.early_ends = early_ends;
-        result
+        SearchResult::of_tree(&self.tree, iterations, non_finite_returns, early_ends)
     }
 
     /// Keeps the subtree of the root child `child_index` (an index into the last result's
     /// `children`) as the new root, if the configuration asks for tree reuse; otherwise, or if
     /// there is no such child, empties the tree. Returns whether a subtree was kept.
     pub fn advance(&mut self, child_index: usize) -> bool {
-        let root = self.nodes[0];
-        let listed = root.n_children != UNLISTED;
-        if !self.config.reuse_tree || !listed || child_index >= root.n_expanded as usize {
+        let root = self.tree.node(NodeId::ROOT);
+        if !self.config.reuse_tree || !root.is_listed() || child_index >= root.n_expanded as usize {
             self.reset();
             return false;
         }
-        let kept_root = root.first_child + child_index as u32;
-        let d = self.n_objectives;
-        let mut nodes = Vec::with_capacity(self.nodes.len());
-        let mut reward_sums = Vec::with_capacity(self.reward_sums.len());
-        let mut incoming = Vec::with_capacity(self.incoming.len());
-        // Breadth first: when a node is processed its children get one contiguous block.
-        let mut order: Vec<u32> = vec![kept_root];
-        let mut position = 0;
-        while position < order.len() {
-            let old = order[position];
-            let mut node = self.nodes[old as usize];
-            if node.n_children != UNLISTED {
-                let new_first = (order.len()) as u32;
-                for child in node.first_child..node.first_child + node.n_children {
-                    order.push(child);
-                }
-                node.first_child = new_first;
-            }
-            nodes.push(node);
-            let old_index = old as usize;
-            reward_sums.extend_from_slice(&self.reward_sums[old_index * d..(old_index + 1) * d]);
-            if position > 0 {
-                incoming.push(self.incoming[old_index - 1].clone());
-            }
-            position += 1;
-        }
-        self.nodes = nodes;
-        self.reward_sums = reward_sums;
-        self.incoming = incoming;
+        self.tree.keep_subtree(root.child(child_index as u32));
         true
     }
 
@@ -412,23 +328,21 @@ impl<A: Clone> Search<A> {
         Ro: RolloutPolicy<P>,
         R: RngCore,
     {
-        self.prepare_normalization();
+        self.returns.normalization_into(
+            self.config.normalization,
+            &mut self.scratch.norm_offset,
+            &mut self.scratch.norm_scale,
+        );
         problem.begin_trajectory(root);
         let mut state = root.clone();
         self.scratch.trajectory_return.fill(0.0);
         self.scratch.trajectory_cost = 0.0;
         self.scratch.early_end = false;
         self.scratch.path.clear();
-        self.scratch.path.push(0);
-        let mut node = 0usize;
+        self.scratch.path.push(NodeId::ROOT);
+        let mut node = NodeId::ROOT;
         let mut depth = 0u32;
-        let (max_depth, rollout_steps) = match self.config.horizon {
-            Horizon::TreePlusRollout => (self.config.max_depth, None),
-            Horizon::Fixed(steps) => (
-                Some(self.config.max_depth.map_or(steps, |max| max.min(steps))),
-                Some(steps),
-            ),
-        };
+        let max_depth = self.config.tree_depth_limit();
 
         // Selection and expansion.
         loop {
@@ -438,16 +352,14 @@ impl<A: Clone> Search<A> {
             {
                 break;
             }
-            if self.nodes[node].n_children == UNLISTED && !self.list_children(node, problem, &state)
-            {
+            if !self.tree.node(node).is_listed() && !self.list_children(node, problem, &state) {
                 break;
             }
             let Node {
-                first_child,
                 n_children,
                 n_expanded,
                 ..
-            } = self.nodes[node];
+            } = self.tree.node(node);
             if n_children == 0 {
                 // Not terminal (checked above), yet nothing to do: the trajectory ends here.
                 self.scratch.early_end = true;
@@ -457,18 +369,12 @@ impl<A: Clone> Search<A> {
             let child = if expanding {
                 let pick =
                     n_expanded + uniform_index(rng, (n_children - n_expanded) as usize) as u32;
-                let (a, b) = (
-                    (first_child + n_expanded) as usize,
-                    (first_child + pick) as usize,
-                );
-                self.incoming.swap(a - 1, b - 1);
-                self.nodes[node].n_expanded += 1;
-                a
+                self.tree.expand(node, pick)
             } else {
                 self.select(node, chooser, rng)
             };
             state = self.step(problem, &state, child);
-            self.scratch.path.push(child as u32);
+            self.scratch.path.push(child);
             node = child;
             depth += 1;
             if expanding {
@@ -478,10 +384,7 @@ impl<A: Clone> Search<A> {
 
         // Simulation: a fixed horizon fills up what the tree path left.
         problem.begin_rollout(&state);
-        let rollout_steps = rollout_steps.map_or(self.config.rollout_depth, |steps| {
-            steps.saturating_sub(depth)
-        });
-        for _ in 0..rollout_steps {
+        for _ in 0..self.config.rollout_steps(depth) {
             if problem.is_terminal(&state) {
                 break;
             }
@@ -519,17 +422,10 @@ impl<A: Clone> Search<A> {
                 *value /= cost;
             }
         }
-        let finite = self.sanitize_return();
-        self.record_return_range();
-        let d = self.n_objectives;
+        let finite = self.returns.sanitize(&mut self.scratch.trajectory_return);
+        self.returns.record(&self.scratch.trajectory_return);
         for &id in &self.scratch.path {
-            let id = id as usize;
-            let node = &mut self.nodes[id];
-            node.n_visits = node.n_visits.saturating_add(1);
-            add_assign(
-                &mut self.reward_sums[id * d..(id + 1) * d],
-                &self.scratch.trajectory_return,
-            );
+            self.tree.record_visit(id, &self.scratch.trajectory_return);
         }
         finite
     }
@@ -539,10 +435,10 @@ impl<A: Clone> Search<A> {
         &mut self,
         problem: &mut P,
         state: &P::State,
-        child: usize,
+        child: NodeId,
     ) -> P::State {
         self.scratch.step_reward.fill(0.0);
-        let action = &self.incoming[child - 1];
+        let action = self.tree.incoming(child);
         if self.config.return_scaling == ReturnScaling::PerCost {
             self.scratch.trajectory_cost += problem.step_cost(state, action);
         }
@@ -557,50 +453,32 @@ impl<A: Clone> Search<A> {
     /// Lists the actions of `node` as unvisited children; false if the arena is full.
     fn list_children<P: Problem<Action = A>>(
         &mut self,
-        node: usize,
+        node: NodeId,
         problem: &P,
         state: &P::State,
     ) -> bool {
         self.scratch.actions.clear();
         problem.actions(state, &mut self.scratch.actions);
-        let first = self.nodes.len();
-        let count = self.scratch.actions.len();
-        if first + count >= UNLISTED as usize {
-            return false;
-        }
-        self.nodes.extend(core::iter::repeat_n(Node::NEW, count));
-        self.reward_sums
-            .resize((first + count) * self.n_objectives, 0.0);
-        self.incoming.append(&mut self.scratch.actions);
-        self.nodes[node].first_child = first as u32;
-        self.nodes[node].n_children = count as u32;
-        true
+        self.tree.list_children(node, &mut self.scratch.actions)
     }
 
     /// Pareto UCB selection among the (all visited) children of `node`.
     fn select<C: ChildChooser, R: RngCore>(
         &mut self,
-        node: usize,
+        node: NodeId,
         chooser: &mut C,
         rng: &mut R,
-    ) -> usize {
-        let Node {
-            first_child,
-            n_children,
-            ..
-        } = self.nodes[node];
-        let first = first_child as usize;
-        let count = n_children as usize;
-        let d = self.n_objectives;
-        let children = &self.nodes[first..first + count];
+    ) -> NodeId {
+        let parent = self.tree.node(node);
+        let d = self.tree.n_objectives();
+        let children = self.tree.children(&parent);
         let n_total: u64 = children.iter().map(|c| u64::from(c.n_visits)).sum();
         let scratch = &mut self.scratch;
         scratch.ucb.clear();
         scratch.means.clear();
-        for (offset, child) in children.iter().enumerate() {
+        for (child, sums) in children.iter().zip(self.tree.children_reward_sums(&parent)) {
             let n_visits = u64::from(child.n_visits.max(1));
             let bonus = self.config.exploration * pareto_ucb_bonus(n_total, n_visits, d);
-            let sums = &self.reward_sums[(first + offset) * d..(first + offset + 1) * d];
             let scales = scratch.norm_offset.iter().zip(&scratch.norm_scale);
             for (&sum, (&offset, &scale)) in sums.iter().zip(scales) {
                 let normalized = (sum / n_visits as f64 - offset) * scale;
@@ -619,111 +497,6 @@ impl<A: Clone> Search<A> {
         if scratch.front.binary_search(&chosen).is_err() {
             chosen = scratch.front[uniform_index(rng, scratch.front.len())];
         }
-        first + chosen
-    }
-
-    fn prepare_normalization(&mut self) {
-        let scratch = &mut self.scratch;
-        match self.config.normalization {
-            Normalization::MinMax if self.has_returns => {
-                for objective in 0..self.n_objectives {
-                    let range = (self.return_max[objective] - self.return_min[objective])
-                        .max(self.range_floor[objective]);
-                    scratch.norm_offset[objective] = self.return_min[objective];
-                    scratch.norm_scale[objective] = if range > 0.0 { 1.0 / range } else { 0.0 };
-                }
-            }
-            _ => {
-                scratch.norm_offset.fill(0.0);
-                scratch.norm_scale.fill(1.0);
-            }
-        }
-    }
-
-    /// Replaces non-finite components of the return by the worst return seen (see module docs).
-    fn sanitize_return(&mut self) -> bool {
-        let mut finite = true;
-        for (objective, value) in self.scratch.trajectory_return.iter_mut().enumerate() {
-            if !value.is_finite() {
-                finite = false;
-                *value = if self.has_returns {
-                    self.return_min[objective]
-                } else {
-                    0.0
-                };
-            }
-        }
-        finite
-    }
-
-    fn record_return_range(&mut self) {
-        let value = &self.scratch.trajectory_return;
-        if self.has_returns {
-            for ((min, max), &v) in self
-                .return_min
-                .iter_mut()
-                .zip(&mut self.return_max)
-                .zip(value)
-            {
-                *min = min.min(v);
-                *max = max.max(v);
-            }
-        } else {
-            self.return_min.copy_from_slice(value);
-            self.return_max.copy_from_slice(value);
-            self.has_returns = true;
-        }
-    }
-
-    fn result(&self, iterations: u64, non_finite_returns: u64) -> SearchResult<A> {
-        let root = self.nodes[0];
-        let d = self.n_objectives;
-        let mut children = Vec::new();
-        if root.n_children != UNLISTED {
-            for child in root.first_child..root.first_child + root.n_expanded {
-                let index = child as usize;
-                let n_visits = u64::from(self.nodes[index].n_visits);
-                if n_visits == 0 {
-                    continue;
-                }
-                let mean_return = self.reward_sums[index * d..(index + 1) * d]
-                    .iter()
-                    .map(|&s| s / n_visits as f64)
-                    .collect();
-                children.push(ChildStats {
-                    action: self.incoming[index - 1].clone(),
-                    n_visits,
-                    mean_return,
-                });
-            }
-        }
-        let mut best: Option<usize> = None;
-        for (index, child) in children.iter().enumerate() {
-            if best.is_none_or(|b| child.n_visits > children[b].n_visits) {
-                best = Some(index);
-            }
-        }
-        let means: Vec<f64> = children
-            .iter()
-            .flat_map(|c| c.mean_return.iter().copied())
-            .collect();
-        let mut pareto_front = Vec::new();
-        non_dominated_into(&means, d, &mut pareto_front);
-        SearchResult {
-            best,
-            children,
-            pareto_front,
-            iterations,
-            n_nodes: self.nodes.len(),
-            non_finite_returns,
-            early_ends: 0,
-        }
-    }
-}
-
-#[inline]
-fn add_assign(sum: &mut [f64], value: &[f64]) {
-    for (s, &v) in sum.iter_mut().zip(value) {
-        *s += v;
+        parent.child(chosen as u32)
     }
 }

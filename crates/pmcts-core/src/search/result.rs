@@ -1,6 +1,8 @@
 //! What a search reports: the root's children ([`ChildStats`]) and its Pareto set
 //! ([`SearchResult`]).
 
+use crate::pareto::non_dominated_into;
+use crate::search::tree::{NodeId, Tree};
 use alloc::vec::Vec;
 
 /// Statistics of one child of the root after a search.
@@ -72,4 +74,70 @@ impl<A> SearchResult<A> {
         }
         best
     }
+}
+
+impl<A: Clone> SearchResult<A> {
+    /// The result of a search whose tree is `tree`, after `iterations` iterations of which
+    /// `non_finite_returns` had a non-finite return and `early_ends` ended early.
+    pub(crate) fn of_tree(
+        tree: &Tree<A>,
+        iterations: u64,
+        non_finite_returns: u64,
+        early_ends: u64,
+    ) -> Self {
+        let children = tried_root_children(tree);
+        let best = most_visited(&children);
+        let means: Vec<f64> = children
+            .iter()
+            .flat_map(|c| c.mean_return.iter().copied())
+            .collect();
+        let mut pareto_front = Vec::new();
+        non_dominated_into(&means, tree.n_objectives(), &mut pareto_front);
+        Self {
+            best,
+            children,
+            pareto_front,
+            iterations,
+            n_nodes: tree.len(),
+            non_finite_returns,
+            early_ends,
+        }
+    }
+}
+
+/// The statistics of every root child that was tried, in the tree's order.
+fn tried_root_children<A: Clone>(tree: &Tree<A>) -> Vec<ChildStats<A>> {
+    let root = tree.node(NodeId::ROOT);
+    let mut children = Vec::new();
+    if root.is_listed() {
+        for offset in 0..root.n_expanded {
+            let child = root.child(offset);
+            let n_visits = u64::from(tree.node(child).n_visits);
+            if n_visits == 0 {
+                continue;
+            }
+            let mean_return = tree
+                .reward_sum(child)
+                .iter()
+                .map(|&s| s / n_visits as f64)
+                .collect();
+            children.push(ChildStats {
+                action: tree.incoming(child).clone(),
+                n_visits,
+                mean_return,
+            });
+        }
+    }
+    children
+}
+
+/// The index of the most visited child, ties to the lower index; `None` if there is none.
+fn most_visited<A>(children: &[ChildStats<A>]) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for (index, child) in children.iter().enumerate() {
+        if best.is_none_or(|b| child.n_visits > children[b].n_visits) {
+            best = Some(index);
+        }
+    }
+    best
 }
