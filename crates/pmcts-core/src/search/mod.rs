@@ -58,11 +58,12 @@
 //!
 //! [`Search`] (this file) holds a search's state and runs the loop of iterations. Beside it:
 //! `problem` (the traits a problem implements), `config` (the parameters and their
-//! validation), `clock` (injected time), `tree` (the arena), `normalize` (the range of returns
-//! seen) and `result` (what a search reports).
+//! validation), `clock` (injected time), `tree` (the arena), `iteration` (the steps of one
+//! iteration), `normalize` (the range of returns seen) and `result` (what a search reports).
 
 mod clock;
 mod config;
+mod iteration;
 mod normalize;
 mod problem;
 mod result;
@@ -78,14 +79,10 @@ pub use crate::search::problem::{Problem, RolloutPolicy, UniformRollout};
 pub use crate::search::result::{ChildStats, SearchResult};
 pub use crate::search::tree::NodeId;
 
-use crate::bandit::pareto_ucb_bonus;
-use crate::chooser::{Candidates, ChildChooser};
-use crate::pareto::non_dominated_into;
-use crate::random::uniform_index;
+use crate::chooser::ChildChooser;
+use crate::search::iteration::Scratch;
 use crate::search::normalize::ReturnRange;
-use crate::search::tree::{Node, Tree, add_assign};
-use alloc::vec;
-use alloc::vec::Vec;
+use crate::search::tree::Tree;
 use rand_core::RngCore;
 
 /// A Pareto MCTS search over problems with actions of type `A`, with its tree and scratch
@@ -128,22 +125,6 @@ pub struct Search<A> {
     scratch: Scratch<A>,
 }
 
-#[derive(Clone, Debug)]
-struct Scratch<A> {
-    path: Vec<NodeId>,
-    actions: Vec<A>,
-    step_reward: Vec<f64>,
-    trajectory_return: Vec<f64>,
-    trajectory_cost: f64,
-    /// Whether the current trajectory ended at a state without actions before its horizon.
-    early_end: bool,
-    norm_offset: Vec<f64>,
-    norm_scale: Vec<f64>,
-    ucb: Vec<f64>,
-    means: Vec<f64>,
-    front: Vec<usize>,
-}
-
 impl<A: Clone> Search<A> {
     /// A search for problems with `n_objectives` objectives; fails if the configuration is
     /// invalid. Once built, a search never fails.
@@ -156,19 +137,7 @@ impl<A: Clone> Search<A> {
             config,
             tree: Tree::new(n_objectives),
             returns: ReturnRange::new(n_objectives),
-            scratch: Scratch {
-                path: Vec::new(),
-                actions: Vec::new(),
-                step_reward: vec![0.0; n_objectives],
-                trajectory_return: vec![0.0; n_objectives],
-                trajectory_cost: 0.0,
-                early_end: false,
-                norm_offset: vec![0.0; n_objectives],
-                norm_scale: vec![1.0; n_objectives],
-                ucb: Vec::new(),
-                means: Vec::new(),
-                front: Vec::new(),
-            },
+            scratch: Scratch::new(n_objectives),
         })
     }
 
@@ -292,7 +261,7 @@ impl<A: Clone> Search<A> {
             if !self.iterate(problem, root, chooser, rollout, rng) {
                 non_finite_returns += 1;
             }
-            if self.scratch.early_end {
+            if self.scratch.ended_early() {
                 early_ends += 1;
             }
             iterations += 1;
@@ -311,192 +280,5 @@ impl<A: Clone> Search<A> {
         }
         self.tree.keep_subtree(root.child(child_index as u32));
         true
-    }
-
-    /// One iteration; returns false if the trajectory's return was not finite.
-    fn iterate<P, C, Ro, R>(
-        &mut self,
-        problem: &mut P,
-        root: &P::State,
-        chooser: &mut C,
-        rollout: &mut Ro,
-        rng: &mut R,
-    ) -> bool
-    where
-        P: Problem<Action = A>,
-        C: ChildChooser,
-        Ro: RolloutPolicy<P>,
-        R: RngCore,
-    {
-        self.returns.normalization_into(
-            self.config.normalization,
-            &mut self.scratch.norm_offset,
-            &mut self.scratch.norm_scale,
-        );
-        problem.begin_trajectory(root);
-        let mut state = root.clone();
-        self.scratch.trajectory_return.fill(0.0);
-        self.scratch.trajectory_cost = 0.0;
-        self.scratch.early_end = false;
-        self.scratch.path.clear();
-        self.scratch.path.push(NodeId::ROOT);
-        let mut node = NodeId::ROOT;
-        let mut depth = 0u32;
-        let max_depth = self.config.tree_depth_limit();
-
-        // Selection and expansion.
-        loop {
-            if problem.is_terminal(&state)
-                || max_depth.is_some_and(|max| depth >= max)
-                || problem.ends_tree(&state)
-            {
-                break;
-            }
-            if !self.tree.node(node).is_listed() && !self.list_children(node, problem, &state) {
-                break;
-            }
-            let Node {
-                n_children,
-                n_expanded,
-                ..
-            } = self.tree.node(node);
-            if n_children == 0 {
-                // Not terminal (checked above), yet nothing to do: the trajectory ends here.
-                self.scratch.early_end = true;
-                break;
-            }
-            let expanding = n_expanded < n_children;
-            let child = if expanding {
-                let pick =
-                    n_expanded + uniform_index(rng, (n_children - n_expanded) as usize) as u32;
-                self.tree.expand(node, pick)
-            } else {
-                self.select(node, chooser, rng)
-            };
-            state = self.step(problem, &state, child);
-            self.scratch.path.push(child);
-            node = child;
-            depth += 1;
-            if expanding {
-                break;
-            }
-        }
-
-        // Simulation: a fixed horizon fills up what the tree path left.
-        problem.begin_rollout(&state);
-        for _ in 0..self.config.rollout_steps(depth) {
-            if problem.is_terminal(&state) {
-                break;
-            }
-            self.scratch.actions.clear();
-            problem.actions(&state, &mut self.scratch.actions);
-            let n_actions = self.scratch.actions.len();
-            if n_actions == 0 {
-                self.scratch.early_end = true;
-                break;
-            }
-            let mut index = rollout.choose(problem, &state, &self.scratch.actions, rng);
-            if index >= n_actions {
-                index = uniform_index(rng, n_actions);
-            }
-            self.scratch.step_reward.fill(0.0);
-            if self.config.return_scaling == ReturnScaling::PerCost {
-                self.scratch.trajectory_cost +=
-                    problem.step_cost(&state, &self.scratch.actions[index]);
-            }
-            state = problem.step(
-                &state,
-                &self.scratch.actions[index],
-                &mut self.scratch.step_reward,
-            );
-            add_assign(
-                &mut self.scratch.trajectory_return,
-                &self.scratch.step_reward,
-            );
-        }
-
-        // Backpropagation.
-        let cost = self.scratch.trajectory_cost;
-        if self.config.return_scaling == ReturnScaling::PerCost && cost > 0.0 {
-            for value in &mut self.scratch.trajectory_return {
-                *value /= cost;
-            }
-        }
-        let finite = self.returns.sanitize(&mut self.scratch.trajectory_return);
-        self.returns.record(&self.scratch.trajectory_return);
-        for &id in &self.scratch.path {
-            self.tree.record_visit(id, &self.scratch.trajectory_return);
-        }
-        finite
-    }
-
-    /// Steps the problem into `child` and adds the step's reward to the trajectory's return.
-    fn step<P: Problem<Action = A>>(
-        &mut self,
-        problem: &mut P,
-        state: &P::State,
-        child: NodeId,
-    ) -> P::State {
-        self.scratch.step_reward.fill(0.0);
-        let action = self.tree.incoming(child);
-        if self.config.return_scaling == ReturnScaling::PerCost {
-            self.scratch.trajectory_cost += problem.step_cost(state, action);
-        }
-        let next = problem.step(state, action, &mut self.scratch.step_reward);
-        add_assign(
-            &mut self.scratch.trajectory_return,
-            &self.scratch.step_reward,
-        );
-        next
-    }
-
-    /// Lists the actions of `node` as unvisited children; false if the arena is full.
-    fn list_children<P: Problem<Action = A>>(
-        &mut self,
-        node: NodeId,
-        problem: &P,
-        state: &P::State,
-    ) -> bool {
-        self.scratch.actions.clear();
-        problem.actions(state, &mut self.scratch.actions);
-        self.tree.list_children(node, &mut self.scratch.actions)
-    }
-
-    /// Pareto UCB selection among the (all visited) children of `node`.
-    fn select<C: ChildChooser, R: RngCore>(
-        &mut self,
-        node: NodeId,
-        chooser: &mut C,
-        rng: &mut R,
-    ) -> NodeId {
-        let parent = self.tree.node(node);
-        let d = self.tree.n_objectives();
-        let children = self.tree.children(&parent);
-        let n_total: u64 = children.iter().map(|c| u64::from(c.n_visits)).sum();
-        let scratch = &mut self.scratch;
-        scratch.ucb.clear();
-        scratch.means.clear();
-        for (child, sums) in children.iter().zip(self.tree.children_reward_sums(&parent)) {
-            let n_visits = u64::from(child.n_visits.max(1));
-            let bonus = self.config.exploration * pareto_ucb_bonus(n_total, n_visits, d);
-            let scales = scratch.norm_offset.iter().zip(&scratch.norm_scale);
-            for (&sum, (&offset, &scale)) in sums.iter().zip(scales) {
-                let normalized = (sum / n_visits as f64 - offset) * scale;
-                scratch.means.push(normalized);
-                scratch.ucb.push(normalized + bonus);
-            }
-        }
-        non_dominated_into(&scratch.ucb, d, &mut scratch.front);
-        let candidates = Candidates {
-            indices: &scratch.front,
-            ucb: &scratch.ucb,
-            means: &scratch.means,
-            n_objectives: d,
-        };
-        let mut chosen = chooser.choose(&candidates, rng);
-        if scratch.front.binary_search(&chosen).is_err() {
-            chosen = scratch.front[uniform_index(rng, scratch.front.len())];
-        }
-        parent.child(chosen as u32)
     }
 }

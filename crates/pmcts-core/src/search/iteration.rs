@@ -1,0 +1,319 @@
+//! One search iteration as named steps (select and expand, roll out, backpropagate), with the
+//! scratch buffers they reuse so that the loop does not allocate.
+
+use crate::bandit::pareto_ucb_bonus;
+use crate::chooser::{Candidates, ChildChooser};
+use crate::pareto::non_dominated_into;
+use crate::random::uniform_index;
+use crate::search::tree::{Node, NodeId, add_assign};
+use crate::search::{Problem, ReturnScaling, RolloutPolicy, Search};
+use alloc::vec;
+use alloc::vec::Vec;
+use rand_core::RngCore;
+
+/// The running totals of the current trajectory.
+#[derive(Clone, Debug)]
+struct Trajectory {
+    /// The reward of the last step.
+    step_reward: Vec<f64>,
+    /// The sum of the step rewards so far.
+    total_return: Vec<f64>,
+    /// The sum of the step costs so far (kept with [`ReturnScaling::PerCost`] only).
+    total_cost: f64,
+    /// Whether the trajectory ended at a state without actions before its horizon.
+    ended_early: bool,
+}
+
+impl Trajectory {
+    /// Takes `action` in `state` and adds its reward (and, when `per_cost`, its cost) to the
+    /// totals; returns the next state.
+    #[inline]
+    fn step<P: Problem>(
+        &mut self,
+        problem: &mut P,
+        state: &P::State,
+        action: &P::Action,
+        per_cost: bool,
+    ) -> P::State {
+        self.step_reward.fill(0.0);
+        if per_cost {
+            self.total_cost += problem.step_cost(state, action);
+        }
+        let next = problem.step(state, action, &mut self.step_reward);
+        add_assign(&mut self.total_return, &self.step_reward);
+        next
+    }
+}
+
+/// Buffers an iteration reuses.
+#[derive(Clone, Debug)]
+pub(crate) struct Scratch<A> {
+    /// The tree path of the current iteration, root first.
+    path: Vec<NodeId>,
+    /// The actions of a node being listed or of a rollout step.
+    actions: Vec<A>,
+    trajectory: Trajectory,
+    /// The normalisation of the current iteration: `(mean - offset) * scale` per objective.
+    norm_offset: Vec<f64>,
+    norm_scale: Vec<f64>,
+    /// Per child of the node being selected from, row-major: normalised means and UCB vectors.
+    means: Vec<f64>,
+    ucb: Vec<f64>,
+    /// The non-dominated children of the node being selected from.
+    front: Vec<usize>,
+}
+
+impl<A> Scratch<A> {
+    /// Empty buffers for `n_objectives` objectives.
+    pub(crate) fn new(n_objectives: usize) -> Self {
+        Self {
+            path: Vec::new(),
+            actions: Vec::new(),
+            trajectory: Trajectory {
+                step_reward: vec![0.0; n_objectives],
+                total_return: vec![0.0; n_objectives],
+                total_cost: 0.0,
+                ended_early: false,
+            },
+            norm_offset: vec![0.0; n_objectives],
+            norm_scale: vec![1.0; n_objectives],
+            means: Vec::new(),
+            ucb: Vec::new(),
+            front: Vec::new(),
+        }
+    }
+
+    /// Whether the last iteration's trajectory ended at a state without actions before its
+    /// horizon.
+    #[inline]
+    pub(crate) fn ended_early(&self) -> bool {
+        self.trajectory.ended_early
+    }
+
+    /// Zeroes the trajectory's totals and starts its tree path at the root.
+    #[inline]
+    fn begin_trajectory(&mut self) {
+        self.trajectory.total_return.fill(0.0);
+        self.trajectory.total_cost = 0.0;
+        self.trajectory.ended_early = false;
+        self.path.clear();
+        self.path.push(NodeId::ROOT);
+    }
+}
+
+impl<A: Clone> Search<A> {
+    /// One iteration; returns false if the trajectory's return was not finite.
+    pub(crate) fn iterate<P, C, Ro, R>(
+        &mut self,
+        problem: &mut P,
+        root: &P::State,
+        chooser: &mut C,
+        rollout: &mut Ro,
+        rng: &mut R,
+    ) -> bool
+    where
+        P: Problem<Action = A>,
+        C: ChildChooser,
+        Ro: RolloutPolicy<P>,
+        R: RngCore,
+    {
+        self.returns.normalization_into(
+            self.config.normalization,
+            &mut self.scratch.norm_offset,
+            &mut self.scratch.norm_scale,
+        );
+        problem.begin_trajectory(root);
+        let state = root.clone();
+        self.scratch.begin_trajectory();
+        let (state, depth) = self.select_expand(problem, state, chooser, rng);
+        problem.begin_rollout(&state);
+        let rollout_steps = self.config.rollout_steps(depth);
+        self.rollout(problem, state, rollout_steps, rollout, rng);
+        self.backpropagate()
+    }
+
+    /// Selection and expansion: from the root, descends by the chooser through fully expanded
+    /// nodes and tries one untried child of the first node that has one, stepping the problem
+    /// along; returns the state the tree path reached and its depth.
+    fn select_expand<P, C, R>(
+        &mut self,
+        problem: &mut P,
+        mut state: P::State,
+        chooser: &mut C,
+        rng: &mut R,
+    ) -> (P::State, u32)
+    where
+        P: Problem<Action = A>,
+        C: ChildChooser,
+        R: RngCore,
+    {
+        let max_depth = self.config.tree_depth_limit();
+        let per_cost = self.config.return_scaling == ReturnScaling::PerCost;
+        let mut node = NodeId::ROOT;
+        let mut depth = 0u32;
+        while !(problem.is_terminal(&state)
+            || max_depth.is_some_and(|max| depth >= max)
+            || problem.ends_tree(&state))
+        {
+            let Some((child, expanded)) = self.next_child(node, problem, &state, chooser, rng)
+            else {
+                break;
+            };
+            let action = self.tree.incoming(child);
+            state = self
+                .scratch
+                .trajectory
+                .step(problem, &state, action, per_cost);
+            self.scratch.path.push(child);
+            node = child;
+            depth += 1;
+            if expanded {
+                break;
+            }
+        }
+        (state, depth)
+    }
+
+    /// The child of `node` (reached in `state`, where the tree may grow) that the tree path
+    /// takes next, listing the children first if needed: a newly tried child (`true`) while
+    /// some are untried, else the chooser's pick. `None` if the tree path ends at `node`.
+    #[inline]
+    fn next_child<P, C, R>(
+        &mut self,
+        node: NodeId,
+        problem: &P,
+        state: &P::State,
+        chooser: &mut C,
+        rng: &mut R,
+    ) -> Option<(NodeId, bool)>
+    where
+        P: Problem<Action = A>,
+        C: ChildChooser,
+        R: RngCore,
+    {
+        if !self.tree.node(node).is_listed() && !self.list_children(node, problem, state) {
+            return None;
+        }
+        let Node {
+            n_children,
+            n_expanded,
+            ..
+        } = self.tree.node(node);
+        if n_children == 0 {
+            // Not terminal (checked by the caller), yet nothing to do: the trajectory ends here.
+            self.scratch.trajectory.ended_early = true;
+            return None;
+        }
+        if n_expanded < n_children {
+            let pick = n_expanded + uniform_index(rng, (n_children - n_expanded) as usize) as u32;
+            Some((self.tree.expand(node, pick), true))
+        } else {
+            Some((self.select(node, chooser, rng), false))
+        }
+    }
+
+    /// Lists the actions of `node` as unvisited children; false if the arena is full.
+    fn list_children<P: Problem<Action = A>>(
+        &mut self,
+        node: NodeId,
+        problem: &P,
+        state: &P::State,
+    ) -> bool {
+        self.scratch.actions.clear();
+        problem.actions(state, &mut self.scratch.actions);
+        self.tree.list_children(node, &mut self.scratch.actions)
+    }
+
+    /// Pareto UCB selection among the (all visited) children of `node`.
+    fn select<C: ChildChooser, R: RngCore>(
+        &mut self,
+        node: NodeId,
+        chooser: &mut C,
+        rng: &mut R,
+    ) -> NodeId {
+        let parent = self.tree.node(node);
+        let d = self.tree.n_objectives();
+        let children = self.tree.children(&parent);
+        let n_total: u64 = children.iter().map(|c| u64::from(c.n_visits)).sum();
+        let scratch = &mut self.scratch;
+        scratch.ucb.clear();
+        scratch.means.clear();
+        for (child, sums) in children.iter().zip(self.tree.children_reward_sums(&parent)) {
+            let n_visits = u64::from(child.n_visits.max(1));
+            let bonus = self.config.exploration * pareto_ucb_bonus(n_total, n_visits, d);
+            let scales = scratch.norm_offset.iter().zip(&scratch.norm_scale);
+            for (&sum, (&offset, &scale)) in sums.iter().zip(scales) {
+                let normalized = (sum / n_visits as f64 - offset) * scale;
+                scratch.means.push(normalized);
+                scratch.ucb.push(normalized + bonus);
+            }
+        }
+        non_dominated_into(&scratch.ucb, d, &mut scratch.front);
+        let candidates = Candidates {
+            indices: &scratch.front,
+            ucb: &scratch.ucb,
+            means: &scratch.means,
+            n_objectives: d,
+        };
+        let mut chosen = chooser.choose(&candidates, rng);
+        if scratch.front.binary_search(&chosen).is_err() {
+            chosen = scratch.front[uniform_index(rng, scratch.front.len())];
+        }
+        parent.child(chosen as u32)
+    }
+
+    /// Simulation: up to `steps` steps of the rollout policy from `state`, until a terminal
+    /// state or a state without actions.
+    fn rollout<P, Ro, R>(
+        &mut self,
+        problem: &mut P,
+        mut state: P::State,
+        steps: u32,
+        rollout: &mut Ro,
+        rng: &mut R,
+    ) where
+        P: Problem<Action = A>,
+        Ro: RolloutPolicy<P>,
+        R: RngCore,
+    {
+        let per_cost = self.config.return_scaling == ReturnScaling::PerCost;
+        let scratch = &mut self.scratch;
+        for _ in 0..steps {
+            if problem.is_terminal(&state) {
+                break;
+            }
+            scratch.actions.clear();
+            problem.actions(&state, &mut scratch.actions);
+            let n_actions = scratch.actions.len();
+            if n_actions == 0 {
+                scratch.trajectory.ended_early = true;
+                break;
+            }
+            let mut index = rollout.choose(problem, &state, &scratch.actions, rng);
+            if index >= n_actions {
+                index = uniform_index(rng, n_actions);
+            }
+            let action = &scratch.actions[index];
+            state = scratch.trajectory.step(problem, &state, action, per_cost);
+        }
+    }
+
+    /// Backpropagation: scales the trajectory's return per cost if asked, replaces its
+    /// non-finite components, widens the return range by it and adds it to every node on the
+    /// tree path; false if the return was not finite.
+    fn backpropagate(&mut self) -> bool {
+        let trajectory = &mut self.scratch.trajectory;
+        let cost = trajectory.total_cost;
+        if self.config.return_scaling == ReturnScaling::PerCost && cost > 0.0 {
+            for value in &mut trajectory.total_return {
+                *value /= cost;
+            }
+        }
+        let finite = self.returns.sanitize(&mut trajectory.total_return);
+        self.returns.record(&trajectory.total_return);
+        for &id in &self.scratch.path {
+            self.tree.record_visit(id, &trajectory.total_return);
+        }
+        finite
+    }
+}
