@@ -31,7 +31,13 @@ fn main() {
         rollout_depth: 30,
         ..SearchConfig::default()
     };
+    print_introduction(&config, iterations);
+    report_pareto_mcts(config, seeds);
+    report_weighted_sum(config, seeds);
+}
 
+/// Prints the title, the setting and the true front with its convex-hull points.
+fn print_introduction(config: &SearchConfig, iterations: u64) {
     println!("# Deep Sea Treasure: Pareto MCTS vs weighted-sum UCT\n");
     println!(
         "Plan-act loop, {iterations} iterations per decision, rollout depth {}, exploration {}, \
@@ -49,7 +55,10 @@ fn main() {
         hypervolume(&true_front, 2, &REFERENCE).unwrap(),
         convex_hull_treasures()
     );
+}
 
+/// Runs Pareto MCTS over `seeds` seeds with each decision rule and reports each rule's outcomes.
+fn report_pareto_mcts(config: SearchConfig, seeds: u64) {
     let rules = [
         (
             Decision::MostVisited,
@@ -70,28 +79,36 @@ fn main() {
             .collect();
         report(name, &format!("{seeds} seeds"), &outcomes);
     }
+}
 
-    let mut scalar_outcomes = Vec::new();
+/// Runs weighted-sum UCT over the sweep of weights (a quarter of the seeds each) and reports its
+/// outcomes, then the treasures each weight reached.
+fn report_weighted_sum(config: SearchConfig, seeds: u64) {
+    let runs = seeds.div_ceil(4);
     let mut per_weight = Vec::new();
     for step in 0..=WEIGHT_STEPS {
         let w = f64::from(step) / f64::from(WEIGHT_STEPS);
-        let runs = seeds.div_ceil(4);
         for seed in 0..runs {
             let mut problem = Scalarized::new(DeepSeaTreasure::new(), &[w, 1.0 - w]).unwrap();
             let outcome = plan_act(&mut problem, config, 1, Decision::MostVisited, seed);
             per_weight.push((w, outcome));
-            scalar_outcomes.push(outcome);
         }
     }
+    let scalar_outcomes: Vec<(f64, f64)> = per_weight.iter().map(|&(_, outcome)| outcome).collect();
     report(
         "Weighted-sum UCT",
-        &format!("{} weights x {} seeds", WEIGHT_STEPS + 1, seeds.div_ceil(4)),
+        &format!("{} weights x {runs} seeds", WEIGHT_STEPS + 1),
         &scalar_outcomes,
     );
+    print_treasures_by_weight(&per_weight);
+}
+
+/// Prints a table of the treasure values reached by each weight `w` (one per seed).
+fn print_treasures_by_weight(per_weight: &[(f64, (f64, f64))]) {
     println!("Treasure reached by weight w on treasure (1 - w on -time):\n");
     println!("| w | treasures (per seed) |\n|---|---|");
     let mut by_weight: BTreeMap<u32, Vec<String>> = BTreeMap::new();
-    for (w, (value, _)) in per_weight {
+    for &(w, (value, _)) in per_weight {
         by_weight
             .entry((w * f64::from(WEIGHT_STEPS)).round() as u32)
             .or_default()
@@ -127,6 +144,7 @@ fn parse_arg(arg: Option<String>, name: &str, default: u64) -> u64 {
     }
 }
 
+/// Prints `message` and the usage line, and exits with status 2.
 fn exit_usage(message: &str) -> ! {
     eprintln!("deep_sea_treasure: {message}\nusage: deep_sea_treasure [SEEDS] [ITERATIONS]");
     std::process::exit(2)
@@ -165,6 +183,8 @@ where
     (value, -f64::from(state.time))
 }
 
+/// Prints the episodes per outcome of one method, how many were Pareto-optimal and the
+/// hypervolume of what it reached.
 fn report(name: &str, runs: &str, outcomes: &[(f64, f64)]) {
     let mut counts: BTreeMap<(i64, i64), usize> = BTreeMap::new();
     for &(value, time) in outcomes {
