@@ -37,8 +37,10 @@
 //! # Features
 //!
 //! - `std` (default): [`search::StdClock`], `Search::run`, and `std::error::Error` impls.
-//! - `alloc`: always required in practice (the tree and sets allocate).
-//! - `serde`: serialise configurations and results.
+//! - `serde`: serialise configurations and results (also without `std`).
+//!
+//! `alloc` is not a feature: the crate always links it (the tree and the sets allocate), so a
+//! `no_std` user needs a global allocator.
 
 #![no_std]
 #![deny(missing_docs)]
