@@ -17,10 +17,10 @@ use faer::linalg::matmul::triangular::{self as triangular_matmul, BlockStructure
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
-use super::offset::SampleMeanOffset;
-use super::{Conditioning, GridPosterior, mirror_lower};
 use crate::error::{GpError, Hyperparameter};
 use crate::exact::check_points;
+use crate::grid::offset::SampleMeanOffset;
+use crate::grid::{Conditioning, GridPosterior, mirror_lower};
 use crate::linalg::{solve_lower_transpose_vector, solve_lower_vector};
 use crate::math;
 use crate::sparse::SparseGp;

@@ -16,8 +16,8 @@ use alloc::vec::Vec;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 
-use super::{Conditioning, GridPosterior};
 use crate::exact::{ExactGp, FitOptions, PriorMean};
+use crate::grid::{Conditioning, GridPosterior};
 use crate::linalg::{solve_lower_transpose_vector, solve_lower_vector};
 use crate::math;
 use crate::sparse::SparseGp;

@@ -10,9 +10,9 @@ use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Accum, MatMut, MatRef, Par};
 
-use super::{Conditioning, GridPosterior};
 use crate::error::GpError;
 use crate::exact::check_prediction;
+use crate::grid::{Conditioning, GridPosterior};
 use crate::linalg::solve_lower_transpose_vector;
 use crate::math;
 
