@@ -119,51 +119,99 @@ enum Conditioning {
     Sparse(InducingConditioning),
 }
 
-impl GridPosterior {
-    /// The posterior of `gp` over the grid points `grid` (row-major, `m * gp.dim()` values).
-    /// Observations use the GP's noise variance plus its jitter, so that they match a refit.
-    pub fn new(gp: &ExactGp, grid: &[f64]) -> Result<Self, GpError> {
-        let dim = gp.dim();
+/// Observations a [`GridPosterior::new`] has room for before its storage moves: a few
+/// decisions' worth. The spare columns are allocated (not just reserved) so that clones keep
+/// them.
+const SPARE_OBSERVATIONS: usize = 64;
+
+/// What both back ends of a [`GridPosterior`] start from: the kernel, the checked grid and
+/// its kernel-scaled coordinates.
+struct GridFrame {
+    kernel: Kernel,
+    dim: usize,
+    par: Par,
+    grid: Vec<f64>,
+    scaled_grid: Vec<f64>,
+    m: usize,
+}
+
+impl GridFrame {
+    /// Checks the grid points `grid` (row-major, `dim` values each) and scales them for
+    /// `kernel`.
+    fn new(kernel: &Kernel, dim: usize, par: Par, grid: &[f64]) -> Result<Self, GpError> {
         let m = check_points(grid, dim)?;
-        let kernel = gp.kernel().clone();
-        let n = gp.n_samples();
-        let par = gp.options().parallelism.to_par();
+        let kernel = kernel.clone();
         let scaled_grid = kernel.scaled_columns(grid, dim);
-        let scaled_train = kernel.scaled_columns(gp.inputs(), dim);
-        // W = L^-1 K(X, G), n x m.
-        let mut w = vec![0.0; n * m];
-        kernel.fill_matrix_scaled(&scaled_train, n, &scaled_grid, m, dim, &mut w, n, false);
-        let mut covariance = vec![0.0; m * m];
-        kernel.fill_matrix_scaled(
-            &scaled_grid,
-            m,
-            &scaled_grid,
-            m,
+        Ok(GridFrame {
+            kernel,
             dim,
+            par,
+            grid: grid.to_vec(),
+            scaled_grid,
+            m,
+        })
+    }
+
+    /// The prior covariance `K(G, G)`, `m x m` column-major, lower triangle only (the upper
+    /// one is zero until [`GridPosterior::assemble`] mirrors it).
+    fn prior_covariance(&self) -> Vec<f64> {
+        let m = self.m;
+        let mut covariance = vec![0.0; m * m];
+        self.kernel.fill_matrix_scaled(
+            &self.scaled_grid,
+            m,
+            &self.scaled_grid,
+            m,
+            self.dim,
             &mut covariance,
             m,
             true,
         );
+        covariance
+    }
+
+    /// `W = L^-1 K(X, G)`, `n x m` column-major, for the samples `X` of the exact GP `gp`.
+    fn whitened_cross(&self, gp: &ExactGp) -> Vec<f64> {
+        let (n, m, dim) = (gp.n_samples(), self.m, self.dim);
+        let scaled_train = self.kernel.scaled_columns(gp.inputs(), dim);
+        let mut w = vec![0.0; n * m];
+        self.kernel.fill_matrix_scaled(
+            &scaled_train,
+            n,
+            &self.scaled_grid,
+            m,
+            dim,
+            &mut w,
+            n,
+            false,
+        );
+        if n > 0 {
+            faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                gp.factor().view(),
+                MatMut::from_column_major_slice_mut(&mut w, n, m),
+                self.par,
+            );
+        }
+        w
+    }
+}
+
+impl GridPosterior {
+    /// The posterior of `gp` over the grid points `grid` (row-major, `m * gp.dim()` values).
+    /// Observations use the GP's noise variance plus its jitter, so that they match a refit.
+    pub fn new(gp: &ExactGp, grid: &[f64]) -> Result<Self, GpError> {
+        let frame = GridFrame::new(
+            gp.kernel(),
+            gp.dim(),
+            gp.options().parallelism.to_par(),
+            grid,
+        )?;
+        let (n, m) = (gp.n_samples(), frame.m);
+        let w = frame.whitened_cross(gp);
+        let mut covariance = frame.prior_covariance();
         let mut mean = vec![0.0; m];
         if n > 0 {
-            let lower = gp.factor().view();
-            faer::linalg::triangular_solve::solve_lower_triangular_in_place(
-                lower,
-                MatMut::from_column_major_slice_mut(&mut w, n, m),
-                par,
-            );
-            let w_view = MatRef::from_column_major_slice(&w, n, m);
-            faer::linalg::matmul::triangular::matmul(
-                MatMut::from_column_major_slice_mut(&mut covariance, m, m),
-                BlockStructure::TriangularLower,
-                Accum::Add,
-                w_view.transpose(),
-                BlockStructure::Rectangular,
-                w_view,
-                BlockStructure::Rectangular,
-                -1.0,
-                par,
-            );
+            subtract_gram(&mut covariance, &w, n, m, frame.par);
             let z = gp.whitened_targets();
             for (g, out) in mean.iter_mut().enumerate() {
                 *out = w[g * n..(g + 1) * n]
@@ -173,40 +221,55 @@ impl GridPosterior {
                     .sum();
             }
         }
-        mirror_lower(&mut covariance, m);
-        // Room for a few decisions' worth of observations before anything is moved; the
-        // spare columns are allocated (not just reserved) so that clones keep them.
-        const SPARE: usize = 64;
-        let mut cross = vec![0.0; m * (n + SPARE)];
-        for g in 0..m {
-            for i in 0..n {
-                cross[g + i * m] = w[i + g * n];
-            }
-        }
-        let (y_offset, y_scale) = gp.output_transform();
+        let cross = transpose_with_spare_columns(&w, n, m);
         let sample_mean = SampleMeanOffset::exact(gp, &w, m);
         let mut factor = gp.factor().clone();
-        factor.reserve(n + SPARE);
-        Ok(GridPosterior {
-            noise_variance: gp.noise_variance() + gp.jitter(),
-            kernel,
-            dim,
-            par,
-            grid: grid.to_vec(),
-            scaled_grid,
-            m,
+        factor.reserve(n + SPARE_OBSERVATIONS);
+        let conditioning = Conditioning::Exact {
+            points: gp.inputs().to_vec(),
+            factor,
+            cross,
+            whitened: gp.whitened_targets().to_vec(),
+        };
+        Ok(Self::assemble(
+            frame,
+            gp.noise_variance() + gp.jitter(),
+            covariance,
+            mean,
+            gp.output_transform(),
+            sample_mean,
+            conditioning,
+        ))
+    }
+
+    /// The posterior from what a back end computed over `frame`: the default noise variance of
+    /// observations, the lower triangle of `Sigma` (mirrored here), the latent mean, the GP's
+    /// `(offset, scale)`, the sample-mean state and the back end itself.
+    fn assemble(
+        frame: GridFrame,
+        noise_variance: f64,
+        mut covariance: Vec<f64>,
+        mean: Vec<f64>,
+        (y_offset, y_scale): (f64, f64),
+        sample_mean: Option<SampleMeanOffset>,
+        conditioning: Conditioning,
+    ) -> Self {
+        mirror_lower(&mut covariance, frame.m);
+        GridPosterior {
+            kernel: frame.kernel,
+            dim: frame.dim,
+            noise_variance,
+            par: frame.par,
+            grid: frame.grid,
+            scaled_grid: frame.scaled_grid,
+            m: frame.m,
             covariance,
             mean,
             y_offset,
             y_scale,
             sample_mean,
-            conditioning: Conditioning::Exact {
-                points: gp.inputs().to_vec(),
-                factor,
-                cross,
-                whitened: gp.whitened_targets().to_vec(),
-            },
-        })
+            conditioning,
+        }
     }
 
     /// Number of evaluation points `m`.
@@ -531,16 +594,7 @@ impl GridPosterior {
             return Err(GpError::NotPositiveDefinite { pivot: n });
         }
         let pivot = crate::math::sqrt(pivot2);
-        let predicted: f64 = match &mut self.conditioning {
-            Conditioning::Exact { whitened, .. } => {
-                row.iter().zip(whitened.iter()).map(|(a, b)| a * b).sum()
-            }
-            Conditioning::Sparse(sparse) => {
-                // Factor B + a a^T / noise aside first, so that a failure changes nothing.
-                sparse.prepare_update(row, noise_variance)?;
-                crate::math::dot(row, &sparse.whitened_mean)
-            }
-        };
+        let predicted = self.predicted_latent(row, noise_variance)?;
         // The unit targets' prediction too, before the back end changes.
         let predicted_unit =
             (self.sample_mean.as_ref()).map(|offset| offset.predicted(row, &self.conditioning));
@@ -549,19 +603,7 @@ impl GridPosterior {
         for c in cross_column.iter_mut() {
             *c /= pivot;
         }
-        // Sigma -= w w^T (rank-one downdate).
-        let w = MatRef::from_column_major_slice(&cross_column, m, 1);
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut self.covariance, m, m),
-            Accum::Add,
-            w,
-            w.transpose(),
-            -1.0,
-            self.par,
-        );
-        for (mu, &w) in self.mean.iter_mut().zip(&cross_column) {
-            *mu += w * z;
-        }
+        self.downdate(&cross_column, z);
         match &mut self.conditioning {
             Conditioning::Exact {
                 points,
@@ -569,21 +611,8 @@ impl GridPosterior {
                 cross,
                 whitened,
             } => {
-                factor.reserve(n + 1);
-                let (data, stride) = factor.raw_mut();
-                for (i, &v) in row.iter().enumerate() {
-                    data[n + i * stride] = v;
-                }
-                data[n + n * stride] = pivot;
-                for i in 0..n {
-                    data[i + n * stride] = 0.0;
-                }
-                factor.set_order(n + 1);
-                if cross.len() < (n + 1) * m {
-                    let columns = (n + 1).max(n + n / 8 + 16);
-                    cross.resize(columns * m, 0.0);
-                }
-                cross[n * m..(n + 1) * m].copy_from_slice(&cross_column);
+                extend_factor(factor, n, row, pivot);
+                push_cross_column(cross, &cross_column, n, m);
                 whitened.push(z);
                 points.extend_from_slice(x);
             }
@@ -597,6 +626,93 @@ impl GridPosterior {
         }
         Ok(())
     }
+
+    /// The latent prediction (standardised units) at a sample with row `row`, before it is
+    /// absorbed. The sparse back end also factors `B + a a^T / noise` aside here, so that a
+    /// failure changes nothing.
+    fn predicted_latent(&mut self, row: &[f64], noise_variance: f64) -> Result<f64, GpError> {
+        Ok(match &mut self.conditioning {
+            Conditioning::Exact { whitened, .. } => {
+                row.iter().zip(whitened.iter()).map(|(a, b)| a * b).sum()
+            }
+            Conditioning::Sparse(sparse) => {
+                sparse.prepare_update(row, noise_variance)?;
+                crate::math::dot(row, &sparse.whitened_mean)
+            }
+        })
+    }
+
+    /// `Sigma -= w w^T` (a rank-one downdate) and `mean += w z`, with `w = Sigma(G, x) / pivot`
+    /// (`cross_column`) and `z` the whitened innovation of the sample.
+    fn downdate(&mut self, cross_column: &[f64], z: f64) {
+        let m = self.m;
+        let w = MatRef::from_column_major_slice(cross_column, m, 1);
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut self.covariance, m, m),
+            Accum::Add,
+            w,
+            w.transpose(),
+            -1.0,
+            self.par,
+        );
+        for (mu, &w) in self.mean.iter_mut().zip(cross_column) {
+            *mu += w * z;
+        }
+    }
+}
+
+/// `covariance -= W^T W` on the lower triangle of the `m x m` column-major `covariance`,
+/// with `W` the `n x m` column-major `w`: `O(n m^2)`.
+fn subtract_gram(covariance: &mut [f64], w: &[f64], n: usize, m: usize, par: Par) {
+    let w_view = MatRef::from_column_major_slice(w, n, m);
+    faer::linalg::matmul::triangular::matmul(
+        MatMut::from_column_major_slice_mut(covariance, m, m),
+        BlockStructure::TriangularLower,
+        Accum::Add,
+        w_view.transpose(),
+        BlockStructure::Rectangular,
+        w_view,
+        BlockStructure::Rectangular,
+        -1.0,
+        par,
+    );
+}
+
+/// `W^T` (`m x n` column-major) of the `n x m` column-major `w`, followed by
+/// [`SPARE_OBSERVATIONS`] zero columns.
+fn transpose_with_spare_columns(w: &[f64], n: usize, m: usize) -> Vec<f64> {
+    let mut cross = vec![0.0; m * (n + SPARE_OBSERVATIONS)];
+    for g in 0..m {
+        for i in 0..n {
+            cross[g + i * m] = w[i + g * n];
+        }
+    }
+    cross
+}
+
+/// Extends the exact back end's factor `L` of order `n` by the row `[row, pivot]` (`row`
+/// holds `n` values), with zeros above the new diagonal entry.
+fn extend_factor(factor: &mut GrowableLower, n: usize, row: &[f64], pivot: f64) {
+    factor.reserve(n + 1);
+    let (data, stride) = factor.raw_mut();
+    for (i, &v) in row.iter().enumerate() {
+        data[n + i * stride] = v;
+    }
+    data[n + n * stride] = pivot;
+    for i in 0..n {
+        data[i + n * stride] = 0.0;
+    }
+    factor.set_order(n + 1);
+}
+
+/// Writes `column` (`m` values) as column `n` of the exact back end's `W^T`, growing its
+/// storage by an eighth (at least 16 columns) when it is full.
+fn push_cross_column(cross: &mut Vec<f64>, column: &[f64], n: usize, m: usize) {
+    if cross.len() < (n + 1) * m {
+        let columns = (n + 1).max(n + n / 8 + 16);
+        cross.resize(columns * m, 0.0);
+    }
+    cross[n * m..(n + 1) * m].copy_from_slice(column);
 }
 
 /// Copies the lower triangle of the `m x m` column-major `matrix` into its upper triangle.

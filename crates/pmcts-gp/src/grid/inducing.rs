@@ -18,9 +18,8 @@ use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use crate::error::{GpError, Hyperparameter};
-use crate::exact::check_points;
 use crate::grid::offset::SampleMeanOffset;
-use crate::grid::{Conditioning, GridPosterior, mirror_lower};
+use crate::grid::{Conditioning, GridFrame, GridPosterior};
 use crate::linalg::{solve_lower_transpose_vector, solve_lower_vector};
 use crate::math;
 use crate::sparse::SparseGp;
@@ -146,21 +145,17 @@ impl GridPosterior {
     /// GP's noise variance (its jitter is on `K(Z, Z)`, inside `L_uu`, not on the noise), and
     /// an explicit noise variance must be positive. The [crate docs](crate) have an example.
     pub fn from_sparse(gp: &SparseGp, grid: &[f64]) -> Result<GridPosterior, GpError> {
-        let dim = gp.dim();
-        let m = check_points(grid, dim)?;
-        let kernel = gp.kernel().clone();
-        let n_inducing = gp.n_inducing();
-        let par = gp.par();
-        let scaled_grid = kernel.scaled_columns(grid, dim);
-        let scaled_inducing = kernel.scaled_columns(gp.inducing_points(), dim);
+        let frame = GridFrame::new(gp.kernel(), gp.dim(), gp.par(), grid)?;
+        let (m, n_inducing, par) = (frame.m, gp.n_inducing(), frame.par);
+        let scaled_inducing = frame.kernel.scaled_columns(gp.inducing_points(), frame.dim);
         // K(Z, G); the latent mean K(G, Z) L_uu^-T E[v], as SparseGp::predict computes it.
         let mut grid_whitened = vec![0.0; n_inducing * m];
-        kernel.fill_matrix_scaled(
+        frame.kernel.fill_matrix_scaled(
             &scaled_inducing,
             n_inducing,
-            &scaled_grid,
+            &frame.scaled_grid,
             m,
-            dim,
+            frame.dim,
             &mut grid_whitened,
             n_inducing,
             false,
@@ -171,30 +166,15 @@ impl GridPosterior {
             .collect();
         let kuu_factor = gp.kuu_factor().to_owned();
         let b_factor = gp.b_factor().to_owned();
-        // A_G = L_uu^-1 K(Z, G) and L_B^-1 A_G.
-        solve_lower_triangular_in_place(
+        let restored = whiten_grid(
+            &mut grid_whitened,
             kuu_factor.as_ref(),
-            MatMut::from_column_major_slice_mut(&mut grid_whitened, n_inducing, m),
-            par,
-        );
-        let mut restored = grid_whitened.clone();
-        solve_lower_triangular_in_place(
             b_factor.as_ref(),
-            MatMut::from_column_major_slice_mut(&mut restored, n_inducing, m),
+            m,
             par,
         );
         // Sigma = K(G, G) - C C^T + C B^-1 C^T.
-        let mut covariance = vec![0.0; m * m];
-        kernel.fill_matrix_scaled(
-            &scaled_grid,
-            m,
-            &scaled_grid,
-            m,
-            dim,
-            &mut covariance,
-            m,
-            true,
-        );
+        let mut covariance = frame.prior_covariance();
         add_inducing_terms(
             &mut covariance,
             m,
@@ -203,21 +183,7 @@ impl GridPosterior {
             &restored,
             par,
         );
-        mirror_lower(&mut covariance, m);
-        // E[v] = L_B^-T c and B E[v] = L_B c, with c = L_B^-1 A y~ / noise from the sparse GP.
-        let whitened_data = gp.whitened_data();
-        let mut whitened_mean = whitened_data.to_vec();
-        solve_lower_transpose_vector(b_factor.as_ref(), &mut whitened_mean, par);
-        let mut information = vec![0.0; n_inducing];
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut information, n_inducing, 1),
-            Accum::Replace,
-            b_factor.as_ref(),
-            MatRef::from_column_major_slice(whitened_data, n_inducing, 1),
-            1.0,
-            par,
-        );
-        let (y_offset, y_scale) = gp.output_transform();
+        let (whitened_mean, information) = inducing_posterior(gp, b_factor.as_ref(), par);
         let sample_mean = SampleMeanOffset::sparse(
             gp,
             kuu_factor.as_ref(),
@@ -226,31 +192,26 @@ impl GridPosterior {
             m,
             par,
         );
-        Ok(GridPosterior {
-            kernel,
-            dim,
-            noise_variance: gp.noise_variance(),
-            par,
-            grid: grid.to_vec(),
-            scaled_grid,
-            m,
+        let conditioning = Conditioning::Sparse(InducingConditioning {
+            n_inducing,
+            scaled_inducing,
+            kuu_factor,
+            next_b_factor: b_factor.clone(),
+            b_factor,
+            grid_whitened,
+            information,
+            whitened_mean,
+            n_samples: gp.n_samples(),
+        });
+        Ok(GridPosterior::assemble(
+            frame,
+            gp.noise_variance(),
             covariance,
             mean,
-            y_offset,
-            y_scale,
+            gp.output_transform(),
             sample_mean,
-            conditioning: Conditioning::Sparse(InducingConditioning {
-                n_inducing,
-                scaled_inducing,
-                kuu_factor,
-                next_b_factor: b_factor.clone(),
-                b_factor,
-                grid_whitened,
-                information,
-                whitened_mean,
-                n_samples: gp.n_samples(),
-            }),
-        })
+            conditioning,
+        ))
     }
 
     /// `a_x = L_uu^-1 k(Z, x)` into `out` (`M` values), `O(M^2)`.
@@ -341,6 +302,50 @@ impl GridPosterior {
         let restored_variance = math::dot(restored, restored);
         self.kernel.signal_variance() - explained + restored_variance
     }
+}
+
+/// Turns `K(Z, G)` (`grid_whitened`, `M x m` column-major) into `A_G = L_uu^-1 K(Z, G)` in
+/// place and returns `D = L_B^-1 A_G`, given the factors `L_uu` and `L_B`: `O(m M^2)`.
+fn whiten_grid(
+    grid_whitened: &mut [f64],
+    kuu_factor: MatRef<'_, f64>,
+    b_factor: MatRef<'_, f64>,
+    m: usize,
+    par: Par,
+) -> Vec<f64> {
+    let n_inducing = kuu_factor.nrows();
+    solve_lower_triangular_in_place(
+        kuu_factor,
+        MatMut::from_column_major_slice_mut(grid_whitened, n_inducing, m),
+        par,
+    );
+    let mut restored = grid_whitened.to_vec();
+    solve_lower_triangular_in_place(
+        b_factor,
+        MatMut::from_column_major_slice_mut(&mut restored, n_inducing, m),
+        par,
+    );
+    restored
+}
+
+/// The posterior of the whitened inducing variables `v` that the sparse GP `gp` holds, as
+/// `(E[v], B E[v])`: `E[v] = L_B^-T c` and `B E[v] = L_B c`, with `c = L_B^-1 A y~ / noise`
+/// from the sparse GP and `b_factor` its `L_B`. `O(M^2)`.
+fn inducing_posterior(gp: &SparseGp, b_factor: MatRef<'_, f64>, par: Par) -> (Vec<f64>, Vec<f64>) {
+    let whitened_data = gp.whitened_data();
+    let n_inducing = whitened_data.len();
+    let mut whitened_mean = whitened_data.to_vec();
+    solve_lower_transpose_vector(b_factor, &mut whitened_mean, par);
+    let mut information = vec![0.0; n_inducing];
+    matmul(
+        MatMut::from_column_major_slice_mut(&mut information, n_inducing, 1),
+        Accum::Replace,
+        b_factor,
+        MatRef::from_column_major_slice(whitened_data, n_inducing, 1),
+        1.0,
+        par,
+    );
+    (whitened_mean, information)
 }
 
 /// `covariance += D^T D - A_G^T A_G` on the lower triangle of the `m x m` column-major
