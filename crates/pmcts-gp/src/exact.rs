@@ -15,7 +15,7 @@ use crate::linalg::{
     GrowableLower, cholesky_lower_in_place, solve_lower_transpose_vector, solve_lower_vector,
 };
 use crate::math;
-use crate::optimize::{HyperparameterFit, HyperparameterSearch, minimize_with_restarts};
+use crate::optimize::{self, HyperparameterFit, HyperparameterSearch, MarginalLikelihood};
 
 /// How faer's dense kernels run. The default is sequential; `Threads(n)`, which exists only
 /// with the crate feature `rayon`, runs them on the rayon thread pool.
@@ -825,37 +825,37 @@ impl ExactGp {
         rng: &mut R,
         search: &HyperparameterSearch,
     ) -> Result<HyperparameterFit, GpError> {
-        let n_kernel = self.kernel.n_parameters();
-        let (lower, upper) = search.log_bounds(n_kernel)?;
-        let start = self.log_hyperparameters();
-        let template = self.clone();
-        let mut objective = |theta: &[f64], gradient: &mut [f64]| -> Option<f64> {
-            let mut kernel = template.kernel.clone();
-            kernel.set_log_parameters(&theta[..n_kernel]).ok()?;
-            let noise = math::exp(theta[n_kernel]);
-            let gp = ExactGp::fit(
-                kernel,
-                noise,
-                &template.x,
-                template.dim,
-                &template.y,
-                template.options,
-            )
-            .ok()?;
-            gp.log_marginal_likelihood_gradient(gradient).ok()?;
-            for g in gradient.iter_mut() {
-                *g = -*g;
-            }
-            Some(-gp.log_marginal_likelihood())
-        };
-        let result = minimize_with_restarts(&mut objective, &start, &lower, &upper, search, rng)?;
-        let mut kernel = self.kernel.clone();
-        kernel.set_log_parameters(&result.best[..n_kernel])?;
-        self.set_hyperparameters(kernel, math::exp(result.best[n_kernel]))?;
-        Ok(HyperparameterFit {
-            log_marginal_likelihood: self.log_marginal_likelihood(),
-            n_evaluations: result.n_evaluations,
-            n_starts: result.n_starts,
-        })
+        optimize::fit_hyperparameters(self, rng, search)
+    }
+}
+
+/// The hyperparameter search of [`optimize::fit_hyperparameters`], by the inherent methods of
+/// the same names; one evaluation fits a new model to the same samples.
+impl MarginalLikelihood for ExactGp {
+    fn kernel(&self) -> &Kernel {
+        ExactGp::kernel(self)
+    }
+    fn log_hyperparameters(&self) -> Vec<f64> {
+        ExactGp::log_hyperparameters(self)
+    }
+    fn log_marginal_likelihood(&self) -> f64 {
+        ExactGp::log_marginal_likelihood(self)
+    }
+    fn log_marginal_likelihood_gradient(&self, out: &mut [f64]) -> Result<(), GpError> {
+        ExactGp::log_marginal_likelihood_gradient(self, out)
+    }
+    fn refitted(&self, kernel: Kernel, noise_variance: f64) -> Option<Self> {
+        ExactGp::fit(
+            kernel,
+            noise_variance,
+            &self.x,
+            self.dim,
+            &self.y,
+            self.options,
+        )
+        .ok()
+    }
+    fn set_hyperparameters(&mut self, kernel: Kernel, noise_variance: f64) -> Result<(), GpError> {
+        ExactGp::set_hyperparameters(self, kernel, noise_variance)
     }
 }

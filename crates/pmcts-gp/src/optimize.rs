@@ -1,18 +1,19 @@
-//! Box-constrained L-BFGS (projected, with a backtracking Armijo line search) and the
-//! hyperparameter search with seeded restarts built on it.
-//!
-//! Why our own: the problem is small (a handful of log-space parameters), every evaluation
-//! costs an `O(n^3)` factorisation, and the bounds matter (a length scale running off to
-//! infinity is common). argmin's L-BFGS has no box constraints and would add its math
-//! backend to the dependency tree; a projected L-BFGS is about a hundred lines.
+//! The hyperparameter search: its settings ([`HyperparameterSearch`]), its report
+//! ([`HyperparameterFit`]), and the one fit by seeded multi-start L-BFGS in log space that
+//! both models run ([`fit_hyperparameters`], over [`MarginalLikelihood`]). The box-constrained
+//! L-BFGS itself is in `lbfgs`.
 
-use alloc::vec;
 use alloc::vec::Vec;
 
 use rand_core::RngCore;
 
 use crate::error::{GpError, Hyperparameter};
+use crate::kernel::Kernel;
 use crate::math;
+
+mod lbfgs;
+
+use lbfgs::{Objective, lbfgs_box};
 
 /// Settings of a hyperparameter search: bounds (in natural units; the search runs on their
 /// logarithms), restarts and stopping rules.
@@ -105,20 +106,71 @@ pub struct HyperparameterFit {
     pub n_starts: usize,
 }
 
-/// Result of a minimisation with restarts.
-pub(crate) struct MinimizeResult {
-    pub(crate) best: Vec<f64>,
-    pub(crate) n_evaluations: usize,
-    pub(crate) n_starts: usize,
+/// A model whose log-space hyperparameters `[kernel log parameters.., ln noise_variance]`
+/// [`fit_hyperparameters`] fits by maximising its model-selection objective: the exact GP's
+/// log marginal likelihood or the sparse GP's collapsed bound. Each model implements it next
+/// to its inherent methods of the same meaning.
+pub(crate) trait MarginalLikelihood: Clone {
+    /// The current kernel.
+    fn kernel(&self) -> &Kernel;
+    /// The current log-space hyperparameters.
+    fn log_hyperparameters(&self) -> Vec<f64>;
+    /// The objective at the current hyperparameters.
+    fn log_marginal_likelihood(&self) -> f64;
+    /// The objective's gradient with respect to the log-space hyperparameters, into `out`.
+    fn log_marginal_likelihood_gradient(&self, out: &mut [f64]) -> Result<(), GpError>;
+    /// The model on the same data with `kernel` and `noise_variance`, as one evaluation of
+    /// the search sees it; `None` where it cannot be made.
+    fn refitted(&self, kernel: Kernel, noise_variance: f64) -> Option<Self>;
+    /// Replaces the hyperparameters and refits.
+    fn set_hyperparameters(&mut self, kernel: Kernel, noise_variance: f64) -> Result<(), GpError>;
 }
 
-/// An objective: returns `f(x)` and writes the gradient, or `None` where it is undefined
-/// (treated as `+inf`, so the line search backs off).
-pub(crate) type Objective<'a> = dyn FnMut(&[f64], &mut [f64]) -> Option<f64> + 'a;
+/// Fits the hyperparameters of `model` by maximising its objective with L-BFGS in log space,
+/// within the box bounds of `search`, from the current hyperparameters and from
+/// `search.restarts` further log-uniform random starts drawn with `rng`. The best result is
+/// kept (the model is refitted with it) and reported.
+pub(crate) fn fit_hyperparameters<M: MarginalLikelihood, R: RngCore + ?Sized>(
+    model: &mut M,
+    rng: &mut R,
+    search: &HyperparameterSearch,
+) -> Result<HyperparameterFit, GpError> {
+    let n_kernel = model.kernel().n_parameters();
+    let (lower, upper) = search.log_bounds(n_kernel)?;
+    let start = model.log_hyperparameters();
+    let template = model.clone();
+    let mut objective = |theta: &[f64], gradient: &mut [f64]| -> Option<f64> {
+        let mut kernel = template.kernel().clone();
+        kernel.set_log_parameters(&theta[..n_kernel]).ok()?;
+        let noise = math::exp(theta[n_kernel]);
+        let refitted = template.refitted(kernel, noise)?;
+        refitted.log_marginal_likelihood_gradient(gradient).ok()?;
+        for g in gradient.iter_mut() {
+            *g = -*g;
+        }
+        Some(-refitted.log_marginal_likelihood())
+    };
+    let result = minimize_with_restarts(&mut objective, &start, &lower, &upper, search, rng)?;
+    let mut kernel = model.kernel().clone();
+    kernel.set_log_parameters(&result.best[..n_kernel])?;
+    model.set_hyperparameters(kernel, math::exp(result.best[n_kernel]))?;
+    Ok(HyperparameterFit {
+        log_marginal_likelihood: model.log_marginal_likelihood(),
+        n_evaluations: result.n_evaluations,
+        n_starts: result.n_starts,
+    })
+}
+
+/// Result of a minimisation with restarts.
+struct MinimizeResult {
+    best: Vec<f64>,
+    n_evaluations: usize,
+    n_starts: usize,
+}
 
 /// Minimises from `start` (clamped into the box) and from `search.restarts` log-uniform
 /// random points; returns the best point found.
-pub(crate) fn minimize_with_restarts<R: RngCore + ?Sized>(
+fn minimize_with_restarts<R: RngCore + ?Sized>(
     objective: &mut Objective<'_>,
     start: &[f64],
     lower: &[f64],
@@ -156,196 +208,5 @@ pub(crate) fn minimize_with_restarts<R: RngCore + ?Sized>(
             n_starts,
         }),
         None => Err(GpError::NotPositiveDefinite { pivot: 0 }),
-    }
-}
-
-const MEMORY: usize = 10;
-
-/// Projected L-BFGS on the box `[lower, upper]`. Returns `(x, f(x), evaluations)`.
-pub(crate) fn lbfgs_box(
-    objective: &mut Objective<'_>,
-    mut x: Vec<f64>,
-    lower: &[f64],
-    upper: &[f64],
-    search: &HyperparameterSearch,
-) -> (Vec<f64>, f64, usize) {
-    let p = x.len();
-    let mut gradient = vec![0.0; p];
-    let mut evaluations = 1;
-    let mut f = objective(&x, &mut gradient).unwrap_or(f64::INFINITY);
-    if !f.is_finite() {
-        return (x, f, evaluations);
-    }
-    let mut s_history: Vec<Vec<f64>> = Vec::new();
-    let mut y_history: Vec<Vec<f64>> = Vec::new();
-    let mut direction = vec![0.0; p];
-    let mut trial = vec![0.0; p];
-    let mut trial_gradient = vec![0.0; p];
-    for _ in 0..search.max_iterations {
-        // Variables at a bound with the gradient pushing outwards are held fixed.
-        let free: Vec<bool> = (0..p)
-            .map(|i| {
-                !((x[i] <= lower[i] && gradient[i] > 0.0)
-                    || (x[i] >= upper[i] && gradient[i] < 0.0))
-            })
-            .collect();
-        let projected_norm = (0..p)
-            .filter(|&i| free[i])
-            .map(|i| gradient[i].abs())
-            .fold(0.0, f64::max);
-        if projected_norm < search.gradient_tolerance {
-            break;
-        }
-        two_loop(&gradient, &free, &s_history, &y_history, &mut direction);
-        let mut slope: f64 = direction.iter().zip(&gradient).map(|(d, g)| d * g).sum();
-        if slope >= 0.0 {
-            s_history.clear();
-            y_history.clear();
-            for i in 0..p {
-                direction[i] = if free[i] { -gradient[i] } else { 0.0 };
-            }
-            slope = direction.iter().zip(&gradient).map(|(d, g)| d * g).sum();
-        }
-        let mut step = if s_history.is_empty() {
-            (1.0 / projected_norm).min(1.0)
-        } else {
-            1.0
-        };
-        let mut accepted = None;
-        for _ in 0..40 {
-            for i in 0..p {
-                trial[i] = (x[i] + step * direction[i]).clamp(lower[i], upper[i]);
-            }
-            evaluations += 1;
-            let trial_f = objective(&trial, &mut trial_gradient).unwrap_or(f64::INFINITY);
-            let decrease: f64 = (0..p).map(|i| gradient[i] * (trial[i] - x[i])).sum();
-            if trial_f.is_finite() && trial_f <= f + 1e-4 * decrease.min(0.0) {
-                accepted = Some(trial_f);
-                break;
-            }
-            step *= 0.5;
-        }
-        let Some(trial_f) = accepted else {
-            if s_history.is_empty() {
-                break;
-            }
-            s_history.clear();
-            y_history.clear();
-            continue;
-        };
-        let s: Vec<f64> = (0..p).map(|i| trial[i] - x[i]).collect();
-        let y: Vec<f64> = (0..p).map(|i| trial_gradient[i] - gradient[i]).collect();
-        let sy: f64 = s.iter().zip(&y).map(|(a, b)| a * b).sum();
-        let ss: f64 = s.iter().map(|a| a * a).sum();
-        let yy: f64 = y.iter().map(|a| a * a).sum();
-        if sy > 1e-12 * math::sqrt(ss * yy) {
-            if s_history.len() == MEMORY {
-                s_history.remove(0);
-                y_history.remove(0);
-            }
-            s_history.push(s);
-            y_history.push(y);
-        }
-        let previous = f;
-        x.copy_from_slice(&trial);
-        gradient.copy_from_slice(&trial_gradient);
-        f = trial_f;
-        if ss == 0.0
-            || (previous - f) <= search.relative_tolerance * previous.abs().max(f.abs()).max(1.0)
-        {
-            break;
-        }
-    }
-    (x, f, evaluations)
-}
-
-/// L-BFGS two-loop recursion restricted to the free variables: `direction = -H gradient`.
-fn two_loop(
-    gradient: &[f64],
-    free: &[bool],
-    s_history: &[Vec<f64>],
-    y_history: &[Vec<f64>],
-    direction: &mut [f64],
-) {
-    let p = gradient.len();
-    let dot =
-        |a: &[f64], b: &[f64]| -> f64 { (0..p).filter(|&i| free[i]).map(|i| a[i] * b[i]).sum() };
-    let mut q: Vec<f64> = (0..p)
-        .map(|i| if free[i] { gradient[i] } else { 0.0 })
-        .collect();
-    let m = s_history.len();
-    let mut alphas = vec![0.0; m];
-    let mut rhos = vec![0.0; m];
-    for k in (0..m).rev() {
-        let sy = dot(&s_history[k], &y_history[k]);
-        rhos[k] = if sy > 0.0 { 1.0 / sy } else { 0.0 };
-        alphas[k] = rhos[k] * dot(&s_history[k], &q);
-        for i in 0..p {
-            if free[i] {
-                q[i] -= alphas[k] * y_history[k][i];
-            }
-        }
-    }
-    if m > 0 {
-        let sy = dot(&s_history[m - 1], &y_history[m - 1]);
-        let yy = dot(&y_history[m - 1], &y_history[m - 1]);
-        if sy > 0.0 && yy > 0.0 {
-            let gamma = sy / yy;
-            for v in q.iter_mut() {
-                *v *= gamma;
-            }
-        }
-    }
-    for k in 0..m {
-        let beta = rhos[k] * dot(&y_history[k], &q);
-        for i in 0..p {
-            if free[i] {
-                q[i] += (alphas[k] - beta) * s_history[k][i];
-            }
-        }
-    }
-    for i in 0..p {
-        direction[i] = -q[i];
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lbfgs_finds_rosenbrock_minimum_and_respects_bounds() {
-        let mut rosenbrock = |x: &[f64], g: &mut [f64]| -> Option<f64> {
-            let (a, b) = (x[0], x[1]);
-            g[0] = -2.0 * (1.0 - a) - 400.0 * a * (b - a * a);
-            g[1] = 200.0 * (b - a * a);
-            Some((1.0 - a) * (1.0 - a) + 100.0 * (b - a * a) * (b - a * a))
-        };
-        let search = HyperparameterSearch {
-            max_iterations: 500,
-            gradient_tolerance: 1e-9,
-            relative_tolerance: 0.0,
-            ..HyperparameterSearch::default()
-        };
-        let (x, f, _) = lbfgs_box(
-            &mut rosenbrock,
-            vec![-1.2, 1.0],
-            &[-5.0, -5.0],
-            &[5.0, 5.0],
-            &search,
-        );
-        assert!(f < 1e-12, "f = {f}, x = {x:?}");
-        // With the upper bound of x[0] at 0.5 the constrained minimum is (0.5, 0.25).
-        let (x, _, _) = lbfgs_box(
-            &mut rosenbrock,
-            vec![-1.2, 1.0],
-            &[-5.0, -5.0],
-            &[0.5, 5.0],
-            &search,
-        );
-        assert!(
-            (x[0] - 0.5).abs() < 1e-9 && (x[1] - 0.25).abs() < 1e-6,
-            "x = {x:?}"
-        );
     }
 }

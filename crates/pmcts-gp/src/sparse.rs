@@ -19,7 +19,7 @@ use crate::exact::{
 use crate::kernel::Kernel;
 use crate::linalg::{cholesky_lower_in_place, solve_lower_transpose_vector, solve_lower_vector};
 use crate::math;
-use crate::optimize::{HyperparameterFit, HyperparameterSearch, minimize_with_restarts};
+use crate::optimize::{self, HyperparameterFit, HyperparameterSearch, MarginalLikelihood};
 
 /// How inducing points are chosen from the training inputs (seeded by the caller's RNG).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -884,31 +884,32 @@ impl SparseGp {
         rng: &mut R,
         search: &HyperparameterSearch,
     ) -> Result<HyperparameterFit, GpError> {
-        let n_kernel = self.kernel.n_parameters();
-        let (lower, upper) = search.log_bounds(n_kernel)?;
-        let start = self.log_hyperparameters();
-        let template = self.clone();
-        let mut objective = |theta: &[f64], gradient: &mut [f64]| -> Option<f64> {
-            let mut kernel = template.kernel.clone();
-            kernel.set_log_parameters(&theta[..n_kernel]).ok()?;
-            let mut gp = template.clone();
-            gp.set_hyperparameters(kernel, math::exp(theta[n_kernel]))
-                .ok()?;
-            gp.log_marginal_likelihood_gradient(gradient).ok()?;
-            for g in gradient.iter_mut() {
-                *g = -*g;
-            }
-            Some(-gp.log_marginal_likelihood())
-        };
-        let result = minimize_with_restarts(&mut objective, &start, &lower, &upper, search, rng)?;
-        let mut kernel = self.kernel.clone();
-        kernel.set_log_parameters(&result.best[..n_kernel])?;
-        self.set_hyperparameters(kernel, math::exp(result.best[n_kernel]))?;
-        Ok(HyperparameterFit {
-            log_marginal_likelihood: self.log_marginal_likelihood(),
-            n_evaluations: result.n_evaluations,
-            n_starts: result.n_starts,
-        })
+        optimize::fit_hyperparameters(self, rng, search)
+    }
+}
+
+/// The hyperparameter search of [`optimize::fit_hyperparameters`], by the inherent methods of
+/// the same names; one evaluation refits a copy with the same inducing points.
+impl MarginalLikelihood for SparseGp {
+    fn kernel(&self) -> &Kernel {
+        SparseGp::kernel(self)
+    }
+    fn log_hyperparameters(&self) -> Vec<f64> {
+        SparseGp::log_hyperparameters(self)
+    }
+    fn log_marginal_likelihood(&self) -> f64 {
+        SparseGp::log_marginal_likelihood(self)
+    }
+    fn log_marginal_likelihood_gradient(&self, out: &mut [f64]) -> Result<(), GpError> {
+        SparseGp::log_marginal_likelihood_gradient(self, out)
+    }
+    fn refitted(&self, kernel: Kernel, noise_variance: f64) -> Option<Self> {
+        let mut gp = self.clone();
+        SparseGp::set_hyperparameters(&mut gp, kernel, noise_variance).ok()?;
+        Some(gp)
+    }
+    fn set_hyperparameters(&mut self, kernel: Kernel, noise_variance: f64) -> Result<(), GpError> {
+        SparseGp::set_hyperparameters(self, kernel, noise_variance)
     }
 }
 
