@@ -256,6 +256,28 @@ pub(crate) fn normalization(y: &[f64], enabled: bool) -> (f64, f64) {
     (mean, if std > 0.0 { std } else { 1.0 })
 }
 
+/// Extends `whitened` (`L^-1 v` over the first `n` samples) by a new block of `k`:
+/// `z_new = S_L^-1 (v_new - B^T z)`, with `rhs = v_new`, `cross = B` (`n x k`) and `schur`
+/// the factor `S_L` of the block's Schur complement.
+fn extend_whitened(
+    whitened: &mut Vec<f64>,
+    mut rhs: Vec<f64>,
+    cross: MatRef<'_, f64>,
+    schur: MatRef<'_, f64>,
+    par: Par,
+) {
+    for (j, r) in rhs.iter_mut().enumerate() {
+        let column = cross.col(j);
+        *r -= column
+            .iter()
+            .zip(whitened.iter())
+            .map(|(a, b)| a * b)
+            .sum::<f64>();
+    }
+    solve_lower_vector(schur, &mut rhs, par);
+    whitened.extend_from_slice(&rhs);
+}
+
 /// An exact Gaussian-process regressor with a constant prior mean `m` ([`PriorMean`]; zero by
 /// default), kernel `k` and Gaussian noise: `y = m + f(x) + e`, `f ~ GP(0, k)`,
 /// `e ~ N(0, noise_variance)` (on standardised targets when [`FitOptions::normalize_output`]
@@ -649,32 +671,76 @@ impl ExactGp {
             return Ok(());
         }
         let n = self.n_samples();
-        let dim = self.dim;
         let par = self.par();
         self.factor.reserve(n + k);
-        // B = L^-1 K(X, X_new), written into rows n..n+k (transposed) of the factor.
+        let scaled_new = self.kernel.scaled_columns(x, self.dim);
+        let cross = self.whitened_cross(&scaled_new, k);
+        let cross = MatRef::from_column_major_slice(&cross, n, k);
+        let mut schur = self.schur_complement(&scaled_new, k, cross);
+        let x_len = self.x.len();
+        self.x.extend_from_slice(x);
+        self.y.extend_from_slice(y);
+        if cholesky_lower_in_place(schur.as_mut(), par).is_err() {
+            return self.refactorize_or_restore(x_len, n);
+        }
+        self.factor
+            .block_mut(n, 0, k, n)
+            .copy_from(cross.transpose());
+        self.factor.block_mut(n, n, k, k).copy_from(schur.as_ref());
+        self.factor.block_mut(0, n, n, k).fill(0.0);
+        self.factor.set_order(n + k);
+        // Extend L^-1 y (and L^-1 1) by the new block.
+        extend_whitened(
+            &mut self.whitened_raw,
+            y.to_vec(),
+            cross,
+            schur.as_ref(),
+            par,
+        );
+        if self.options.has_offset() {
+            extend_whitened(
+                &mut self.whitened_ones,
+                vec![1.0; k],
+                cross,
+                schur.as_ref(),
+                par,
+            );
+        }
+        self.finish_targets();
+        Ok(())
+    }
+
+    /// `B = L^-1 K(X, X_new)` (`n x k`, column-major) for `k` new points with scaled
+    /// coordinates `scaled_new`.
+    fn whitened_cross(&self, scaled_new: &[f64], k: usize) -> Vec<f64> {
+        let n = self.n_samples();
+        let dim = self.dim;
         let scaled_old = self.kernel.scaled_columns(&self.x, dim);
-        let scaled_new = self.kernel.scaled_columns(x, dim);
         let mut cross = vec![0.0; n * k];
         self.kernel
-            .fill_matrix_scaled(&scaled_old, n, &scaled_new, k, dim, &mut cross, n, false);
+            .fill_matrix_scaled(&scaled_old, n, scaled_new, k, dim, &mut cross, n, false);
         if n > 0 {
             faer::linalg::triangular_solve::solve_lower_triangular_in_place(
                 self.factor.view(),
                 MatMut::from_column_major_slice_mut(&mut cross, n, k),
-                par,
+                self.par(),
             );
         }
-        let cross = MatRef::from_column_major_slice(&cross, n, k);
-        // S = K(X_new, X_new) + (noise + jitter) I - B^T B.
+        cross
+    }
+
+    /// The lower triangle of the Schur complement
+    /// `S = K(X_new, X_new) + (noise + jitter) I - B^T B` of `k` new points (scaled
+    /// coordinates `scaled_new`) given `B` ([`ExactGp::whitened_cross`]).
+    fn schur_complement(&self, scaled_new: &[f64], k: usize, cross: MatRef<'_, f64>) -> Mat<f64> {
         let mut schur = vec![0.0; k * k];
         self.kernel
-            .fill_matrix_scaled(&scaled_new, k, &scaled_new, k, dim, &mut schur, k, true);
+            .fill_matrix_scaled(scaled_new, k, scaled_new, k, self.dim, &mut schur, k, true);
         let mut schur = Mat::from_fn(k, k, |i, j| if i >= j { schur[i + j * k] } else { 0.0 });
         for i in 0..k {
             schur[(i, i)] += self.noise_variance + self.jitter;
         }
-        if n > 0 {
+        if cross.nrows() > 0 {
             faer::linalg::matmul::triangular::matmul(
                 schur.as_mut(),
                 faer::linalg::matmul::triangular::BlockStructure::TriangularLower,
@@ -684,49 +750,27 @@ impl ExactGp {
                 cross,
                 faer::linalg::matmul::triangular::BlockStructure::Rectangular,
                 -1.0,
-                par,
+                self.par(),
             );
         }
-        let x_len = self.x.len();
-        self.x.extend_from_slice(x);
-        self.y.extend_from_slice(y);
-        if cholesky_lower_in_place(schur.as_mut(), par).is_err() {
-            let jitter = self.jitter;
-            let escalated = self.next_jitter(jitter, n).and_then(|j| self.factorize(j));
-            if let Err(error) = escalated {
-                self.x.truncate(x_len);
-                self.y.truncate(n);
-                self.factorize(jitter)?;
-                self.update_targets();
-                return Err(error);
-            }
+        schur
+    }
+
+    /// After samples appended to the first `n` (whose inputs were `x_len` values) made a block
+    /// that is not positive definite at the current jitter: refactorises them all with
+    /// escalated jitter, or, when that fails too, drops the new samples, restores the
+    /// previous factor and returns the error.
+    fn refactorize_or_restore(&mut self, x_len: usize, n: usize) -> Result<(), GpError> {
+        let jitter = self.jitter;
+        let escalated = self.next_jitter(jitter, n).and_then(|j| self.factorize(j));
+        if let Err(error) = escalated {
+            self.x.truncate(x_len);
+            self.y.truncate(n);
+            self.factorize(jitter)?;
             self.update_targets();
-            return Ok(());
+            return Err(error);
         }
-        self.factor
-            .block_mut(n, 0, k, n)
-            .copy_from(cross.transpose());
-        self.factor.block_mut(n, n, k, k).copy_from(schur.as_ref());
-        self.factor.block_mut(0, n, n, k).fill(0.0);
-        self.factor.set_order(n + k);
-        // Extend L^-1 y (and L^-1 1) by the new block: z_new = S_L^-1 (v_new - B^T z).
-        let extend = |whitened: &mut Vec<f64>, mut rhs: Vec<f64>| {
-            for (j, r) in rhs.iter_mut().enumerate() {
-                let column = cross.col(j);
-                *r -= column
-                    .iter()
-                    .zip(whitened.iter())
-                    .map(|(a, b)| a * b)
-                    .sum::<f64>();
-            }
-            solve_lower_vector(schur.as_ref(), &mut rhs, par);
-            whitened.extend_from_slice(&rhs);
-        };
-        extend(&mut self.whitened_raw, y.to_vec());
-        if self.options.has_offset() {
-            extend(&mut self.whitened_ones, vec![1.0; k]);
-        }
-        self.finish_targets();
+        self.update_targets();
         Ok(())
     }
 
