@@ -1,7 +1,7 @@
 //! Sparse variational GP regression (VFE / SGPR, Titsias 2009) with `M` inducing points: the
-//! collapsed evidence lower bound and its gradient, predictions, streaming updates at
-//! `O(M^2)` per sample, and inducing-point selection (greedy conditional variance or
-//! k-means++).
+//! collapsed evidence lower bound and its gradient, predictions and streaming updates at
+//! `O(M^2)` per sample. The inducing points are chosen in `selection` (greedy conditional
+//! variance or k-means++).
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -21,21 +21,9 @@ use crate::linalg::{cholesky_lower_in_place, solve_lower_transpose_vector, solve
 use crate::math;
 use crate::optimize::{self, HyperparameterFit, HyperparameterSearch, MarginalLikelihood};
 
-/// How inducing points are chosen from the training inputs (seeded by the caller's RNG).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub enum InducingSelection {
-    /// Greedy: repeatedly take the input with the largest prior variance conditional on the
-    /// inputs already chosen (a pivoted Cholesky of `K(X, X)`), starting from a random input.
-    /// `O(n M^2)` time and `O(n M)` memory.
-    GreedyVariance,
-    /// k-means++ seeding in the kernel's scaled coordinates, followed by
-    /// `lloyd_iterations` Lloyd steps (0 keeps the centres on data points). `O(n M)` per step.
-    KMeansPlusPlus {
-        /// Lloyd iterations after seeding.
-        lloyd_iterations: usize,
-    },
-}
+mod selection;
+
+pub use selection::{InducingSelection, select_inducing_points};
 
 /// Configuration of a sparse model.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,186 +44,6 @@ impl Default for SparseConfig {
             },
         }
     }
-}
-
-/// Chooses `n_inducing` inducing points among the inputs `x` (row-major, dimension `dim`);
-/// returns them row-major. With `n_inducing >= n` every input is used, in order.
-pub fn select_inducing_points<R: RngCore + ?Sized>(
-    kernel: &Kernel,
-    x: &[f64],
-    dim: usize,
-    n_inducing: usize,
-    selection: InducingSelection,
-    rng: &mut R,
-) -> Result<Vec<f64>, GpError> {
-    kernel.validate()?;
-    kernel.check_dim(dim)?;
-    let n = check_points(x, dim)?;
-    if n_inducing == 0 {
-        return Err(GpError::InvalidConfig {
-            setting: "n_inducing",
-            value: 0.0,
-        });
-    }
-    if n_inducing >= n {
-        return Ok(x.to_vec());
-    }
-    let chosen = match selection {
-        InducingSelection::GreedyVariance => greedy_variance(kernel, x, dim, n_inducing, rng),
-        InducingSelection::KMeansPlusPlus { lloyd_iterations } => {
-            return Ok(kmeans_plus_plus(
-                kernel,
-                x,
-                dim,
-                n_inducing,
-                lloyd_iterations,
-                rng,
-            ));
-        }
-    };
-    let mut out = Vec::with_capacity(n_inducing * dim);
-    for &i in &chosen {
-        out.extend_from_slice(&x[i * dim..(i + 1) * dim]);
-    }
-    Ok(out)
-}
-
-fn random_index<R: RngCore + ?Sized>(rng: &mut R, n: usize) -> usize {
-    ((math::uniform01(rng) * n as f64) as usize).min(n - 1)
-}
-
-fn greedy_variance<R: RngCore + ?Sized>(
-    kernel: &Kernel,
-    x: &[f64],
-    dim: usize,
-    count: usize,
-    rng: &mut R,
-) -> Vec<usize> {
-    let n = x.len() / dim;
-    let mut residual = vec![kernel.signal_variance(); n];
-    let mut columns = vec![0.0; n * count];
-    let mut chosen = Vec::with_capacity(count);
-    let mut pivot = random_index(rng, n);
-    for j in 0..count {
-        chosen.push(pivot);
-        let pivot_value = math::sqrt(residual[pivot].max(1e-300));
-        let x_p = &x[pivot * dim..(pivot + 1) * dim];
-        let (done, rest) = columns.split_at_mut(j * n);
-        let column = &mut rest[..n];
-        for (i, c) in column.iter_mut().enumerate() {
-            *c = kernel.evaluate(&x[i * dim..(i + 1) * dim], x_p);
-        }
-        for l in 0..j {
-            let previous = &done[l * n..(l + 1) * n];
-            let factor = previous[pivot];
-            for (c, &p) in column.iter_mut().zip(previous) {
-                *c -= factor * p;
-            }
-        }
-        let inverse = 1.0 / pivot_value;
-        let mut best = (f64::NEG_INFINITY, 0);
-        for (i, c) in column.iter_mut().enumerate() {
-            *c *= inverse;
-            residual[i] -= *c * *c;
-            if residual[i] > best.0 && !chosen.contains(&i) {
-                best = (residual[i], i);
-            }
-        }
-        residual[pivot] = 0.0;
-        pivot = best.1;
-    }
-    chosen
-}
-
-fn kmeans_plus_plus<R: RngCore + ?Sized>(
-    kernel: &Kernel,
-    x: &[f64],
-    dim: usize,
-    count: usize,
-    lloyd_iterations: usize,
-    rng: &mut R,
-) -> Vec<f64> {
-    let n = x.len() / dim;
-    let scaled = kernel.scaled_columns(x, dim);
-    let point = |i: usize, d: usize| scaled[d * n + i];
-    let mut centres: Vec<f64> = Vec::with_capacity(count * dim);
-    let mut nearest = vec![f64::INFINITY; n];
-    let mut assignment = vec![0usize; n];
-    let mut next = random_index(rng, n);
-    for c in 0..count {
-        for d in 0..dim {
-            centres.push(point(next, d));
-        }
-        let mut total = 0.0;
-        for i in 0..n {
-            let mut d2 = 0.0;
-            for d in 0..dim {
-                let u = point(i, d) - centres[c * dim + d];
-                d2 += u * u;
-            }
-            if d2 < nearest[i] {
-                nearest[i] = d2;
-                assignment[i] = c;
-            }
-            total += nearest[i];
-        }
-        if c + 1 == count {
-            break;
-        }
-        let mut target = math::uniform01(rng) * total;
-        next = n - 1;
-        for (i, &d2) in nearest.iter().enumerate() {
-            if target < d2 {
-                next = i;
-                break;
-            }
-            target -= d2;
-        }
-    }
-    for _ in 0..lloyd_iterations {
-        let mut sums = vec![0.0; count * dim];
-        let mut counts = vec![0usize; count];
-        for (i, &c) in assignment.iter().enumerate() {
-            counts[c] += 1;
-            for d in 0..dim {
-                sums[c * dim + d] += point(i, d);
-            }
-        }
-        for c in 0..count {
-            if counts[c] > 0 {
-                for d in 0..dim {
-                    centres[c * dim + d] = sums[c * dim + d] / counts[c] as f64;
-                }
-            }
-        }
-        for (i, assigned) in assignment.iter_mut().enumerate() {
-            let mut best = (f64::INFINITY, 0);
-            for c in 0..count {
-                let mut d2 = 0.0;
-                for d in 0..dim {
-                    let u = point(i, d) - centres[c * dim + d];
-                    d2 += u * u;
-                }
-                if d2 < best.0 {
-                    best = (d2, c);
-                }
-            }
-            *assigned = best.1;
-        }
-    }
-    // Back from scaled to input coordinates.
-    let lengths = kernel.length_scales();
-    for c in 0..count {
-        for d in 0..dim {
-            let l = if lengths.len() == 1 {
-                lengths[0]
-            } else {
-                lengths[d]
-            };
-            centres[c * dim + d] *= l;
-        }
-    }
-    centres
 }
 
 /// Data are processed in blocks of this many samples to bound scratch memory.
@@ -429,15 +237,28 @@ impl SparseGp {
 
     /// Recomputes everything from the stored data (after a hyperparameter change).
     fn refit(&mut self) -> Result<(), GpError> {
-        let m = self.n_inducing;
-        let dim = self.dim;
-        let par = self.par();
         let n = self.y.len();
-        let scaled_z = self.kernel.scaled_columns(&self.inducing, dim);
-        // K(Z, Z) with escalating jitter.
+        let scaled_z = self.kernel.scaled_columns(&self.inducing, self.dim);
+        self.factor_kuu(&scaled_z)?;
+        self.accumulate_statistics(&scaled_z);
+        self.sum_y = self.y.iter().sum();
+        self.sum_y2 = self.y.iter().map(|v| v * v).sum();
+        self.trace_kff = n as f64 * self.kernel.signal_variance();
+        self.refactor_b()?;
+        self.update_weights();
+        Ok(())
+    }
+
+    /// `L` and the jitter: the Cholesky factor of `K(Z, Z) + jitter I` (`scaled_z` are the
+    /// inducing points' scaled coordinates), first without jitter, then with
+    /// `initial_jitter` times the signal variance and ten times more per attempt up to
+    /// `max_jitter` times it. On error nothing changes.
+    fn factor_kuu(&mut self, scaled_z: &[f64]) -> Result<(), GpError> {
+        let m = self.n_inducing;
+        let par = self.par();
         let mut kuu = vec![0.0; m * m];
         self.kernel
-            .fill_matrix_scaled(&scaled_z, m, &scaled_z, m, dim, &mut kuu, m, true);
+            .fill_matrix_scaled(scaled_z, m, scaled_z, m, self.dim, &mut kuu, m, true);
         let scale = self.kernel.signal_variance();
         let mut jitter = 0.0;
         loop {
@@ -452,7 +273,7 @@ impl SparseGp {
                 Ok(()) => {
                     self.kuu_factor = factor;
                     self.jitter = jitter;
-                    break;
+                    return Ok(());
                 }
                 Err(pivot) => {
                     jitter = if jitter == 0.0 {
@@ -466,15 +287,21 @@ impl SparseGp {
                 }
             }
         }
-        // Sufficient statistics over blocks of data.
+    }
+
+    /// The sufficient statistics of the samples over blocks of them: `T = A A^T` (both
+    /// triangles), `K(Z, X) y` and `K(Z, X) 1`, with `L` already factored.
+    fn accumulate_statistics(&mut self, scaled_z: &[f64]) {
+        let m = self.n_inducing;
+        let par = self.par();
         self.whitened_gram = Mat::zeros(m, m);
         self.sum_ky.fill(0.0);
         self.sum_k.fill(0.0);
         self.kernel.for_each_cross_block(
-            &scaled_z,
+            scaled_z,
             m,
             &self.x,
-            dim,
+            self.dim,
             BLOCK,
             |start, count, block| {
                 for (j, &yj) in self.y[start..start + count].iter().enumerate() {
@@ -506,12 +333,6 @@ impl SparseGp {
                 self.whitened_gram[(i, j)] = self.whitened_gram[(j, i)];
             }
         }
-        self.sum_y = self.y.iter().sum();
-        self.sum_y2 = self.y.iter().map(|v| v * v).sum();
-        self.trace_kff = n as f64 * self.kernel.signal_variance();
-        self.refactor_b()?;
-        self.update_weights();
-        Ok(())
     }
 
     /// `B = I + T / noise`, its factor, and `tr(K^-1 Phi) = tr(T)`.
@@ -749,26 +570,9 @@ impl SparseGp {
         GpError::check_length(p, out.len())?;
         out.fill(0.0);
         let m = self.n_inducing;
-        let n = self.y.len();
-        let dim = self.dim;
         let par = self.par();
         let noise = self.noise_variance;
-        // K^-1 = Linv^T Linv, Sigma^-1 = P^T P with P = L_B^-1 Linv.
-        let mut linv = Mat::<f64>::zeros(m, m);
-        faer::linalg::triangular_inverse::invert_lower_triangular(
-            linv.as_mut(),
-            self.kuu_factor.as_ref(),
-            par,
-        );
-        for j in 0..m {
-            for i in 0..j {
-                linv[(i, j)] = 0.0;
-            }
-        }
-        let mut pmat = linv.clone();
-        solve_lower_triangular_in_place(self.b_factor.as_ref(), pmat.as_mut(), par);
-        let kuu_inv = product(linv.transpose(), linv.as_ref(), par);
-        let sigma_inv = product(pmat.transpose(), pmat.as_ref(), par);
+        let (kuu_inv, sigma_inv) = self.inverses(par);
         // v = Sigma^-1 b~, b~ = K(Z, X) y~.
         let (mu, s) = (self.y_offset, self.y_scale);
         let b: Vec<f64> = (0..m)
@@ -795,9 +599,42 @@ impl SparseGp {
             -0.5 * sigma_inv[(a, c)] / noise - 0.5 * v[a] * v[c] / (noise2 * noise)
                 + 0.5 * kuu_inv[(a, c)] / noise
         });
-        let n_kernel = self.kernel.n_parameters();
-        let mut gradient = vec![0.0; n_kernel];
-        // K(Z, Z) term.
+        self.add_inducing_term(g_uu.as_ref(), out);
+        self.add_cross_term(h.as_ref(), &v, out);
+        // tr K(X, X) = n s depends on ln s only.
+        out[0] -= 0.5 * self.trace_kff / noise;
+        // Noise: dF/d(noise), times noise for the log parameter.
+        out[p - 1] = noise * self.noise_derivative(sigma_inv.as_ref(), phi.as_ref(), &b, &v);
+        Ok(())
+    }
+
+    /// `(K(Z, Z)^-1, Sigma^-1)` for the bound's gradient: `K^-1 = Linv^T Linv` and
+    /// `Sigma^-1 = P^T P` with `P = L_B^-1 Linv`, `O(M^3)`.
+    fn inverses(&self, par: Par) -> (Mat<f64>, Mat<f64>) {
+        let m = self.n_inducing;
+        let mut linv = Mat::<f64>::zeros(m, m);
+        faer::linalg::triangular_inverse::invert_lower_triangular(
+            linv.as_mut(),
+            self.kuu_factor.as_ref(),
+            par,
+        );
+        for j in 0..m {
+            for i in 0..j {
+                linv[(i, j)] = 0.0;
+            }
+        }
+        let mut pmat = linv.clone();
+        solve_lower_triangular_in_place(self.b_factor.as_ref(), pmat.as_mut(), par);
+        let kuu_inv = product(linv.transpose(), linv.as_ref(), par);
+        let sigma_inv = product(pmat.transpose(), pmat.as_ref(), par);
+        (kuu_inv, sigma_inv)
+    }
+
+    /// The `K(Z, Z)` term of the kernel parameters' gradient: `sum G_uu dK(Z, Z)`, into
+    /// `out`, `O(M^2)` kernel-gradient evaluations.
+    fn add_inducing_term(&self, g_uu: MatRef<'_, f64>, out: &mut [f64]) {
+        let (m, dim) = (self.n_inducing, self.dim);
+        let mut gradient = vec![0.0; self.kernel.n_parameters()];
         for c in 0..m {
             let z_c = &self.inducing[c * dim..(c + 1) * dim];
             for a in 0..m {
@@ -808,7 +645,17 @@ impl SparseGp {
                 }
             }
         }
-        // K(Z, X) term, by blocks: G_uf = 2 H K_uf + v y~^T / noise^2.
+    }
+
+    /// The `K(Z, X)` term of the kernel parameters' gradient, by blocks of samples:
+    /// `sum G_uf dK(Z, X)` with `G_uf = 2 H K_uf + v y~^T / noise^2`, into `out`,
+    /// `O(n M^2)` plus `O(n M)` kernel-gradient evaluations.
+    fn add_cross_term(&self, h: MatRef<'_, f64>, v: &[f64], out: &mut [f64]) {
+        let (m, n, dim) = (self.n_inducing, self.y.len(), self.dim);
+        let par = self.par();
+        let (mu, s) = (self.y_offset, self.y_scale);
+        let noise2 = self.noise_variance * self.noise_variance;
+        let mut gradient = vec![0.0; self.kernel.n_parameters()];
         let scaled_z = self.kernel.scaled_columns(&self.inducing, dim);
         let mut g_block = Mat::<f64>::zeros(m, BLOCK.min(n.max(1)));
         self.kernel.for_each_cross_block(
@@ -820,7 +667,7 @@ impl SparseGp {
             |start, count, block| {
                 let kub = MatRef::from_column_major_slice(block, m, count);
                 let mut g = g_block.as_mut().submatrix_mut(0, 0, m, count);
-                matmul(g.as_mut(), Accum::Replace, h.as_ref(), kub, 2.0, par);
+                matmul(g.as_mut(), Accum::Replace, h, kub, 2.0, par);
                 for j in 0..count {
                     let index = start + j;
                     let y_std = (self.y[index] - mu) / s;
@@ -839,24 +686,33 @@ impl SparseGp {
                 }
             },
         );
-        // tr K(X, X) = n s depends on ln s only.
-        out[0] -= 0.5 * self.trace_kff / noise;
-        // Noise: dF/d(noise), times noise for the log parameter.
+    }
+
+    /// `dF/d(noise)` of the collapsed bound, given `Sigma^-1`, `Phi`, `b~ = K(Z, X) y~` and
+    /// `v = Sigma^-1 b~`.
+    fn noise_derivative(
+        &self,
+        sigma_inv: MatRef<'_, f64>,
+        phi: MatRef<'_, f64>,
+        b: &[f64],
+        v: &[f64],
+    ) -> f64 {
+        let (m, n) = (self.n_inducing, self.y.len());
+        let noise = self.noise_variance;
+        let noise2 = noise * noise;
         let trace_sigma_phi: f64 = (0..m)
             .map(|a| (0..m).map(|c| sigma_inv[(a, c)] * phi[(c, a)]).sum::<f64>())
             .sum();
-        let b_v: f64 = b.iter().zip(&v).map(|(x, y)| x * y).sum();
+        let b_v: f64 = b.iter().zip(v).map(|(x, y)| x * y).sum();
         let phi_v: Vec<f64> = (0..m)
             .map(|a| (0..m).map(|c| phi[(a, c)] * v[c]).sum())
             .collect();
         let v_phi_v: f64 = v.iter().zip(&phi_v).map(|(x, y)| x * y).sum();
-        let derivative = 0.5 * trace_sigma_phi / noise2 - 0.5 * n as f64 / noise
+        0.5 * trace_sigma_phi / noise2 - 0.5 * n as f64 / noise
             + 0.5 * self.standardised_norm2() / noise2
             - b_v / (noise2 * noise)
             + 0.5 * v_phi_v / (noise2 * noise2)
-            + 0.5 * (self.trace_kff - self.trace_q) / noise2;
-        out[p - 1] = noise * derivative;
-        Ok(())
+            + 0.5 * (self.trace_kff - self.trace_q) / noise2
     }
 
     /// Replaces the hyperparameters (inducing points unchanged) and refits from the stored
