@@ -24,7 +24,8 @@
 //! - [`PointPredictor`] ([`GridPosterior::predictor`]): the posterior mean (and variance) at
 //!   arbitrary points for maps, from weights made once; `O(n)` (exact) or `O(M)` (sparse) per
 //!   point for the mean, in blocks, and `Sync` so that threads can share it.
-//! - [`Regressor`], [`ModelConfig`] and [`Model`]: one interface over both back ends.
+//! - [`Regressor`], [`ModelConfig`] and [`Model`]: one interface over both back ends, for
+//!   programs that use this crate alone (pmcts-sim chooses between the models itself).
 //!
 //! The prior mean is a constant `m` ([`FitOptions::prior_mean`], a [`PriorMean`]): zero by
 //! default, the mean of the current targets (recomputed as samples come and go, on the

@@ -1,5 +1,11 @@
-//! The [`Regressor`] trait the simulator programs against, and [`ModelConfig`] / [`Model`]:
-//! exact and sparse back ends chosen by configuration.
+//! One interface over both models for programs that use this crate alone: the [`Regressor`]
+//! trait, and [`ModelConfig`] / [`Model`], the exact or sparse back end chosen by
+//! configuration.
+//!
+//! Who uses them: external users of pmcts-gp, its own tests, and in this workspace the GP
+//! benchmarks (`benches/benches/gp.rs` predicts through a generic `Regressor`). pmcts-sim
+//! does not: its online model fits an [`ExactGp`] or a [`SparseGp`] itself and keeps the
+//! [`GridPosterior`](crate::GridPosterior) built from it.
 
 use rand_core::RngCore;
 
@@ -9,7 +15,7 @@ use crate::kernel::Kernel;
 use crate::optimize::{HyperparameterFit, HyperparameterSearch};
 use crate::sparse::{SparseConfig, SparseGp};
 
-/// What a planner needs from a field model: add samples, predict, refit hyperparameters.
+/// What a caller needs from a field model: add samples, predict, refit hyperparameters.
 ///
 /// Object safe (the RNG is a `&mut dyn RngCore`), so `Box<dyn Regressor>` works as well as
 /// the [`Model`] enum.
@@ -90,7 +96,8 @@ macro_rules! delegate_regressor {
 delegate_regressor!(ExactGp);
 delegate_regressor!(SparseGp);
 
-/// Which back end to build, as it appears in an experiment's configuration.
+/// Which back end to build, as a configuration file of a program that uses this crate could
+/// name it (the workspace's experiments choose their model through pmcts-sim instead).
 ///
 /// With `serde`, `{"Exact": null}`-style externally tagged JSON/TOML, e.g.
 /// `{"Sparse": {"n_inducing": 500, "selection": {"KMeansPlusPlus": {"lloyd_iterations": 0}}}}`.
