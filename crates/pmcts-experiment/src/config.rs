@@ -26,12 +26,12 @@
 //! out-of-range values (the dotted key, e.g. `mission.sample_budget`). The `[quick]` overrides
 //! are checked on every parse, not only when `--quick` is given.
 
-use super::error::ExperimentError;
-use super::manifest::fnv1a64;
-use super::progress::TrialProgress;
-use super::runner::{ExperimentPlan, RunOptions, RunSummary, TrialRunner, run_plan};
-use super::tables::recorded_sample_counts;
-use super::trials::{TRIAL_CONTENT, TrialSpec};
+use crate::error::ExperimentError;
+use crate::manifest::fnv1a64;
+use crate::progress::TrialProgress;
+use crate::runner::{ExperimentPlan, RunOptions, RunSummary, TrialRunner, run_plan};
+use crate::tables::recorded_sample_counts;
+use crate::trials::{TRIAL_CONTENT, TrialSpec};
 use pmcts_sim::SimError;
 use pmcts_sim::config::{FieldConfig, GridConfig, MissionConfig, PlannerConfig, WorldConfig};
 use pmcts_sim::mission::{MissionOptions, MissionStatus, run_mission_with};
@@ -135,7 +135,7 @@ fn with_origin(origin: &str, error: SimError) -> ExperimentError {
 }
 
 /// Merges `overrides` into `base`: tables key by key (recursively), every other value replaced.
-pub(super) fn deep_merge(base: &mut toml::Table, overrides: &toml::Table) {
+pub(crate) fn deep_merge(base: &mut toml::Table, overrides: &toml::Table) {
     for (key, value) in overrides {
         match (base.get_mut(key), value) {
             (Some(toml::Value::Table(inner)), toml::Value::Table(inner_overrides)) => {
@@ -171,7 +171,7 @@ fn crops_override_message() -> String {
         .to_owned()
 }
 
-pub(super) fn is_label(text: &str) -> bool {
+pub(crate) fn is_label(text: &str) -> bool {
     !text.is_empty()
         && text
             .chars()

@@ -9,7 +9,7 @@
 //! A count is plotted only where every seed has a value, so the curve never switches silently to
 //! a subset of the seeds.
 
-use super::stats::Spread;
+use crate::stats::Spread;
 use pmcts_sim::record::DecisionRecord;
 
 pub use pmcts_eval::Metric;

@@ -25,9 +25,9 @@
 //! text are anti-aliased and centred on pixels, as with a bitmap back end, so that 1-pixel axes
 //! and ticks stay sharp. Rendering is deterministic: the same data give byte-identical PNGs.
 
-use super::curves::{CurvePoint, Metric, curve_grid, mean_curve};
-use super::error::ExperimentError;
-use super::trials::{TrialRecord, write_atomically};
+use crate::curves::{CurvePoint, Metric, curve_grid, mean_curve};
+use crate::error::ExperimentError;
+use crate::trials::{TrialRecord, write_atomically};
 use plotters::coord::Shift;
 use plotters::coord::combinators::BindKeyPoints;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
@@ -70,7 +70,7 @@ const PALETTE: [RGBColor; 8] = [
 ];
 
 /// The colour of planner number `index`.
-pub(super) fn planner_colour(index: usize) -> RGBColor {
+pub(crate) fn planner_colour(index: usize) -> RGBColor {
     PALETTE[index % PALETTE.len()]
 }
 
@@ -108,7 +108,7 @@ pub fn field_colour(value: f64, low: f64, high: f64) -> RGBColor {
     RGBColor(blend(a.0, b.0), blend(a.1, b.1), blend(a.2, b.2))
 }
 
-pub(super) fn figure_error(path: &Path, error: &dyn Error) -> ExperimentError {
+pub(crate) fn figure_error(path: &Path, error: &dyn Error) -> ExperimentError {
     ExperimentError::Figure {
         path: path.to_path_buf(),
         message: error.to_string(),
@@ -219,7 +219,7 @@ fn font_database() -> &'static Arc<fontdb::Database> {
 ///
 /// # Errors
 /// [`ExperimentError::Figure`] when the embedded font could not be parsed.
-pub(super) fn register_font() -> Result<(), ExperimentError> {
+pub(crate) fn register_font() -> Result<(), ExperimentError> {
     let faces = font_database()
         .faces()
         .filter(|face| {
@@ -240,7 +240,7 @@ pub(super) fn register_font() -> Result<(), ExperimentError> {
 
 /// The figures' text style: the embedded sans-serif font at `size` (plotters' font size: an em
 /// of `size / 1.24` pixels).
-pub(super) fn font(size: u32) -> TextStyle<'static> {
+pub(crate) fn font(size: u32) -> TextStyle<'static> {
     TextStyle::from((FONT_FAMILY, size).into_font())
 }
 
@@ -258,7 +258,7 @@ fn svg_options() -> usvg::Options<'static> {
 ///
 /// # Errors
 /// The error of `draw`, or of rasterising or writing the figure.
-pub(super) fn draw_png(
+pub(crate) fn draw_png(
     path: &Path,
     size: (u32, u32),
     draw: impl FnOnce(&DrawingArea<PngBackend, Shift>) -> DrawResult,
@@ -298,7 +298,7 @@ impl Layer {
 /// (through a temporary file in the same directory). Nothing is written unless `present` is
 /// called. Text is measured with the embedded font the rasteriser draws it with, so that
 /// plotters' layout fits the text as drawn.
-pub(super) struct PngBackend {
+pub(crate) struct PngBackend {
     path: PathBuf,
     size: (u32, u32),
     /// The SVG elements drawn so far, in runs of [`Layer`] groups.
@@ -326,7 +326,7 @@ type BackendResult<T = ()> = Result<T, DrawingErrorKind<io::Error>>;
 
 impl PngBackend {
     /// A back end for a PNG of `size` pixels (width, height) at `path`.
-    pub(super) fn new(path: &Path, size: (u32, u32)) -> Self {
+    pub(crate) fn new(path: &Path, size: (u32, u32)) -> Self {
         let mut empty = String::new();
         let _ = SVGBackend::with_string(&mut empty, size).present();
         let head = empty.find('\n').map_or(empty.len(), |newline| newline + 1);

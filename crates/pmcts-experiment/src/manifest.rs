@@ -5,7 +5,7 @@
 //! the timestamp, the wall time and the thread count); every other output file is a function of
 //! the configuration and the seeds alone.
 
-use super::error::ExperimentError;
+use crate::error::ExperimentError;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::process::Command;

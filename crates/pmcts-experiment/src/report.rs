@@ -4,13 +4,13 @@
 //! The report is a function of the stored trials and the deterministic parts of the manifest
 //! only (no timestamps), so it is byte-identical across reruns and thread counts.
 
-use super::curves::Metric;
-use super::figures::{ERRORS_FIGURE, HOTSPOT_FIGURE, paths_figure};
-use super::rescore::Rescoring;
-use super::spread::{REPORT_BLOCKS, sample_spread};
-use super::stats::{PairedComparison, Spread};
-use super::tables::record_at;
-use super::trials::TrialRecord;
+use crate::curves::Metric;
+use crate::figures::{ERRORS_FIGURE, HOTSPOT_FIGURE, paths_figure};
+use crate::rescore::Rescoring;
+use crate::spread::{REPORT_BLOCKS, sample_spread};
+use crate::stats::{PairedComparison, Spread};
+use crate::tables::record_at;
+use crate::trials::TrialRecord;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
@@ -52,7 +52,7 @@ pub fn significant(value: f64) -> String {
     format!("{value:.decimals$}")
 }
 
-pub(super) fn p_value(value: f64) -> String {
+pub(crate) fn p_value(value: f64) -> String {
     if !value.is_finite() {
         "n/a".to_owned()
     } else if value < 1e-4 {

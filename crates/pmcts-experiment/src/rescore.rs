@@ -34,9 +34,9 @@
 //! | `rescored.csv` | [`RESCORED_HEADER`]: one row per planner, seed and metric point |
 //! | `common_hyperparameters.csv` | [`COMMON_HYPERPARAMETERS_HEADER`]: one row per seed; `fit` is `ok` or the failure |
 
-use super::error::ExperimentError;
-use super::tables::{RESCORED_HEADER, write_metric_row};
-use super::trials::{TrialRecord, write_atomically};
+use crate::error::ExperimentError;
+use crate::tables::{RESCORED_HEADER, write_metric_row};
+use crate::trials::{TrialRecord, write_atomically};
 use pmcts_eval::{GroundTruth, Metric, Metrics};
 use pmcts_sim::SimError;
 use pmcts_sim::config::{GpConfig, MissionConfig};

@@ -1,15 +1,15 @@
 //! Running an experiment: trials in parallel on a local thread pool, each stored as it finishes;
 //! finished trials skipped on a rerun; shards; merging shards; redrawing outputs.
 
-use super::error::ExperimentError;
-use super::figures;
-use super::manifest::{self, Host, MANIFEST_FILE, Manifest, shard_manifest_file};
-use super::progress::{Progress, TrialProgress};
-use super::report::{self, ReportContext};
-use super::rescore::{self, Rescoring};
-use super::seeding::{trial_seed, world_seed};
-use super::tables;
-use super::trials::{self, TrialRecord, TrialSpec, trial_path, write_atomically};
+use crate::error::ExperimentError;
+use crate::figures;
+use crate::manifest::{self, Host, MANIFEST_FILE, Manifest, shard_manifest_file};
+use crate::progress::{Progress, TrialProgress};
+use crate::report::{self, ReportContext};
+use crate::rescore::{self, Rescoring};
+use crate::seeding::{trial_seed, world_seed};
+use crate::tables;
+use crate::trials::{self, TrialRecord, TrialSpec, trial_path, write_atomically};
 use pmcts_sim::record::MissionOutcome;
 use rayon::prelude::*;
 use std::collections::BTreeMap;

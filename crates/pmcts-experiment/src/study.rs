@@ -47,18 +47,18 @@
 //! row's `metric`, `model` (`own_fit`, `common_hyperparameters`, or `none` for a sample
 //! fraction) and `hotspot_rule` (`median`, `peak`, or `none` for a global error).
 
-use super::config::{ExperimentConfig, deep_merge, is_label};
-use super::curves::{Metric, curve_grid, mean_curve};
-use super::error::ExperimentError;
-use super::figures::{PngBackend, figure_error, font, register_font};
-use super::manifest::{MANIFEST_FILE, Manifest};
-use super::report::{p_value, significant};
-use super::rescore::{RESCORED_FILE, RescoredPoint, final_value, read_points};
-use super::runner::{RunOptions, RunSummary};
-use super::seeding;
-use super::stats::{PairedComparison, Spread, student_t_two_sided_p};
-use super::tables::{ALL_DECISIONS_FILE, TrialDecisions, read_all_decisions};
-use super::trials::write_atomically;
+use crate::config::{ExperimentConfig, deep_merge, is_label};
+use crate::curves::{Metric, curve_grid, mean_curve};
+use crate::error::ExperimentError;
+use crate::figures::{PngBackend, figure_error, font, register_font};
+use crate::manifest::{MANIFEST_FILE, Manifest};
+use crate::report::{p_value, significant};
+use crate::rescore::{RESCORED_FILE, RescoredPoint, final_value, read_points};
+use crate::runner::{RunOptions, RunSummary};
+use crate::seeding;
+use crate::stats::{PairedComparison, Spread, student_t_two_sided_p};
+use crate::tables::{ALL_DECISIONS_FILE, TrialDecisions, read_all_decisions};
+use crate::trials::write_atomically;
 use plotters::prelude::*;
 use pmcts_sim::config::FieldConfig;
 use pmcts_sim::world::World;
@@ -286,7 +286,7 @@ impl StudyConfig {
     ///
     /// # Errors
     /// As [`ExperimentConfig::apply`], for the first condition that rejects them.
-    pub fn apply(&mut self, overrides: &super::config::Overrides) -> Result<(), ExperimentError> {
+    pub fn apply(&mut self, overrides: &crate::config::Overrides) -> Result<(), ExperimentError> {
         for (_, config) in &mut self.conditions {
             config.apply(overrides)?;
         }
@@ -321,7 +321,7 @@ pub struct StudySummary {
 /// `on_condition` is called before each condition runs, with its index and name (for progress).
 ///
 /// # Errors
-/// As [`super::run_experiment`] for each condition, and as [`write_study_report`].
+/// As [`crate::config::run_experiment`] for each condition, and as [`write_study_report`].
 pub fn run_study(
     config: &StudyConfig,
     options: &RunOptions,
@@ -388,7 +388,10 @@ pub fn run_study_conditions(
             }
             None if selected => {
                 on_condition(index, condition);
-                conditions.push(super::run_experiment(experiment, &condition_options)?);
+                conditions.push(crate::config::run_experiment(
+                    experiment,
+                    &condition_options,
+                )?);
             }
             None => waiting.push(condition.name.clone()),
         }
@@ -411,7 +414,7 @@ pub fn run_study_conditions(
 /// count and every trial, and the tables the study reads (`all_decisions.csv`, `rescored.csv`)
 /// beside its `report.md`. Such a condition is neither run nor rewritten (its re-scoring is not
 /// repeated), and needs no trial files: its tables are its results. `None` for anything else,
-/// which [`super::run_experiment`] then runs or resumes.
+/// which [`crate::config::run_experiment`] then runs or resumes.
 ///
 /// # Errors
 /// [`ExperimentError::ConfigMismatch`] naming the manifest when it is of another configuration

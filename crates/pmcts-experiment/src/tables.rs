@@ -8,8 +8,8 @@
 //! has no row for `c`. Floats are written with Rust's shortest round-trip formatting (`NaN` for an
 //! undefined metric), so the same records always give the same bytes.
 
-use super::error::ExperimentError;
-use super::trials::TrialRecord;
+use crate::error::ExperimentError;
+use crate::trials::TrialRecord;
 use pmcts_eval::Metric;
 use pmcts_sim::record::DecisionRecord;
 use std::fmt::Write as _;

@@ -6,7 +6,7 @@
 //! for NaN and the strings `"inf"` / `"-inf"` for infinities. The file is written to a temporary
 //! name in the same directory, synced and renamed, so a reader never sees half a trial.
 
-use super::error::ExperimentError;
+use crate::error::ExperimentError;
 use pmcts_sim::GridSpec;
 use pmcts_sim::record::{DecisionRecord, MissionEnd, MissionOutcome, Sample};
 use serde::de::{self, Visitor};
@@ -33,7 +33,7 @@ pub(crate) const TRIAL_CONTENT: u32 = 2;
 /// change of a value, a key or the structure is a mismatch, whitespace is not.
 fn checksum(stored: &StoredTrial) -> Result<String, serde_json::Error> {
     let bytes = serde_json::to_vec(stored)?;
-    Ok(format!("fnv1a64:{:016x}", super::manifest::fnv1a64(&bytes)))
+    Ok(format!("fnv1a64:{:016x}", crate::manifest::fnv1a64(&bytes)))
 }
 
 /// One trial of an experiment: a planner on a seed index, with its derived seeds.

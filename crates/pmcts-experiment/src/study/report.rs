@@ -6,18 +6,18 @@
 //! rule that defines the hotspot cells (`median`: above the truth's median; `peak`: above the
 //! midpoint of its range). The CSV tables carry both as columns, the report as words.
 
-use super::{
+use crate::report::{p_value, significant};
+use crate::stats::Spread;
+use crate::study::{
     ComparisonRow, ConditionResults, MEASURES, OWN_RMSE, StudyConfig, WorldDiagnostic,
     condition_label, diagnostic_properties, interval, pearson, samples_text, spearman,
 };
-use super::{DIAGNOSTICS_FIGURE, DIFFERENCES_FIGURE};
-use crate::report::{p_value, significant};
-use crate::stats::Spread;
+use crate::study::{DIAGNOSTICS_FIGURE, DIFFERENCES_FIGURE};
 use std::fmt::Write as _;
 
 /// `conditions.csv`: per condition and planner, each measure's final mean and 95% interval,
 /// and the mean samples per decision.
-pub(super) fn conditions_csv(config: &StudyConfig, results: &[ConditionResults<'_>]) -> String {
+pub(crate) fn conditions_csv(config: &StudyConfig, results: &[ConditionResults<'_>]) -> String {
     let mut text = String::from(
         "condition,factor,level,registered,planner,metric,seeds,mean,ci95_low,ci95_high,model,hotspot_rule\n",
     );
@@ -50,7 +50,7 @@ pub(super) fn conditions_csv(config: &StudyConfig, results: &[ConditionResults<'
 }
 
 /// `comparisons.csv`: one row per condition, baseline and measure.
-pub(super) fn comparisons_csv(config: &StudyConfig, rows: &[ComparisonRow]) -> String {
+pub(crate) fn comparisons_csv(config: &StudyConfig, rows: &[ComparisonRow]) -> String {
     let mut text = String::from(
         "condition,baseline,metric,pairs,mean_difference,ci95_low,ci95_high,t,t_p,focus_greater,focus_less,sign_p,rmse_first_below,rmse_below_from,model,hotspot_rule\n",
     );
@@ -80,7 +80,7 @@ pub(super) fn comparisons_csv(config: &StudyConfig, rows: &[ComparisonRow]) -> S
 }
 
 /// `world_diagnostics.csv`.
-pub(super) fn diagnostics_csv(diagnostics: &[WorldDiagnostic]) -> String {
+pub(crate) fn diagnostics_csv(diagnostics: &[WorldDiagnostic]) -> String {
     let mut text =
         String::from("seed,rmse_difference,hotspot_area_fraction,source_separation,field_range\n");
     for row in diagnostics {
@@ -98,7 +98,7 @@ pub(super) fn diagnostics_csv(diagnostics: &[WorldDiagnostic]) -> String {
 }
 
 /// `report.md`.
-pub(super) fn render(
+pub(crate) fn render(
     config: &StudyConfig,
     results: &[ConditionResults<'_>],
     rows: &[ComparisonRow],
