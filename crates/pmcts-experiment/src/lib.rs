@@ -58,6 +58,7 @@ pub mod coast;
 mod config;
 mod curves;
 mod error;
+mod experiment;
 mod figures;
 pub mod manifest;
 mod progress;
@@ -73,9 +74,10 @@ mod tables;
 mod test_support;
 mod trials;
 
-pub use config::{ExperimentConfig, ExperimentSettings, MissionTrials, Overrides, run_experiment};
+pub use config::{ExperimentConfig, ExperimentSettings, Overrides};
 pub use curves::{CurvePoint, Metric, curve_grid, interpolate, mean_curve};
 pub use error::ExperimentError;
+pub use experiment::{MissionTrials, run_experiment};
 pub use figures::{
     ERRORS_FIGURE, HOTSPOT_FIGURE, draw_all as draw_figures, field_colour, paths_figure,
 };

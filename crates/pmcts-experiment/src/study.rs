@@ -321,7 +321,7 @@ pub struct StudySummary {
 /// `on_condition` is called before each condition runs, with its index and name (for progress).
 ///
 /// # Errors
-/// As [`crate::config::run_experiment`] for each condition, and as [`write_study_report`].
+/// As [`crate::experiment::run_experiment`] for each condition, and as [`write_study_report`].
 pub fn run_study(
     config: &StudyConfig,
     options: &RunOptions,
@@ -388,7 +388,7 @@ pub fn run_study_conditions(
             }
             None if selected => {
                 on_condition(index, condition);
-                conditions.push(crate::config::run_experiment(
+                conditions.push(crate::experiment::run_experiment(
                     experiment,
                     &condition_options,
                 )?);
@@ -414,7 +414,7 @@ pub fn run_study_conditions(
 /// count and every trial, and the tables the study reads (`all_decisions.csv`, `rescored.csv`)
 /// beside its `report.md`. Such a condition is neither run nor rewritten (its re-scoring is not
 /// repeated), and needs no trial files: its tables are its results. `None` for anything else,
-/// which [`crate::config::run_experiment`] then runs or resumes.
+/// which [`crate::experiment::run_experiment`] then runs or resumes.
 ///
 /// # Errors
 /// [`ExperimentError::ConfigMismatch`] naming the manifest when it is of another configuration
