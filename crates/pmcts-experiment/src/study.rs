@@ -50,7 +50,8 @@
 use crate::config::{ExperimentConfig, deep_merge, is_label};
 use crate::curves::{Metric, curve_grid, mean_curve};
 use crate::error::ExperimentError;
-use crate::figures::{PngBackend, figure_error, font, register_font};
+use crate::figures::backend::{PngBackend, font, register_font};
+use crate::figures::figure_error;
 use crate::manifest::{MANIFEST_FILE, Manifest};
 use crate::report::{p_value, significant};
 use crate::rescore::{RESCORED_FILE, RescoredPoint, final_value, read_points};
