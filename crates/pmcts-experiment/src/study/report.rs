@@ -1,19 +1,24 @@
 //! The study's text outputs: `report.md`, `conditions.csv`, `comparisons.csv` and
 //! `world_diagnostics.csv`, from the conditions' results and the paired comparisons.
 //!
-//! Every compared quantity is a [`Measure`]: a metric together with the model whose map it
-//! scores (the planner's own fit, or common hyperparameters) and, for the hotspot metrics, the
-//! rule that defines the hotspot cells (`median`: above the truth's median; `peak`: above the
-//! midpoint of its range). The CSV tables carry both as columns, the report as words.
+//! Every compared quantity is a [`Measure`](crate::study::results::Measure): a metric together
+//! with the model whose map it scores (the planner's own fit, or common hyperparameters) and, for
+//! the hotspot metrics, the rule that defines the hotspot cells (`median`: above the truth's
+//! median; `peak`: above the midpoint of its range). The CSV tables carry both as columns, the
+//! report as words.
 
 use crate::report::{p_value, significant};
 use crate::stats::Spread;
-use crate::study::{
-    ComparisonRow, ConditionResults, MEASURES, OWN_RMSE, StudyConfig, WorldDiagnostic,
-    condition_label, diagnostic_properties, interval, pearson, samples_text, spearman,
-};
-use crate::study::{DIAGNOSTICS_FIGURE, DIFFERENCES_FIGURE};
+use crate::study::config::{StudyConfig, condition_label};
+use crate::study::diagnostics::{WorldDiagnostic, diagnostic_properties, pearson, spearman};
+use crate::study::figures::{DIAGNOSTICS_FIGURE, DIFFERENCES_FIGURE};
+use crate::study::results::{ComparisonRow, ConditionResults, MEASURES, OWN_RMSE, interval};
 use std::fmt::Write as _;
+
+/// A sample count, or `never`.
+fn samples_text(value: Option<usize>) -> String {
+    value.map_or_else(|| "never".to_owned(), |s| s.to_string())
+}
 
 /// `conditions.csv`: per condition and planner, each measure's final mean and 95% interval,
 /// and the mean samples per decision.
