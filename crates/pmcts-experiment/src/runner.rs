@@ -290,66 +290,164 @@ pub fn run_plan<R: TrialRunner>(
     runner: &R,
     options: &RunOptions,
 ) -> Result<RunSummary, ExperimentError> {
-    let started = Instant::now();
-    let started_at = manifest::utc_timestamp(manifest::unix_seconds_now());
-    // The source the trials run from: asked before they run, since a run can take hours and
-    // the working tree can move on meanwhile.
-    let (git_revision, git_dirty) = manifest::git_revision(&options.source_dir);
+    let start = RunStart::now(&options.source_dir);
     let experiment_dir = options.out_dir.join(&plan.name);
     let jobs = thread_count(options.jobs)?;
     let (mut finished, pending) = stored_and_pending(plan, options, &experiment_dir)?;
-    let trials_skipped = finished.len();
-    let trials_run = pending.len();
-    std::fs::create_dir_all(trials::trials_dir(&experiment_dir))
-        .map_err(|source| ExperimentError::io(&experiment_dir, source))?;
+    let trials = TrialCounts {
+        run: pending.len(),
+        skipped: finished.len(),
+    };
     // A read-only or full output directory, and an input every trial needs, are errors before
     // any trial runs.
-    check_writable(&trials::trials_dir(&experiment_dir))?;
-    check_writable(&experiment_dir)?;
+    prepare_output(&experiment_dir)?;
     if let Some(first) = pending.first() {
         runner.prepare(first)?;
     }
+    let pool = thread_pool(jobs)?;
+    finished.extend(run_pending(
+        plan,
+        runner,
+        options,
+        &experiment_dir,
+        &pool,
+        &pending,
+    )?);
+    finished.sort_by_key(|record| record.spec.trial_index);
+    // Every trial finished, so no checkpoint is left; an error here only means the directory
+    // was never created or holds someone else's files, and either way it is left alone.
+    let _ = std::fs::remove_dir(experiment_dir.join("checkpoints"));
 
-    let pool = rayon::ThreadPoolBuilder::new()
+    let started = start.instant;
+    let mut manifest = run_manifest(plan, options, start, trials, jobs);
+    let outputs = if let Some(shard) = options.shard {
+        manifest.wall_time_seconds = started.elapsed().as_secs_f64();
+        let path = experiment_dir.join(shard_manifest_file(shard.index, shard.count));
+        write_atomically(&path, &manifest.to_json(&path)?)?;
+        vec![path]
+    } else {
+        // On the run's own pool, so that --jobs also bounds the re-scoring.
+        let (mut outputs, figure_result) =
+            pool.install(|| write_outputs(&experiment_dir, &manifest, &finished))?;
+        manifest.wall_time_seconds = started.elapsed().as_secs_f64();
+        let path = experiment_dir.join(MANIFEST_FILE);
+        write_atomically(&path, &manifest.to_json(&path)?)?;
+        outputs.push(path);
+        figure_result?;
+        outputs
+    };
+    Ok(RunSummary {
+        experiment_dir,
+        trials_run: trials.run,
+        trials_skipped: trials.skipped,
+        outputs,
+        wall_time_seconds: manifest.wall_time_seconds,
+    })
+}
+
+/// When a run started and from which source, as its manifest records them.
+struct RunStart {
+    instant: Instant,
+    started_at: String,
+    git_revision: String,
+    git_dirty: Option<bool>,
+}
+
+impl RunStart {
+    /// Now, with the git revision of `source_dir`: the source the trials run from, asked before
+    /// they run, since a run can take hours and the working tree can move on meanwhile.
+    fn now(source_dir: &Path) -> Self {
+        let instant = Instant::now();
+        let started_at = manifest::utc_timestamp(manifest::unix_seconds_now());
+        let (git_revision, git_dirty) = manifest::git_revision(source_dir);
+        Self {
+            instant,
+            started_at,
+            git_revision,
+            git_dirty,
+        }
+    }
+}
+
+/// The trials a run ran, and those it found finished and skipped.
+#[derive(Clone, Copy)]
+struct TrialCounts {
+    run: usize,
+    skipped: usize,
+}
+
+/// Creates the experiment directory and its `trials/`, and checks that both can be written.
+fn prepare_output(experiment_dir: &Path) -> Result<(), ExperimentError> {
+    std::fs::create_dir_all(trials::trials_dir(experiment_dir))
+        .map_err(|source| ExperimentError::io(experiment_dir, source))?;
+    check_writable(&trials::trials_dir(experiment_dir))?;
+    check_writable(experiment_dir)
+}
+
+/// A thread pool of `jobs` worker threads.
+fn thread_pool(jobs: usize) -> Result<rayon::ThreadPool, ExperimentError> {
+    rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
         .map_err(|error| ExperimentError::ThreadPool {
             message: error.to_string(),
-        })?;
+        })
+}
+
+/// Runs the `pending` trials on `pool` (each stored as it finishes, with a progress bar when
+/// `options` ask for them) and returns their records in `pending`'s order; a failing trial does
+/// not stop the others, and every failure is reported together ([`ExperimentError::Trials`]).
+fn run_pending<R: TrialRunner>(
+    plan: &ExperimentPlan,
+    runner: &R,
+    options: &RunOptions,
+    experiment_dir: &Path,
+    pool: &rayon::ThreadPool,
+    pending: &[TrialSpec],
+) -> Result<Vec<TrialRecord>, ExperimentError> {
     let progress = Progress::new(options.show_progress, pending.len(), plan.sample_budget);
     let results: Vec<Result<TrialRecord, ExperimentError>> = pool.install(|| {
         pending
             .par_iter()
             .map(|spec| {
                 let bar = progress.start_trial(&spec.file_stem());
-                let result = run_one(plan, runner, &experiment_dir, spec, &bar);
+                let result = run_one(plan, runner, experiment_dir, spec, &bar);
                 progress.finish_trial(bar);
                 result
             })
             .collect()
     });
     progress.finish();
+    let mut records = Vec::with_capacity(results.len());
     let mut failures = Vec::new();
     for result in results {
         match result {
-            Ok(record) => finished.push(record),
+            Ok(record) => records.push(record),
             Err(error) => failures.push(error),
         }
     }
-    if !failures.is_empty() {
-        return Err(ExperimentError::Trials { failures });
+    if failures.is_empty() {
+        Ok(records)
+    } else {
+        Err(ExperimentError::Trials { failures })
     }
-    finished.sort_by_key(|record| record.spec.trial_index);
-    // Every trial finished, so no checkpoint is left; an error here only means the directory
-    // was never created or holds someone else's files, and either way it is left alone.
-    let _ = std::fs::remove_dir(experiment_dir.join("checkpoints"));
+}
 
-    let mut manifest = Manifest {
+/// The manifest of a run of `plan` that started at `start` and ran `trials` on `jobs` threads
+/// (its wall time still 0).
+fn run_manifest(
+    plan: &ExperimentPlan,
+    options: &RunOptions,
+    start: RunStart,
+    trials: TrialCounts,
+    jobs: usize,
+) -> Manifest {
+    Manifest {
         format: manifest::MANIFEST_FORMAT,
         experiment: plan.name.clone(),
         crate_version: env!("CARGO_PKG_VERSION").to_owned(),
-        git_revision,
-        git_dirty,
+        git_revision: start.git_revision,
+        git_dirty: start.git_dirty,
         config_hash: plan.config_hash.clone(),
         config: plan.config.clone(),
         planners: plan.planners.clone(),
@@ -358,40 +456,13 @@ pub fn run_plan<R: TrialRunner>(
         figure_seed: plan.figure_seed,
         shard: options.shard.map(|shard| shard.to_string()),
         merged_from: Vec::new(),
-        trials_run,
-        trials_skipped,
+        trials_run: trials.run,
+        trials_skipped: trials.skipped,
         jobs,
         host: Host::current(),
-        started_at,
+        started_at: start.started_at,
         wall_time_seconds: 0.0,
-    };
-    if let Some(shard) = options.shard {
-        manifest.wall_time_seconds = started.elapsed().as_secs_f64();
-        let path = experiment_dir.join(shard_manifest_file(shard.index, shard.count));
-        write_atomically(&path, &manifest.to_json(&path)?)?;
-        return Ok(RunSummary {
-            experiment_dir,
-            trials_run,
-            trials_skipped,
-            outputs: vec![path],
-            wall_time_seconds: manifest.wall_time_seconds,
-        });
     }
-    // On the run's own pool, so that --jobs also bounds the re-scoring.
-    let (mut outputs, figure_result) =
-        pool.install(|| write_outputs(&experiment_dir, &manifest, &finished))?;
-    manifest.wall_time_seconds = started.elapsed().as_secs_f64();
-    let path = experiment_dir.join(MANIFEST_FILE);
-    write_atomically(&path, &manifest.to_json(&path)?)?;
-    outputs.push(path);
-    figure_result?;
-    Ok(RunSummary {
-        experiment_dir,
-        trials_run,
-        trials_skipped,
-        outputs,
-        wall_time_seconds: manifest.wall_time_seconds,
-    })
 }
 
 /// The worker threads of `--jobs` (`None`: one per available core).
@@ -590,144 +661,15 @@ pub fn merge(
             message: "no directory given".to_owned(),
         });
     };
-    let mut manifests = Vec::new();
-    for dir in shard_dirs {
-        manifests.extend(read_manifests(dir)?);
-    }
-    let (_, reference) = &manifests[0];
-    for (path, manifest) in &manifests {
-        if manifest.experiment != reference.experiment
-            || manifest.config_hash != reference.config_hash
-        {
-            return Err(ExperimentError::Merge {
-                path: path.clone(),
-                message: format!(
-                    "experiment `{}` with configuration hash {}, but {} holds `{}` with hash {}",
-                    manifest.experiment,
-                    manifest.config_hash,
-                    first_dir.display(),
-                    reference.experiment,
-                    reference.config_hash
-                ),
-            });
-        }
-    }
-    let mut seeds: Vec<u64> = manifests
-        .iter()
-        .flat_map(|(_, manifest)| manifest.seeds.iter().copied())
-        .collect();
-    seeds.sort_unstable();
-    seeds.dedup();
-
-    let mut by_stem: BTreeMap<String, (PathBuf, TrialRecord, Vec<u8>)> = BTreeMap::new();
-    for dir in shard_dirs {
-        if !trials::trials_dir(dir).exists() {
-            continue;
-        }
-        for record in trials::read_all(dir)? {
-            let path = trial_path(dir, &record.spec);
-            if record.config_hash != reference.config_hash
-                || record.experiment != reference.experiment
-            {
-                return Err(ExperimentError::ConfigMismatch {
-                    path,
-                    stored: record.config_hash,
-                    expected: reference.config_hash.clone(),
-                });
-            }
-            let bytes = record.to_json(&path)?;
-            let stem = record.spec.file_stem();
-            if let Some((other_path, _, other_bytes)) = by_stem.get(&stem) {
-                if *other_bytes != bytes {
-                    return Err(ExperimentError::Merge {
-                        path,
-                        message: format!(
-                            "differs from {} (the same trial with other results)",
-                            other_path.display()
-                        ),
-                    });
-                }
-                continue;
-            }
-            by_stem.insert(stem, (path, record, bytes));
-        }
-    }
-    let expected = seeds.len() * reference.planners.len();
-    let present: Vec<&TrialRecord> = by_stem
-        .values()
-        .map(|(_, record, _)| record)
-        .filter(|record| {
-            seeds.contains(&record.spec.seed_index)
-                && reference.planners.contains(&record.spec.planner)
-        })
-        .collect();
-    if present.len() < expected {
-        let missing: Vec<String> = seeds
-            .iter()
-            .flat_map(|seed| {
-                reference
-                    .planners
-                    .iter()
-                    .map(move |planner| (planner, *seed))
-            })
-            .filter(|(planner, seed)| {
-                !present.iter().any(|record| {
-                    &&record.spec.planner == planner && record.spec.seed_index == *seed
-                })
-            })
-            .map(|(planner, seed)| format!("{planner}-seed{seed:04}"))
-            .collect();
-        return Err(ExperimentError::MissingResults {
-            path: first_dir.clone(),
-            message: format!(
-                "{} of {expected} trials missing (first: {}); merge every shard",
-                missing.len(),
-                missing.first().map_or("?", String::as_str)
-            ),
-        });
-    }
+    let manifests = read_shard_manifests(shard_dirs)?;
+    let reference = &manifests[0].1;
+    let seeds = merged_seeds(&manifests);
+    let trials = collect_shard_trials(shard_dirs, reference)?;
+    check_complete(&trials, &seeds, reference, first_dir)?;
 
     let experiment_dir = out_dir.join(&reference.experiment);
-    let mut records = Vec::with_capacity(present.len());
-    for (_, record, bytes) in by_stem.values() {
-        let path = trial_path(&experiment_dir, &record.spec);
-        let unchanged = std::fs::read(&path).is_ok_and(|existing| existing == *bytes);
-        if !unchanged {
-            write_atomically(&path, bytes)?;
-        }
-        if seeds.contains(&record.spec.seed_index)
-            && reference.planners.contains(&record.spec.planner)
-        {
-            records.push(record.clone());
-        }
-    }
-    records.sort_by_key(|record| record.spec.trial_index);
-    let (git_revision, git_dirty) = manifest::git_revision(source_dir);
-    let merged_from: Vec<String> = shard_dirs
-        .iter()
-        .map(|dir| dir.display().to_string())
-        .collect();
-    let mut merged = Manifest {
-        git_revision,
-        git_dirty,
-        seeds,
-        shard: None,
-        merged_from,
-        trials_run: manifests
-            .iter()
-            .map(|(_, manifest)| manifest.trials_run)
-            .sum(),
-        trials_skipped: 0,
-        jobs: manifests
-            .iter()
-            .map(|(_, manifest)| manifest.jobs)
-            .max()
-            .unwrap_or(1),
-        host: Host::current(),
-        started_at,
-        wall_time_seconds: 0.0,
-        ..reference.clone()
-    };
+    let records = write_merged_trials(&experiment_dir, &trials, &seeds, reference)?;
+    let mut merged = merged_manifest(&manifests, seeds, shard_dirs, source_dir, started_at);
     let (mut outputs, figure_result) = write_outputs(&experiment_dir, &merged, &records)?;
     // A merged run's wall time: the sum over the shards' runs plus the merge itself.
     merged.wall_time_seconds = manifests
@@ -746,6 +688,211 @@ pub fn merge(
         outputs,
         wall_time_seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// The manifests of every shard directory, in order, checked to be of one experiment and
+/// configuration hash (those of the first manifest, which the merge takes as its reference).
+fn read_shard_manifests(
+    shard_dirs: &[PathBuf],
+) -> Result<Vec<(PathBuf, Manifest)>, ExperimentError> {
+    let mut manifests = Vec::new();
+    for dir in shard_dirs {
+        manifests.extend(read_manifests(dir)?);
+    }
+    let (_, reference) = &manifests[0];
+    for (path, manifest) in &manifests {
+        if manifest.experiment != reference.experiment
+            || manifest.config_hash != reference.config_hash
+        {
+            return Err(ExperimentError::Merge {
+                path: path.clone(),
+                message: format!(
+                    "experiment `{}` with configuration hash {}, but {} holds `{}` with hash {}",
+                    manifest.experiment,
+                    manifest.config_hash,
+                    shard_dirs[0].display(),
+                    reference.experiment,
+                    reference.config_hash
+                ),
+            });
+        }
+    }
+    Ok(manifests)
+}
+
+/// The seed indices of all the manifests, sorted, each once.
+fn merged_seeds(manifests: &[(PathBuf, Manifest)]) -> Vec<u64> {
+    let mut seeds: Vec<u64> = manifests
+        .iter()
+        .flat_map(|(_, manifest)| manifest.seeds.iter().copied())
+        .collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    seeds
+}
+
+/// A trial as a shard holds it: its file, its record, and the bytes the merge writes for it.
+struct ShardTrial {
+    path: PathBuf,
+    record: TrialRecord,
+    bytes: Vec<u8>,
+}
+
+/// Every trial of the shard directories by file stem, each checked to be of the `reference`
+/// experiment and configuration; a trial held by several shards must be the same in all.
+fn collect_shard_trials(
+    shard_dirs: &[PathBuf],
+    reference: &Manifest,
+) -> Result<BTreeMap<String, ShardTrial>, ExperimentError> {
+    let mut by_stem: BTreeMap<String, ShardTrial> = BTreeMap::new();
+    for dir in shard_dirs {
+        if !trials::trials_dir(dir).exists() {
+            continue;
+        }
+        for record in trials::read_all(dir)? {
+            let path = trial_path(dir, &record.spec);
+            if record.config_hash != reference.config_hash
+                || record.experiment != reference.experiment
+            {
+                return Err(ExperimentError::ConfigMismatch {
+                    path,
+                    stored: record.config_hash,
+                    expected: reference.config_hash.clone(),
+                });
+            }
+            let bytes = record.to_json(&path)?;
+            let stem = record.spec.file_stem();
+            if let Some(other) = by_stem.get(&stem) {
+                if other.bytes != bytes {
+                    return Err(ExperimentError::Merge {
+                        path,
+                        message: format!(
+                            "differs from {} (the same trial with other results)",
+                            other.path.display()
+                        ),
+                    });
+                }
+                continue;
+            }
+            by_stem.insert(
+                stem,
+                ShardTrial {
+                    path,
+                    record,
+                    bytes,
+                },
+            );
+        }
+    }
+    Ok(by_stem)
+}
+
+/// Whether `record` is one of the merged experiment's trials: of one of its `seeds` and of a
+/// planner of the `reference` manifest.
+fn in_merge(record: &TrialRecord, seeds: &[u64], reference: &Manifest) -> bool {
+    seeds.contains(&record.spec.seed_index) && reference.planners.contains(&record.spec.planner)
+}
+
+/// An error naming `first_dir` and the first missing trial unless `trials` hold every planner
+/// of the `reference` manifest on every one of the `seeds`.
+fn check_complete(
+    trials: &BTreeMap<String, ShardTrial>,
+    seeds: &[u64],
+    reference: &Manifest,
+    first_dir: &Path,
+) -> Result<(), ExperimentError> {
+    let expected = seeds.len() * reference.planners.len();
+    let present: Vec<&TrialRecord> = trials
+        .values()
+        .map(|trial| &trial.record)
+        .filter(|record| in_merge(record, seeds, reference))
+        .collect();
+    if present.len() >= expected {
+        return Ok(());
+    }
+    let missing: Vec<String> = seeds
+        .iter()
+        .flat_map(|seed| {
+            reference
+                .planners
+                .iter()
+                .map(move |planner| (planner, *seed))
+        })
+        .filter(|(planner, seed)| {
+            !present
+                .iter()
+                .any(|record| &&record.spec.planner == planner && record.spec.seed_index == *seed)
+        })
+        .map(|(planner, seed)| format!("{planner}-seed{seed:04}"))
+        .collect();
+    Err(ExperimentError::MissingResults {
+        path: first_dir.to_path_buf(),
+        message: format!(
+            "{} of {expected} trials missing (first: {}); merge every shard",
+            missing.len(),
+            missing.first().map_or("?", String::as_str)
+        ),
+    })
+}
+
+/// Writes every trial into `experiment_dir` (leaving a file that already holds the same bytes
+/// alone) and returns the merged experiment's trials in trial order.
+fn write_merged_trials(
+    experiment_dir: &Path,
+    trials: &BTreeMap<String, ShardTrial>,
+    seeds: &[u64],
+    reference: &Manifest,
+) -> Result<Vec<TrialRecord>, ExperimentError> {
+    let mut records = Vec::with_capacity(trials.len());
+    for trial in trials.values() {
+        let path = trial_path(experiment_dir, &trial.record.spec);
+        let unchanged = std::fs::read(&path).is_ok_and(|existing| existing == trial.bytes);
+        if !unchanged {
+            write_atomically(&path, &trial.bytes)?;
+        }
+        if in_merge(&trial.record, seeds, reference) {
+            records.push(trial.record.clone());
+        }
+    }
+    records.sort_by_key(|record| record.spec.trial_index);
+    Ok(records)
+}
+
+/// The manifest of the merge of `manifests` (the first one the reference), over `seeds`, from
+/// `shard_dirs`, started at `started_at` (its wall time still 0).
+fn merged_manifest(
+    manifests: &[(PathBuf, Manifest)],
+    seeds: Vec<u64>,
+    shard_dirs: &[PathBuf],
+    source_dir: &Path,
+    started_at: String,
+) -> Manifest {
+    let (git_revision, git_dirty) = manifest::git_revision(source_dir);
+    let merged_from: Vec<String> = shard_dirs
+        .iter()
+        .map(|dir| dir.display().to_string())
+        .collect();
+    Manifest {
+        git_revision,
+        git_dirty,
+        seeds,
+        shard: None,
+        merged_from,
+        trials_run: manifests
+            .iter()
+            .map(|(_, manifest)| manifest.trials_run)
+            .sum(),
+        trials_skipped: 0,
+        jobs: manifests
+            .iter()
+            .map(|(_, manifest)| manifest.jobs)
+            .max()
+            .unwrap_or(1),
+        host: Host::current(),
+        started_at,
+        wall_time_seconds: 0.0,
+        ..manifests[0].1.clone()
+    }
 }
 
 /// Rewrites the summary, tables, report and figures of an experiment directory from its stored

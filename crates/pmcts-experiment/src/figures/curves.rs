@@ -34,17 +34,7 @@ pub(crate) fn draw_curves(
             .map(|(_, trials)| trials.len())
             .max()
             .unwrap_or(0);
-        let title = if metrics.len() == 1 {
-            format!(
-                "{} (mean and 95% interval of the mean over {seeds} seeds)",
-                metrics[0].title()
-            )
-        } else {
-            format!(
-                "errors on the estimation grid, log scale (mean and 95% interval of the mean over {seeds} seeds)"
-            )
-        };
-        let root = root.titled(&title, font(21))?;
+        let root = root.titled(&curves_title(metrics, seeds), font(21))?;
         let panels = if metrics.len() == 1 {
             vec![root.clone()]
         } else {
@@ -60,54 +50,78 @@ pub(crate) fn draw_curves(
                     (index, *planner, mean_curve(trials, *metric, &grid))
                 })
                 .collect();
-            let finite = |value: &f64| value.is_finite();
-            let highest = curves
-                .iter()
-                .flat_map(|(_, _, curve)| curve.iter().map(|point| point.high))
-                .filter(finite)
-                .fold(0.0_f64, f64::max);
             let caption = (metrics.len() > 1).then(|| metric.title());
-            if metric.higher_is_better() {
-                // A fraction: a linear axis over [0, 1].
-                let panel = Panel {
-                    caption,
-                    metric: *metric,
-                    right,
-                    legend_at_top: false,
-                };
-                panel.draw(area, 0.0..highest.max(1.0), &curves)?;
-            } else {
-                // Errors fall by orders of magnitude over a mission: a logarithmic axis shows the
-                // late-mission differences. The band's lower edge is clipped at the axis' bottom.
-                let lowest = curves
-                    .iter()
-                    .flat_map(|(_, _, curve)| {
-                        curve.iter().flat_map(|point| [point.low, point.mean])
-                    })
-                    .filter(|value| value.is_finite() && *value > 0.0)
-                    .fold(f64::INFINITY, f64::min);
-                let (bottom, top) = if lowest.is_finite() && highest > lowest {
-                    (0.8 * lowest, 1.25 * highest)
-                } else {
-                    (1e-3, 1.0)
-                };
-                let panel = Panel {
-                    caption,
-                    metric: *metric,
-                    right,
-                    legend_at_top: true,
-                };
-                panel.draw(
-                    area,
-                    (bottom..top)
-                        .log_scale()
-                        .with_key_points(log_ticks(bottom, top)),
-                    &curves,
-                )?;
-            }
+            draw_metric_panel(area, *metric, caption, right, &curves)?;
         }
         Ok(())
     })
+}
+
+/// The title of a curve figure of `metrics` over `seeds` seeds.
+fn curves_title(metrics: &[Metric], seeds: usize) -> String {
+    if metrics.len() == 1 {
+        format!(
+            "{} (mean and 95% interval of the mean over {seeds} seeds)",
+            metrics[0].title()
+        )
+    } else {
+        format!(
+            "errors on the estimation grid, log scale (mean and 95% interval of the mean over {seeds} seeds)"
+        )
+    }
+}
+
+/// Draws the panel of `metric` in `area`, its x axis from 0 to `right` samples: a fraction on a
+/// linear axis with the legend below, an error on a logarithmic axis with the legend above.
+fn draw_metric_panel(
+    area: &DrawingArea<PngBackend, Shift>,
+    metric: Metric,
+    caption: Option<&str>,
+    right: f64,
+    curves: &[(usize, &str, Vec<CurvePoint>)],
+) -> DrawResult {
+    let finite = |value: &f64| value.is_finite();
+    let highest = curves
+        .iter()
+        .flat_map(|(_, _, curve)| curve.iter().map(|point| point.high))
+        .filter(finite)
+        .fold(0.0_f64, f64::max);
+    if metric.higher_is_better() {
+        // A fraction: a linear axis over [0, 1].
+        let panel = Panel {
+            caption,
+            metric,
+            right,
+            legend_at_top: false,
+        };
+        panel.draw(area, 0.0..highest.max(1.0), curves)
+    } else {
+        // Errors fall by orders of magnitude over a mission: a logarithmic axis shows the
+        // late-mission differences. The band's lower edge is clipped at the axis' bottom.
+        let lowest = curves
+            .iter()
+            .flat_map(|(_, _, curve)| curve.iter().flat_map(|point| [point.low, point.mean]))
+            .filter(|value| value.is_finite() && *value > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let (bottom, top) = if lowest.is_finite() && highest > lowest {
+            (0.8 * lowest, 1.25 * highest)
+        } else {
+            (1e-3, 1.0)
+        };
+        let panel = Panel {
+            caption,
+            metric,
+            right,
+            legend_at_top: true,
+        };
+        panel.draw(
+            area,
+            (bottom..top)
+                .log_scale()
+                .with_key_points(log_ticks(bottom, top)),
+            curves,
+        )
+    }
 }
 
 /// One panel of a curve figure.
