@@ -61,6 +61,7 @@ mod error;
 mod experiment;
 mod figures;
 pub mod manifest;
+mod markdown;
 mod progress;
 mod report;
 pub mod rescore;

@@ -6,6 +6,7 @@
 
 use crate::curves::Metric;
 use crate::figures::{ERRORS_FIGURE, HOTSPOT_FIGURE, paths_figure};
+use crate::markdown::{Align, MarkdownTable};
 use crate::rescore::Rescoring;
 use crate::spread::{REPORT_BLOCKS, sample_spread};
 use crate::stats::{PairedComparison, Spread};
@@ -148,8 +149,14 @@ fn driving_section(
          readings dropped as not finite (0 when the robot stays on water, summed over the \
          seeds) and the distance driven (mean ± std, km).{least}\n"
     );
-    text.push_str("| planner | budget | stuck | cap | dropped readings | distance (km) |\n");
-    text.push_str("|---|---:|---:|---:|---:|---:|\n");
+    let mut table = MarkdownTable::header([
+        ("planner", Align::Left),
+        ("budget", Align::Right),
+        ("stuck", Align::Right),
+        ("cap", Align::Right),
+        ("dropped readings", Align::Right),
+        ("distance (km)", Align::Right),
+    ]);
     for (planner, own) in by_planner {
         let count = |label: &str| {
             own.iter()
@@ -158,15 +165,16 @@ fn driving_section(
         };
         let dropped: usize = own.iter().map(|r| r.outcome.dropped_samples).sum();
         let distances: Vec<f64> = own.iter().map(|r| r.outcome.distance / 1e3).collect();
-        let _ = writeln!(
-            text,
-            "| {planner} | {} | {} | {} | {dropped} | {} |",
-            count("budget"),
-            count("stuck"),
-            count("decision_cap"),
-            mean_std(&Spread::of(&distances))
-        );
+        table.row([
+            planner.to_string(),
+            count("budget").to_string(),
+            count("stuck").to_string(),
+            count("decision_cap").to_string(),
+            dropped.to_string(),
+            mean_std(&Spread::of(&distances)),
+        ]);
     }
+    table.write_to(text);
 }
 
 /// The trials of each planner, in configuration order.
@@ -238,18 +246,12 @@ fn header_section(text: &mut String, context: &ReportContext<'_>, records: &[Tri
     );
 }
 
-/// The header and alignment rows of a table with `leading` columns and one per metric.
-fn metric_table_header(text: &mut String, leading: &str, alignment: &str) {
-    text.push_str(leading);
-    for metric in Metric::ALL {
-        let _ = write!(text, " {} |", metric.title());
-    }
-    text.push('\n');
-    text.push_str(alignment);
-    for _ in Metric::ALL {
-        text.push_str("---:|");
-    }
-    text.push('\n');
+/// A table of the `leading` columns and then one (right-aligned) per metric.
+fn metric_table(leading: &[(&str, Align)]) -> MarkdownTable {
+    let metrics = Metric::ALL
+        .iter()
+        .map(|metric| (metric.title(), Align::Right));
+    MarkdownTable::header(leading.iter().copied().chain(metrics))
 }
 
 /// "Final metrics": every metric after the last decision, per planner.
@@ -261,7 +263,11 @@ fn final_metrics_section(text: &mut String, by_planner: &ByPlanner<'_>) {
          mission (samples: the mean final sample count). Errors: lower is better; hotspot-sample fraction: higher means more samples in \
          the hotspots (cells above the ground truth's median).\n"
     );
-    metric_table_header(text, "| planner | seeds | samples |", "|---|---:|---:|");
+    let mut table = metric_table(&[
+        ("planner", Align::Left),
+        ("seeds", Align::Right),
+        ("samples", Align::Right),
+    ]);
     for (planner, own) in by_planner {
         let samples: Vec<f64> = own
             .iter()
@@ -279,15 +285,16 @@ fn final_metrics_section(text: &mut String, by_planner: &ByPlanner<'_>) {
         } else {
             "n/a".to_owned()
         };
-        let _ = write!(text, "| {planner} | {} | {mean_samples} |", own.len());
+        let mut cells = vec![planner.to_string(), own.len().to_string(), mean_samples];
         for metric in Metric::ALL {
             let values: Vec<f64> = final_values(own, Final::Metric(metric))
                 .into_values()
                 .collect();
-            let _ = write!(text, " {} |", mean_std(&Spread::of(&values)));
+            cells.push(mean_std(&Spread::of(&values)));
         }
-        text.push('\n');
+        table.row(cells);
     }
+    table.write_to(text);
 }
 
 /// "Sample spread": coverage and spread entropy per planner.
@@ -300,17 +307,21 @@ fn spread_section(text: &mut String, by_planner: &ByPlanner<'_>) {
          rectangles with at least one sample; spread entropy is the entropy of the samples over \
          the rectangles divided by its maximum (1: perfectly even, 0: all in one rectangle).\n"
     );
-    text.push_str("| planner | sample coverage | spread entropy |\n|---|---:|---:|\n");
+    let mut table = MarkdownTable::header([
+        ("planner", Align::Left),
+        ("sample coverage", Align::Right),
+        ("spread entropy", Align::Right),
+    ]);
     for (planner, own) in by_planner {
         let coverage: Vec<f64> = final_values(own, Final::Coverage).into_values().collect();
         let entropy: Vec<f64> = final_values(own, Final::Entropy).into_values().collect();
-        let _ = writeln!(
-            text,
-            "| {planner} | {} | {} |",
+        table.row([
+            planner.to_string(),
             mean_std(&Spread::of(&coverage)),
-            mean_std(&Spread::of(&entropy))
-        );
+            mean_std(&Spread::of(&entropy)),
+        ]);
     }
+    table.write_to(text);
 }
 
 /// "Under common hyperparameters": the final metrics of the maps re-scored with one fit per
@@ -325,7 +336,7 @@ fn rescore_section(text: &mut String, context: &ReportContext<'_>, rescoring: &R
          the planners sampled, not from what their own refits learned. Mean ± standard \
          deviation across seeds of the last metric point of each trial.\n"
     );
-    metric_table_header(text, "| planner | seeds |", "|---|---:|");
+    let mut table = metric_table(&[("planner", Align::Left), ("seeds", Align::Right)]);
     for planner in context.planners {
         let seeds: Vec<u64> = rescoring
             .fits
@@ -333,37 +344,42 @@ fn rescore_section(text: &mut String, context: &ReportContext<'_>, rescoring: &R
             .map(|fit| fit.seed_index)
             .filter(|&seed| rescoring.final_value(planner, seed, Metric::Rmse).is_some())
             .collect();
-        let _ = write!(text, "| {planner} | {} |", seeds.len());
+        let mut cells = vec![planner.clone(), seeds.len().to_string()];
         for metric in Metric::ALL {
             let values: Vec<f64> = seeds
                 .iter()
                 .filter_map(|&seed| rescoring.final_value(planner, seed, metric))
                 .collect();
-            let _ = write!(text, " {} |", mean_std(&Spread::of(&values)));
+            cells.push(mean_std(&Spread::of(&values)));
         }
-        text.push('\n');
+        table.row(cells);
     }
-    let _ = writeln!(
-        text,
-        "\n| seed | signal variance | length scale (m) | noise variance | union samples | fit |\n\
-         |---:|---:|---:|---:|---:|---|"
-    );
+    table.write_to(text);
+    text.push('\n');
+    let mut fits = MarkdownTable::header([
+        ("seed", Align::Right),
+        ("signal variance", Align::Right),
+        ("length scale (m)", Align::Right),
+        ("noise variance", Align::Right),
+        ("union samples", Align::Right),
+        ("fit", Align::Left),
+    ]);
     for fit in &rescoring.fits {
         let h = fit.hyperparameters;
         let status = fit.failure.as_deref().map_or_else(
             || "ok".to_owned(),
             |failure| format!("**failed, initial values used**: {failure}"),
         );
-        let _ = writeln!(
-            text,
-            "| {} | {} | {} | {} | {} | {status} |",
-            fit.seed_index,
+        fits.row([
+            fit.seed_index.to_string(),
             significant(h.signal_variance),
             significant(h.length_scale),
             significant(h.noise_variance),
-            fit.union_samples
-        );
+            fit.union_samples.to_string(),
+            status,
+        ]);
     }
+    fits.write_to(text);
     for skipped in &rescoring.skipped {
         let _ = writeln!(
             text,
@@ -387,17 +403,13 @@ fn along_the_mission_section(
     );
     for metric in [Metric::Rmse, Metric::HotspotRmse, Metric::HotspotFraction] {
         let _ = writeln!(text, "{}:\n", metric.title());
-        text.push_str("| samples |");
-        for (planner, _) in by_planner {
-            let _ = write!(text, " {planner} |");
-        }
-        text.push_str("\n|---:|");
-        for _ in by_planner {
-            text.push_str("---:|");
-        }
-        text.push('\n');
+        let planners = by_planner
+            .iter()
+            .map(|(planner, _)| (planner.as_str(), Align::Right));
+        let mut table =
+            MarkdownTable::header([("samples", Align::Right)].into_iter().chain(planners));
         for &count in context.summary_samples {
-            let _ = write!(text, "| {count} |");
+            let mut cells = vec![count.to_string()];
             for (_, own) in by_planner {
                 let values: Vec<f64> = own
                     .iter()
@@ -405,10 +417,11 @@ fn along_the_mission_section(
                         record_at(&record.outcome.decisions, count).map(|d| d.metric(metric))
                     })
                     .collect();
-                let _ = write!(text, " {} |", significant(Spread::of(&values).mean));
+                cells.push(significant(Spread::of(&values).mean));
             }
-            text.push('\n');
+            table.row(cells);
         }
+        table.write_to(text);
         text.push('\n');
     }
 }
@@ -426,23 +439,32 @@ fn comparisons_section(text: &mut String, by_planner: &ByPlanner<'_>) {
     for (a_index, (a_name, a_records)) in by_planner.iter().enumerate() {
         for (b_name, b_records) in by_planner.iter().skip(a_index + 1) {
             let _ = writeln!(text, "### {b_name} − {a_name}\n");
-            text.push_str("| metric | pairs | mean B − A | 95% interval | t | p (t) | B > A | B < A | p (sign) |\n");
-            text.push_str("|---|---:|---:|---|---:|---:|---:|---:|---:|\n");
+            let mut table = MarkdownTable::header([
+                ("metric", Align::Left),
+                ("pairs", Align::Right),
+                ("mean B − A", Align::Right),
+                ("95% interval", Align::Left),
+                ("t", Align::Right),
+                ("p (t)", Align::Right),
+                ("B > A", Align::Right),
+                ("B < A", Align::Right),
+                ("p (sign)", Align::Right),
+            ]);
             for quantity in Final::ALL {
-                comparison_row(text, quantity, a_records, b_records);
+                table.row(comparison_cells(quantity, a_records, b_records));
             }
+            table.write_to(text);
             text.push('\n');
         }
     }
 }
 
-/// One row of a paired comparison: `quantity` of B minus A, seed by seed.
-fn comparison_row(
-    text: &mut String,
+/// The cells of one row of a paired comparison: `quantity` of B minus A, seed by seed.
+fn comparison_cells(
     quantity: Final,
     a_records: &[&TrialRecord],
     b_records: &[&TrialRecord],
-) {
+) -> [String; 9] {
     let a_values = final_values(a_records, quantity);
     let b_values = final_values(b_records, quantity);
     let (a, b): (Vec<f64>, Vec<f64>) = a_values
@@ -465,17 +487,17 @@ fn comparison_row(
     } else {
         "n/a".to_owned()
     };
-    let _ = writeln!(
-        text,
-        "| {} | {} | {} | {interval} | {t} | {} | {} | {} | {} |",
-        quantity.title(),
-        comparison.pairs,
+    [
+        quantity.title().to_owned(),
+        comparison.pairs.to_string(),
         significant(spread.mean),
+        interval,
+        t,
         p_value(comparison.t_p_value),
-        comparison.b_greater,
-        comparison.b_less,
+        comparison.b_greater.to_string(),
+        comparison.b_less.to_string(),
         p_value(comparison.sign_p_value),
-    );
+    ]
 }
 
 /// "Figures": the error and hotspot curves, and each planner's path figure.

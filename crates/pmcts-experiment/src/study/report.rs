@@ -7,6 +7,7 @@
 //! median; `peak`: above the midpoint of its range). The CSV tables carry both as columns, the
 //! report as words.
 
+use crate::markdown::{Align, MarkdownTable};
 use crate::report::{p_value, significant};
 use crate::stats::Spread;
 use crate::study::config::{StudyConfig, condition_label};
@@ -160,22 +161,26 @@ fn introduction(text: &mut String, config: &StudyConfig) {
 /// The table of conditions.
 fn conditions_table(text: &mut String, config: &StudyConfig) {
     let _ = writeln!(text, "## Conditions\n");
-    let _ = writeln!(text, "| condition | factor | level | pre-registered |");
-    let _ = writeln!(text, "|---|---|---|---|");
+    let mut table = MarkdownTable::header([
+        ("condition", Align::Left),
+        ("factor", Align::Left),
+        ("level", Align::Left),
+        ("pre-registered", Align::Left),
+    ]);
     for (condition, _) in &config.conditions {
-        let _ = writeln!(
-            text,
-            "| {} | {} | {} | {} |",
-            condition.name,
-            condition.factor,
-            condition.level,
-            if condition.registered {
-                "yes"
-            } else {
-                "no, added later"
-            }
-        );
+        let registered = if condition.registered {
+            "yes"
+        } else {
+            "no, added later"
+        };
+        table.row([
+            condition.name.as_str(),
+            condition.factor.as_str(),
+            condition.level.as_str(),
+            registered,
+        ]);
     }
+    table.write_to(text);
 }
 
 /// A mean with its 95% interval.
@@ -193,30 +198,30 @@ fn mean_and_interval(values: &[f64]) -> String {
 /// "Final metrics per planner": every measure and the samples per decision.
 fn final_metrics_table(text: &mut String, config: &StudyConfig, results: &[ConditionResults<'_>]) {
     let _ = writeln!(text, "\n## Final metrics per planner\n");
-    text.push_str("| condition | planner |");
-    for measure in MEASURES {
-        let _ = write!(text, " {} |", measure.title());
-    }
-    text.push_str(" samples per decision |\n|---|---|");
-    for _ in MEASURES {
-        text.push_str("---|");
-    }
-    text.push_str("---|\n");
+    let mut columns = vec![
+        ("condition".to_owned(), Align::Left),
+        ("planner".to_owned(), Align::Left),
+    ];
+    columns.extend(
+        MEASURES
+            .iter()
+            .map(|measure| (measure.title(), Align::Left)),
+    );
+    columns.push(("samples per decision".to_owned(), Align::Left));
+    let mut table = MarkdownTable::header(columns);
     for (result, (_, experiment)) in results.iter().zip(&config.conditions) {
         for planner in experiment.planner_labels() {
-            let mut cells: Vec<String> = MEASURES
-                .iter()
-                .map(|&measure| mean_and_interval(&result.measure_finals(&planner, measure)))
-                .collect();
-            cells.push(mean_and_interval(&result.samples_per_decision(&planner)));
-            let _ = writeln!(
-                text,
-                "| {} | {planner} | {} |",
-                condition_label(result.condition),
-                cells.join(" | ")
+            let mut cells = vec![condition_label(result.condition), planner.clone()];
+            cells.extend(
+                MEASURES
+                    .iter()
+                    .map(|&measure| mean_and_interval(&result.measure_finals(&planner, measure))),
             );
+            cells.push(mean_and_interval(&result.samples_per_decision(&planner)));
+            table.row(cells);
         }
     }
+    table.write_to(text);
 }
 
 /// "`focus` minus `baseline`": every measure of every condition against one baseline.
@@ -234,11 +239,21 @@ fn baseline_section(
          \"RMSE first below\" is the first sample count at which `{focus}`'s mean RMSE (own fit) \
          is below `{baseline}`'s, \"below from\" the count from which it stays below to the end.\n"
     );
-    let _ = writeln!(
-        text,
-        "| condition | metric | model | hotspot rule | difference [95% interval] | t p | wins / losses | sign p | RMSE first below | below from |"
+    let mut table = MarkdownTable::header(
+        [
+            "condition",
+            "metric",
+            "model",
+            "hotspot rule",
+            "difference [95% interval]",
+            "t p",
+            "wins / losses",
+            "sign p",
+            "RMSE first below",
+            "below from",
+        ]
+        .map(|title| (title, Align::Left)),
     );
-    let _ = writeln!(text, "|---|---|---|---|---|---|---|---|---|---|");
     for row in rows.iter().filter(|r| r.baseline == baseline) {
         // The crossings are of the own-fit RMSE curves: shown on that row only.
         let crossing = |samples: Option<usize>| {
@@ -255,22 +270,25 @@ fn baseline_section(
         } else {
             (d.b_less, d.b_greater)
         };
-        let _ = writeln!(
-            text,
-            "| {} | {} | {} | {} | {} [{}, {}] | {} | {wins} / {losses} | {} | {} | {} |",
+        table.row([
             condition_label(&config.conditions[row.condition].0),
-            row.measure.metric.name(),
-            row.measure.model_title(),
-            row.measure.rule(),
-            significant(d.difference.mean),
-            significant(low),
-            significant(high),
+            row.measure.metric.name().to_owned(),
+            row.measure.model_title().to_owned(),
+            row.measure.rule().to_owned(),
+            format!(
+                "{} [{}, {}]",
+                significant(d.difference.mean),
+                significant(low),
+                significant(high)
+            ),
             p_value(d.t_p_value),
+            format!("{wins} / {losses}"),
             p_value(d.sign_p_value),
             crossing(row.first_below),
             crossing(row.stays_below),
-        );
+        ]);
     }
+    table.write_to(text);
 }
 
 /// "Which worlds favour `focus`": the reference condition's per-world correlations.
@@ -286,24 +304,22 @@ fn diagnostics_section(text: &mut String, config: &StudyConfig, diagnostics: &[W
          source centres; field range: largest minus smallest value on the grid.\n",
         config.study.reference
     );
-    let _ = writeln!(
-        text,
-        "| property | Pearson r (p) | Spearman rho (p) | worlds |"
+    let mut table = MarkdownTable::header(
+        ["property", "Pearson r (p)", "Spearman rho (p)", "worlds"]
+            .map(|title| (title, Align::Left)),
     );
-    let _ = writeln!(text, "|---|---|---|---|");
     let difference: Vec<f64> = diagnostics.iter().map(|d| d.rmse_difference).collect();
     for (name, values) in diagnostic_properties(diagnostics) {
         let (r, rp, n) = pearson(&values, &difference);
         let (rho, rhop, _) = spearman(&values, &difference);
-        let _ = writeln!(
-            text,
-            "| {name} | {} ({}) | {} ({}) | {n} |",
-            significant(r),
-            p_value(rp),
-            significant(rho),
-            p_value(rhop)
-        );
+        table.row([
+            name.to_owned(),
+            format!("{} ({})", significant(r), p_value(rp)),
+            format!("{} ({})", significant(rho), p_value(rhop)),
+            n.to_string(),
+        ]);
     }
+    table.write_to(text);
     let favoured = difference.iter().filter(|d| **d < 0.0).count();
     let _ = writeln!(
         text,
