@@ -25,7 +25,9 @@ pub(crate) enum Model {
 /// re-scored under common hyperparameters. The sample fractions depend on the samples only.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Measure {
+    /// The metric.
     pub(crate) metric: Metric,
+    /// The map it scores.
     pub(crate) model: Model,
 }
 
@@ -106,6 +108,7 @@ pub(crate) const OWN_RMSE: Measure = Measure::own(Metric::Rmse);
 
 /// One condition's results, read back from its `all_decisions.csv` and its `rescored.csv`.
 pub(crate) struct ConditionResults<'a> {
+    /// The condition.
     pub(crate) condition: &'a Condition,
     /// Per planner label, the trials' decision records in seed order.
     pub(crate) trials: BTreeMap<String, Vec<TrialDecisions>>,
@@ -257,11 +260,17 @@ pub(crate) fn interval(spread: &Spread) -> (f64, f64) {
 
 /// One row of the study's comparison table.
 pub(crate) struct ComparisonRow {
+    /// The condition's index, in the study's order.
     pub(crate) condition: usize,
+    /// The baseline planner.
     pub(crate) baseline: String,
+    /// The quantity compared.
     pub(crate) measure: Measure,
+    /// The focus planner's values against the baseline's, paired seed by seed.
     pub(crate) comparison: PairedComparison,
+    /// The first sample count at which the focus planner's mean RMSE is below the baseline's.
     pub(crate) first_below: Option<usize>,
+    /// The sample count from which it stays below to the end.
     pub(crate) stays_below: Option<usize>,
 }
 
