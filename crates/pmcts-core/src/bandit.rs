@@ -22,7 +22,20 @@ use rand_core::RngCore;
 /// With one objective this is UCB1's `sqrt(2 ln n / n_k)`.
 #[inline]
 pub fn pareto_ucb_bonus(n_total: u64, n_pulls: u64, n_objectives: usize) -> f64 {
-    let numerator = 4.0 * libm::log(n_total as f64) + libm::log(n_objectives as f64);
+    pareto_ucb_bonus_over(pareto_ucb_numerator(n_total, n_objectives), n_pulls)
+}
+
+/// The part of [`pareto_ucb_bonus`] that all arms of one selection share, `4 ln n + ln D`:
+/// computed once per selection, so that the logarithms are not taken once per arm.
+#[inline]
+pub(crate) fn pareto_ucb_numerator(n_total: u64, n_objectives: usize) -> f64 {
+    4.0 * libm::log(n_total as f64) + libm::log(n_objectives as f64)
+}
+
+/// [`pareto_ucb_bonus`] of an arm pulled `n_pulls` times, from the selection's
+/// [`pareto_ucb_numerator`] (the same bits).
+#[inline]
+pub(crate) fn pareto_ucb_bonus_over(numerator: f64, n_pulls: u64) -> f64 {
     libm::sqrt(numerator / (2.0 * n_pulls as f64))
 }
 
@@ -163,8 +176,9 @@ impl ParetoUcb {
         }
         let n_total: u64 = self.n_pulls.iter().sum();
         let mut ucb = Vec::with_capacity(self.reward_sums.len());
+        let numerator = pareto_ucb_numerator(n_total, self.n_objectives);
         for (arm, &pulls) in self.n_pulls.iter().enumerate() {
-            let bonus = self.exploration * pareto_ucb_bonus(n_total, pulls, self.n_objectives);
+            let bonus = self.exploration * pareto_ucb_bonus_over(numerator, pulls);
             ucb.extend(self.sums(arm).iter().map(|&s| s / pulls as f64 + bonus));
         }
         Some(ucb)
@@ -310,6 +324,23 @@ mod tests {
         assert!((pareto_ucb_bonus(100, 7, 1) - expected).abs() < 1e-15);
         let two = libm::sqrt((4.0 * libm::log(100.0) + libm::log(2.0)) / 14.0);
         assert!((pareto_ucb_bonus(100, 7, 2) - two).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_shared_numerator_gives_the_same_bits_as_the_whole_bonus() {
+        for (n_total, n_objectives) in [(1, 1), (2, 2), (15, 2), (1_000, 3), (123_457, 2)] {
+            let numerator = pareto_ucb_numerator(n_total, n_objectives);
+            for n_pulls in [1, 2, 7, n_total] {
+                assert_eq!(
+                    pareto_ucb_bonus_over(numerator, n_pulls).to_bits(),
+                    libm::sqrt(
+                        (4.0 * libm::log(n_total as f64) + libm::log(n_objectives as f64))
+                            / (2.0 * n_pulls as f64)
+                    )
+                    .to_bits()
+                );
+            }
+        }
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! One search iteration as named steps (select and expand, roll out, backpropagate), with the
 //! scratch buffers they reuse so that the loop does not allocate.
 
-use crate::bandit::pareto_ucb_bonus;
+use crate::bandit::{pareto_ucb_bonus_over, pareto_ucb_numerator};
 use crate::chooser::{Candidates, ChildChooser};
 use crate::pareto::non_dominated_into;
 use crate::random::uniform_index;
@@ -238,9 +238,10 @@ impl<A: Clone> Search<A> {
         let scratch = &mut self.scratch;
         scratch.ucb.clear();
         scratch.means.clear();
+        let numerator = pareto_ucb_numerator(n_total, d);
         for (child, sums) in children.iter().zip(self.tree.children_reward_sums(&parent)) {
             let n_visits = u64::from(child.n_visits.max(1));
-            let bonus = self.config.exploration * pareto_ucb_bonus(n_total, n_visits, d);
+            let bonus = self.config.exploration * pareto_ucb_bonus_over(numerator, n_visits);
             let scales = scratch.norm_offset.iter().zip(&scratch.norm_scale);
             for (&sum, (&offset, &scale)) in sums.iter().zip(scales) {
                 let normalized = (sum / n_visits as f64 - offset) * scale;
