@@ -25,8 +25,9 @@ use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind, SparseGp}
 use pmcts_motion::{Pose2, Workspace};
 use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig, WorldConfig};
 use pmcts_sim::map::posterior_map;
-use pmcts_sim::planner::{DecisionInputs, Planner};
+use pmcts_sim::planner::Decider;
 use pmcts_sim::primitives::PrimitiveTable;
+use pmcts_sim::problem::DecisionInputs;
 use pmcts_sim::safety::SafeArea;
 use pmcts_sim::{GridSpec, World, run_mission};
 use rand_chacha::ChaCha8Rng;
@@ -150,7 +151,7 @@ fn decision_seconds(world: &World, posterior: &GridPosterior, n: usize) -> f64 {
         name: None,
         chooser: ParetoChooser::Uniform,
     };
-    let mut planner = Planner::new(&planner_config, &mission, world.grid()).expect("planner");
+    let mut planner = Decider::new(&planner_config, &mission, world.grid()).expect("planner");
     let mut mean = vec![0.0; posterior.n_points()];
     let mut std_dev = vec![0.0; posterior.n_points()];
     let workspace = Workspace::new(0.0, EXTENT, 0.0, EXTENT).expect("workspace");

@@ -12,8 +12,9 @@ use pmcts_motion::{Pose2, Workspace};
 use pmcts_sim::config::{
     MissionConfig, ParetoChooser, PlannerConfig, PlanningHorizon, ReturnsKind, WorldConfig,
 };
-use pmcts_sim::planner::{DecisionInputs, Planner};
+use pmcts_sim::planner::Decider;
 use pmcts_sim::primitives::PrimitiveTable;
+use pmcts_sim::problem::DecisionInputs;
 use pmcts_sim::safety::SafeArea;
 use pmcts_sim::world::CellMask;
 use pmcts_sim::{GridSpec, World};
@@ -133,7 +134,7 @@ fn decision(c: &mut Criterion) {
             if n_samples != 1000 && !matches!(planner_config, PlannerConfig::ParetoMcts { .. }) {
                 continue;
             }
-            let mut planner = Planner::new(planner_config, &fixture.mission, fixture.world.grid())
+            let mut planner = Decider::new(planner_config, &fixture.mission, fixture.world.grid())
                 .expect("planner");
             let mut rng = ChaCha8Rng::seed_from_u64(3);
             let inputs = fixture.inputs(n_samples);
@@ -240,7 +241,7 @@ fn decision_horizons(c: &mut Criterion) {
         mission.search.horizon = horizon;
         mission.search.returns = returns;
         let mut planner =
-            Planner::new(&planner_config, &mission, fixture.world.grid()).expect("planner");
+            Decider::new(&planner_config, &mission, fixture.world.grid()).expect("planner");
         if label.ends_with("_uncached") {
             planner.set_path_cache_budget(0);
         }
@@ -256,7 +257,7 @@ fn decision_horizons(c: &mut Criterion) {
     let mut area = fixture.area.clone();
     area.set_lookahead(false);
     let mut planner =
-        Planner::new(&planner_config, &fixture.mission, fixture.world.grid()).expect("planner");
+        Decider::new(&planner_config, &fixture.mission, fixture.world.grid()).expect("planner");
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let inputs = DecisionInputs {
         area: &area,

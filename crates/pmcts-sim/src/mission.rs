@@ -3,7 +3,7 @@
 //! One mission is one planner on one world and seed. Each decision:
 //!
 //! 1. the planner chooses a path from the robot's pose on the GP frozen at that moment
-//!    ([`crate::planner::Planner::decide`]);
+//!    ([`crate::planner::Decider::decide`]);
 //! 2. the robot drives it and measures the field (with the sensor's noise) every sampling
 //!    interval of arc length along it, stopping at the sample budget. The path never leaves
 //!    water ([`crate::safety`]), so no reading is lost; a reading that is not finite would be

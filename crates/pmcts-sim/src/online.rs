@@ -65,8 +65,9 @@ use crate::SimError;
 use crate::config::{
     GpConfig, KernelKind, Lookahead, MissionConfig, PlannerConfig, PriorMeanConfig,
 };
-use crate::planner::{DecisionInputs, LawnmowerState, Motion, Planner};
+use crate::planner::{Decider, LawnmowerState, Motion};
 use crate::primitives::PrimitiveTable;
+use crate::problem::DecisionInputs;
 use crate::record::Sample;
 use crate::safety::SafeArea;
 use crate::world::{GridSpec, Mask, Surroundings};
@@ -240,7 +241,7 @@ pub struct OnlinePlanner {
     planning: GridSpec,
     area: SafeArea,
     table: PrimitiveTable,
-    planner: Planner,
+    planner: Decider,
     state: PlannerState,
     model: Model,
     grid_points: Vec<f64>,
@@ -336,7 +337,7 @@ impl OnlinePlanner {
         let table = PrimitiveTable::new(mission)?;
         let mut safe_area = SafeArea::new(&table, workspace, mask)?;
         safe_area.set_lookahead(mission.robot.lookahead == Lookahead::Always);
-        let mut planner = Planner::new(planner_config, mission, area)?;
+        let mut planner = Decider::new(planner_config, mission, area)?;
         if let Some(lawnmower) = state.lawnmower {
             planner.set_lawnmower_state(lawnmower);
         }
@@ -444,7 +445,7 @@ impl OnlinePlanner {
         Ok(())
     }
 
-    /// Sets the search budget of the next plans (see [`Planner::set_budget`]).
+    /// Sets the search budget of the next plans (see [`Decider::set_budget`]).
     ///
     /// # Errors
     /// [`SimError::InvalidConfig`] for zero iterations or a zero time limit.

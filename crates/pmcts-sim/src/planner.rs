@@ -1,4 +1,9 @@
-//! Planners: Information, UCB, Pareto and weighted-sum MCTS on one engine, and a lawnmower sweep.
+//! One decision of a planner: Information, UCB, Pareto and weighted-sum MCTS on one engine, and
+//! a lawnmower sweep.
+//!
+//! A [`Decider`] answers "where next, from this pose?" once, on the GP frozen at that moment
+//! ([`DecisionInputs`]); the robot's loop around it (observe, update the model, decide) is
+//! [`crate::online::OnlinePlanner`]. A decider is a tree search or a lawnmower, never both.
 //!
 //! Every MCTS planner runs the same [`Search`] (pmcts-core) with the mission's budget, the same
 //! [`InformativePlanning`] problem and the same uniformly random rollouts; they differ only in
@@ -23,14 +28,13 @@
 //! `spacing` apart, back and forth, one primitive length at a time.
 
 use std::f64::consts::PI;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use pmcts_core::chooser::{Candidates, ChildChooser, PreferObjective, Uniform};
+use pmcts_core::chooser::ChooserConfig;
 use pmcts_core::search::{
     Budget, ChildStats, Horizon, NoClock, Normalization, ReturnScaling, Search, SearchConfig,
     SearchResult, StdClock, UniformRollout,
 };
-use pmcts_gp::GridPosterior;
 use pmcts_motion::{DubinsPath, Pose2, dubins};
 use rand_core::RngCore;
 use serde::{Deserialize, Serialize};
@@ -40,8 +44,7 @@ use crate::config::{
     InformationCells, InformativeRoot, MissionConfig, ParetoChooser, PlannerConfig,
     PlanningHorizon, ReturnsKind, SearchSettings,
 };
-use crate::primitives::PrimitiveTable;
-use crate::problem::{CacheStore, InformativePlanning, PlanningState, RewardKind};
+use crate::problem::{CacheStore, DecisionInputs, InformativePlanning, PlanningState, RewardKind};
 use crate::safety::SafeArea;
 use crate::world::GridSpec;
 
@@ -88,34 +91,6 @@ pub fn search_config(settings: &SearchSettings) -> SearchConfig {
         },
         reuse_tree: settings.reuse_tree,
     }
-}
-
-/// What the mission needs to know at a decision.
-#[derive(Debug)]
-pub struct DecisionInputs<'a> {
-    /// The primitives of the mission's robot.
-    pub table: &'a PrimitiveTable,
-    /// The planning grid.
-    pub planning: GridSpec,
-    /// Where the robot may drive: the workspace, the mask and the admissibility rule.
-    pub area: &'a SafeArea,
-    /// Arc length loitered since the last primitive was chosen (see [`crate::safety`]).
-    pub loitered: f64,
-    /// The GP frozen at this decision, over the planning grid.
-    pub posterior: &'a GridPosterior,
-    /// Its predictive mean per cell.
-    pub mean: &'a [f64],
-    /// Its predictive standard deviation per cell.
-    pub std_dev: &'a [f64],
-    /// Samples taken so far.
-    pub samples_taken: usize,
-    /// The mission's sample budget.
-    pub sample_budget: usize,
-    /// Index of this decision, from 0.
-    pub decision: usize,
-    /// When the decision began: a wall-time limit of the search budget counts from here, so
-    /// that the work before the search (the model's numbers, the reward's setup) is inside it.
-    pub started: Instant,
 }
 
 /// A planner's choice: the path to drive.
@@ -189,10 +164,45 @@ pub struct LawnmowerState {
 /// of the paper's 10 km world.
 pub const LAWNMOWER_MAX_DETOURS: u32 = 8;
 
-/// A planner for one mission.
+/// The decision of one planner at one pose: what a [`PlannerConfig`] does each time the robot
+/// asks "where next?" (the robot's loop around it is [`crate::online::OnlinePlanner`]).
 #[derive(Debug)]
-pub struct Planner {
+pub struct Decider {
     config: PlannerConfig,
+    strategy: Strategy,
+}
+
+/// How a [`Decider`] decides.
+#[derive(Debug)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "one per planner, built once and never moved on a hot path"
+)]
+enum Strategy {
+    /// Information, UCB, Pareto or weighted-sum MCTS: a tree search on the frozen GP.
+    Search(TreeSearch),
+    /// The lawnmower sweep, which ignores the model.
+    Lawnmower(Lawnmower),
+}
+
+/// What an MCTS planner scores, from its configuration (see the [module docs](self)).
+#[derive(Clone, Copy, Debug)]
+enum Objective {
+    /// Information MCTS: the variance reduction.
+    Information,
+    /// UCB MCTS with its GP-UCB schedule.
+    Ucb { delta: f64, beta_scale: f64 },
+    /// Pareto MCTS with its chooser.
+    Pareto { chooser: ParetoChooser },
+    /// Weighted-sum MCTS with its weights.
+    WeightedSum { weights: [f64; 2] },
+}
+
+/// An MCTS planner: its engine, its search settings and the last decision's path cache.
+#[derive(Debug)]
+struct TreeSearch {
+    objective: Objective,
+    search: Search<usize>,
     horizon: PlanningHorizon,
     max_tree_samples: Option<usize>,
     informative_root: InformativeRoot,
@@ -200,15 +210,13 @@ pub struct Planner {
     /// With `information_cells = "observable"`, once known: which planning cells the robot may
     /// enter (`None` inside: every cell, so nothing to restrict).
     observable: Option<Option<Vec<bool>>>,
-    search: Option<Search<usize>>,
-    lawnmower: Option<Lawnmower>,
     path_cache_bytes: usize,
     /// The last decision's tree-path cache, emptied at the start of the next one.
     cache: Option<CacheStore>,
 }
 
-impl Planner {
-    /// A planner for `config` with the mission's search budget, over the workspace spanned by
+impl Decider {
+    /// The decider of `config` with the mission's search budget, over the workspace spanned by
     /// `extent` (the lawnmower lays its lanes over it).
     ///
     /// # Errors
@@ -217,48 +225,41 @@ impl Planner {
         config: &PlannerConfig,
         mission: &MissionConfig,
         extent: GridSpec,
-    ) -> Result<Planner, SimError> {
+    ) -> Result<Decider, SimError> {
         config.validate()?;
-        let (search, lawnmower) = match config {
-            PlannerConfig::Lawnmower { spacing, .. } => (
-                None,
-                Some(Lawnmower::new(
-                    extent,
-                    *spacing,
-                    mission.robot.turning_radius,
-                )),
-            ),
-            _ => {
-                let template = reward_template(config);
-                let mut search =
-                    Search::new(search_config(&mission.search), template.n_objectives())
-                        .map_err(|error| SimError::config("mission.search", error.to_string()))?;
-                search
-                    .set_range_floor(&template.range_floor(mission.search.normalization_floor))
-                    .map_err(|error| {
-                        SimError::config("mission.search.normalization_floor", error.to_string())
-                    })?;
-                (Some(search), None)
+        let objective = match config {
+            PlannerConfig::Lawnmower { spacing, .. } => {
+                let lawnmower = Lawnmower::new(extent, *spacing, mission.robot.turning_radius);
+                return Ok(Decider {
+                    config: config.clone(),
+                    strategy: Strategy::Lawnmower(lawnmower),
+                });
+            }
+            PlannerConfig::InformationMcts { .. } => Objective::Information,
+            PlannerConfig::UcbMcts {
+                delta, beta_scale, ..
+            } => Objective::Ucb {
+                delta: *delta,
+                beta_scale: *beta_scale,
+            },
+            PlannerConfig::ParetoMcts { chooser, .. } => Objective::Pareto { chooser: *chooser },
+            PlannerConfig::WeightedSumMcts { weights, .. } => {
+                Objective::WeightedSum { weights: *weights }
             }
         };
-        Ok(Planner {
+        Ok(Decider {
             config: config.clone(),
-            horizon: mission.search.horizon,
-            max_tree_samples: mission.search.max_tree_samples,
-            informative_root: mission.search.informative_root,
-            information_cells: mission.search.information_cells,
-            observable: None,
-            search,
-            lawnmower,
-            path_cache_bytes: crate::problem::DEFAULT_PATH_CACHE_BYTES,
-            cache: None,
+            strategy: Strategy::Search(TreeSearch::new(objective, mission)?),
         })
     }
 
     /// Sets the memory bound of each decision's tree-path cache (bytes; 0 turns it off; see
-    /// [`crate::problem`]). Choices do not depend on it, only the time a decision takes.
+    /// [`crate::problem`]). Choices do not depend on it, only the time a decision takes. No
+    /// effect on the lawnmower.
     pub fn set_path_cache_budget(&mut self, bytes: usize) {
-        self.path_cache_bytes = bytes;
+        if let Strategy::Search(tree) = &mut self.strategy {
+            tree.path_cache_bytes = bytes;
+        }
     }
 
     /// Sets the search budget of the next decisions (iterations, optionally a wall-time limit;
@@ -268,18 +269,22 @@ impl Planner {
     /// # Errors
     /// [`SimError::InvalidConfig`] (key `budget`) for zero iterations or a zero time limit.
     pub fn set_budget(&mut self, budget: Budget) -> Result<(), SimError> {
-        match self.search.as_mut() {
-            Some(search) => search
+        match &mut self.strategy {
+            Strategy::Search(tree) => tree
+                .search
                 .set_budget(budget)
                 .map_err(|error| SimError::config("budget", error.to_string())),
-            None => Ok(()),
+            Strategy::Lawnmower(_) => Ok(()),
         }
     }
 
     /// The search budget of the next decisions (`None` for the lawnmower, which has no
     /// search).
     pub fn budget(&self) -> Option<Budget> {
-        self.search.as_ref().map(|search| search.config().budget)
+        match &self.strategy {
+            Strategy::Search(tree) => Some(tree.search.config().budget),
+            Strategy::Lawnmower(_) => None,
+        }
     }
 
     /// The planner's configuration.
@@ -289,33 +294,70 @@ impl Planner {
 
     /// The lawnmower's progress (`None` for MCTS planners).
     pub fn lawnmower_state(&self) -> Option<LawnmowerState> {
-        self.lawnmower.as_ref().map(|l| l.state)
+        match &self.strategy {
+            Strategy::Lawnmower(lawnmower) => Some(lawnmower.state),
+            Strategy::Search(_) => None,
+        }
     }
 
-    /// Restores the lawnmower's progress from a checkpoint.
+    /// Restores the lawnmower's progress from a checkpoint (no effect on MCTS planners).
     pub fn set_lawnmower_state(&mut self, state: LawnmowerState) {
-        if let Some(lawnmower) = &mut self.lawnmower {
+        if let Strategy::Lawnmower(lawnmower) = &mut self.strategy {
             lawnmower.state = state;
         }
     }
 
     /// Chooses the path to drive from `pose`.
+    ///
+    /// # Errors
+    /// [`SimError::Stuck`] when no motion from `pose` is admissible, [`SimError::NoPath`] for
+    /// a pose with no Dubins path (a non-finite one), [`SimError::Model`] when the frozen GP
+    /// cannot score the decision.
     pub fn decide<R: RngCore>(
         &mut self,
         inputs: &DecisionInputs<'_>,
         pose: Pose2,
         rng: &mut R,
     ) -> Result<Choice, SimError> {
-        let table = inputs.table;
-        if let Some(lawnmower) = &mut self.lawnmower {
-            return lawnmower.decide(inputs, pose);
+        match &mut self.strategy {
+            Strategy::Lawnmower(lawnmower) => lawnmower.decide(inputs, pose),
+            Strategy::Search(tree) => tree.decide(inputs, pose, rng),
         }
-        let Some(search) = self.search.as_mut() else {
-            return Err(SimError::config(
-                "planner.kind",
-                format!("{} has no search", self.config.label()),
-            ));
-        };
+    }
+}
+
+impl TreeSearch {
+    /// The engine of `objective` with the mission's search settings.
+    fn new(objective: Objective, mission: &MissionConfig) -> Result<TreeSearch, SimError> {
+        let template = objective.template();
+        let mut search = Search::new(search_config(&mission.search), template.n_objectives())
+            .map_err(|error| SimError::config("mission.search", error.to_string()))?;
+        search
+            .set_range_floor(&template.range_floor(mission.search.normalization_floor))
+            .map_err(|error| {
+                SimError::config("mission.search.normalization_floor", error.to_string())
+            })?;
+        Ok(TreeSearch {
+            objective,
+            search,
+            horizon: mission.search.horizon,
+            max_tree_samples: mission.search.max_tree_samples,
+            informative_root: mission.search.informative_root,
+            information_cells: mission.search.information_cells,
+            observable: None,
+            path_cache_bytes: crate::problem::DEFAULT_PATH_CACHE_BYTES,
+            cache: None,
+        })
+    }
+
+    /// The MCTS decision from `pose`: the search on this decision's problem, or a loiter, an
+    /// escape or `Stuck` when no primitive is admissible.
+    fn decide<R: RngCore>(
+        &mut self,
+        inputs: &DecisionInputs<'_>,
+        pose: Pose2,
+        rng: &mut R,
+    ) -> Result<Choice, SimError> {
         let mut problem = decision_problem(inputs, self.horizon, self.max_tree_samples);
         let observable = match self.information_cells {
             InformationCells::Observable => self
@@ -325,23 +367,28 @@ impl Planner {
             InformationCells::All => None,
         };
         let n_cells = problem.restrict_information(observable)?;
-        let reward = decision_reward(&self.config, inputs, n_cells, &mut problem, pose);
+        let reward = self.objective.reward(inputs, n_cells, &mut problem, pose);
         problem.set_reward(reward);
         problem.set_path_cache_budget(self.path_cache_bytes);
         if let Some(store) = self.cache.take() {
             problem.reuse_cache(store);
         }
-        let informative_phase = in_informative_phase(&self.config, inputs.samples_taken);
-        let mut chooser = PlanningChooser::of_phase(informative_phase);
+        let informative_phase = self.objective.informative_phase(inputs.samples_taken);
+        let mut chooser = if informative_phase {
+            ChooserConfig::PreferObjective { objective: 0 }
+        } else {
+            ChooserConfig::Uniform
+        };
         // With no admissible primitive there is nothing to search (and a wall-time budget
         // would be spent on empty iterations): loiter, escape or report the robot stuck.
         let mut admissible = Vec::new();
         problem.admissible_from(pose, &mut admissible);
         if admissible.is_empty() {
-            search.reset();
+            self.search.reset();
             return loiter_or_stuck(inputs, pose);
         }
         let root = PlanningState::root(pose);
+        let search = &mut self.search;
         let result = run_search(search, &mut problem, &root, &mut chooser, inputs, rng)?;
         let chosen = root_choice(&result, informative_phase, self.informative_root);
         let primitive = match chosen {
@@ -359,7 +406,8 @@ impl Planner {
         };
         // Kept, not freed here: freeing it takes up to a millisecond, past a wall-time limit.
         self.cache = Some(problem.into_cache());
-        let path = table
+        let path = inputs
+            .table
             .library()
             .path(pose, primitive)
             .ok_or_else(|| non_finite_pose(pose))?;
@@ -376,6 +424,72 @@ impl Planner {
     }
 }
 
+impl Objective {
+    /// The reward kind of the objective, with placeholder parameters (for `D`).
+    fn template(self) -> RewardKind {
+        match self {
+            Objective::Information => RewardKind::Information,
+            Objective::Ucb { .. } => RewardKind::Ucb { beta_sqrt: 0.0 },
+            Objective::Pareto { .. } => RewardKind::Pareto,
+            Objective::WeightedSum { weights } => RewardKind::WeightedSum {
+                weights,
+                scales: [1.0, 1.0],
+            },
+        }
+    }
+
+    /// Whether a Pareto planner with `chooser = { most_informative_first = N }` has taken
+    /// fewer than `N` samples.
+    fn informative_phase(self, samples_taken: usize) -> bool {
+        matches!(
+            self,
+            Objective::Pareto {
+                chooser: ParetoChooser::MostInformativeFirst(first),
+            } if samples_taken < first
+        )
+    }
+
+    /// The reward of this decision: UCB MCTS's `beta_t` at the decision number over `n_cells`
+    /// cells, weighted-sum MCTS's scales from the one-primitive objectives at `pose`.
+    fn reward(
+        self,
+        inputs: &DecisionInputs<'_>,
+        n_cells: usize,
+        problem: &mut InformativePlanning<'_>,
+        pose: Pose2,
+    ) -> RewardKind {
+        match self {
+            Objective::Information => RewardKind::Information,
+            Objective::Ucb { delta, beta_scale } => {
+                let beta = beta_scale * gp_ucb_beta(n_cells, inputs.decision + 1, delta);
+                RewardKind::Ucb {
+                    beta_sqrt: beta.max(0.0).sqrt(),
+                }
+            }
+            Objective::Pareto { .. } => RewardKind::Pareto,
+            Objective::WeightedSum { weights } => {
+                let mut single = Vec::new();
+                problem.single_step_objectives(pose, &mut single);
+                let scale = |objective: usize| {
+                    let largest = single
+                        .iter()
+                        .map(|(_, values)| values[objective].abs())
+                        .fold(0.0, f64::max);
+                    if largest.is_finite() && largest > 0.0 {
+                        largest
+                    } else {
+                        1.0
+                    }
+                };
+                RewardKind::WeightedSum {
+                    weights,
+                    scales: [scale(0), scale(1)],
+                }
+            }
+        }
+    }
+}
+
 /// Runs `search` from `root`. A wall-time budget counts from the decision's start
 /// (`inputs.started`) and needs the system clock; an iteration budget alone never reads it, so
 /// that the same seed gives the same choice.
@@ -383,7 +497,7 @@ fn run_search<R: RngCore>(
     search: &mut Search<usize>,
     problem: &mut InformativePlanning<'_>,
     root: &PlanningState,
-    chooser: &mut PlanningChooser,
+    chooser: &mut ChooserConfig,
     inputs: &DecisionInputs<'_>,
     rng: &mut R,
 ) -> Result<SearchResult<usize>, SimError> {
@@ -432,30 +546,9 @@ fn decision_problem<'a>(
     if let PlanningHorizon::Samples(horizon) = horizon {
         samples_remaining = samples_remaining.min(horizon);
     }
-    let mut problem = InformativePlanning::new(
-        inputs.table,
-        inputs.area,
-        inputs.planning,
-        inputs.posterior,
-        inputs.mean,
-        inputs.std_dev,
-        RewardKind::Information,
-        samples_remaining,
-    );
+    let mut problem = InformativePlanning::new(inputs, RewardKind::Information, samples_remaining);
     problem.set_max_tree_samples(max_tree_samples);
     problem
-}
-
-/// Whether a Pareto planner with `chooser = { most_informative_first = N }` has taken fewer
-/// than `N` samples.
-fn in_informative_phase(config: &PlannerConfig, samples_taken: usize) -> bool {
-    matches!(
-        config,
-        PlannerConfig::ParetoMcts {
-            chooser: ParetoChooser::MostInformativeFirst(first),
-            ..
-        } if samples_taken < *first
-    )
 }
 
 /// The root child to take: in the most-informative phase by `rule` within the root's Pareto
@@ -485,49 +578,6 @@ fn observable_cells(area: &SafeArea, planning: GridSpec) -> Option<Vec<bool>> {
         })
         .collect();
     (!cells.iter().all(|&allowed| allowed)).then_some(cells)
-}
-
-/// The reward of this decision for `config`: UCB MCTS's `beta_t` at the decision number over
-/// `n_cells` cells, weighted-sum MCTS's scales from the one-primitive objectives at `pose`.
-fn decision_reward(
-    config: &PlannerConfig,
-    inputs: &DecisionInputs<'_>,
-    n_cells: usize,
-    problem: &mut InformativePlanning<'_>,
-    pose: Pose2,
-) -> RewardKind {
-    match config {
-        PlannerConfig::InformationMcts { .. } => RewardKind::Information,
-        PlannerConfig::UcbMcts {
-            delta, beta_scale, ..
-        } => {
-            let beta = beta_scale * gp_ucb_beta(n_cells, inputs.decision + 1, *delta);
-            RewardKind::Ucb {
-                beta_sqrt: beta.max(0.0).sqrt(),
-            }
-        }
-        PlannerConfig::ParetoMcts { .. } => RewardKind::Pareto,
-        PlannerConfig::WeightedSumMcts { weights, .. } => {
-            let mut single = Vec::new();
-            problem.single_step_objectives(pose, &mut single);
-            let scale = |objective: usize| {
-                let largest = single
-                    .iter()
-                    .map(|(_, values)| values[objective].abs())
-                    .fold(0.0, f64::max);
-                if largest.is_finite() && largest > 0.0 {
-                    largest
-                } else {
-                    1.0
-                }
-            };
-            RewardKind::WeightedSum {
-                weights: *weights,
-                scales: [scale(0), scale(1)],
-            }
-        }
-        PlannerConfig::Lawnmower { .. } => unreachable!("handled above"),
-    }
 }
 
 /// A choice that is only a path (a sweep, a detour, a loiter or an escape): no search ran.
@@ -583,46 +633,6 @@ fn non_finite_pose(pose: Pose2) -> SimError {
         x: pose.x,
         y: pose.y,
         theta: pose.theta,
-    }
-}
-
-/// The reward kind of a planner, with placeholder parameters (for `D`).
-fn reward_template(config: &PlannerConfig) -> RewardKind {
-    match config {
-        PlannerConfig::ParetoMcts { .. } => RewardKind::Pareto,
-        PlannerConfig::UcbMcts { .. } => RewardKind::Ucb { beta_sqrt: 0.0 },
-        PlannerConfig::WeightedSumMcts { weights, .. } => RewardKind::WeightedSum {
-            weights: *weights,
-            scales: [1.0, 1.0],
-        },
-        _ => RewardKind::Information,
-    }
-}
-
-/// The chooser of one decision.
-#[derive(Clone, Copy, Debug)]
-enum PlanningChooser {
-    Uniform(Uniform),
-    Prefer(PreferObjective),
-}
-
-impl PlanningChooser {
-    /// The most informative child in the most-informative phase, else a uniform choice.
-    fn of_phase(informative_phase: bool) -> PlanningChooser {
-        if informative_phase {
-            PlanningChooser::Prefer(PreferObjective(0))
-        } else {
-            PlanningChooser::Uniform(Uniform)
-        }
-    }
-}
-
-impl ChildChooser for PlanningChooser {
-    fn choose<R: RngCore>(&mut self, candidates: &Candidates<'_>, rng: &mut R) -> usize {
-        match self {
-            PlanningChooser::Uniform(chooser) => chooser.choose(candidates, rng),
-            PlanningChooser::Prefer(chooser) => chooser.choose(candidates, rng),
-        }
     }
 }
 

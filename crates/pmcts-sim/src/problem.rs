@@ -62,6 +62,8 @@
 //! ([`DEFAULT_PATH_CACHE_BYTES`], [`InformativePlanning::set_path_cache_budget`]): past the
 //! bound, new edges are computed as before and not kept.
 
+use std::time::Instant;
+
 use pmcts_core::search::Problem;
 use pmcts_gp::{ConditionerSegment, GridPosterior, SequentialConditioner};
 use pmcts_motion::Pose2;
@@ -71,6 +73,34 @@ use crate::config::NormalizationFloor;
 use crate::primitives::PrimitiveTable;
 use crate::safety::SafeArea;
 use crate::world::GridSpec;
+
+/// What the mission needs to know at a decision.
+#[derive(Debug)]
+pub struct DecisionInputs<'a> {
+    /// The primitives of the mission's robot.
+    pub table: &'a PrimitiveTable,
+    /// The planning grid.
+    pub planning: GridSpec,
+    /// Where the robot may drive: the workspace, the mask and the admissibility rule.
+    pub area: &'a SafeArea,
+    /// Arc length loitered since the last primitive was chosen (see [`crate::safety`]).
+    pub loitered: f64,
+    /// The GP frozen at this decision, over the planning grid.
+    pub posterior: &'a GridPosterior,
+    /// Its predictive mean per cell.
+    pub mean: &'a [f64],
+    /// Its predictive standard deviation per cell.
+    pub std_dev: &'a [f64],
+    /// Samples taken so far.
+    pub samples_taken: usize,
+    /// The mission's sample budget.
+    pub sample_budget: usize,
+    /// Index of this decision, from 0.
+    pub decision: usize,
+    /// When the decision began: a wall-time limit of the search budget counts from here, so
+    /// that the work before the search (the model's numbers, the reward's setup) is inside it.
+    pub started: Instant,
+}
 
 /// The robot's state inside the search tree.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -306,24 +336,28 @@ pub struct InformativePlanning<'a> {
 }
 
 impl<'a> InformativePlanning<'a> {
-    /// The problem of one decision.
+    /// The problem of one decision, on the frozen GP of `inputs`.
     ///
-    /// `area` says which of `table`'s primitives are admissible, `posterior` is the GP frozen
-    /// at the decision over the planning grid `planning`, `mean` and `std_dev` its predictive
-    /// mean and standard deviation per cell (precomputed by the caller), `samples_remaining`
-    /// the most samples a trajectory may take (the mission's remaining sample budget, or less
-    /// for a horizon counted in samples).
-    #[allow(clippy::too_many_arguments)]
+    /// `inputs.area` says which of `inputs.table`'s primitives are admissible,
+    /// `inputs.posterior` is the GP frozen at the decision over the planning grid
+    /// `inputs.planning`, `inputs.mean` and `inputs.std_dev` its predictive mean and standard
+    /// deviation per cell (precomputed by the caller); `samples_remaining` is the most samples a
+    /// trajectory may take (the mission's remaining sample budget, or less for a horizon counted
+    /// in samples).
     pub fn new(
-        table: &'a PrimitiveTable,
-        area: &'a SafeArea,
-        planning: GridSpec,
-        posterior: &'a GridPosterior,
-        mean: &'a [f64],
-        std_dev: &'a [f64],
+        inputs: &DecisionInputs<'a>,
         reward: RewardKind,
         samples_remaining: usize,
     ) -> InformativePlanning<'a> {
+        let DecisionInputs {
+            table,
+            area,
+            planning,
+            posterior,
+            mean,
+            std_dev,
+            ..
+        } = *inputs;
         let grid = planning;
         debug_assert_eq!(posterior.n_points(), grid.len());
         debug_assert_eq!(mean.len(), grid.len());

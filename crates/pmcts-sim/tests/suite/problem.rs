@@ -1,5 +1,7 @@
 //! `InformativePlanning`: rewards against independent computations, admissible actions, budget.
 
+use std::time::Instant;
+
 use pmcts_core::search::Problem;
 use pmcts_env::{Extent, GaussianSource, GaussianSources};
 use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
@@ -7,7 +9,7 @@ use pmcts_motion::{Pose2, Workspace};
 use pmcts_sim::World;
 use pmcts_sim::config::MissionConfig;
 use pmcts_sim::primitives::PrimitiveTable;
-use pmcts_sim::problem::{InformativePlanning, PlanningState, RewardKind};
+use pmcts_sim::problem::{DecisionInputs, InformativePlanning, PlanningState, RewardKind};
 use pmcts_sim::safety::SafeArea;
 use proptest::prelude::*;
 
@@ -78,16 +80,20 @@ fn fixture() -> Fixture {
 
 impl Fixture {
     fn problem(&self, reward: RewardKind, remaining: usize) -> InformativePlanning<'_> {
-        InformativePlanning::new(
-            &self.table,
-            &self.area,
-            self.world.planning_grid(),
-            &self.posterior,
-            &self.mean,
-            &self.std_dev,
-            reward,
-            remaining,
-        )
+        let inputs = DecisionInputs {
+            table: &self.table,
+            planning: self.world.planning_grid(),
+            area: &self.area,
+            loitered: 0.0,
+            posterior: &self.posterior,
+            mean: &self.mean,
+            std_dev: &self.std_dev,
+            samples_taken: 0,
+            sample_budget: remaining,
+            decision: 0,
+            started: Instant::now(),
+        };
+        InformativePlanning::new(&inputs, reward, remaining)
     }
 
     /// The world sample points of `actions` from `pose`, as the robot would drive them.
