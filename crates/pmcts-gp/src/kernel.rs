@@ -15,8 +15,12 @@ use crate::math;
 /// - `Matern12`: `exp(-r)`;
 /// - `Matern32`: `(1 + sqrt(3) r) exp(-sqrt(3) r)`;
 /// - `Matern52`: `(1 + sqrt(5) r + 5 r^2 / 3) exp(-sqrt(5) r)`.
+///
+/// With `serde`, the names are snake case (`"rbf"`, `"matern12"`, `"matern32"`, `"matern52"`),
+/// as configuration files spell them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum KernelKind {
     /// Squared exponential (radial basis function).
     Rbf,

@@ -53,8 +53,8 @@ use std::time::{Duration, Instant};
 
 use pmcts_core::search::{Budget, ChildStats};
 use pmcts_gp::{
-    ExactGp, FitOptions, GridPosterior, HyperparameterSearch, InducingSelection, Kernel,
-    KernelKind as GpKernelKind, PriorMean, SparseGp, select_inducing_points,
+    ExactGp, FitOptions, GridPosterior, HyperparameterSearch, InducingSelection, Kernel, PriorMean,
+    SparseGp, select_inducing_points,
 };
 use pmcts_motion::{DubinsPath, Pose2, Workspace};
 use rand_chacha::ChaCha8Rng;
@@ -62,9 +62,7 @@ use rand_core::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
-use crate::config::{
-    GpConfig, KernelKind, Lookahead, MissionConfig, PlannerConfig, PriorMeanConfig,
-};
+use crate::config::{GpConfig, Lookahead, MissionConfig, PlannerConfig, PriorMeanConfig};
 use crate::planner::{Decider, LawnmowerState, Motion};
 use crate::primitives::PrimitiveTable;
 use crate::problem::DecisionInputs;
@@ -726,15 +724,6 @@ struct Model {
     posterior: GridPosterior,
 }
 
-fn gp_kernel_kind(kind: KernelKind) -> GpKernelKind {
-    match kind {
-        KernelKind::Rbf => GpKernelKind::Rbf,
-        KernelKind::Matern12 => GpKernelKind::Matern12,
-        KernelKind::Matern32 => GpKernelKind::Matern32,
-        KernelKind::Matern52 => GpKernelKind::Matern52,
-    }
-}
-
 fn fit_options(config: &GpConfig) -> FitOptions {
     FitOptions {
         normalize_output: config.normalize_output,
@@ -750,7 +739,7 @@ fn fit_options(config: &GpConfig) -> FitOptions {
 
 fn kernel(config: &GpConfig, hyperparameters: Hyperparameters) -> Result<Kernel, SimError> {
     Ok(Kernel::isotropic(
-        gp_kernel_kind(config.kernel),
+        config.kernel,
         hyperparameters.signal_variance,
         hyperparameters.length_scale,
     )?)

@@ -211,19 +211,9 @@ impl Default for SensorConfig {
     }
 }
 
-/// Covariance function of the GP.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum KernelKind {
-    /// Squared exponential.
-    Rbf,
-    /// Matern nu = 1/2 (exponential).
-    Matern12,
-    /// Matern nu = 3/2.
-    Matern32,
-    /// Matern nu = 5/2.
-    Matern52,
-}
+/// Covariance function of the GP: pmcts-gp's kernel shapes, spelt `"rbf"`, `"matern12"`,
+/// `"matern32"` and `"matern52"` in a configuration.
+pub use pmcts_gp::KernelKind;
 
 /// The GP model: initial hyperparameters and the refitting schedule. The paper gives none of
 /// these numbers; every default is this project's choice (an RBF kernel with a length scale of

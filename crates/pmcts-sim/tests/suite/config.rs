@@ -2,8 +2,8 @@
 
 use pmcts_sim::SimError;
 use pmcts_sim::config::{
-    EstimationGrid, FieldConfig, GridConfig, MissionConfig, ParetoChooser, PlannerConfig,
-    WorldConfig,
+    EstimationGrid, FieldConfig, GridConfig, KernelKind, MissionConfig, ParetoChooser,
+    PlannerConfig, WorldConfig,
 };
 
 fn invalid_key(error: SimError) -> (String, String) {
@@ -29,6 +29,24 @@ fn defaults_follow_the_paper() {
     mission.validate().unwrap();
     for planner in PlannerConfig::paper_planners() {
         planner.validate().unwrap();
+    }
+}
+
+#[test]
+fn kernels_keep_their_snake_case_names() {
+    for (name, kind) in [
+        ("rbf", KernelKind::Rbf),
+        ("matern12", KernelKind::Matern12),
+        ("matern32", KernelKind::Matern32),
+        ("matern52", KernelKind::Matern52),
+    ] {
+        let mission: MissionConfig = toml::from_str(&format!("[gp]\nkernel = \"{name}\"")).unwrap();
+        assert_eq!(mission.gp.kernel, kind);
+        let json = serde_json::to_string(&mission.gp).unwrap();
+        assert!(
+            json.starts_with(&format!("{{\"kernel\":\"{name}\",")),
+            "{json}"
+        );
     }
 }
 
