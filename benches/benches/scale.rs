@@ -151,7 +151,12 @@ fn decision_seconds(world: &World, posterior: &GridPosterior, n: usize) -> f64 {
         name: None,
         chooser: ParetoChooser::Uniform,
     };
-    let mut planner = Decider::new(&planner_config, &mission, world.grid()).expect("planner");
+    let mut planner = Decider::new(
+        &planner_config.validate().expect("valid"),
+        &mission.validate().expect("valid"),
+        world.grid(),
+    )
+    .expect("planner");
     let mut mean = vec![0.0; posterior.n_points()];
     let mut std_dev = vec![0.0; posterior.n_points()];
     let workspace = Workspace::new(0.0, EXTENT, 0.0, EXTENT).expect("workspace");
@@ -188,7 +193,9 @@ fn world(planning: usize) -> World {
             planning_rows: planning,
             planning_cols: planning,
             ..WorldConfig::default()
-        },
+        }
+        .validate()
+        .expect("valid"),
         7,
     )
     .expect("world")
@@ -422,13 +429,21 @@ fn mission() {
     let mut config =
         ExperimentConfig::from_toml(&text, "experiments/large.toml", false).expect("config");
     config.resolve_paths(&root);
-    let world = World::build(&config.world, 0).expect("the large world (needs ../shared/data)");
+    let world = World::build(&config.world.validate().expect("valid"), 0)
+        .expect("the large world (needs ../shared/data)");
     let planner = PlannerConfig::ParetoMcts {
         name: None,
         chooser: ParetoChooser::Uniform,
     };
     let started = Instant::now();
-    let outcome = run_mission(&config.mission, &planner, &world, 2019, None).expect("mission");
+    let outcome = run_mission(
+        &config.mission.validate().expect("valid"),
+        &planner.validate().expect("valid"),
+        &world,
+        2019,
+        None,
+    )
+    .expect("mission");
     let wall = started.elapsed().as_secs_f64();
     let last = outcome.decisions.last().expect("decisions");
     let peak = std::fs::read_to_string("/proc/self/status")

@@ -42,7 +42,8 @@ fn uniform(rng: &mut ChaCha8Rng) -> f64 {
 }
 
 fn fixture(n_samples: usize) -> Fixture {
-    let world = World::build(&WorldConfig::default(), 7).expect("default world");
+    let world =
+        World::build(&WorldConfig::default().validate().expect("valid"), 7).expect("default world");
     let mut mission = MissionConfig::default();
     mission.search.iterations = 1000;
     mission.sample_budget = n_samples + 1000;
@@ -134,8 +135,12 @@ fn decision(c: &mut Criterion) {
             if n_samples != 1000 && !matches!(planner_config, PlannerConfig::ParetoMcts { .. }) {
                 continue;
             }
-            let mut planner = Decider::new(planner_config, &fixture.mission, fixture.world.grid())
-                .expect("planner");
+            let mut planner = Decider::new(
+                &planner_config.validate().expect("valid"),
+                &fixture.mission.validate().expect("valid"),
+                fixture.world.grid(),
+            )
+            .expect("planner");
             let mut rng = ChaCha8Rng::seed_from_u64(3);
             let inputs = fixture.inputs(n_samples);
             let pose = Pose2::new(5_000.0, 5_000.0, 0.4);
@@ -240,8 +245,12 @@ fn decision_horizons(c: &mut Criterion) {
         let mut mission = fixture.mission.clone();
         mission.search.horizon = horizon;
         mission.search.returns = returns;
-        let mut planner =
-            Decider::new(&planner_config, &mission, fixture.world.grid()).expect("planner");
+        let mut planner = Decider::new(
+            &planner_config.validate().expect("valid"),
+            &mission.validate().expect("valid"),
+            fixture.world.grid(),
+        )
+        .expect("planner");
         if label.ends_with("_uncached") {
             planner.set_path_cache_budget(0);
         }
@@ -256,8 +265,12 @@ fn decision_horizons(c: &mut Criterion) {
     // lookahead without a mask, so that the cost of the lookahead shows in the same run.
     let mut area = fixture.area.clone();
     area.set_lookahead(false);
-    let mut planner =
-        Decider::new(&planner_config, &fixture.mission, fixture.world.grid()).expect("planner");
+    let mut planner = Decider::new(
+        &planner_config.validate().expect("valid"),
+        &fixture.mission.validate().expect("valid"),
+        fixture.world.grid(),
+    )
+    .expect("planner");
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let inputs = DecisionInputs {
         area: &area,

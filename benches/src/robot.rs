@@ -55,7 +55,13 @@ impl Robot {
         };
         let area = GridSpec::over(30, 30, 10_000.0, 10_000.0);
         Ok(Robot {
-            online: OnlinePlanner::new(mission, &planner, area, None, seed)?,
+            online: OnlinePlanner::new(
+                &mission.validate()?,
+                &planner.validate()?,
+                area,
+                None,
+                seed,
+            )?,
             pose: Pose2::new(1_000.0, 1_000.0, 0.8),
             stuck: 0,
             last_stuck: None,

@@ -82,6 +82,9 @@ class Plan:
 class Planner:
     """The online planner of one robot (``pmcts_sim::online::OnlinePlanner``).
 
+    The robot's whole loop (observe, refit, plan), not one decision: each :meth:`plan` runs one
+    decision of the planner kind given as ``planner``.
+
     Grids are row-major, row 0 in the south, column 0 in the west.
 
     Parameters

@@ -22,7 +22,9 @@ use numpy::{
 use pmcts_core::search::{Budget, ChildStats};
 use pmcts_motion::Pose2;
 use pmcts_sim::GridSpec;
-use pmcts_sim::config::{MAX_ESTIMATION_CELLS, MissionConfig, PlannerConfig};
+use pmcts_sim::config::{
+    MAX_ESTIMATION_CELLS, MissionConfig, PlannerConfig, ValidMission, ValidPlanner,
+};
 use pmcts_sim::online::{Estimate, ModelUpdate, OnlinePlanner, Plan as OnlinePlan};
 use pmcts_sim::world::{CellMask, Mask};
 use pyo3::IntoPyObjectExt;
@@ -129,10 +131,10 @@ fn to_python<'py, T: Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'p
     py.import("json")?.call_method1("loads", (text,))
 }
 
-/// The `mission` argument: `None` (every default) or a dict of `[mission]` keys.
-fn mission_config(mission: Option<&Bound<'_, PyAny>>) -> PyResult<MissionConfig> {
+/// The `mission` argument, validated: `None` (every default) or a dict of `[mission]` keys.
+fn mission_config(mission: Option<&Bound<'_, PyAny>>) -> PyResult<ValidMission> {
     let Some(mission) = mission.filter(|m| !m.is_none()) else {
-        return Ok(MissionConfig::default());
+        return MissionConfig::default().validate().into_py_result();
     };
     if !mission.is_instance_of::<PyDict>() {
         return Err(PyTypeError::new_err(format!(
@@ -141,12 +143,11 @@ fn mission_config(mission: Option<&Bound<'_, PyAny>>) -> PyResult<MissionConfig>
         )));
     }
     let config: MissionConfig = from_json(&json_text(mission, "mission")?, "mission")?;
-    config.validate().into_py_result()?;
-    Ok(config)
+    config.validate().into_py_result()
 }
 
-/// The `planner` argument: a kind (`"pareto_mcts"`, ...) or a dict with `"kind"`.
-fn planner_config(planner: Option<&Bound<'_, PyAny>>) -> PyResult<PlannerConfig> {
+/// The `planner` argument, validated: a kind (`"pareto_mcts"`, ...) or a dict with `"kind"`.
+fn planner_config(planner: Option<&Bound<'_, PyAny>>) -> PyResult<ValidPlanner> {
     let text = match planner.filter(|p| !p.is_none()) {
         None => r#"{"kind":"pareto_mcts"}"#.to_owned(),
         Some(kind) if kind.is_instance_of::<PyString>() => {
@@ -162,9 +163,7 @@ fn planner_config(planner: Option<&Bound<'_, PyAny>>) -> PyResult<PlannerConfig>
             )));
         }
     };
-    let config = planner_from_json(&text)?;
-    config.validate().into_py_result()?;
-    Ok(config)
+    planner_from_json(&text)?.validate().into_py_result()
 }
 
 /// `(x_min, x_max, y_min, y_max)`, finite and of positive extent.
@@ -289,6 +288,9 @@ fn pose_array<'py>(py: Python<'py>, poses: &[Pose2]) -> PyResult<Bound<'py, PyAr
 /// The online planner of one robot (``pmcts_sim::online::OnlinePlanner``): samples in, "where
 /// next?" out.
 ///
+/// ``Planner`` is the robot's whole loop (observe, refit, plan), not one decision: each
+/// :meth:`plan` runs one decision of the planner kind given as ``planner``.
+///
 /// The planner owns a Gaussian-process model of the field over ``area`` and a Monte Carlo tree
 /// search over the robot's Dubins motion primitives. A robot's control loop calls
 ///
@@ -372,8 +374,8 @@ fn pose_array<'py>(py: Python<'py>, poses: &[Pose2]) -> PyResult<Bound<'py, PyAr
 pub(crate) struct Planner {
     /// The Rust planner; locked only with the GIL released.
     online: Mutex<OnlinePlanner>,
-    mission: MissionConfig,
-    planner: PlannerConfig,
+    mission: ValidMission,
+    planner: ValidPlanner,
     /// The planning grid (its extent is the area).
     planning: GridSpec,
     /// The mission's budget, restored after a `plan` call with its own.

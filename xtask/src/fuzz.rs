@@ -175,7 +175,7 @@ fn generated_seeds(target: &str, corpus: &Path) -> Result<()> {
             copy_into(&entry?.path(), corpus)?;
         }
     } else {
-        let world = World::build(&config.world, 1)?;
+        let world = World::build(&config.world.validate()?, 1)?;
         for stop in [1, 3] {
             let path = scratch.join(format!("stopped-after-{stop}.bin"));
             let options = MissionOptions {
@@ -183,7 +183,8 @@ fn generated_seeds(target: &str, corpus: &Path) -> Result<()> {
                 stop_after_decisions: Some(stop),
                 on_decision: None,
             };
-            run_mission_with(&config.mission, &config.planners[0], &world, 5, &options)?;
+            let (mission, planner) = (config.mission.validate()?, config.planners[0].validate()?);
+            run_mission_with(&mission, &planner, &world, 5, &options)?;
             copy_into(&path, corpus)?;
         }
     }

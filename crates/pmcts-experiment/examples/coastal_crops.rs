@@ -176,7 +176,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .par_iter()
         .map(|&(index, planner)| -> Result<Row, SimError> {
             let crop = &crops[index];
-            let world = World::build(&crop.world, 0)?;
+            let world = World::build(&crop.world.validate()?, 0)?;
             let mut rng = ChaCha8Rng::seed_from_u64(options.seed ^ ((index as u64) << 8));
             let (x, y, theta) = start_on_water(&world, &mut rng);
             let mut mission = MissionConfig {
@@ -185,7 +185,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ..MissionConfig::default()
             };
             mission.search.iterations = options.iterations;
-            let outcome = run_mission(&mission, &planners[planner], &world, index as u64, None)?;
+            let outcome = run_mission(
+                &mission.validate()?,
+                &planners[planner].validate()?,
+                &world,
+                index as u64,
+                None,
+            )?;
             Ok(measure(
                 &crop.name,
                 crop.land_fraction,

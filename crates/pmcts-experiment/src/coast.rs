@@ -118,7 +118,7 @@ pub fn coastal_crops(
                 Entry::Occupied(entry) => entry.into_mut(),
                 Entry::Vacant(entry) => {
                     let config = parse_world(&world_toml(&path, variable, month, None))?;
-                    let world = World::build(&config, 0)?;
+                    let world = World::build(&config.validate()?, 0)?;
                     let grid = world.grid();
                     entry.insert(WholeField {
                         truth: world.ground_truth().to_vec(),

@@ -456,7 +456,7 @@ impl TrialRunner for MissionTrials<'_> {
     /// Builds the world of `first` (loading its field file, if any), so that a field that
     /// cannot be loaded is reported once, before any trial runs.
     fn prepare(&self, first: &TrialSpec) -> Result<(), ExperimentError> {
-        World::build(&self.config.world, first.world_seed)?;
+        World::build(&self.config.world.validate()?, first.world_seed)?;
         Ok(())
     }
 
@@ -484,7 +484,12 @@ impl TrialRunner for MissionTrials<'_> {
                     ),
                 ))
             })?;
-        let world = World::build(&self.config.world, spec.world_seed).map_err(mission_error)?;
+        let world = self
+            .config
+            .world
+            .validate()
+            .and_then(|world| World::build(&world, spec.world_seed))
+            .map_err(mission_error)?;
         // A mission numbers its decisions from 0, counting those restored from a checkpoint, so
         // a first decision numbered N > 0 shows that this call resumed after N decisions (and a
         // restart from scratch, checkpoint or not, says nothing). The kill test reads the line.
@@ -507,8 +512,8 @@ impl TrialRunner for MissionTrials<'_> {
             on_decision: Some(&report),
         };
         match run_mission_with(
-            &self.config.mission,
-            planner,
+            &self.config.mission.validate().map_err(mission_error)?,
+            &planner.validate().map_err(mission_error)?,
             &world,
             spec.trial_seed,
             &options,

@@ -556,9 +556,16 @@ mod tests {
         };
         mission.search.iterations = 30;
         mission.gp.refit_every = 0;
-        let world = World::build(&WorldConfig::default(), 3).unwrap();
+        let world = World::build(&WorldConfig::default().validate().unwrap(), 3).unwrap();
         let planner = &PlannerConfig::paper_planners()[2];
-        let outcome = run_mission(&mission, planner, &world, 11, None).unwrap();
+        let outcome = run_mission(
+            &mission.validate().unwrap(),
+            &planner.validate().unwrap(),
+            &world,
+            11,
+            None,
+        )
+        .unwrap();
         let own: Vec<&pmcts_sim::record::DecisionRecord> = outcome
             .decisions
             .iter()

@@ -724,7 +724,7 @@ fn world_diagnostics(
     for (trial, rmse_difference) in trials.iter().zip(difference) {
         // The world as the trial's mission built it, and the ground truth it scored against.
         let world = World::build(
-            &experiment.world,
+            &experiment.world.validate()?,
             seeding::world_seed(base_seed, trial.seed_index),
         )?;
         let truth: Vec<f64> = world

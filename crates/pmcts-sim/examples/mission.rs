@@ -11,7 +11,8 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use pmcts_sim::config::{MissionConfig, PlannerConfig, WorldConfig};
-use pmcts_sim::{World, run_mission};
+use pmcts_sim::record::MissionOutcome;
+use pmcts_sim::{SimError, World, run_mission};
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
@@ -35,8 +36,7 @@ fn main() -> ExitCode {
     };
 
     let started = Instant::now();
-    let result = World::build(&WorldConfig::default(), seed)
-        .and_then(|world| run_mission(&mission, &planner, &world, seed, None));
+    let result = mission_on_default_world(&mission, &planner, seed);
     let outcome = match result {
         Ok(outcome) => outcome,
         Err(error) => {
@@ -67,4 +67,20 @@ fn main() -> ExitCode {
         }
     }
     ExitCode::SUCCESS
+}
+
+/// The mission of `planner` on the paper's synthetic world drawn from `seed`.
+fn mission_on_default_world(
+    mission: &MissionConfig,
+    planner: &PlannerConfig,
+    seed: u64,
+) -> Result<MissionOutcome, SimError> {
+    let world = World::build(&WorldConfig::default().validate()?, seed)?;
+    run_mission(
+        &mission.validate()?,
+        &planner.validate()?,
+        &world,
+        seed,
+        None,
+    )
 }

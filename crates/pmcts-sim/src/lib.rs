@@ -46,11 +46,13 @@
 //! use pmcts_sim::config::{MissionConfig, PlannerConfig, WorldConfig};
 //! use pmcts_sim::{World, run_mission};
 //!
-//! let world = World::build(&WorldConfig::default(), 1)?;
+//! let world = World::build(&WorldConfig::default().validate()?, 1)?;
 //! let mut mission = MissionConfig::default();
 //! mission.sample_budget = 20;
 //! mission.search.iterations = 50;
-//! let planner = PlannerConfig::ParetoMcts { name: None, chooser: Default::default() };
+//! // Validated once, here: the mission takes only validated configurations.
+//! let mission = mission.validate()?;
+//! let planner = PlannerConfig::ParetoMcts { name: None, chooser: Default::default() }.validate()?;
 //! let outcome = run_mission(&mission, &planner, &world, 1, None)?;
 //! assert_eq!(outcome.samples.len(), 20);
 //! let last = outcome.decisions.last().unwrap();

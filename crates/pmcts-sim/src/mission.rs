@@ -38,7 +38,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 use crate::checkpoint::{self, Checkpoint, FORMAT_VERSION, Fnv1a};
-use crate::config::{MissionConfig, PlannerConfig};
+use crate::config::{MissionConfig, PlannerConfig, ValidMission, ValidPlanner};
 use crate::online::{OnlinePlanner, Plan, PlannerState, stream};
 use crate::record::{DecisionRecord, MissionEnd, MissionOutcome, Sample};
 use crate::world::World;
@@ -90,24 +90,27 @@ pub enum MissionStatus {
 /// `10 * sample_budget` decisions ([`MissionEnd::DecisionCap`], reached only if readings keep
 /// being dropped).
 ///
+/// Both configurations are validated ones ([`MissionConfig::validate`],
+/// [`PlannerConfig::validate`]), so the mission does not check them again.
+///
 /// # Errors
-/// [`SimError::InvalidConfig`] naming the bad key (including a start pose outside the world or
-/// on a masked cell: `mission.start`),
+/// [`SimError::InvalidConfig`] for a start pose outside the world or on a masked cell
+/// (`mission.start`), or checkpointing with `mission.search.reuse_tree = true`,
 /// [`SimError::Checkpoint`] / [`SimError::Io`] for checkpoint files, [`SimError::Model`] when the
 /// GP cannot be factorised even with the largest jitter.
 ///
 /// ```no_run
 /// use pmcts_sim::config::{MissionConfig, PlannerConfig, WorldConfig};
 /// use pmcts_sim::{World, run_mission};
-/// let world = World::build(&WorldConfig::default(), 7)?;
+/// let world = World::build(&WorldConfig::default().validate()?, 7)?;
 /// let planner = PlannerConfig::ParetoMcts { name: None, chooser: Default::default() };
-/// let outcome = run_mission(&MissionConfig::default(), &planner, &world, 7, None)?;
+/// let outcome = run_mission(&MissionConfig::default().validate()?, &planner.validate()?, &world, 7, None)?;
 /// println!("final RMSE {}", outcome.decisions.last().unwrap().rmse);
 /// # Ok::<(), pmcts_sim::SimError>(())
 /// ```
 pub fn run_mission(
-    config: &MissionConfig,
-    planner: &PlannerConfig,
+    config: &ValidMission,
+    planner: &ValidPlanner,
     world: &World,
     seed: u64,
     checkpoint: Option<&Path>,
@@ -134,14 +137,12 @@ fn finished(status: MissionStatus) -> Result<MissionOutcome, SimError> {
 /// # Errors
 /// As [`run_mission`].
 pub fn run_mission_with(
-    config: &MissionConfig,
-    planner_config: &PlannerConfig,
+    config: &ValidMission,
+    planner_config: &ValidPlanner,
     world: &World,
     seed: u64,
     options: &MissionOptions<'_>,
 ) -> Result<MissionStatus, SimError> {
-    config.validate()?;
-    planner_config.validate()?;
     if options.checkpoint.is_some() && config.search.reuse_tree {
         return Err(SimError::config(
             "mission.search.reuse_tree",

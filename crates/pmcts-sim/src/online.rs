@@ -33,7 +33,7 @@
 //! let planner = PlannerConfig::ParetoMcts { name: None, chooser: Default::default() };
 //! // A 10 km x 10 km area planned on a 30 x 30 grid, no mask.
 //! let area = GridSpec::over(30, 30, 10_000.0, 10_000.0);
-//! let mut online = OnlinePlanner::new(&mission, &planner, area, None, 7)?;
+//! let mut online = OnlinePlanner::new(&mission.validate()?, &planner.validate()?, area, None, 7)?;
 //! let mut pose = Pose2::new(1_000.0, 1_000.0, 0.8);
 //! for _ in 0..3 {
 //!     let plan = online.plan(pose)?;
@@ -62,7 +62,9 @@ use rand_core::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
-use crate::config::{GpConfig, Lookahead, MissionConfig, PlannerConfig, PriorMeanConfig};
+use crate::config::{
+    GpConfig, Lookahead, MissionConfig, PriorMeanConfig, ValidMission, ValidPlanner,
+};
 use crate::planner::{Decider, LawnmowerState, Motion};
 use crate::primitives::PrimitiveTable;
 use crate::problem::DecisionInputs;
@@ -235,7 +237,7 @@ pub struct Estimate {
 /// borrows nothing.
 #[derive(Debug)]
 pub struct OnlinePlanner {
-    config: MissionConfig,
+    config: ValidMission,
     planning: GridSpec,
     area: SafeArea,
     table: PrimitiveTable,
@@ -252,13 +254,16 @@ impl OnlinePlanner {
     /// spanned by the planning grid `area` (variance reduction is scored on its cells), keeping
     /// off the points `mask` forbids, with every random choice drawn from `seed`.
     ///
+    /// Both configurations are validated ones ([`MissionConfig::validate`],
+    /// [`crate::config::PlannerConfig::validate`]).
+    ///
     /// # Errors
-    /// [`SimError::InvalidConfig`] naming the key of an invalid mission or planner setting, an
-    /// empty area, or a mask that allows no cell (key `mask`); [`SimError::Model`] if the
-    /// prior cannot be built.
+    /// [`SimError::InvalidConfig`] for an area of fewer than 2 x 2 cells (key `area`), a mask
+    /// that allows no cell (key `mask`), or primitives the motion model rejects
+    /// (`mission.robot`); [`SimError::Model`] if the prior cannot be built.
     pub fn new(
-        mission: &MissionConfig,
-        planner: &PlannerConfig,
+        mission: &ValidMission,
+        planner: &ValidPlanner,
         area: GridSpec,
         mask: Option<&dyn Mask>,
         seed: u64,
@@ -278,8 +283,8 @@ impl OnlinePlanner {
     /// # Errors
     /// As [`OnlinePlanner::new`].
     pub fn in_surroundings(
-        mission: &MissionConfig,
-        planner: &PlannerConfig,
+        mission: &ValidMission,
+        planner: &ValidPlanner,
         surroundings: Surroundings<'_>,
         seed: u64,
     ) -> Result<OnlinePlanner, SimError> {
@@ -298,8 +303,8 @@ impl OnlinePlanner {
     /// # Errors
     /// As [`OnlinePlanner::new`].
     pub fn resume(
-        mission: &MissionConfig,
-        planner: &PlannerConfig,
+        mission: &ValidMission,
+        planner: &ValidPlanner,
         surroundings: Surroundings<'_>,
         state: PlannerState,
     ) -> Result<OnlinePlanner, SimError> {
@@ -313,14 +318,12 @@ impl OnlinePlanner {
     }
 
     fn build(
-        mission: &MissionConfig,
-        planner_config: &PlannerConfig,
+        mission: &ValidMission,
+        planner_config: &ValidPlanner,
         area: GridSpec,
         mask: Option<&dyn Mask>,
         state: PlannerState,
     ) -> Result<OnlinePlanner, SimError> {
-        mission.validate()?;
-        planner_config.validate()?;
         if area.rows < 2 || area.cols < 2 {
             return Err(SimError::config(
                 "area",
@@ -683,12 +686,12 @@ impl OnlinePlanner {
     }
 
     /// The mission configuration the planner was built with.
-    pub fn mission(&self) -> &MissionConfig {
+    pub fn mission(&self) -> &ValidMission {
         &self.config
     }
 
     /// The planner configuration it was built with.
-    pub fn planner_config(&self) -> &PlannerConfig {
+    pub fn planner_config(&self) -> &ValidPlanner {
         self.planner.config()
     }
 

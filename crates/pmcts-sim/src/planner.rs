@@ -42,7 +42,7 @@ use serde::{Deserialize, Serialize};
 use crate::SimError;
 use crate::config::{
     InformationCells, InformativeRoot, MissionConfig, ParetoChooser, PlannerConfig,
-    PlanningHorizon, ReturnsKind, SearchSettings,
+    PlanningHorizon, ReturnsKind, SearchSettings, ValidMission, ValidPlanner,
 };
 use crate::problem::{CacheStore, DecisionInputs, InformativePlanning, PlanningState, RewardKind};
 use crate::safety::SafeArea;
@@ -168,7 +168,7 @@ pub const LAWNMOWER_MAX_DETOURS: u32 = 8;
 /// asks "where next?" (the robot's loop around it is [`crate::online::OnlinePlanner`]).
 #[derive(Debug)]
 pub struct Decider {
-    config: PlannerConfig,
+    config: ValidPlanner,
     strategy: Strategy,
 }
 
@@ -220,14 +220,14 @@ impl Decider {
     /// `extent` (the lawnmower lays its lanes over it).
     ///
     /// # Errors
-    /// [`SimError::InvalidConfig`] when the planner or search settings are invalid.
+    /// [`SimError::InvalidConfig`] if pmcts-core's search rejects the mission's search settings
+    /// (`mission.search`).
     pub fn new(
-        config: &PlannerConfig,
-        mission: &MissionConfig,
+        config: &ValidPlanner,
+        mission: &ValidMission,
         extent: GridSpec,
     ) -> Result<Decider, SimError> {
-        config.validate()?;
-        let objective = match config {
+        let objective = match &**config {
             PlannerConfig::Lawnmower { spacing, .. } => {
                 let lawnmower = Lawnmower::new(extent, *spacing, mission.robot.turning_radius);
                 return Ok(Decider {
@@ -288,7 +288,7 @@ impl Decider {
     }
 
     /// The planner's configuration.
-    pub fn config(&self) -> &PlannerConfig {
+    pub fn config(&self) -> &ValidPlanner {
         &self.config
     }
 
@@ -777,7 +777,7 @@ mod tests {
 
     #[test]
     fn the_lawnmower_sweeps_lanes_back_and_forth() {
-        let world = World::build(&WorldConfig::default(), 0).unwrap();
+        let world = World::build(&WorldConfig::default().validate().unwrap(), 0).unwrap();
         let mut lawnmower = Lawnmower::new(world.grid(), 2_000.0, 250.0);
         // 10 km / 2 km = 5 lanes, two waypoints each, centred: y = 1000, 3000, ..., 9000.
         assert_eq!(lawnmower.waypoints.len(), 10);
@@ -803,7 +803,7 @@ mod tests {
 
     #[test]
     fn a_pose_with_no_dubins_path_is_no_path_not_a_configuration_error() {
-        let world = World::build(&WorldConfig::default(), 0).unwrap();
+        let world = World::build(&WorldConfig::default().validate().unwrap(), 0).unwrap();
         let mut lawnmower = Lawnmower::new(world.grid(), 2_000.0, 250.0);
         let pose = Pose2::new(f64::NAN, 500.0, 0.0);
         // What the planners meet at such a pose: no path, which they report as below.

@@ -1,8 +1,8 @@
 //! The world a mission runs in: the ground-truth field, its two grids and the hotspot mask.
 //!
-//! A [`World`] is built once per trial from a [`WorldConfig`] and a seed, and then shared,
-//! read-only, by every planner of that trial, so that the planners of one seed face the same
-//! field. Three kinds of field exist:
+//! A [`World`] is built once per trial from a validated [`WorldConfig`] ([`ValidWorld`]) and a
+//! seed, and then shared, read-only, by every planner of that trial, so that the planners of one
+//! seed face the same field. Three kinds of field exist:
 //!
 //! * **Synthetic**: random Gaussian sources over `[0, width] x [0, height]`
 //!   ([`pmcts_env::GaussianSourcesConfig::sample`]), drawn from the world seed, optionally on a
@@ -35,7 +35,7 @@ use rand_core::{RngCore, SeedableRng};
 use crate::SimError;
 use crate::config::{
     CropConfig, EstimationGrid, FieldConfig, GridConfig, SourceShapeKind, SyntheticConfig,
-    WorldConfig,
+    ValidWorld, WorldConfig,
 };
 use serde::{Deserialize, Serialize};
 
@@ -220,13 +220,11 @@ impl World {
     /// from a stream of its own (see [`FieldConfig::GridCrops`]).
     ///
     /// # Errors
-    /// [`SimError::InvalidConfig`] for a value out of range, an estimation grid finer than the
-    /// grid field, a crop larger than its grid (`world.field.crop`), no crop in the land range
+    /// [`SimError::InvalidConfig`] for an estimation grid finer than the grid field, a crop larger than its grid (`world.field.crop`), no crop in the land range
     /// (`world.field.land`), or a field without hotspots on the estimation grid (constant),
     /// [`SimError::LoadGrid`] when the grid file cannot be read, [`SimError::Field`] when
     /// cropping or down-sampling fails.
-    pub fn build(config: &WorldConfig, seed: u64) -> Result<World, SimError> {
-        config.validate()?;
+    pub fn build(config: &ValidWorld, seed: u64) -> Result<World, SimError> {
         let extent = Extent {
             x_min: 0.0,
             x_max: config.width,

@@ -46,7 +46,7 @@ proptest! {
         // Two crops per case: one of each file.
         for crop in coastal_crops(&data, 2, seed, 0.2..=0.5).unwrap() {
             prop_assert!((0.2..=0.5).contains(&crop.land_fraction));
-            let world = World::build(&crop.world, 0).unwrap();
+            let world = World::build(&crop.world.validate().unwrap(), 0).unwrap();
             prop_assert!(world.has_mask());
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let start = start_on_water(&world, &mut rng);
@@ -54,7 +54,7 @@ proptest! {
             let mission = mission(start);
             for planner in coastal_planners(20) {
                 let label = format!("{} on {} from {start:?}", planner.label(), crop.name);
-                let outcome = run_mission(&mission, &planner, &world, seed, None).unwrap();
+                let outcome = run_mission(&mission.validate().unwrap(), &planner.validate().unwrap(), &world, seed, None).unwrap();
                 let poses = outcome.path.iter().map(|p| (p[0], p[1]));
                 prop_assert_eq!(off_water(&world, poses), 0, "{}: path on land", label);
                 let samples = outcome.samples.iter().map(|s| (s.x, s.y));
@@ -69,8 +69,8 @@ proptest! {
 
             // The online planner: every point of every planned path is on water.
             let mut online = OnlinePlanner::new(
-                &mission,
-                &coastal_planners(20)[2],
+                &mission.validate().unwrap(),
+                &coastal_planners(20)[2].validate().unwrap(),
                 world.planning_grid(),
                 Some(&world),
                 seed,

@@ -195,7 +195,7 @@ fn an_interrupted_trial_resumes_from_its_checkpoint_with_the_same_result() {
     let experiment_dir = root.join("resumed").join(&plan.name);
     let checkpoint = checkpoint_path(&experiment_dir, spec);
     fs::create_dir_all(checkpoint.parent().unwrap()).unwrap();
-    let world = World::build(&config.world, spec.world_seed).unwrap();
+    let world = World::build(&config.world.validate().unwrap(), spec.world_seed).unwrap();
     let options_stop = MissionOptions {
         checkpoint: Some(&checkpoint),
         stop_after_decisions: Some(2),
@@ -203,8 +203,8 @@ fn an_interrupted_trial_resumes_from_its_checkpoint_with_the_same_result() {
     };
     let planner = &config.planners[spec.planner_index];
     let status = run_mission_with(
-        &config.mission,
-        planner,
+        &config.mission.validate().unwrap(),
+        &planner.validate().unwrap(),
         &world,
         spec.trial_seed,
         &options_stop,

@@ -31,7 +31,7 @@ fn the_ocean_experiment_keeps_the_robot_on_water_and_scores_ocean_cells_only() {
         return;
     };
     let config = ocean_config(&data);
-    let world = World::build(&config.world, 0).unwrap();
+    let world = World::build(&config.world.validate().unwrap(), 0).unwrap();
     assert!(world.has_mask());
     let truth = world.ground_truth();
     assert_eq!(truth.len(), 900);
@@ -59,7 +59,14 @@ fn the_ocean_experiment_keeps_the_robot_on_water_and_scores_ocean_cells_only() {
     mission.search.iterations = 60;
     let interval = mission.robot.sampling_interval;
     for planner in &config.planners {
-        let outcome = pmcts_sim::run_mission(&mission, planner, &world, 3, None).unwrap();
+        let outcome = pmcts_sim::run_mission(
+            &mission.validate().unwrap(),
+            &planner.validate().unwrap(),
+            &world,
+            3,
+            None,
+        )
+        .unwrap();
         let label = planner.label();
         assert_eq!(outcome.end, MissionEnd::BudgetSpent, "{label}");
         assert_eq!(outcome.samples.len(), 60, "{label}");
@@ -101,7 +108,7 @@ fn a_start_on_land_is_an_error_naming_the_start() {
         return;
     };
     let config = ocean_config(&data);
-    let world = World::build(&config.world, 0).unwrap();
+    let world = World::build(&config.world.validate().unwrap(), 0).unwrap();
     let grid = world.grid();
     let land = (0..grid.len())
         .find(|&cell| !world.ground_truth()[cell].is_finite())
@@ -110,7 +117,14 @@ fn a_start_on_land_is_an_error_naming_the_start() {
     let mut mission = config.mission.clone();
     mission.start.x = x;
     mission.start.y = y;
-    let error = pmcts_sim::run_mission(&mission, &config.planners[0], &world, 0, None).unwrap_err();
+    let error = pmcts_sim::run_mission(
+        &mission.validate().unwrap(),
+        &config.planners[0].validate().unwrap(),
+        &world,
+        0,
+        None,
+    )
+    .unwrap_err();
     match error {
         SimError::InvalidConfig { key, reason } => {
             assert_eq!(key, "mission.start", "{reason}");

@@ -9,7 +9,9 @@
 //! [`SimError::InvalidConfig`] naming the dotted key as it appears in an experiment file, e.g.
 //! `mission.sample_budget must be > 0, got 0`. The prefixes assume the experiment file puts the
 //! three parts under `[world]`, `[mission]` and `[[planners]]`; the `*_at` variants of the
-//! validators take another prefix.
+//! validators take another prefix. A configuration that passes comes back as its valid type
+//! ([`ValidWorld`], [`ValidMission`], [`ValidPlanner`]), which is what a world, a mission and a
+//! planner are built from: nothing downstream checks again.
 //!
 //! ```
 //! use pmcts_sim::config::{MissionConfig, PlannerConfig, WorldConfig};
@@ -36,8 +38,10 @@ use crate::SimError;
 /// [`GridConfig::select`].
 pub use pmcts_env::parse_selection;
 
+mod valid;
 mod world;
 
+pub use valid::{ValidMission, ValidPlanner, ValidWorld};
 pub use world::{
     BackgroundConfig, CropConfig, CropSize, CropSource, EstimationGrid, FieldConfig, GridConfig,
     GridCropsConfig, MAX_ESTIMATION_CELLS, SourceShapeKind, SyntheticConfig, WaterDisc,
@@ -484,13 +488,8 @@ impl Default for SearchSettings {
 }
 
 impl MissionConfig {
-    /// Check every value; keys are reported under `mission.`.
-    pub fn validate(&self) -> Result<(), SimError> {
-        self.validate_at("mission")
-    }
-
-    /// Check every value; keys are reported under `prefix.`.
-    pub fn validate_at(&self, prefix: &str) -> Result<(), SimError> {
+    /// Checks every value; keys are reported under `prefix.` (see [`MissionConfig::validate`]).
+    fn check_at(&self, prefix: &str) -> Result<(), SimError> {
         at_least(prefix, "sample_budget", self.sample_budget, 1)?;
         at_least(prefix, "checkpoint_every", self.checkpoint_every, 1)?;
         let start = format!("{prefix}.start");
@@ -785,13 +784,8 @@ impl PlannerConfig {
         ]
     }
 
-    /// Check every value; keys are reported under `planner.`.
-    pub fn validate(&self) -> Result<(), SimError> {
-        self.validate_at("planner")
-    }
-
-    /// Check every value; keys are reported under `prefix.` (e.g. `planners[2]`).
-    pub fn validate_at(&self, prefix: &str) -> Result<(), SimError> {
+    /// Checks every value; keys are reported under `prefix.` (see [`PlannerConfig::validate`]).
+    fn check_at(&self, prefix: &str) -> Result<(), SimError> {
         let name = match self {
             PlannerConfig::InformationMcts { name }
             | PlannerConfig::UcbMcts { name, .. }

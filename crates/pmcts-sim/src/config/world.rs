@@ -457,13 +457,8 @@ fn default_true() -> bool {
 }
 
 impl WorldConfig {
-    /// Check every value; keys are reported under `world.`.
-    pub fn validate(&self) -> Result<(), SimError> {
-        self.validate_at("world")
-    }
-
-    /// Check every value; keys are reported under `prefix.`.
-    pub fn validate_at(&self, prefix: &str) -> Result<(), SimError> {
+    /// Checks every value; keys are reported under `prefix.` (see [`WorldConfig::validate`]).
+    pub(super) fn check_at(&self, prefix: &str) -> Result<(), SimError> {
         positive(prefix, "width", self.width)?;
         positive(prefix, "height", self.height)?;
         at_least(prefix, "planning_rows", self.planning_rows, 2)?;

@@ -141,8 +141,8 @@ impl OnlinePlanner {
             .map(|(grid, allowed)| CellMask::new(grid, allowed))
             .transpose()?;
         let mut online = OnlinePlanner::build(
-            &mission,
-            &planner,
+            &mission.validate()?,
+            &planner.validate()?,
             saved.area,
             mask.as_ref().map(|mask| mask as &dyn Mask),
             saved.state,

@@ -54,7 +54,13 @@ fn bad_control_values_name_their_key_and_nothing_runs() {
         let mut mission = MissionConfig::default();
         edit(&mut mission);
         assert_eq!(key_of(&mission.validate().unwrap_err()), key);
-        let error = OnlinePlanner::new(&mission, &pareto(), area(), None, 1).unwrap_err();
+        // The one way to a planner, validation first, stops there.
+        let error = mission
+            .validate()
+            .and_then(|mission| {
+                OnlinePlanner::new(&mission, &pareto().validate()?, area(), None, 1)
+            })
+            .unwrap_err();
         assert_eq!(key_of(&error), key);
     }
     for (text, expected) in [
@@ -94,7 +100,14 @@ fn the_prior_mean_is_what_the_map_shows_far_from_the_samples() {
     let far = |prior| {
         let mut mission = quick_mission(50, 1000);
         mission.gp.prior_mean = prior;
-        let mut online = OnlinePlanner::new(&mission, &pareto(), area(), None, 2).unwrap();
+        let mut online = OnlinePlanner::new(
+            &mission.validate().unwrap(),
+            &pareto().validate().unwrap(),
+            area(),
+            None,
+            2,
+        )
+        .unwrap();
         online
             .observe(&[[500.0, 500.0], [700.0, 500.0], [500.0, 700.0]], &[0.8; 3])
             .unwrap();
@@ -115,7 +128,14 @@ fn informative_plan(root: InformativeRoot, seed: u64) -> pmcts_sim::online::Plan
         name: None,
         chooser: ParetoChooser::MostInformativeFirst(1000),
     };
-    let mut online = OnlinePlanner::new(&mission, &planner, area(), None, seed).unwrap();
+    let mut online = OnlinePlanner::new(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        area(),
+        None,
+        seed,
+    )
+    .unwrap();
     online
         .observe(&[[5000.0, 5000.0], [5200.0, 5000.0]], &[0.4, 0.5])
         .unwrap();
@@ -164,8 +184,14 @@ fn the_informative_phase_takes_the_root_rule_it_is_given() {
 #[test]
 fn trajectories_that_end_early_are_counted_near_the_edge() {
     let plan_at = |pose| {
-        let mut online =
-            OnlinePlanner::new(&quick_mission(200, 1000), &pareto(), area(), None, 4).unwrap();
+        let mut online = OnlinePlanner::new(
+            &quick_mission(200, 1000).validate().unwrap(),
+            &pareto().validate().unwrap(),
+            area(),
+            None,
+            4,
+        )
+        .unwrap();
         online.plan(pose).unwrap()
     };
     // Heading out of the south-west corner, many 20-sample futures run out of room.
@@ -187,7 +213,14 @@ fn information_over_observable_cells_leaves_masked_cells_out() {
         let mut mission = quick_mission(200, 1000);
         mission.search.information_cells = cells;
         let planner = PlannerConfig::InformationMcts { name: None };
-        let mut online = OnlinePlanner::new(&mission, &planner, grid, Some(&mask), 6).unwrap();
+        let mut online = OnlinePlanner::new(
+            &mission.validate().unwrap(),
+            &planner.validate().unwrap(),
+            grid,
+            Some(&mask),
+            6,
+        )
+        .unwrap();
         online.plan(Pose2::new(5600.0, 5000.0, 1.5)).unwrap()
     };
     let observable = plan(InformationCells::Observable);
@@ -278,8 +311,15 @@ fn missions_on_compact_worlds_with_a_zero_prior_do_not_end_stuck() {
     mission.search.iterations = 150;
     // Without it, seed 4 ends stuck at decision 9, heading out of the south-west corner.
     for seed in 0..6 {
-        let world = World::build(&world_config, seed).unwrap();
-        let outcome = pmcts_sim::run_mission(&mission, &pareto(), &world, seed, None).unwrap();
+        let world = World::build(&world_config.validate().unwrap(), seed).unwrap();
+        let outcome = pmcts_sim::run_mission(
+            &mission.validate().unwrap(),
+            &pareto().validate().unwrap(),
+            &world,
+            seed,
+            None,
+        )
+        .unwrap();
         assert_eq!(outcome.end, MissionEnd::BudgetSpent, "seed {seed}");
         assert_eq!(outcome.samples.len(), 200, "seed {seed}");
     }

@@ -46,11 +46,18 @@ fn scratch_dir(name: &str) -> PathBuf {
 
 #[test]
 fn outcomes_satisfy_the_mission_invariants() {
-    let world = World::build(&WorldConfig::default(), 11).unwrap();
+    let world = World::build(&WorldConfig::default().validate().unwrap(), 11).unwrap();
     let mission = small_mission();
     let grid = world.grid();
     for planner in all_planners() {
-        let outcome = run_mission(&mission, &planner, &world, 5, None).unwrap();
+        let outcome = run_mission(
+            &mission.validate().unwrap(),
+            &planner.validate().unwrap(),
+            &world,
+            5,
+            None,
+        )
+        .unwrap();
         let label = planner.label();
         assert_eq!(outcome.planner, label);
         assert_eq!(outcome.seed, 5);
@@ -96,30 +103,58 @@ fn outcomes_satisfy_the_mission_invariants() {
 
 #[test]
 fn the_same_seed_gives_the_same_outcome_and_another_seed_does_not() {
-    let world = World::build(&WorldConfig::default(), 3).unwrap();
+    let world = World::build(&WorldConfig::default().validate().unwrap(), 3).unwrap();
     let mission = small_mission();
     let planner = PlannerConfig::ParetoMcts {
         name: None,
         chooser: ParetoChooser::Uniform,
     };
-    let first = run_mission(&mission, &planner, &world, 21, None).unwrap();
-    let second = run_mission(&mission, &planner, &world, 21, None).unwrap();
+    let first = run_mission(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        &world,
+        21,
+        None,
+    )
+    .unwrap();
+    let second = run_mission(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        &world,
+        21,
+        None,
+    )
+    .unwrap();
     assert_eq!(first, second);
     let bytes = |outcome| serde_json::to_vec(&outcome).unwrap();
     assert_eq!(bytes(first.clone()), bytes(second));
-    let other = run_mission(&mission, &planner, &world, 22, None).unwrap();
+    let other = run_mission(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        &world,
+        22,
+        None,
+    )
+    .unwrap();
     assert_ne!(first.samples, other.samples);
 }
 
 #[test]
 fn a_resumed_mission_equals_an_uninterrupted_one() {
     let dir = scratch_dir("resume");
-    let world = World::build(&WorldConfig::default(), 8).unwrap();
+    let world = World::build(&WorldConfig::default().validate().unwrap(), 8).unwrap();
     let mission = small_mission();
     let k = mission.checkpoint_every;
     for planner in all_planners() {
         let label = planner.label().to_owned();
-        let uninterrupted = run_mission(&mission, &planner, &world, 99, None).unwrap();
+        let uninterrupted = run_mission(
+            &mission.validate().unwrap(),
+            &planner.validate().unwrap(),
+            &world,
+            99,
+            None,
+        )
+        .unwrap();
         let path = dir.join(format!("{label}.ckpt"));
         // Run 2k + 1 decisions: checkpoints after k and 2k, then one decision that is lost.
         let options = MissionOptions {
@@ -127,7 +162,14 @@ fn a_resumed_mission_equals_an_uninterrupted_one() {
             stop_after_decisions: Some(2 * k + 1),
             on_decision: None,
         };
-        let status = run_mission_with(&mission, &planner, &world, 99, &options).unwrap();
+        let status = run_mission_with(
+            &mission.validate().unwrap(),
+            &planner.validate().unwrap(),
+            &world,
+            99,
+            &options,
+        )
+        .unwrap();
         assert_eq!(
             status,
             MissionStatus::Stopped {
@@ -145,9 +187,14 @@ fn a_resumed_mission_equals_an_uninterrupted_one() {
             stop_after_decisions: None,
             on_decision: Some(&callback),
         };
-        let MissionStatus::Finished(resumed) =
-            run_mission_with(&mission, &planner, &world, 99, &options).unwrap()
-        else {
+        let MissionStatus::Finished(resumed) = run_mission_with(
+            &mission.validate().unwrap(),
+            &planner.validate().unwrap(),
+            &world,
+            99,
+            &options,
+        )
+        .unwrap() else {
             panic!("{label}: the resumed mission must finish");
         };
         assert_eq!(seen.load(Ordering::Relaxed), 2 * k, "{label}");
@@ -165,7 +212,7 @@ fn a_resumed_mission_equals_an_uninterrupted_one() {
 #[test]
 fn a_checkpoint_of_another_mission_is_refused() {
     let dir = scratch_dir("foreign");
-    let world = World::build(&WorldConfig::default(), 8).unwrap();
+    let world = World::build(&WorldConfig::default().validate().unwrap(), 8).unwrap();
     let mission = small_mission();
     let planner = PlannerConfig::InformationMcts { name: None };
     let path = dir.join("trial.ckpt");
@@ -174,8 +221,22 @@ fn a_checkpoint_of_another_mission_is_refused() {
         stop_after_decisions: Some(2),
         on_decision: None,
     };
-    run_mission_with(&mission, &planner, &world, 1, &options).unwrap();
-    let error = run_mission(&mission, &planner, &world, 2, Some(&path)).unwrap_err();
+    run_mission_with(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        &world,
+        1,
+        &options,
+    )
+    .unwrap();
+    let error = run_mission(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        &world,
+        2,
+        Some(&path),
+    )
+    .unwrap_err();
     assert!(matches!(error, SimError::Checkpoint { .. }), "{error:?}");
     assert!(error.to_string().contains("trial.ckpt"), "{error}");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -183,7 +244,7 @@ fn a_checkpoint_of_another_mission_is_refused() {
 
 #[test]
 fn invalid_missions_are_errors_that_name_the_key() {
-    let world = World::build(&WorldConfig::default(), 1).unwrap();
+    let world = World::build(&WorldConfig::default().validate().unwrap(), 1).unwrap();
     let planner = PlannerConfig::InformationMcts { name: None };
     let dir = scratch_dir("invalid");
     let checkpoint = dir.join("c.ckpt");
@@ -202,7 +263,10 @@ fn invalid_missions_are_errors_that_name_the_key() {
         let mut mission = small_mission();
         edit(&mut mission);
         let path = with_checkpoint.then_some(checkpoint.as_path());
-        let error = run_mission(&mission, &planner, &world, 1, path).unwrap_err();
+        let error = mission
+            .validate()
+            .and_then(|mission| run_mission(&mission, &planner.validate()?, &world, 1, path))
+            .unwrap_err();
         match &error {
             SimError::InvalidConfig { key: got, .. } => assert_eq!(got, key),
             other => panic!("{key}: expected InvalidConfig, got {other:?}"),
@@ -214,7 +278,10 @@ fn invalid_missions_are_errors_that_name_the_key() {
         delta: 0.0,
         beta_scale: 1.0,
     };
-    let error = run_mission(&small_mission(), &bad_planner, &world, 1, None).unwrap_err();
+    let error = bad_planner
+        .validate()
+        .and_then(|planner| run_mission(&small_mission().validate()?, &planner, &world, 1, None))
+        .unwrap_err();
     assert!(error.to_string().starts_with("planner.delta"), "{error}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -235,9 +302,16 @@ fn ucb_mcts_samples_hotspots_more_than_information_mcts() {
     let ucb = &PlannerConfig::paper_planners()[1];
     let (mut information_fraction, mut ucb_fraction) = (0.0, 0.0);
     for seed in 0..3 {
-        let world = World::build(&WorldConfig::default(), seed).unwrap();
+        let world = World::build(&WorldConfig::default().validate().unwrap(), seed).unwrap();
         let fraction = |planner: &PlannerConfig| {
-            let outcome = run_mission(&mission, planner, &world, seed, None).unwrap();
+            let outcome = run_mission(
+                &mission.validate().unwrap(),
+                &planner.validate().unwrap(),
+                &world,
+                seed,
+                None,
+            )
+            .unwrap();
             outcome.decisions.last().unwrap().hotspot_fraction
         };
         information_fraction += fraction(&information);

@@ -44,7 +44,14 @@ fn drive(online: &mut OnlinePlanner, decisions: usize) -> Vec<(Option<usize>, Ve
 
 #[test]
 fn a_plan_has_waypoints_a_pareto_set_and_a_time() {
-    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), None, 3).unwrap();
+    let mut online = OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        None,
+        3,
+    )
+    .unwrap();
     let pose = Pose2::new(1_000.0, 1_000.0, 0.8);
     let plan = online.plan(pose).unwrap();
     let primitive = plan.primitive.unwrap();
@@ -78,8 +85,22 @@ fn a_plan_has_waypoints_a_pareto_set_and_a_time() {
 
 #[test]
 fn the_same_seed_and_samples_give_the_same_plans_and_the_map_learns_the_field() {
-    let mut first = OnlinePlanner::new(&mission(), &pareto(), area(), None, 5).unwrap();
-    let mut second = OnlinePlanner::new(&mission(), &pareto(), area(), None, 5).unwrap();
+    let mut first = OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        None,
+        5,
+    )
+    .unwrap();
+    let mut second = OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        None,
+        5,
+    )
+    .unwrap();
     let a = drive(&mut first, 6);
     let b = drive(&mut second, 6);
     assert_eq!(a, b);
@@ -107,12 +128,19 @@ fn the_same_seed_and_samples_give_the_same_plans_and_the_map_learns_the_field() 
 
 #[test]
 fn a_restored_state_plans_as_the_original() {
-    let mut original = OnlinePlanner::new(&mission(), &pareto(), area(), None, 8).unwrap();
+    let mut original = OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        None,
+        8,
+    )
+    .unwrap();
     drive(&mut original, 5);
     let state = original.state().clone();
     let mut restored = OnlinePlanner::resume(
-        &mission(),
-        &pareto(),
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
         pmcts_sim::world::Surroundings {
             planning: area(),
             mask: None,
@@ -131,7 +159,14 @@ fn a_mask_keeps_the_robot_off_forbidden_cells() {
     let grid = GridSpec::over(30, 30, 10_000.0, 10_000.0);
     let allowed: Vec<bool> = (0..grid.len()).map(|cell| cell % 30 >= 10).collect();
     let mask = CellMask::new(grid, allowed).unwrap();
-    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 2).unwrap();
+    let mut online = OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        Some(&mask),
+        2,
+    )
+    .unwrap();
     let mut pose = Pose2::new(5_000.0, 1_000.0, 1.2);
     for _ in 0..6 {
         let plan = online.plan(pose).unwrap();
@@ -154,7 +189,14 @@ fn a_mask_keeps_the_robot_off_forbidden_cells() {
 
 #[test]
 fn bad_samples_and_budgets_are_errors_that_change_nothing() {
-    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), None, 1).unwrap();
+    let mut online = OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        None,
+        1,
+    )
+    .unwrap();
     let key = |error: SimError| match error {
         SimError::InvalidConfig { key, reason } => (key, reason),
         other => panic!("expected InvalidConfig, got {other:?}"),
@@ -180,8 +222,8 @@ fn bad_samples_and_budgets_are_errors_that_change_nothing() {
             .is_err()
     );
     let (k, _) = key(OnlinePlanner::new(
-        &mission(),
-        &pareto(),
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
         GridSpec::over(1, 30, 1.0, 1.0),
         None,
         1,
@@ -191,14 +233,25 @@ fn bad_samples_and_budgets_are_errors_that_change_nothing() {
     let mut bad = mission();
     bad.sample_budget = 0;
     assert_eq!(
-        key(OnlinePlanner::new(&bad, &pareto(), area(), None, 1).unwrap_err()).0,
+        key(bad
+            .validate()
+            .and_then(|bad| OnlinePlanner::new(&bad, &pareto().validate()?, area(), None, 1))
+            .unwrap_err())
+        .0,
         "mission.sample_budget"
     );
 }
 
 #[test]
 fn a_wall_time_budget_stops_the_search_early() {
-    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), None, 4).unwrap();
+    let mut online = OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        None,
+        4,
+    )
+    .unwrap();
     online
         .set_budget(Budget::iterations_and_time(
             100_000_000,
@@ -226,7 +279,14 @@ fn pond(row: usize, col: usize, rows: usize, cols: usize) -> CellMask {
 #[test]
 fn a_pose_outside_the_area_or_on_land_is_an_error_naming_the_pose() {
     let mask = pond(10, 10, 10, 10);
-    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 1).unwrap();
+    let mut online = OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        Some(&mask),
+        1,
+    )
+    .unwrap();
     for (pose, words) in [
         (Pose2::new(1e9, 0.0, 0.0), "outside the area"),
         (Pose2::new(5_000.0, -1.0, 0.0), "outside the area"),
@@ -250,7 +310,14 @@ fn a_robot_in_a_pond_too_small_to_turn_in_is_stuck_and_nothing_changes() {
     // 2 x 2 cells: 667 m across, less than a loiter circle with its clearance needs from the
     // centre (250 m radius on either side of the heading).
     let mask = pond(14, 14, 2, 2);
-    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 1).unwrap();
+    let mut online = OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        Some(&mask),
+        1,
+    )
+    .unwrap();
     let centre = Pose2::new(5_000.0, 5_000.0, 0.0);
     for _ in 0..2 {
         match online.plan(centre).unwrap_err() {
@@ -270,7 +337,14 @@ fn a_robot_with_no_admissible_primitive_loiters_on_water() {
     // at some headings. Whatever the robot does, it stays in the pond; it loiters, and
     // loitering a whole circle without a primitive ends in Stuck.
     let mask = pond(13, 13, 4, 4);
-    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 1).unwrap();
+    let mut online = OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        Some(&mask),
+        1,
+    )
+    .unwrap();
     let mut pose = Pose2::new(5_000.0, 5_000.0, 0.0);
     let (low, high) = (13.0 * 10_000.0 / 30.0, 17.0 * 10_000.0 / 30.0);
     let circle = 2.0 * std::f64::consts::PI * 250.0;
@@ -398,7 +472,14 @@ fn drive_on(land: &[&str; 30], mut pose: Pose2) -> (Vec<Motion>, Vec<(i64, i64)>
         let (row, col) = ((y * per_metre) as usize, (x * per_metre) as usize);
         row < 30 && col < 30 && allowed[row * 30 + col]
     };
-    let mut online = OnlinePlanner::new(&mission(), &pareto(), area(), Some(&mask), 1).unwrap();
+    let mut online = OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        Some(&mask),
+        1,
+    )
+    .unwrap();
     let mut motions = Vec::new();
     let mut ends = Vec::new();
     for _ in 0..30 {
@@ -486,7 +567,14 @@ fn a_whole_loiter_circle_without_a_primitive_ends_in_stuck() {
     let mask = pond(13, 13, 4, 4);
     let mut mission = mission();
     mission.robot.primitives.lengths = vec![3_000.0];
-    let mut online = OnlinePlanner::new(&mission, &pareto(), area(), Some(&mask), 1).unwrap();
+    let mut online = OnlinePlanner::new(
+        &mission.validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        Some(&mask),
+        1,
+    )
+    .unwrap();
     let start = Pose2::new(5_000.0, 5_000.0, 0.0);
     let mut pose = start;
     let mut loitered = 0.0;

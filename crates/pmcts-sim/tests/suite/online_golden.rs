@@ -82,7 +82,14 @@ fn run_loop() -> Value {
         chooser: Default::default(),
     };
     let area = GridSpec::over(30, 30, 10_000.0, 10_000.0);
-    let mut online = OnlinePlanner::new(&mission, &planner, area, None, SEED).unwrap();
+    let mut online = OnlinePlanner::new(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        area,
+        None,
+        SEED,
+    )
+    .unwrap();
     let mut pose = Pose2::new(START[0], START[1], START[2]);
     let mut decisions = Vec::new();
     for _ in 0..DECISIONS {

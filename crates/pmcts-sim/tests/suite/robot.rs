@@ -25,7 +25,14 @@ fn area() -> GridSpec {
 }
 
 fn planner(mission: &MissionConfig, seed: u64) -> OnlinePlanner {
-    OnlinePlanner::new(mission, &pareto(), area(), None, seed).unwrap()
+    OnlinePlanner::new(
+        &mission.validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        None,
+        seed,
+    )
+    .unwrap()
 }
 
 fn field(x: f64, y: f64) -> f64 {
@@ -249,8 +256,8 @@ fn coast() -> CellMask {
 fn restores_bit_for_bit(mission: &MissionConfig, mask: Option<&CellMask>, before: usize) {
     let new = || {
         OnlinePlanner::new(
-            mission,
-            &pareto(),
+            &mission.validate().unwrap(),
+            &pareto().validate().unwrap(),
             area(),
             mask.map(|m| m as &dyn pmcts_sim::world::Mask),
             5,

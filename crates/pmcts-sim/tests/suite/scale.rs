@@ -16,7 +16,7 @@ fn two_grid_world(seed: u64) -> World {
         estimation_grid: EstimationGrid::Cells { rows: 50, cols: 50 },
         ..WorldConfig::default()
     };
-    World::build(&config, seed).unwrap()
+    World::build(&config.validate().unwrap(), seed).unwrap()
 }
 
 /// 150 samples, sparse above 60 samples with 40 inducing points, refits every 3 decisions.
@@ -64,7 +64,14 @@ fn the_planning_and_estimation_grids_are_apart() {
     // mission. (The sample-mean prior, the default, follows the samples, which a Pareto planner
     // takes mostly on the sources, so it can predict the background too high early on.)
     mission.gp.prior_mean = pmcts_sim::config::PriorMeanConfig::Zero;
-    let outcome = run_mission(&mission, &pareto(), &world, 3, None).unwrap();
+    let outcome = run_mission(
+        &mission.validate().unwrap(),
+        &pareto().validate().unwrap(),
+        &world,
+        3,
+        None,
+    )
+    .unwrap();
     // The outcome and its metrics are on the estimation grid.
     assert_eq!(outcome.grid, world.grid());
     assert_eq!(outcome.final_mean.len(), 2_500);
@@ -82,7 +89,14 @@ fn the_planning_and_estimation_grids_are_apart() {
 fn metrics_are_computed_at_the_metric_points_and_at_the_end_only() {
     let world = two_grid_world(4);
     let mission = sparse_mission();
-    let outcome = run_mission(&mission, &pareto(), &world, 4, None).unwrap();
+    let outcome = run_mission(
+        &mission.validate().unwrap(),
+        &pareto().validate().unwrap(),
+        &world,
+        4,
+        None,
+    )
+    .unwrap();
     let mut previous = 0;
     let mut scored = 0;
     for (index, record) in outcome.decisions.iter().enumerate() {
@@ -122,8 +136,22 @@ fn a_sparse_mission_is_deterministic_and_resumes_exactly() {
     let world = two_grid_world(5);
     let mission = sparse_mission();
     let planner = pareto();
-    let first = run_mission(&mission, &planner, &world, 9, None).unwrap();
-    let again = run_mission(&mission, &planner, &world, 9, None).unwrap();
+    let first = run_mission(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        &world,
+        9,
+        None,
+    )
+    .unwrap();
+    let again = run_mission(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        &world,
+        9,
+        None,
+    )
+    .unwrap();
     assert!(same(&first, &again));
     assert!(first.decisions.iter().any(|record| record.rmse.is_nan()));
 
@@ -137,16 +165,28 @@ fn a_sparse_mission_is_deterministic_and_resumes_exactly() {
         stop_after_decisions: Some(16),
         on_decision: None,
     };
-    let status = pmcts_sim::run_mission_with(&mission, &planner, &world, 9, &stop).unwrap();
+    let status = pmcts_sim::run_mission_with(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        &world,
+        9,
+        &stop,
+    )
+    .unwrap();
     assert_eq!(status, MissionStatus::Stopped { decisions: 16 });
     assert!(path.exists());
     let resume = MissionOptions {
         checkpoint: Some(&path),
         ..MissionOptions::default()
     };
-    let MissionStatus::Finished(resumed) =
-        pmcts_sim::run_mission_with(&mission, &planner, &world, 9, &resume).unwrap()
-    else {
+    let MissionStatus::Finished(resumed) = pmcts_sim::run_mission_with(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        &world,
+        9,
+        &resume,
+    )
+    .unwrap() else {
         panic!("the resumed mission must finish");
     };
     assert!(
@@ -164,14 +204,35 @@ fn sparse_with_more_inducing_points_than_samples_is_the_exact_mission() {
     let world = two_grid_world(6);
     let mut mission = sparse_mission();
     mission.gp.inducing_points = mission.sample_budget;
-    let sparse = run_mission(&mission, &pareto(), &world, 2, None).unwrap();
+    let sparse = run_mission(
+        &mission.validate().unwrap(),
+        &pareto().validate().unwrap(),
+        &world,
+        2,
+        None,
+    )
+    .unwrap();
     mission.gp.model = GpModelKind::Exact;
-    let exact = run_mission(&mission, &pareto(), &world, 2, None).unwrap();
+    let exact = run_mission(
+        &mission.validate().unwrap(),
+        &pareto().validate().unwrap(),
+        &world,
+        2,
+        None,
+    )
+    .unwrap();
     assert!(same(&sparse, &exact));
     // With fewer inducing points the model does change.
     mission.gp.model = GpModelKind::Sparse;
     mission.gp.inducing_points = 40;
-    let smaller = run_mission(&mission, &pareto(), &world, 2, None).unwrap();
+    let smaller = run_mission(
+        &mission.validate().unwrap(),
+        &pareto().validate().unwrap(),
+        &world,
+        2,
+        None,
+    )
+    .unwrap();
     assert_ne!(smaller.final_mean, exact.final_mean);
 }
 
@@ -185,9 +246,23 @@ fn a_sparse_mission_maps_about_as_well_as_the_exact_one() {
         let world = two_grid_world(seed);
         let mut mission = sparse_mission();
         mission.gp.inducing_points = 100;
-        let sparse = run_mission(&mission, &pareto(), &world, seed, None).unwrap();
+        let sparse = run_mission(
+            &mission.validate().unwrap(),
+            &pareto().validate().unwrap(),
+            &world,
+            seed,
+            None,
+        )
+        .unwrap();
         mission.gp.model = GpModelKind::Exact;
-        let exact = run_mission(&mission, &pareto(), &world, seed, None).unwrap();
+        let exact = run_mission(
+            &mission.validate().unwrap(),
+            &pareto().validate().unwrap(),
+            &world,
+            seed,
+            None,
+        )
+        .unwrap();
         sparse_total += sparse.decisions.last().unwrap().rmse;
         exact_total += exact.decisions.last().unwrap().rmse;
     }
@@ -231,7 +306,10 @@ fn the_gp_keys_are_checked_before_a_mission_starts() {
     for (edit, key, message) in cases {
         let mut mission = sparse_mission();
         edit(&mut mission);
-        match run_mission(&mission, &pareto(), &world, 1, None).unwrap_err() {
+        let outcome = mission
+            .validate()
+            .and_then(|mission| run_mission(&mission, &pareto().validate()?, &world, 1, None));
+        match outcome.unwrap_err() {
             SimError::InvalidConfig { key: found, reason } => {
                 assert_eq!(found, *key);
                 assert!(reason.contains(message), "{key}: {reason}");
@@ -243,7 +321,16 @@ fn the_gp_keys_are_checked_before_a_mission_starts() {
     let mut mission = sparse_mission();
     mission.gp.model = GpModelKind::Auto;
     mission.gp.inducing_points = 1_000;
-    assert!(run_mission(&mission, &pareto(), &world, 1, None).is_ok());
+    assert!(
+        run_mission(
+            &mission.validate().unwrap(),
+            &pareto().validate().unwrap(),
+            &world,
+            1,
+            None
+        )
+        .is_ok()
+    );
 }
 
 #[test]

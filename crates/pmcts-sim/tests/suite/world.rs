@@ -26,9 +26,9 @@ fn grid_world(path: PathBuf, array: Option<&str>) -> WorldConfig {
 #[test]
 fn synthetic_worlds_follow_the_seed_and_the_configuration() {
     let config = WorldConfig::default();
-    let world = World::build(&config, 4).unwrap();
-    let again = World::build(&config, 4).unwrap();
-    let other = World::build(&config, 5).unwrap();
+    let world = World::build(&config.validate().unwrap(), 4).unwrap();
+    let again = World::build(&config.validate().unwrap(), 4).unwrap();
+    let other = World::build(&config.validate().unwrap(), 5).unwrap();
     assert_eq!(world.ground_truth(), again.ground_truth());
     assert_ne!(world.ground_truth(), other.ground_truth());
 
@@ -77,7 +77,7 @@ fn the_evaluation_grid_and_extent_are_configurable() {
         }),
         ..WorldConfig::default()
     };
-    let world = World::build(&config, 1).unwrap();
+    let world = World::build(&config.validate().unwrap(), 1).unwrap();
     let grid = world.grid();
     assert_eq!(
         (grid.rows, grid.cols, grid.x_max, grid.y_max),
@@ -98,7 +98,7 @@ fn real_grids_are_downsampled_normalised_and_stretched() {
     };
     let mut config = grid_world(data.join("topobathy.npz"), Some("topo"));
     config.estimation_grid = EstimationGrid::Cells { rows: 30, cols: 30 };
-    let world = World::build(&config, 0).unwrap();
+    let world = World::build(&config.validate().unwrap(), 0).unwrap();
     assert!(world.sources().is_none());
     assert_eq!(world.grid(), world.planning_grid());
     let truth = world.ground_truth();
@@ -127,7 +127,7 @@ fn real_grids_are_downsampled_normalised_and_stretched() {
             cols: 100,
         });
     }
-    let world = World::build(&config, 0).unwrap();
+    let world = World::build(&config.validate().unwrap(), 0).unwrap();
     assert!(world.ground_truth().iter().all(|v| v.is_finite()));
 }
 
@@ -137,7 +137,7 @@ fn the_native_estimation_grid_is_the_fields_own_and_the_planning_grid_stays_smal
         return;
     };
     let config = grid_world(data.join("topobathy.npz"), Some("topo"));
-    let world = World::build(&config, 0).unwrap();
+    let world = World::build(&config.validate().unwrap(), 0).unwrap();
     let (grid, planning) = (world.grid(), world.planning_grid());
     assert_eq!((grid.rows, grid.cols), (91, 120));
     assert_eq!((planning.rows, planning.cols), (30, 30));
@@ -164,7 +164,7 @@ fn the_native_estimation_grid_is_the_fields_own_and_the_planning_grid_stays_smal
         rows: 100,
         cols: 100,
     };
-    match World::build(&config, 0).unwrap_err() {
+    match World::build(&config.validate().unwrap(), 0).unwrap_err() {
         SimError::InvalidConfig { key, reason } => {
             assert_eq!(key, "world.estimation_grid");
             assert!(
@@ -179,7 +179,13 @@ fn the_native_estimation_grid_is_the_fields_own_and_the_planning_grid_stays_smal
 #[test]
 fn grid_errors_name_the_file_or_key() {
     let missing = PathBuf::from("/nonexistent/field.npz");
-    let error = World::build(&grid_world(missing.clone(), Some("topo")), 0).unwrap_err();
+    let error = World::build(
+        &grid_world(missing.clone(), Some("topo"))
+            .validate()
+            .unwrap(),
+        0,
+    )
+    .unwrap_err();
     assert!(
         matches!(&error, SimError::LoadGrid { path, .. } if *path == missing),
         "{error:?}"
@@ -192,8 +198,13 @@ fn grid_errors_name_the_file_or_key() {
     let Some(data) = common::shared_data() else {
         return;
     };
-    let error =
-        World::build(&grid_world(data.join("topobathy.npz"), Some("depth")), 0).unwrap_err();
+    let error = World::build(
+        &grid_world(data.join("topobathy.npz"), Some("depth"))
+            .validate()
+            .unwrap(),
+        0,
+    )
+    .unwrap_err();
     assert!(error.to_string().contains("depth"), "{error}");
 
     let mut config = grid_world(data.join("topobathy.npz"), Some("topo"));
@@ -205,7 +216,7 @@ fn grid_errors_name_the_file_or_key() {
             cols: 50,
         });
     }
-    let error = World::build(&config, 0).unwrap_err();
+    let error = World::build(&config.validate().unwrap(), 0).unwrap_err();
     assert!(
         matches!(&error, SimError::Field { key, .. } if key == "world.field.crop"),
         "{error:?}"
@@ -234,7 +245,7 @@ fn missions_on_a_masked_grid_never_sample_masked_cells() {
         text.push('\n');
     }
     std::fs::write(&path, text).unwrap();
-    let world = World::build(&grid_world(path, None), 0).unwrap();
+    let world = World::build(&grid_world(path, None).validate().unwrap(), 0).unwrap();
     assert_eq!(
         world.ground_truth().iter().filter(|v| v.is_nan()).count(),
         180
@@ -249,7 +260,14 @@ fn missions_on_a_masked_grid_never_sample_masked_cells() {
     mission.search.iterations = 80;
     let grid = world.grid();
     for planner in pmcts_sim::config::PlannerConfig::paper_planners() {
-        let outcome = pmcts_sim::run_mission(&mission, &planner, &world, 3, None).unwrap();
+        let outcome = pmcts_sim::run_mission(
+            &mission.validate().unwrap(),
+            &planner.validate().unwrap(),
+            &world,
+            3,
+            None,
+        )
+        .unwrap();
         assert_eq!(outcome.samples.len(), 80);
         for sample in &outcome.samples {
             let cell = grid.cell_of(sample.x, sample.y);
@@ -273,7 +291,13 @@ fn a_short_mission_runs_on_the_real_grid() {
     let Some(data) = common::shared_data() else {
         return;
     };
-    let world = World::build(&grid_world(data.join("topobathy.npz"), Some("topo")), 0).unwrap();
+    let world = World::build(
+        &grid_world(data.join("topobathy.npz"), Some("topo"))
+            .validate()
+            .unwrap(),
+        0,
+    )
+    .unwrap();
     let mut mission = pmcts_sim::config::MissionConfig {
         sample_budget: 40,
         ..Default::default()
@@ -283,7 +307,14 @@ fn a_short_mission_runs_on_the_real_grid() {
         name: None,
         chooser: pmcts_sim::config::ParetoChooser::MostInformativeFirst(20),
     };
-    let outcome = pmcts_sim::run_mission(&mission, &planner, &world, 1, None).unwrap();
+    let outcome = pmcts_sim::run_mission(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        &world,
+        1,
+        None,
+    )
+    .unwrap();
     assert_eq!(outcome.samples.len(), 40);
     let last = outcome.decisions.last().unwrap();
     assert!(last.rmse < outcome.decisions[0].rmse);

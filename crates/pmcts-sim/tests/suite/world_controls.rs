@@ -45,7 +45,7 @@ fn a_default_background_leaves_the_world_bit_for_bit_unchanged() {
         "background = { bump_spread = [100.0, 200.0] }",
     ];
     for seed in [0, 1, 7, 2019] {
-        let reference = World::build(&without, seed).unwrap();
+        let reference = World::build(&without.validate().unwrap(), seed).unwrap();
         assert!(reference.background().is_none());
         // The world as it was built before backgrounds existed: the sources drawn from stream
         // 0 of the seed, evaluated at the estimation grid's cell centres.
@@ -63,7 +63,7 @@ fn a_default_background_leaves_the_world_bit_for_bit_unchanged() {
         assert_eq!(reference.sources().unwrap(), sources.sources());
 
         for text in spelled_out {
-            let other = World::build(&synthetic(text), seed).unwrap();
+            let other = World::build(&synthetic(text).validate().unwrap(), seed).unwrap();
             assert!(other.background().is_none(), "{text}");
             assert_eq!(
                 bits(other.ground_truth()),
@@ -102,8 +102,8 @@ fn the_background_adds_exactly_the_background_function() {
     let with = synthetic(text);
     for seed in [0, 3, 11] {
         let (plain, shifted) = (
-            World::build(&flat, seed).unwrap(),
-            World::build(&with, seed).unwrap(),
+            World::build(&flat.validate().unwrap(), seed).unwrap(),
+            World::build(&with.validate().unwrap(), seed).unwrap(),
         );
         // The same sources: the background has a random stream of its own.
         assert_eq!(plain.sources().unwrap(), shifted.sources().unwrap());
@@ -150,7 +150,13 @@ fn the_background_adds_exactly_the_background_function() {
 
 #[test]
 fn the_trend_spans_zero_to_its_amplitude_over_the_world() {
-    let world = World::build(&synthetic("background = { trend = 0.4 }"), 5).unwrap();
+    let world = World::build(
+        &synthetic("background = { trend = 0.4 }")
+            .validate()
+            .unwrap(),
+        5,
+    )
+    .unwrap();
     let background = world.background().unwrap();
     let corners = [
         (0.0, 0.0),
@@ -173,7 +179,12 @@ fn the_trend_spans_zero_to_its_amplitude_over_the_world() {
 #[test]
 fn the_background_follows_the_seed() {
     let config = synthetic("background = { offset = -0.1, trend = 0.3, bump = 0.2 }");
-    let draw = |seed| *World::build(&config, seed).unwrap().background().unwrap();
+    let draw = |seed| {
+        *World::build(&config.validate().unwrap(), seed)
+            .unwrap()
+            .background()
+            .unwrap()
+    };
     assert_eq!(draw(4), draw(4));
     let drawn: Vec<_> = (0..6).map(draw).collect();
     for (index, first) in drawn.iter().enumerate() {
@@ -184,7 +195,10 @@ fn the_background_follows_the_seed() {
     }
     // The placement does not depend on the amplitudes: only the amplitudes change.
     let other = synthetic("background = { offset = 0.5, trend = 0.1, bump = 0.05 }");
-    let moved = *World::build(&other, 4).unwrap().background().unwrap();
+    let moved = *World::build(&other.validate().unwrap(), 4)
+        .unwrap()
+        .background()
+        .unwrap();
     assert_eq!(moved.direction(), draw(4).direction());
     assert_eq!(
         (moved.bump().centre_x, moved.bump().spread),
@@ -218,7 +232,12 @@ fn background_errors_name_their_keys() {
         let config = synthetic(&format!("background = {{ {entry} }}"));
         assert_eq!(invalid_key(config.validate().unwrap_err()), key, "{entry}");
         assert_eq!(
-            invalid_key(World::build(&config, 0).unwrap_err()),
+            invalid_key(
+                config
+                    .validate()
+                    .and_then(|config| World::build(&config, 0))
+                    .unwrap_err()
+            ),
             key,
             "{entry}"
         );
@@ -338,7 +357,15 @@ fn grid_crops_errors_name_their_keys() {
         let error = config.validate().unwrap_err();
         assert_eq!(invalid_key(error), key, "{config:?}");
         // Nothing runs: the world is not built (no file is read).
-        assert_eq!(invalid_key(World::build(&config, 0).unwrap_err()), key);
+        assert_eq!(
+            invalid_key(
+                config
+                    .validate()
+                    .and_then(|config| World::build(&config, 0))
+                    .unwrap_err()
+            ),
+            key
+        );
     }
     let error = toml::from_str::<WorldConfig>(
         "[field]\nkind = \"grid_crops\"\ncrop = { rows = 4, cols = 4 }\n[[field.sources]]\n\
@@ -467,18 +494,18 @@ fn grid_crops_follow_the_seed() {
         return;
     };
     let config = srtm_crops(&data, 90);
-    let first = World::build(&config, 0).unwrap();
-    let again = World::build(&config, 0).unwrap();
+    let first = World::build(&config.validate().unwrap(), 0).unwrap();
+    let again = World::build(&config.validate().unwrap(), 0).unwrap();
     assert_eq!(first.field_description(), again.field_description());
     assert_eq!(bits(first.ground_truth()), bits(again.ground_truth()));
-    let second = World::build(&config, 1).unwrap();
+    let second = World::build(&config.validate().unwrap(), 1).unwrap();
     assert_ne!(first.field_description(), second.field_description());
     assert_ne!(bits(first.ground_truth()), bits(second.ground_truth()));
 
     let mut files = BTreeSet::new();
     let mut positions = BTreeSet::new();
     for seed in 0..24 {
-        let world = World::build(&config, seed).unwrap();
+        let world = World::build(&config.validate().unwrap(), seed).unwrap();
         let drawn = parse_description(world.field_description());
         assert_eq!(
             (drawn.rows.1 - drawn.rows.0, drawn.cols.1 - drawn.cols.0),
@@ -505,9 +532,10 @@ fn a_crop_is_the_grid_world_of_the_same_explicit_crop() {
     let ocean = ocean_crops(&data, [0.2, 0.5], "");
     for (config, seeds) in [(&srtm, 0..4), (&ocean, 0..6)] {
         for seed in seeds {
-            let world = World::build(config, seed).unwrap();
+            let world = World::build(&config.validate().unwrap(), seed).unwrap();
             let drawn = parse_description(world.field_description());
-            let grid = World::build(&explicit_crop(config, &data, &drawn), 0).unwrap();
+            let grid =
+                World::build(&explicit_crop(config, &data, &drawn).validate().unwrap(), 0).unwrap();
             assert_eq!(world.grid(), grid.grid());
             assert_eq!(
                 bits(world.ground_truth()),
@@ -530,7 +558,7 @@ fn a_crops_land_fraction_lies_in_the_range() {
     let config = ocean_crops(&data, land, "");
     let mut times = BTreeSet::new();
     for seed in 0..16 {
-        let world = World::build(&config, seed).unwrap();
+        let world = World::build(&config.validate().unwrap(), seed).unwrap();
         let drawn = parse_description(world.field_description());
         // Recount the land from the stored grid.
         let mut options = LoadOptions::new();
@@ -575,7 +603,7 @@ fn a_water_disc_keeps_the_start_on_water() {
     let without = ocean_crops(&data, [0.2, 0.5], "");
     let mut moved = 0;
     for seed in 0..12 {
-        let world = World::build(&config, seed).unwrap();
+        let world = World::build(&config.validate().unwrap(), seed).unwrap();
         for step in 0..64 {
             let angle = step as f64 * std::f64::consts::TAU / 64.0;
             for radius in [0.0, 400.0, 800.0] {
@@ -583,7 +611,7 @@ fn a_water_disc_keeps_the_start_on_water() {
                 assert!(world.is_observable(x, y), "{}", world.field_description());
             }
         }
-        let plain = World::build(&without, seed).unwrap();
+        let plain = World::build(&without.validate().unwrap(), seed).unwrap();
         moved += usize::from(plain.field_description() != world.field_description());
     }
     assert!(moved > 0, "the disc rejects some crops");
@@ -604,18 +632,30 @@ fn grid_crops_errors_at_build_name_their_keys() {
             ),
         )
     };
-    let error = World::build(&ostia("crop = { rows = 30, cols = 30 }", ""), 0).unwrap_err();
+    let error = World::build(
+        &ostia("crop = { rows = 30, cols = 30 }", "")
+            .validate()
+            .unwrap(),
+        0,
+    )
+    .unwrap_err();
     let SimError::InvalidConfig { key, reason } = error else {
         panic!("expected InvalidConfig, got {error:?}");
     };
     assert_eq!(key, "world.field.crop");
     assert!(reason.contains("18 x 432"), "{reason}");
-    let error = World::build(&ostia("", "crop = { rows = 19, cols = 18 }\n"), 0).unwrap_err();
+    let error = World::build(
+        &ostia("", "crop = { rows = 19, cols = 18 }\n")
+            .validate()
+            .unwrap(),
+        0,
+    )
+    .unwrap_err();
     assert_eq!(invalid_key(error), "world.field.sources[0].crop");
 
     // No SRTM crop is masked, so none has half its cells masked.
     let config = srtm_crops_with(&data, 20, "land = [0.5, 1.0]", "srtm_");
-    let error = World::build(&config, 3).unwrap_err();
+    let error = World::build(&config.validate().unwrap(), 3).unwrap_err();
     let SimError::InvalidConfig { key, reason } = error else {
         panic!("expected InvalidConfig, got {error:?}");
     };
@@ -624,7 +664,7 @@ fn grid_crops_errors_at_build_name_their_keys() {
 
     // A missing file is a load error naming it.
     let config = srtm_crops_with(&data, 20, "", "missing_");
-    let error = World::build(&config, 0).unwrap_err();
+    let error = World::build(&config.validate().unwrap(), 0).unwrap_err();
     assert!(
         matches!(&error, SimError::LoadGrid { path, .. } if path.to_string_lossy().contains("missing_N")),
         "{error:?}"
@@ -658,7 +698,7 @@ fn the_experiment_worlds_build_for_every_seed() {
         assert!(matches!(config.field, FieldConfig::GridCrops(_)), "{name}");
         let mut descriptions = BTreeSet::new();
         for seed in 0..20 {
-            let world = World::build(&config, seed).unwrap();
+            let world = World::build(&config.validate().unwrap(), seed).unwrap();
             assert_eq!(
                 (world.planning_grid().rows, world.planning_grid().cols),
                 (30, 30)
