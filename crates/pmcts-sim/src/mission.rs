@@ -153,134 +153,226 @@ pub fn run_mission_with(
     let sensor = Sensor::new(config.sensor.noise_std)
         .map_err(|error| SimError::config("mission.sensor.noise_std", error.to_string()))?;
     let fingerprint = fingerprint(config, planner_config, world, seed);
+    let mut run = MissionRun::resume_or_start(
+        config,
+        planner_config,
+        world,
+        seed,
+        fingerprint,
+        options.checkpoint,
+    )?;
+    match run.decide_until_end(&sensor, options)? {
+        LoopEnd::Ended(end) => run.finish(end, seed, options.checkpoint),
+        LoopEnd::Stopped => Ok(MissionStatus::Stopped {
+            decisions: run.online.state().decisions(),
+        }),
+    }
+}
 
-    let resumed = match options.checkpoint {
-        Some(path) => checkpoint::load::<MissionState>(path, fingerprint)?,
-        None => None,
-    };
-    let (mut state, planner_state) = match resumed {
-        Some(checkpoint) => {
-            let MissionState { progress, planner } = checkpoint.state;
-            (progress, planner)
-        }
-        None => (
-            MissionProgress::start(config, seed),
-            PlannerState::start(config, seed),
-        ),
-    };
-    let mut online =
-        OnlinePlanner::resume(config, planner_config, world.surroundings(), planner_state)?;
+/// A mission under way: its progress, the online planner that drives it, and the map it
+/// scores against the world's ground truth.
+struct MissionRun<'a> {
+    config: &'a ValidMission,
+    world: &'a World,
+    /// The checkpoint's fingerprint of the mission.
+    fingerprint: u64,
+    state: MissionProgress,
+    online: OnlinePlanner,
+    map: crate::map::EstimationMap,
+    /// See [`metrics_every`].
+    metrics_every: usize,
+    /// Scratch for the driven path's poses.
+    path_poses: Vec<Pose2>,
+}
 
-    let mut map = crate::map::EstimationMap::new(world);
-    let metrics_every = metrics_every(config, world);
-    let mut path_poses = Vec::new();
-    let budget = config.sample_budget;
-    let max_decisions = budget.saturating_mul(10);
-    let mut decisions_this_call = 0;
-    let mut end = MissionEnd::BudgetSpent;
+/// How the decisions of one [`run_mission_with`] call ended.
+enum LoopEnd {
+    /// The mission is over.
+    Ended(MissionEnd),
+    /// [`MissionOptions::stop_after_decisions`] stopped it.
+    Stopped,
+}
 
-    while online.samples().len() < budget {
-        if online.state().decisions() >= max_decisions {
-            end = MissionEnd::DecisionCap;
-            break;
-        }
-        if options.stop_after_decisions == Some(decisions_this_call) {
-            return Ok(MissionStatus::Stopped {
-                decisions: online.state().decisions(),
-            });
-        }
-        let plan = match online.plan(state.pose()) {
-            Ok(plan) => plan,
-            Err(SimError::Stuck { reason, .. }) => {
-                end = MissionEnd::Stuck {
-                    decision: online.state().decisions(),
-                    pose: state.position,
-                    reason,
-                };
-                break;
-            }
-            Err(error) => return Err(error),
+impl<'a> MissionRun<'a> {
+    /// The mission restored from `checkpoint` when that file exists, else started afresh.
+    fn resume_or_start(
+        config: &'a ValidMission,
+        planner_config: &ValidPlanner,
+        world: &'a World,
+        seed: u64,
+        fingerprint: u64,
+        checkpoint: Option<&Path>,
+    ) -> Result<MissionRun<'a>, SimError> {
+        let resumed = match checkpoint {
+            Some(path) => checkpoint::load::<MissionState>(path, fingerprint)?,
+            None => None,
         };
+        let (state, planner_state) = match resumed {
+            Some(checkpoint) => {
+                let MissionState { progress, planner } = checkpoint.state;
+                (progress, planner)
+            }
+            None => (
+                MissionProgress::start(config, seed),
+                PlannerState::start(config, seed),
+            ),
+        };
+        let online =
+            OnlinePlanner::resume(config, planner_config, world.surroundings(), planner_state)?;
+        Ok(MissionRun {
+            config,
+            world,
+            fingerprint,
+            state,
+            online,
+            map: crate::map::EstimationMap::new(world),
+            metrics_every: metrics_every(config, world),
+            path_poses: Vec::new(),
+        })
+    }
 
-        // Drive and sample.
-        let samples_before = online.samples().len();
-        let early_ends = plan.early_ends;
-        state.drive(plan, &mut online, world, &sensor, budget, &mut path_poses)?;
+    /// Plans, drives, records and checkpoints decision after decision, until the budget is
+    /// spent, the robot is stuck, the decision cap is reached or `options` asks to stop.
+    fn decide_until_end(
+        &mut self,
+        sensor: &Sensor,
+        options: &MissionOptions<'_>,
+    ) -> Result<LoopEnd, SimError> {
+        let budget = self.config.sample_budget;
+        let max_decisions = budget.saturating_mul(10);
+        let mut decisions_this_call = 0;
+        while self.online.samples().len() < budget {
+            if self.online.state().decisions() >= max_decisions {
+                return Ok(LoopEnd::Ended(MissionEnd::DecisionCap));
+            }
+            if options.stop_after_decisions == Some(decisions_this_call) {
+                return Ok(LoopEnd::Stopped);
+            }
+            let plan = match self.online.plan(self.state.pose()) {
+                Ok(plan) => plan,
+                Err(SimError::Stuck { reason, .. }) => {
+                    return Ok(LoopEnd::Ended(MissionEnd::Stuck {
+                        decision: self.online.state().decisions(),
+                        pose: self.state.position,
+                        reason,
+                    }));
+                }
+                Err(error) => return Err(error),
+            };
+            let samples_before = self.online.samples().len();
+            let early_ends = plan.early_ends;
+            self.state.drive(
+                plan,
+                &mut self.online,
+                self.world,
+                sensor,
+                budget,
+                &mut self.path_poses,
+            )?;
+            // Refit the hyperparameters, or switch to the sparse model, when due.
+            self.online.update_model()?;
+            let record = self.record_decision(samples_before, early_ends, max_decisions)?;
+            if let Some(callback) = options.on_decision {
+                callback(&record);
+            }
+            self.state.decisions.push(record);
+            decisions_this_call += 1;
+            self.checkpoint_if_due(options.checkpoint)?;
+        }
+        Ok(LoopEnd::Ended(MissionEnd::BudgetSpent))
+    }
 
-        // Refit the hyperparameters, or switch to the sparse model, when due.
-        online.update_model()?;
-
-        // Record.
-        let decision = online.state().decisions();
-        let samples = online.samples();
-        let last = samples.len() >= budget || decision >= max_decisions;
+    /// The record of the decision just driven, scored on the map at the metric points (and at
+    /// the last decision), with NaN metrics between them.
+    fn record_decision(
+        &mut self,
+        samples_before: usize,
+        early_ends: u64,
+        max_decisions: usize,
+    ) -> Result<DecisionRecord, SimError> {
+        let decision = self.online.state().decisions();
+        let samples = self.online.samples();
+        let metrics_every = self.metrics_every;
+        let last = samples.len() >= self.config.sample_budget || decision >= max_decisions;
         let scored = last
             || metrics_every == 0
             || samples.len() / metrics_every > samples_before / metrics_every;
         let mean = if scored {
-            map.update(online.posterior())?;
-            Some(map.mean())
+            self.map.update(self.online.posterior())?;
+            Some(self.map.mean())
         } else {
             None
         };
-        let mut record = record(world, decision - 1, samples, state.position, mean)?;
+        let mut record = record(self.world, decision - 1, samples, self.state.position, mean)?;
         record.early_ends = early_ends;
-        if let Some(callback) = options.on_decision {
-            callback(&record);
-        }
-        state.decisions.push(record);
-        decisions_this_call += 1;
+        Ok(record)
+    }
 
-        if let Some(path) = options.checkpoint
-            && decision % config.checkpoint_every == 0
-            && online.samples().len() < budget
+    /// Writes the checkpoint every `checkpoint_every` decisions while the budget is not spent.
+    fn checkpoint_if_due(&self, path: Option<&Path>) -> Result<(), SimError> {
+        let Some(path) = path else {
+            return Ok(());
+        };
+        let decision = self.online.state().decisions();
+        if !decision.is_multiple_of(self.config.checkpoint_every)
+            || self.online.samples().len() >= self.config.sample_budget
         {
-            checkpoint::save(
-                path,
-                &Checkpoint {
-                    format_version: FORMAT_VERSION,
-                    fingerprint,
-                    state: MissionState {
-                        progress: state.clone(),
-                        planner: online.state().clone(),
-                    },
-                },
-            )?;
+            return Ok(());
         }
+        checkpoint::save(
+            path,
+            &Checkpoint {
+                format_version: FORMAT_VERSION,
+                fingerprint: self.fingerprint,
+                state: MissionState {
+                    progress: self.state.clone(),
+                    planner: self.online.state().clone(),
+                },
+            },
+        )
     }
 
-    if let Some(path) = options.checkpoint {
-        checkpoint::remove(path)?;
+    /// The outcome of the mission that ended with `end`: the checkpoint removed, the final map,
+    /// and the last decision scored even between metric points (a mission that ended early).
+    fn finish(
+        mut self,
+        end: MissionEnd,
+        seed: u64,
+        checkpoint: Option<&Path>,
+    ) -> Result<MissionStatus, SimError> {
+        if let Some(path) = checkpoint {
+            checkpoint::remove(path)?;
+        }
+        self.map.update(self.online.posterior())?;
+        if let Some(last) = self.state.decisions.last_mut()
+            && last.rmse.is_nan()
+        {
+            let position = [last.x, last.y, last.theta];
+            let early_ends = last.early_ends;
+            *last = record(
+                self.world,
+                last.decision,
+                self.online.samples(),
+                position,
+                Some(self.map.mean()),
+            )?;
+            last.early_ends = early_ends;
+        }
+        let world = self.world;
+        Ok(MissionStatus::Finished(Box::new(MissionOutcome {
+            planner: self.online.planner_config().label().to_owned(),
+            seed,
+            decisions: self.state.decisions,
+            samples: self.online.samples().to_vec(),
+            path: self.state.path,
+            grid: world.grid(),
+            ground_truth: world.ground_truth().to_vec(),
+            final_mean: self.map.into_mean(),
+            end,
+            dropped_samples: self.state.dropped_samples,
+            distance: self.state.distance,
+        })))
     }
-    map.update(online.posterior())?;
-    // A mission that ended early (stuck) scores its last decision even between metric points.
-    if let Some(last) = state.decisions.last_mut()
-        && last.rmse.is_nan()
-    {
-        let position = [last.x, last.y, last.theta];
-        let early_ends = last.early_ends;
-        *last = record(
-            world,
-            last.decision,
-            online.samples(),
-            position,
-            Some(map.mean()),
-        )?;
-        last.early_ends = early_ends;
-    }
-    Ok(MissionStatus::Finished(Box::new(MissionOutcome {
-        planner: planner_config.label().to_owned(),
-        seed,
-        decisions: state.decisions,
-        samples: online.samples().to_vec(),
-        path: state.path,
-        grid: world.grid(),
-        ground_truth: world.ground_truth().to_vec(),
-        final_mean: map.into_mean(),
-        end,
-        dropped_samples: state.dropped_samples,
-        distance: state.distance,
-    })))
 }
 
 /// An error naming `mission.start` unless the start lies in the world and on water.
