@@ -6,13 +6,15 @@
 //! estimate, drives the chosen primitive, takes noisy samples along it, updates the GP, and
 //! replans, until its sample budget is spent. This crate is the only one that knows every layer:
 //!
-//! * [`config`]: every parameter as serde structs read from TOML, validated with errors that
-//!   name the key;
+//! * [`config`]: every parameter as serde structs read from TOML, validated once with errors
+//!   that name the key, into the types the rest takes ([`config::ValidWorld`],
+//!   [`config::ValidMission`], [`config::ValidPlanner`]);
 //! * [`World`]: the ground truth (random Gaussian sources or a real grid), its planning grid and
 //!   its estimation grid;
 //! * [`problem::InformativePlanning`]: the pmcts-core `Problem` of one decision, with the exact
 //!   variance reduction and the hotspot value as objectives;
-//! * [`planner`]: Information MCTS, UCB MCTS, Pareto MCTS, weighted-sum MCTS and a lawnmower;
+//! * [`planner`]: one decision ([`planner::Decider`]) of Information MCTS, UCB MCTS, Pareto
+//!   MCTS, weighted-sum MCTS or a lawnmower;
 //! * [`safety`]: which motions are admissible (every point of the path on water, a safe
 //!   continuation at its end), loitering, and the `Stuck` outcome when nothing is;
 //! * [`map`]: full-resolution maps of the GP on any grid, blocked and in parallel;

@@ -164,8 +164,11 @@ pub struct LawnmowerState {
 /// of the paper's 10 km world.
 pub const LAWNMOWER_MAX_DETOURS: u32 = 8;
 
-/// The decision of one planner at one pose: what a [`PlannerConfig`] does each time the robot
-/// asks "where next?" (the robot's loop around it is [`crate::online::OnlinePlanner`]).
+/// A planner's decisions, one at a time: what a [`PlannerConfig`] does each time the robot asks
+/// "where next?" from a pose, on the GP frozen at that moment. Between decisions it keeps only
+/// what carries over (a reused search tree, the path cache, the lawnmower's progress); the
+/// robot's loop around it (observe, update the model, decide) is
+/// [`crate::online::OnlinePlanner`].
 #[derive(Debug)]
 pub struct Decider {
     config: ValidPlanner,
