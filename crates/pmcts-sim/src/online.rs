@@ -33,7 +33,7 @@
 //! let planner = PlannerConfig::ParetoMcts { name: None, chooser: Default::default() };
 //! // A 10 km x 10 km area planned on a 30 x 30 grid, no mask.
 //! let area = GridSpec::over(30, 30, 10_000.0, 10_000.0);
-//! let mut online = OnlinePlanner::new(&mission, &planner, area, None, 7)?;
+//! let mut online = OnlinePlanner::new(&mission.validate()?, &planner.validate()?, area, None, 7)?;
 //! let mut pose = Pose2::new(1_000.0, 1_000.0, 0.8);
 //! for _ in 0..3 {
 //!     let plan = online.plan(pose)?;
@@ -53,8 +53,8 @@ use std::time::{Duration, Instant};
 
 use pmcts_core::search::{Budget, ChildStats};
 use pmcts_gp::{
-    ExactGp, FitOptions, GridPosterior, HyperparameterSearch, InducingSelection, Kernel,
-    KernelKind as GpKernelKind, PriorMean, SparseGp, select_inducing_points,
+    ExactGp, FitOptions, GridPosterior, HyperparameterSearch, InducingSelection, Kernel, PriorMean,
+    SparseGp, select_inducing_points,
 };
 use pmcts_motion::{DubinsPath, Pose2, Workspace};
 use rand_chacha::ChaCha8Rng;
@@ -63,10 +63,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 use crate::config::{
-    GpConfig, KernelKind, Lookahead, MissionConfig, PlannerConfig, PriorMeanConfig,
+    GpConfig, Lookahead, MissionConfig, PriorMeanConfig, ValidMission, ValidPlanner,
 };
-use crate::planner::{DecisionInputs, LawnmowerState, Motion, Planner};
+use crate::planner::{Decider, LawnmowerState, Motion};
 use crate::primitives::PrimitiveTable;
+use crate::problem::DecisionInputs;
 use crate::record::Sample;
 use crate::safety::SafeArea;
 use crate::world::{GridSpec, Mask, Surroundings};
@@ -236,11 +237,11 @@ pub struct Estimate {
 /// borrows nothing.
 #[derive(Debug)]
 pub struct OnlinePlanner {
-    config: MissionConfig,
+    config: ValidMission,
     planning: GridSpec,
     area: SafeArea,
     table: PrimitiveTable,
-    planner: Planner,
+    planner: Decider,
     state: PlannerState,
     model: Model,
     grid_points: Vec<f64>,
@@ -253,13 +254,16 @@ impl OnlinePlanner {
     /// spanned by the planning grid `area` (variance reduction is scored on its cells), keeping
     /// off the points `mask` forbids, with every random choice drawn from `seed`.
     ///
+    /// Both configurations are validated ones ([`MissionConfig::validate`],
+    /// [`crate::config::PlannerConfig::validate`]).
+    ///
     /// # Errors
-    /// [`SimError::InvalidConfig`] naming the key of an invalid mission or planner setting, an
-    /// empty area, or a mask that allows no cell (key `mask`); [`SimError::Model`] if the
-    /// prior cannot be built.
+    /// [`SimError::InvalidConfig`] for an area of fewer than 2 x 2 cells (key `area`), a mask
+    /// that allows no cell (key `mask`), or primitives the motion model rejects
+    /// (`mission.robot`); [`SimError::Model`] if the prior cannot be built.
     pub fn new(
-        mission: &MissionConfig,
-        planner: &PlannerConfig,
+        mission: &ValidMission,
+        planner: &ValidPlanner,
         area: GridSpec,
         mask: Option<&dyn Mask>,
         seed: u64,
@@ -279,8 +283,8 @@ impl OnlinePlanner {
     /// # Errors
     /// As [`OnlinePlanner::new`].
     pub fn in_surroundings(
-        mission: &MissionConfig,
-        planner: &PlannerConfig,
+        mission: &ValidMission,
+        planner: &ValidPlanner,
         surroundings: Surroundings<'_>,
         seed: u64,
     ) -> Result<OnlinePlanner, SimError> {
@@ -299,8 +303,8 @@ impl OnlinePlanner {
     /// # Errors
     /// As [`OnlinePlanner::new`].
     pub fn resume(
-        mission: &MissionConfig,
-        planner: &PlannerConfig,
+        mission: &ValidMission,
+        planner: &ValidPlanner,
         surroundings: Surroundings<'_>,
         state: PlannerState,
     ) -> Result<OnlinePlanner, SimError> {
@@ -314,14 +318,12 @@ impl OnlinePlanner {
     }
 
     fn build(
-        mission: &MissionConfig,
-        planner_config: &PlannerConfig,
+        mission: &ValidMission,
+        planner_config: &ValidPlanner,
         area: GridSpec,
         mask: Option<&dyn Mask>,
         state: PlannerState,
     ) -> Result<OnlinePlanner, SimError> {
-        mission.validate()?;
-        planner_config.validate()?;
         if area.rows < 2 || area.cols < 2 {
             return Err(SimError::config(
                 "area",
@@ -336,7 +338,7 @@ impl OnlinePlanner {
         let table = PrimitiveTable::new(mission)?;
         let mut safe_area = SafeArea::new(&table, workspace, mask)?;
         safe_area.set_lookahead(mission.robot.lookahead == Lookahead::Always);
-        let mut planner = Planner::new(planner_config, mission, area)?;
+        let mut planner = Decider::new(planner_config, mission, area)?;
         if let Some(lawnmower) = state.lawnmower {
             planner.set_lawnmower_state(lawnmower);
         }
@@ -444,7 +446,7 @@ impl OnlinePlanner {
         Ok(())
     }
 
-    /// Sets the search budget of the next plans (see [`Planner::set_budget`]).
+    /// Sets the search budget of the next plans (see [`Decider::set_budget`]).
     ///
     /// # Errors
     /// [`SimError::InvalidConfig`] for zero iterations or a zero time limit.
@@ -684,12 +686,12 @@ impl OnlinePlanner {
     }
 
     /// The mission configuration the planner was built with.
-    pub fn mission(&self) -> &MissionConfig {
+    pub fn mission(&self) -> &ValidMission {
         &self.config
     }
 
     /// The planner configuration it was built with.
-    pub fn planner_config(&self) -> &PlannerConfig {
+    pub fn planner_config(&self) -> &ValidPlanner {
         self.planner.config()
     }
 
@@ -725,15 +727,6 @@ struct Model {
     posterior: GridPosterior,
 }
 
-fn gp_kernel_kind(kind: KernelKind) -> GpKernelKind {
-    match kind {
-        KernelKind::Rbf => GpKernelKind::Rbf,
-        KernelKind::Matern12 => GpKernelKind::Matern12,
-        KernelKind::Matern32 => GpKernelKind::Matern32,
-        KernelKind::Matern52 => GpKernelKind::Matern52,
-    }
-}
-
 fn fit_options(config: &GpConfig) -> FitOptions {
     FitOptions {
         normalize_output: config.normalize_output,
@@ -749,7 +742,7 @@ fn fit_options(config: &GpConfig) -> FitOptions {
 
 fn kernel(config: &GpConfig, hyperparameters: Hyperparameters) -> Result<Kernel, SimError> {
     Ok(Kernel::isotropic(
-        gp_kernel_kind(config.kernel),
+        config.kernel,
         hyperparameters.signal_variance,
         hyperparameters.length_scale,
     )?)
