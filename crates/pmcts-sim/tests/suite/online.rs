@@ -21,6 +21,18 @@ fn area() -> GridSpec {
     GridSpec::over(30, 30, 10_000.0, 10_000.0)
 }
 
+/// A Pareto MCTS online planner over [`area`] with the quick mission, seeded by `seed`.
+fn pareto_planner(seed: u64) -> OnlinePlanner {
+    OnlinePlanner::new(
+        &mission().validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        None,
+        seed,
+    )
+    .unwrap()
+}
+
 /// The user's field: a bump in the north-east.
 fn field(x: f64, y: f64) -> f64 {
     (-((x - 7_000.0).powi(2) + (y - 7_500.0).powi(2)) / (2.0 * 1_500.0_f64.powi(2))).exp()
@@ -44,14 +56,7 @@ fn drive(online: &mut OnlinePlanner, decisions: usize) -> Vec<(Option<usize>, Ve
 
 #[test]
 fn a_plan_has_waypoints_a_pareto_set_and_a_time() {
-    let mut online = OnlinePlanner::new(
-        &mission().validate().unwrap(),
-        &pareto().validate().unwrap(),
-        area(),
-        None,
-        3,
-    )
-    .unwrap();
+    let mut online = pareto_planner(3);
     let pose = Pose2::new(1_000.0, 1_000.0, 0.8);
     let plan = online.plan(pose).unwrap();
     let primitive = plan.primitive.unwrap();
@@ -85,22 +90,8 @@ fn a_plan_has_waypoints_a_pareto_set_and_a_time() {
 
 #[test]
 fn the_same_seed_and_samples_give_the_same_plans_and_the_map_learns_the_field() {
-    let mut first = OnlinePlanner::new(
-        &mission().validate().unwrap(),
-        &pareto().validate().unwrap(),
-        area(),
-        None,
-        5,
-    )
-    .unwrap();
-    let mut second = OnlinePlanner::new(
-        &mission().validate().unwrap(),
-        &pareto().validate().unwrap(),
-        area(),
-        None,
-        5,
-    )
-    .unwrap();
+    let mut first = pareto_planner(5);
+    let mut second = pareto_planner(5);
     let a = drive(&mut first, 6);
     let b = drive(&mut second, 6);
     assert_eq!(a, b);
@@ -128,14 +119,7 @@ fn the_same_seed_and_samples_give_the_same_plans_and_the_map_learns_the_field() 
 
 #[test]
 fn a_restored_state_plans_as_the_original() {
-    let mut original = OnlinePlanner::new(
-        &mission().validate().unwrap(),
-        &pareto().validate().unwrap(),
-        area(),
-        None,
-        8,
-    )
-    .unwrap();
+    let mut original = pareto_planner(8);
     drive(&mut original, 5);
     let state = original.state().clone();
     let mut restored = OnlinePlanner::resume(
@@ -189,14 +173,7 @@ fn a_mask_keeps_the_robot_off_forbidden_cells() {
 
 #[test]
 fn bad_samples_and_budgets_are_errors_that_change_nothing() {
-    let mut online = OnlinePlanner::new(
-        &mission().validate().unwrap(),
-        &pareto().validate().unwrap(),
-        area(),
-        None,
-        1,
-    )
-    .unwrap();
+    let mut online = pareto_planner(1);
     let key = |error: SimError| match error {
         SimError::InvalidConfig { key, reason } => (key, reason),
         other => panic!("expected InvalidConfig, got {other:?}"),
@@ -244,14 +221,7 @@ fn bad_samples_and_budgets_are_errors_that_change_nothing() {
 
 #[test]
 fn a_wall_time_budget_stops_the_search_early() {
-    let mut online = OnlinePlanner::new(
-        &mission().validate().unwrap(),
-        &pareto().validate().unwrap(),
-        area(),
-        None,
-        4,
-    )
-    .unwrap();
+    let mut online = pareto_planner(4);
     online
         .set_budget(Budget::iterations_and_time(
             100_000_000,
