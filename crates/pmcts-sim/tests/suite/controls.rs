@@ -2,7 +2,7 @@
 //! the tree's depth in samples, the root rule of the most-informative phase, information over
 //! observable cells only, and the count of early-ended trajectories.
 
-use crate::common::{pareto, quick_mission};
+use crate::common::{pareto, quick_mission, run_valid};
 use pmcts_motion::Pose2;
 use pmcts_sim::SimError;
 use pmcts_sim::config::{
@@ -312,14 +312,7 @@ fn missions_on_compact_worlds_with_a_zero_prior_do_not_end_stuck() {
     // Without it, seed 4 ends stuck at decision 9, heading out of the south-west corner.
     for seed in 0..6 {
         let world = World::build(&world_config.validate().unwrap(), seed).unwrap();
-        let outcome = pmcts_sim::run_mission(
-            &mission.validate().unwrap(),
-            &pareto().validate().unwrap(),
-            &world,
-            seed,
-            None,
-        )
-        .unwrap();
+        let outcome = run_valid(&mission, &pareto(), &world, seed);
         assert_eq!(outcome.end, MissionEnd::BudgetSpent, "seed {seed}");
         assert_eq!(outcome.samples.len(), 200, "seed {seed}");
     }

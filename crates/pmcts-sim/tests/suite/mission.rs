@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use crate::common::run_valid;
 use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig, WorldConfig};
 use pmcts_sim::{MissionOptions, MissionStatus, SimError, World, run_mission, run_mission_with};
 
@@ -50,14 +51,7 @@ fn outcomes_satisfy_the_mission_invariants() {
     let mission = small_mission();
     let grid = world.grid();
     for planner in all_planners() {
-        let outcome = run_mission(
-            &mission.validate().unwrap(),
-            &planner.validate().unwrap(),
-            &world,
-            5,
-            None,
-        )
-        .unwrap();
+        let outcome = run_valid(&mission, &planner, &world, 5);
         let label = planner.label();
         assert_eq!(outcome.planner, label);
         assert_eq!(outcome.seed, 5);
@@ -109,33 +103,12 @@ fn the_same_seed_gives_the_same_outcome_and_another_seed_does_not() {
         name: None,
         chooser: ParetoChooser::Uniform,
     };
-    let first = run_mission(
-        &mission.validate().unwrap(),
-        &planner.validate().unwrap(),
-        &world,
-        21,
-        None,
-    )
-    .unwrap();
-    let second = run_mission(
-        &mission.validate().unwrap(),
-        &planner.validate().unwrap(),
-        &world,
-        21,
-        None,
-    )
-    .unwrap();
+    let first = run_valid(&mission, &planner, &world, 21);
+    let second = run_valid(&mission, &planner, &world, 21);
     assert_eq!(first, second);
     let bytes = |outcome| serde_json::to_vec(&outcome).unwrap();
     assert_eq!(bytes(first.clone()), bytes(second));
-    let other = run_mission(
-        &mission.validate().unwrap(),
-        &planner.validate().unwrap(),
-        &world,
-        22,
-        None,
-    )
-    .unwrap();
+    let other = run_valid(&mission, &planner, &world, 22);
     assert_ne!(first.samples, other.samples);
 }
 
@@ -147,14 +120,7 @@ fn a_resumed_mission_equals_an_uninterrupted_one() {
     let k = mission.checkpoint_every;
     for planner in all_planners() {
         let label = planner.label().to_owned();
-        let uninterrupted = run_mission(
-            &mission.validate().unwrap(),
-            &planner.validate().unwrap(),
-            &world,
-            99,
-            None,
-        )
-        .unwrap();
+        let uninterrupted = run_valid(&mission, &planner, &world, 99);
         let path = dir.join(format!("{label}.ckpt"));
         // Run 2k + 1 decisions: checkpoints after k and 2k, then one decision that is lost.
         let options = MissionOptions {
@@ -304,14 +270,7 @@ fn ucb_mcts_samples_hotspots_more_than_information_mcts() {
     for seed in 0..3 {
         let world = World::build(&WorldConfig::default().validate().unwrap(), seed).unwrap();
         let fraction = |planner: &PlannerConfig| {
-            let outcome = run_mission(
-                &mission.validate().unwrap(),
-                &planner.validate().unwrap(),
-                &world,
-                seed,
-                None,
-            )
-            .unwrap();
+            let outcome = run_valid(&mission, planner, &world, seed);
             outcome.decisions.last().unwrap().hotspot_fraction
         };
         information_fraction += fraction(&information);

@@ -1,6 +1,7 @@
 //! Missions beyond the paper's scale: a planning grid apart from the estimation grid, the sparse
 //! GP in the loop, bounded refits, metrics at metric points only, and full-resolution maps.
 
+use crate::common::run_valid;
 use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind, PredictiveVariance};
 use pmcts_sim::config::{
     EstimationGrid, GpModelKind, MissionConfig, ParetoChooser, PlannerConfig, WorldConfig,
@@ -64,14 +65,7 @@ fn the_planning_and_estimation_grids_are_apart() {
     // mission. (The sample-mean prior, the default, follows the samples, which a Pareto planner
     // takes mostly on the sources, so it can predict the background too high early on.)
     mission.gp.prior_mean = pmcts_sim::config::PriorMeanConfig::Zero;
-    let outcome = run_mission(
-        &mission.validate().unwrap(),
-        &pareto().validate().unwrap(),
-        &world,
-        3,
-        None,
-    )
-    .unwrap();
+    let outcome = run_valid(&mission, &pareto(), &world, 3);
     // The outcome and its metrics are on the estimation grid.
     assert_eq!(outcome.grid, world.grid());
     assert_eq!(outcome.final_mean.len(), 2_500);
@@ -89,14 +83,7 @@ fn the_planning_and_estimation_grids_are_apart() {
 fn metrics_are_computed_at_the_metric_points_and_at_the_end_only() {
     let world = two_grid_world(4);
     let mission = sparse_mission();
-    let outcome = run_mission(
-        &mission.validate().unwrap(),
-        &pareto().validate().unwrap(),
-        &world,
-        4,
-        None,
-    )
-    .unwrap();
+    let outcome = run_valid(&mission, &pareto(), &world, 4);
     let mut previous = 0;
     let mut scored = 0;
     for (index, record) in outcome.decisions.iter().enumerate() {
@@ -136,22 +123,8 @@ fn a_sparse_mission_is_deterministic_and_resumes_exactly() {
     let world = two_grid_world(5);
     let mission = sparse_mission();
     let planner = pareto();
-    let first = run_mission(
-        &mission.validate().unwrap(),
-        &planner.validate().unwrap(),
-        &world,
-        9,
-        None,
-    )
-    .unwrap();
-    let again = run_mission(
-        &mission.validate().unwrap(),
-        &planner.validate().unwrap(),
-        &world,
-        9,
-        None,
-    )
-    .unwrap();
+    let first = run_valid(&mission, &planner, &world, 9);
+    let again = run_valid(&mission, &planner, &world, 9);
     assert!(same(&first, &again));
     assert!(first.decisions.iter().any(|record| record.rmse.is_nan()));
 
@@ -204,35 +177,14 @@ fn sparse_with_more_inducing_points_than_samples_is_the_exact_mission() {
     let world = two_grid_world(6);
     let mut mission = sparse_mission();
     mission.gp.inducing_points = mission.sample_budget;
-    let sparse = run_mission(
-        &mission.validate().unwrap(),
-        &pareto().validate().unwrap(),
-        &world,
-        2,
-        None,
-    )
-    .unwrap();
+    let sparse = run_valid(&mission, &pareto(), &world, 2);
     mission.gp.model = GpModelKind::Exact;
-    let exact = run_mission(
-        &mission.validate().unwrap(),
-        &pareto().validate().unwrap(),
-        &world,
-        2,
-        None,
-    )
-    .unwrap();
+    let exact = run_valid(&mission, &pareto(), &world, 2);
     assert!(same(&sparse, &exact));
     // With fewer inducing points the model does change.
     mission.gp.model = GpModelKind::Sparse;
     mission.gp.inducing_points = 40;
-    let smaller = run_mission(
-        &mission.validate().unwrap(),
-        &pareto().validate().unwrap(),
-        &world,
-        2,
-        None,
-    )
-    .unwrap();
+    let smaller = run_valid(&mission, &pareto(), &world, 2);
     assert_ne!(smaller.final_mean, exact.final_mean);
 }
 
@@ -246,23 +198,9 @@ fn a_sparse_mission_maps_about_as_well_as_the_exact_one() {
         let world = two_grid_world(seed);
         let mut mission = sparse_mission();
         mission.gp.inducing_points = 100;
-        let sparse = run_mission(
-            &mission.validate().unwrap(),
-            &pareto().validate().unwrap(),
-            &world,
-            seed,
-            None,
-        )
-        .unwrap();
+        let sparse = run_valid(&mission, &pareto(), &world, seed);
         mission.gp.model = GpModelKind::Exact;
-        let exact = run_mission(
-            &mission.validate().unwrap(),
-            &pareto().validate().unwrap(),
-            &world,
-            seed,
-            None,
-        )
-        .unwrap();
+        let exact = run_valid(&mission, &pareto(), &world, seed);
         sparse_total += sparse.decisions.last().unwrap().rmse;
         exact_total += exact.decisions.last().unwrap().rmse;
     }

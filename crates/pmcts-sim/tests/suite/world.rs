@@ -260,14 +260,7 @@ fn missions_on_a_masked_grid_never_sample_masked_cells() {
     mission.search.iterations = 80;
     let grid = world.grid();
     for planner in pmcts_sim::config::PlannerConfig::paper_planners() {
-        let outcome = pmcts_sim::run_mission(
-            &mission.validate().unwrap(),
-            &planner.validate().unwrap(),
-            &world,
-            3,
-            None,
-        )
-        .unwrap();
+        let outcome = common::run_valid(&mission, &planner, &world, 3);
         assert_eq!(outcome.samples.len(), 80);
         for sample in &outcome.samples {
             let cell = grid.cell_of(sample.x, sample.y);
@@ -307,14 +300,7 @@ fn a_short_mission_runs_on_the_real_grid() {
         name: None,
         chooser: pmcts_sim::config::ParetoChooser::MostInformativeFirst(20),
     };
-    let outcome = pmcts_sim::run_mission(
-        &mission.validate().unwrap(),
-        &planner.validate().unwrap(),
-        &world,
-        1,
-        None,
-    )
-    .unwrap();
+    let outcome = common::run_valid(&mission, &planner, &world, 1);
     assert_eq!(outcome.samples.len(), 40);
     let last = outcome.decisions.last().unwrap();
     assert!(last.rmse < outcome.decisions[0].rmse);

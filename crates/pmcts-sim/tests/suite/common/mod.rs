@@ -4,6 +4,8 @@
 #![allow(dead_code)]
 
 use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig};
+use pmcts_sim::record::MissionOutcome;
+use pmcts_sim::{World, run_mission};
 
 /// The default mission with `iterations` search iterations and quick refits: every 2
 /// decisions from `refit_min_samples` samples, at most 10 optimiser iterations.
@@ -22,6 +24,25 @@ pub fn pareto() -> PlannerConfig {
         name: None,
         chooser: ParetoChooser::Uniform,
     }
+}
+
+/// [`run_mission`] without checkpoints, for configurations the test knows to be valid (a test
+/// of invalid ones calls `validate` itself): panics on an invalid configuration or a failed
+/// mission.
+pub fn run_valid(
+    mission: &MissionConfig,
+    planner: &PlannerConfig,
+    world: &World,
+    seed: u64,
+) -> MissionOutcome {
+    run_mission(
+        &mission.validate().unwrap(),
+        &planner.validate().unwrap(),
+        world,
+        seed,
+        None,
+    )
+    .unwrap()
 }
 
 pub use pmcts_test_support::shared_data;
