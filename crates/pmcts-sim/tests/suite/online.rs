@@ -7,7 +7,7 @@ use pmcts_motion::Pose2;
 use pmcts_sim::config::MissionConfig;
 use pmcts_sim::online::OnlinePlanner;
 use pmcts_sim::planner::Motion;
-use pmcts_sim::world::CellMask;
+use pmcts_sim::world::{CellMask, Mask};
 use pmcts_sim::{GridSpec, SimError};
 
 use crate::common;
@@ -23,11 +23,16 @@ fn area() -> GridSpec {
 
 /// A Pareto MCTS online planner over [`area`] with the quick mission, seeded by `seed`.
 fn pareto_planner(seed: u64) -> OnlinePlanner {
+    pareto_planner_in(None, seed)
+}
+
+/// [`pareto_planner`] keeping off what `mask` forbids.
+fn pareto_planner_in(mask: Option<&dyn Mask>, seed: u64) -> OnlinePlanner {
     OnlinePlanner::new(
         &mission().validate().unwrap(),
         &pareto().validate().unwrap(),
         area(),
-        None,
+        mask,
         seed,
     )
     .unwrap()
@@ -143,14 +148,7 @@ fn a_mask_keeps_the_robot_off_forbidden_cells() {
     let grid = GridSpec::over(30, 30, 10_000.0, 10_000.0);
     let allowed: Vec<bool> = (0..grid.len()).map(|cell| cell % 30 >= 10).collect();
     let mask = CellMask::new(grid, allowed).unwrap();
-    let mut online = OnlinePlanner::new(
-        &mission().validate().unwrap(),
-        &pareto().validate().unwrap(),
-        area(),
-        Some(&mask),
-        2,
-    )
-    .unwrap();
+    let mut online = pareto_planner_in(Some(&mask), 2);
     let mut pose = Pose2::new(5_000.0, 1_000.0, 1.2);
     for _ in 0..6 {
         let plan = online.plan(pose).unwrap();
@@ -249,14 +247,7 @@ fn pond(row: usize, col: usize, rows: usize, cols: usize) -> CellMask {
 #[test]
 fn a_pose_outside_the_area_or_on_land_is_an_error_naming_the_pose() {
     let mask = pond(10, 10, 10, 10);
-    let mut online = OnlinePlanner::new(
-        &mission().validate().unwrap(),
-        &pareto().validate().unwrap(),
-        area(),
-        Some(&mask),
-        1,
-    )
-    .unwrap();
+    let mut online = pareto_planner_in(Some(&mask), 1);
     for (pose, words) in [
         (Pose2::new(1e9, 0.0, 0.0), "outside the area"),
         (Pose2::new(5_000.0, -1.0, 0.0), "outside the area"),
@@ -280,14 +271,7 @@ fn a_robot_in_a_pond_too_small_to_turn_in_is_stuck_and_nothing_changes() {
     // 2 x 2 cells: 667 m across, less than a loiter circle with its clearance needs from the
     // centre (250 m radius on either side of the heading).
     let mask = pond(14, 14, 2, 2);
-    let mut online = OnlinePlanner::new(
-        &mission().validate().unwrap(),
-        &pareto().validate().unwrap(),
-        area(),
-        Some(&mask),
-        1,
-    )
-    .unwrap();
+    let mut online = pareto_planner_in(Some(&mask), 1);
     let centre = Pose2::new(5_000.0, 5_000.0, 0.0);
     for _ in 0..2 {
         match online.plan(centre).unwrap_err() {
@@ -307,14 +291,7 @@ fn a_robot_with_no_admissible_primitive_loiters_on_water() {
     // at some headings. Whatever the robot does, it stays in the pond; it loiters, and
     // loitering a whole circle without a primitive ends in Stuck.
     let mask = pond(13, 13, 4, 4);
-    let mut online = OnlinePlanner::new(
-        &mission().validate().unwrap(),
-        &pareto().validate().unwrap(),
-        area(),
-        Some(&mask),
-        1,
-    )
-    .unwrap();
+    let mut online = pareto_planner_in(Some(&mask), 1);
     let mut pose = Pose2::new(5_000.0, 5_000.0, 0.0);
     let (low, high) = (13.0 * 10_000.0 / 30.0, 17.0 * 10_000.0 / 30.0);
     let circle = 2.0 * std::f64::consts::PI * 250.0;
@@ -442,14 +419,7 @@ fn drive_on(land: &[&str; 30], mut pose: Pose2) -> (Vec<Motion>, Vec<(i64, i64)>
         let (row, col) = ((y * per_metre) as usize, (x * per_metre) as usize);
         row < 30 && col < 30 && allowed[row * 30 + col]
     };
-    let mut online = OnlinePlanner::new(
-        &mission().validate().unwrap(),
-        &pareto().validate().unwrap(),
-        area(),
-        Some(&mask),
-        1,
-    )
-    .unwrap();
+    let mut online = pareto_planner_in(Some(&mask), 1);
     let mut motions = Vec::new();
     let mut ends = Vec::new();
     for _ in 0..30 {
