@@ -2,24 +2,17 @@
 
 use std::path::Path;
 
-use crate::support::{NpzEntry, TempDir, npz_entry, write_npy, write_npz};
+use crate::support::{self, NpzEntry, TempDir, npz_entry, write_npy, write_npz};
 use npyz::Order;
-use pmcts_env::{Error, ErrorKind, Field, GridField, GridFormat, RowOrder, load_grid};
+use pmcts_env::{Error, ErrorKind, Field, GridField, GridFormat, LoadOptions, RowOrder, load_grid};
 use proptest::prelude::*;
 
-/// Loads a file that must fail, and checks that the error names the file.
+/// Loads a file that must fail (its single grid, or the array `array` of an `.npz`), and
+/// checks that the error names the file ([`support::load_error`]).
 fn load_error(path: &Path, array: Option<&str>) -> Error {
-    match load_grid(path, array) {
-        Ok(grid) => panic!("{} loaded as {grid:?}, expected an error", path.display()),
-        Err(error) => {
-            assert_eq!(error.path(), Some(path), "{error}");
-            assert!(
-                error.to_string().contains(&path.display().to_string()),
-                "message does not name the file: {error}"
-            );
-            error
-        }
-    }
+    let mut options = LoadOptions::new();
+    options.array = array.map(str::to_owned);
+    support::load_error(path, &options)
 }
 
 /// The stored values as `Option`s, row by row.

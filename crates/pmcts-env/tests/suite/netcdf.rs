@@ -12,46 +12,19 @@
 use std::path::Path;
 
 use crate::support;
-use crate::support::{ClassicNc, NcValues, NcVar, TempDir, fixture, shared_data};
+use crate::support::{
+    ClassicNc, NcValues, NcVar, TempDir, assert_not_a_reader_panic, fixture, load_error,
+    shared_data,
+};
 use approx::assert_relative_eq;
 use pmcts_env::{
-    Error, ErrorKind, Field, Georeferencing, GridField, LoadOptions, RowOrder, load_grid,
-    load_grid_with, parse_selection,
+    ErrorKind, Field, Georeferencing, GridField, LoadOptions, RowOrder, load_grid, load_grid_with,
+    parse_selection,
 };
 
 const FILL: f32 = -999.0;
 const LAT_UP: [f64; 3] = [30.0, 30.5, 31.0];
 const LON: [f64; 4] = [-90.0, -89.5, -89.0, -88.5];
-
-/// Loads a file that must fail, and checks that the error names the file and is one the
-/// reader returned, not a panic of the reader that the loader caught.
-fn load_error(path: &Path, options: &LoadOptions) -> Error {
-    match load_grid_with(path, options) {
-        Ok(grid) => panic!("{} loaded as {grid:?}, expected an error", path.display()),
-        Err(error) => {
-            assert_eq!(error.path(), Some(path), "{error}");
-            assert!(
-                error.to_string().contains(&path.display().to_string()),
-                "message does not name the file: {error}"
-            );
-            assert_not_a_reader_panic(&error);
-            error
-        }
-    }
-}
-
-/// The loader turns a panic of `netcdf-reader` into a format error whose message begins so.
-/// That is a safety net for users, not a pass: no input of the corrupt, truncated and
-/// bit-flipped corpus below may reach it.
-fn assert_not_a_reader_panic(error: &Error) {
-    assert!(
-        !matches!(
-            error.kind(),
-            ErrorKind::Format { message, .. } if message.starts_with("the NetCDF reader panicked")
-        ),
-        "the input reached the caught-panic path: {error}"
-    );
-}
 
 fn load_ok(path: &Path, options: &LoadOptions) -> GridField {
     load_grid_with(path, options).unwrap_or_else(|error| panic!("{error}"))

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use npyz::{AutoSerialize, DType, Order, Serialize, WriterBuilder};
+use pmcts_env::{Error, ErrorKind, LoadOptions, load_grid_with};
 
 /// A directory under `std::env::temp_dir()` with a unique name, removed on drop.
 pub struct TempDir(PathBuf);
@@ -429,4 +430,32 @@ fn put_attributes(out: &mut Vec<u8>, attributes: &[(String, NcValues)]) {
         out.extend(value.be_bytes(0..value.len()));
         out.resize(pad4(out.len()), 0);
     }
+}
+
+/// Loads a file that must fail as `options` say, and checks that the error names the file and
+/// is one a reader returned, not a panic of a reader that the loader caught.
+pub fn load_error(path: &Path, options: &LoadOptions) -> Error {
+    match load_grid_with(path, options) {
+        Ok(grid) => panic!("{} loaded as {grid:?}, expected an error", path.display()),
+        Err(error) => {
+            assert_eq!(error.path(), Some(path), "{error}");
+            assert!(
+                error.to_string().contains(&path.display().to_string()),
+                "message does not name the file: {error}"
+            );
+            assert_not_a_reader_panic(&error);
+            error
+        }
+    }
+}
+
+/// Fails if `error` is the loader's report of a reader that panicked.
+pub fn assert_not_a_reader_panic(error: &Error) {
+    assert!(
+        !matches!(
+            error.kind(),
+            ErrorKind::Format { message, .. } if message.starts_with("the NetCDF reader panicked")
+        ),
+        "the input reached the caught-panic path: {error}"
+    );
 }
