@@ -34,8 +34,9 @@ mod conditioner;
 mod inducing;
 mod offset;
 mod predictor;
+mod row_update;
 
-pub use conditioner::{ConditionerSegment, SequentialConditioner};
+pub use conditioner::{ConditionerSegment, ConditionerWork, SequentialConditioner};
 use inducing::InducingConditioning;
 use offset::SampleMeanOffset;
 pub use predictor::PointPredictor;

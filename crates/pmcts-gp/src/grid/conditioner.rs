@@ -4,12 +4,12 @@
 
 use alloc::vec::Vec;
 
-use faer::linalg::matmul::matmul;
-use faer::{Accum, ColRef, MatMut, MatRef, Par};
+use faer::ColRef;
 
 use crate::error::GpError;
 use crate::exact::{check_noise, check_points};
 use crate::grid::GridPosterior;
+use crate::grid::row_update::condition_row;
 
 /// A candidate of a [`SequentialConditioner`]: a grid index, or the slot of an arbitrary point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,7 +61,9 @@ pub struct SequentialConditioner<'a> {
     candidates: Vec<Candidate>,
     /// Packed lower-triangular `R`: row `j` at `j (j + 1) / 2`.
     factor: Vec<f64>,
-    /// Rows `u_j` of `U`, `m` values each.
+    /// Rows `u_j` of `U`, `m` values each: the first `len() m` values are the rows; the buffer
+    /// is never shortened, so that a new row is written in place without first being
+    /// initialised.
     rows: Vec<f64>,
     /// Per arbitrary point: the row [`GridPosterior::posterior_at`] writes, `L^-1 k(X, x)`
     /// (`n` values, exact) or `[a, L_B^-1 a]` with `a = L_uu^-1 k(Z, x)` (`2 M`, sparse).
@@ -78,6 +80,22 @@ pub struct SequentialConditioner<'a> {
     totals: Vec<f64>,
     /// The grid points whose variance reductions count (`None`: all of them).
     gain_points: Option<&'a [bool]>,
+    /// Work since construction (not reset): candidates added, and the `j m` multiply-adds of
+    /// their row updates.
+    work: ConditionerWork,
+}
+
+/// The work a [`SequentialConditioner`] did since it was made, for cost models: the row update
+/// of candidate `j` (0-based, after `j` others) over `m` grid points reads `j m` values of the
+/// earlier rows and does `j m` fused multiply-adds, the part of its cost that grows with the
+/// trajectory (the rest, `O(m + j^2)`, is the column, the scaling, the norm and the solve).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ConditionerWork {
+    /// Candidates added (grid indices and arbitrary points), including any whose update failed
+    /// after its row was computed.
+    pub candidates: u64,
+    /// Multiply-adds of the row updates, `sum_j j m`.
+    pub row_multiply_adds: u64,
 }
 
 /// The candidates a [`SequentialConditioner`] added after a given prefix, saved so that the same
@@ -161,6 +179,7 @@ impl<'a> SequentialConditioner<'a> {
             total: 0.0,
             totals: Vec::with_capacity(capacity),
             gain_points: None,
+            work: ConditionerWork::default(),
         }
     }
 
@@ -193,7 +212,6 @@ impl<'a> SequentialConditioner<'a> {
     pub fn reset(&mut self) {
         self.candidates.clear();
         self.factor.clear();
-        self.rows.clear();
         self.point_whitened.clear();
         self.point_cross.clear();
         self.point_coords.clear();
@@ -225,7 +243,6 @@ impl<'a> SequentialConditioner<'a> {
         );
         self.candidates.truncate(len);
         self.factor.truncate(len * (len + 1) / 2);
-        self.rows.truncate(len * m);
         self.point_whitened.truncate(points * n);
         self.point_cross.truncate(points * m);
         self.point_coords.truncate(points * dim);
@@ -259,7 +276,7 @@ impl<'a> SequentialConditioner<'a> {
             m,
             candidates: self.candidates[start..].to_vec(),
             factor: self.factor[start * (start + 1) / 2..].to_vec(),
-            rows: self.rows[start * m..].to_vec(),
+            rows: self.rows[start * m..self.len() * m].to_vec(),
             point_whitened: self.point_whitened[points_before * n..].to_vec(),
             point_cross: self.point_cross[points_before * m..].to_vec(),
             point_coords: self.point_coords[points_before * dim..].to_vec(),
@@ -288,9 +305,14 @@ impl<'a> SequentialConditioner<'a> {
                 found: self.len(),
             });
         }
+        let start = self.len() * segment.m;
+        let end = start + segment.rows.len();
+        if self.rows.len() < end {
+            self.rows.resize(end, 0.0);
+        }
+        self.rows[start..end].copy_from_slice(&segment.rows);
         self.candidates.extend_from_slice(&segment.candidates);
         self.factor.extend_from_slice(&segment.factor);
-        self.rows.extend_from_slice(&segment.rows);
         self.point_whitened
             .extend_from_slice(&segment.point_whitened);
         self.point_cross.extend_from_slice(&segment.point_cross);
@@ -305,6 +327,11 @@ impl<'a> SequentialConditioner<'a> {
             self.total = total;
         }
         Ok(())
+    }
+
+    /// The work done since the scratch was made (kept across resets).
+    pub fn work(&self) -> ConditionerWork {
+        self.work
     }
 
     /// Number of candidates added since the last reset.
@@ -420,31 +447,23 @@ impl<'a> SequentialConditioner<'a> {
             return Err(GpError::NotPositiveDefinite { pivot: j });
         }
         let pivot = crate::math::sqrt(pivot2);
-        let start = self.rows.len();
-        match candidate {
-            Candidate::Grid(g) => self.rows.extend_from_slice(posterior.column(g)),
+        let start = j * m;
+        if self.rows.len() < start + m {
+            self.rows.resize(start + m, 0.0);
+        }
+        let (previous, rest) = self.rows.split_at_mut(start);
+        let new_row = &mut rest[..m];
+        let column = match candidate {
+            Candidate::Grid(g) => posterior.column(g),
             Candidate::Point(_) => {
                 let slot = slot.unwrap_or(0);
-                let (rows, cross) = (&mut self.rows, &self.point_cross);
-                rows.extend_from_slice(&cross[slot * m..(slot + 1) * m]);
+                &self.point_cross[slot * m..(slot + 1) * m]
             }
-        }
-        let (previous, new_row) = self.rows.split_at_mut(start);
-        if j > 0 {
-            // u_j = (Sigma(G, c_j) - U^T r) / pivot, with U^T the m x j matrix of earlier rows.
-            matmul(
-                MatMut::from_column_major_slice_mut(new_row, m, 1),
-                Accum::Add,
-                MatRef::from_column_major_slice(previous, m, j),
-                MatRef::from_column_major_slice(&self.solve, j, 1),
-                -1.0,
-                Par::Seq,
-            );
-        }
-        let inverse = 1.0 / pivot;
-        for out in new_row.iter_mut() {
-            *out *= inverse;
-        }
+        };
+        // u_j = (Sigma(G, c_j) - U^T r) / pivot, with U^T the m x j matrix of earlier rows.
+        condition_row(column, previous, &self.solve, 1.0 / pivot, new_row);
+        self.work.candidates += 1;
+        self.work.row_multiply_adds += (j * m) as u64;
         let norm2 = match self.gain_points {
             None => ColRef::from_slice(new_row).squared_norm_l2(),
             Some(points) => new_row
