@@ -35,6 +35,7 @@ use pmcts_core::search::{
     Budget, ChildStats, Horizon, NoClock, Normalization, ReturnScaling, Search, SearchConfig,
     SearchResult, StdClock, UniformRollout,
 };
+use pmcts_gp::ConditionerWork;
 use pmcts_motion::{DubinsPath, Pose2, dubins};
 use rand_core::RngCore;
 use serde::{Deserialize, Serialize};
@@ -44,7 +45,7 @@ use crate::config::{
     InformationCells, InformativeRoot, MissionConfig, ParetoChooser, PlannerConfig,
     PlanningHorizon, ReturnsKind, SearchSettings, ValidMission, ValidPlanner,
 };
-use crate::problem::{CacheStore, DecisionInputs, InformativePlanning, PlanningState, RewardKind};
+use crate::problem::{DecisionInputs, InformativePlanning, PlanningState, RewardKind};
 use crate::safety::SafeArea;
 use crate::world::GridSpec;
 
@@ -117,6 +118,10 @@ pub struct Choice {
     /// Indices into `root` of its Pareto set (the children whose mean returns are
     /// non-dominated).
     pub pareto_front: Vec<usize>,
+    /// The conditioning the decision did (candidate samples and their row updates' multiply-
+    /// adds; zero without a search or without an information objective): the work the cost
+    /// model of `docs/performance.md` counts.
+    pub conditioning: ConditionerWork,
 }
 
 /// What kind of motion a [`Choice`] is (see [`crate::safety`] for the last two).
@@ -166,7 +171,7 @@ pub const LAWNMOWER_MAX_DETOURS: u32 = 8;
 
 /// A planner's decisions, one at a time: what a [`PlannerConfig`] does each time the robot asks
 /// "where next?" from a pose, on the GP frozen at that moment. Between decisions it keeps only
-/// what carries over (a reused search tree, the path cache, the lawnmower's progress); the
+/// what carries over (a reused search tree, the lawnmower's progress); the
 /// robot's loop around it (observe, update the model, decide) is
 /// [`crate::online::OnlinePlanner`].
 #[derive(Debug)]
@@ -201,7 +206,7 @@ enum Objective {
     WeightedSum { weights: [f64; 2] },
 }
 
-/// An MCTS planner: its engine, its search settings and the last decision's path cache.
+/// An MCTS planner: its engine and its search settings.
 #[derive(Debug)]
 struct TreeSearch {
     objective: Objective,
@@ -213,9 +218,6 @@ struct TreeSearch {
     /// With `information_cells = "observable"`, once known: which planning cells the robot may
     /// enter (`None` inside: every cell, so nothing to restrict).
     observable: Option<Option<Vec<bool>>>,
-    path_cache_bytes: usize,
-    /// The last decision's tree-path cache, emptied at the start of the next one.
-    cache: Option<CacheStore>,
 }
 
 impl Decider {
@@ -254,15 +256,6 @@ impl Decider {
             config: config.clone(),
             strategy: Strategy::Search(TreeSearch::new(objective, mission)?),
         })
-    }
-
-    /// Sets the memory bound of each decision's tree-path cache (bytes; 0 turns it off; see
-    /// [`crate::problem`]). Choices do not depend on it, only the time a decision takes. No
-    /// effect on the lawnmower.
-    pub fn set_path_cache_budget(&mut self, bytes: usize) {
-        if let Strategy::Search(tree) = &mut self.strategy {
-            tree.path_cache_bytes = bytes;
-        }
     }
 
     /// Sets the search budget of the next decisions (iterations, optionally a wall-time limit;
@@ -348,8 +341,6 @@ impl TreeSearch {
             informative_root: mission.search.informative_root,
             information_cells: mission.search.information_cells,
             observable: None,
-            path_cache_bytes: crate::problem::DEFAULT_PATH_CACHE_BYTES,
-            cache: None,
         })
     }
 
@@ -372,10 +363,6 @@ impl TreeSearch {
         let n_cells = problem.restrict_information(observable)?;
         let reward = self.objective.reward(inputs, n_cells, &mut problem, pose);
         problem.set_reward(reward);
-        problem.set_path_cache_budget(self.path_cache_bytes);
-        if let Some(store) = self.cache.take() {
-            problem.reuse_cache(store);
-        }
         let informative_phase = self.objective.informative_phase(inputs.samples_taken);
         let mut chooser = if informative_phase {
             ChooserConfig::PreferObjective { objective: 0 }
@@ -407,8 +394,6 @@ impl TreeSearch {
                 admissible[0]
             }
         };
-        // Kept, not freed here: freeing it takes up to a millisecond, past a wall-time limit.
-        self.cache = Some(problem.into_cache());
         let path = inputs
             .table
             .library()
@@ -423,6 +408,7 @@ impl TreeSearch {
             early_ends: result.early_ends,
             root: result.children,
             pareto_front: result.pareto_front,
+            conditioning: problem.conditioning_work(),
         })
     }
 }
@@ -594,6 +580,7 @@ fn plain_choice(path: DubinsPath, primitive: Option<usize>, motion: Motion) -> C
         early_ends: 0,
         root: Vec::new(),
         pareto_front: Vec::new(),
+        conditioning: ConditionerWork::default(),
     }
 }
 

@@ -49,23 +49,15 @@
 //! noise variance `noise / r` (their mean is a sufficient statistic for the latent value there),
 //! which is exact and removes about half of the conditioning work.
 //!
-//! **The tree path's conditioning is cached.** Every iteration's tree path extends an earlier
-//! one by at most one edge (the [`Problem`] contract), and a step's result depends only on the
-//! path from the root. So each tree edge keeps, once computed, its step's rewards, its next
-//! state and the conditioner rows its samples added (a
-//! [`pmcts_gp::ConditionerSegment`], `k m` values for `k` cells); a later iteration through
-//! that edge reuses the rewards, and before it computes a new step it truncates the
-//! conditioner to the longest prefix shared with the previous iteration and replays the cached
-//! rows of the rest of its path (a copy of `O(K m)` values instead of the `O(K^2 m)` work of
-//! conditioning on `K` cells again). Rollout steps are not cached. The replay is bit for bit the
-//! recomputation, so results do not depend on the cache; its memory is bounded
-//! ([`DEFAULT_PATH_CACHE_BYTES`], [`InformativePlanning::set_path_cache_budget`]): past the
-//! bound, new edges are computed as before and not kept.
+//! **Every iteration conditions its trajectory from the start.** The conditioner's row
+//! update is one pass over the earlier rows, so conditioning a tree path's cells again costs
+//! less than keeping every tree edge's rows and copying them back (measured in
+//! `docs/performance.md`).
 
 use std::time::Instant;
 
 use pmcts_core::search::Problem;
-use pmcts_gp::{ConditionerSegment, GridPosterior, SequentialConditioner};
+use pmcts_gp::{ConditionerWork, GridPosterior, SequentialConditioner};
 use pmcts_motion::Pose2;
 
 use crate::SimError;
@@ -172,148 +164,6 @@ impl RewardKind {
     }
 }
 
-/// The default memory bound of the tree-path cache of one decision (64 MiB): at the paper's
-/// 900-cell grid an edge keeps about 30 KB, so about 2,000 tree edges fit.
-pub const DEFAULT_PATH_CACHE_BYTES: usize = 64 << 20;
-
-/// What a cached tree edge remembers.
-#[derive(Debug)]
-struct CachedEdge {
-    action: usize,
-    /// The next sibling edge (same parent), or `NONE`.
-    next_sibling: u32,
-    /// The first child edge, or `NONE`.
-    first_child: u32,
-    /// (variance reduction, sum of means, sum of `mu + beta_sqrt sigma`) of the step.
-    rewards: (f64, f64, f64),
-    next: PlanningState,
-    /// The conditioner rows the step added (empty when the reward needs no conditioning).
-    segment: ConditionerSegment,
-    /// Conditioner candidates after the step (along its path from the root).
-    end_len: usize,
-}
-
-const NONE: u32 = u32::MAX;
-
-/// A tree-path cache kept from one decision to the next, to be emptied when the next starts.
-#[derive(Debug)]
-pub(crate) struct CacheStore(PathCache);
-
-/// Per-decision cache of the tree edges' steps; see the module docs.
-#[derive(Debug)]
-struct PathCache {
-    edges: Vec<CachedEdge>,
-    root: Option<PlanningState>,
-    root_first_child: u32,
-    bytes: usize,
-    budget: usize,
-    /// The edges whose rows the conditioner holds first, from the root (it may hold more
-    /// candidates after them, from a rollout).
-    materialized: Vec<u32>,
-    /// This iteration's tree path so far, while every edge of it is cached.
-    path: Vec<u32>,
-    /// Whether this iteration is still on cached edges (false after a rollout step or a step
-    /// that was computed).
-    on_cache: bool,
-    hits: u64,
-    misses: u64,
-}
-
-impl PathCache {
-    fn new(budget: usize) -> PathCache {
-        PathCache {
-            edges: Vec::new(),
-            root: None,
-            root_first_child: NONE,
-            bytes: 0,
-            budget,
-            materialized: Vec::new(),
-            path: Vec::new(),
-            on_cache: false,
-            hits: 0,
-            misses: 0,
-        }
-    }
-
-    fn clear(&mut self) {
-        self.edges.clear();
-        self.root = None;
-        self.root_first_child = NONE;
-        self.bytes = 0;
-        self.materialized.clear();
-        self.path.clear();
-        self.on_cache = false;
-    }
-
-    fn child(&self, action: usize) -> Option<u32> {
-        let mut edge = match self.path.last() {
-            Some(&parent) => self.edges[parent as usize].first_child,
-            None => self.root_first_child,
-        };
-        while edge != NONE {
-            let cached = &self.edges[edge as usize];
-            if cached.action == action {
-                return Some(edge);
-            }
-            edge = cached.next_sibling;
-        }
-        None
-    }
-
-    /// Makes the conditioner hold exactly this iteration's cached path: truncates it to the
-    /// prefix shared with what it holds, then replays the rest.
-    fn sync(&mut self, conditioner: &mut SequentialConditioner<'_>) {
-        let shared = self
-            .materialized
-            .iter()
-            .zip(&self.path)
-            .take_while(|(a, b)| a == b)
-            .count();
-        let keep = shared
-            .checked_sub(1)
-            .map_or(0, |last| self.edges[self.path[last] as usize].end_len);
-        conditioner.truncate(keep);
-        for &edge in &self.path[shared..] {
-            let replayed = conditioner.extend_from_segment(&self.edges[edge as usize].segment);
-            debug_assert!(replayed.is_ok(), "a cached segment replays on its own path");
-        }
-        self.materialized.clear();
-        self.materialized.extend_from_slice(&self.path);
-    }
-
-    /// Keeps a computed tree step as a child of the path's last edge, if the budget allows.
-    fn insert(
-        &mut self,
-        action: usize,
-        rewards: (f64, f64, f64),
-        next: PlanningState,
-        segment: ConditionerSegment,
-        end_len: usize,
-    ) -> Option<u32> {
-        let bytes = segment.heap_bytes() + size_of::<CachedEdge>();
-        if self.bytes + bytes > self.budget || self.edges.len() >= NONE as usize {
-            return None;
-        }
-        let id = self.edges.len() as u32;
-        let parent_first = match self.path.last() {
-            Some(&parent) => &mut self.edges[parent as usize].first_child,
-            None => &mut self.root_first_child,
-        };
-        let next_sibling = core::mem::replace(parent_first, id);
-        self.edges.push(CachedEdge {
-            action,
-            next_sibling,
-            first_child: NONE,
-            rewards,
-            next,
-            segment,
-            end_len,
-        });
-        self.bytes += bytes;
-        Some(id)
-    }
-}
-
 /// The informative-planning problem of one decision, on the GP frozen at that decision.
 #[derive(Debug)]
 pub struct InformativePlanning<'a> {
@@ -331,8 +181,6 @@ pub struct InformativePlanning<'a> {
     samples_remaining: u32,
     /// The tree stops below a path of this many samples (`u32::MAX`: no limit).
     max_tree_samples: u32,
-    cache: PathCache,
-    in_rollout: bool,
 }
 
 impl<'a> InformativePlanning<'a> {
@@ -375,8 +223,6 @@ impl<'a> InformativePlanning<'a> {
             step_cells: Vec::with_capacity(table.max_samples_per_primitive()),
             samples_remaining: u32::try_from(samples_remaining).unwrap_or(u32::MAX),
             max_tree_samples: u32::MAX,
-            cache: PathCache::new(DEFAULT_PATH_CACHE_BYTES),
-            in_rollout: false,
         }
     }
 
@@ -394,7 +240,6 @@ impl<'a> InformativePlanning<'a> {
     /// # Errors
     /// [`SimError::Model`] when `cells` does not hold one entry per planning cell.
     pub fn set_information_cells(&mut self, cells: &'a [bool]) -> Result<(), SimError> {
-        self.cache.clear();
         Ok(self.conditioner.set_gain_points(Some(cells))?)
     }
 
@@ -414,40 +259,9 @@ impl<'a> InformativePlanning<'a> {
         }
     }
 
-    /// Takes over the allocations of an earlier decision's tree-path cache: the cache is
-    /// emptied here, so that freeing thousands of cached steps happens when a decision starts
-    /// (inside its wall-time limit) and not after its search (past the limit).
-    pub(crate) fn reuse_cache(&mut self, store: CacheStore) {
-        let budget = self.cache.budget;
-        self.cache = store.0;
-        self.cache.clear();
-        self.cache.budget = budget;
-        self.cache.hits = 0;
-        self.cache.misses = 0;
-    }
-
-    /// The tree-path cache, as it is, for [`InformativePlanning::reuse_cache`] at the next
-    /// decision.
-    pub(crate) fn into_cache(self) -> CacheStore {
-        CacheStore(self.cache)
-    }
-
-    /// Sets the memory bound of the tree-path cache (bytes; 0 turns it off) and empties it.
-    /// Results do not depend on it, only the time a decision takes.
-    pub fn set_path_cache_budget(&mut self, bytes: usize) {
-        self.cache.clear();
-        self.cache.budget = bytes;
-        self.conditioner.reset();
-    }
-
-    /// Tree-path cache statistics since construction: (tree steps reused, tree steps computed,
-    /// bytes held).
-    pub fn path_cache_stats(&self) -> (u64, u64, usize) {
-        (self.cache.hits, self.cache.misses, self.cache.bytes)
-    }
-
-    fn caching(&self) -> bool {
-        self.cache.budget > 0 && self.reward.needs_information()
+    /// The conditioning done since the problem was made (see [`ConditionerWork`]).
+    pub fn conditioning_work(&self) -> ConditionerWork {
+        self.conditioner.work()
     }
 
     /// The reward kind.
@@ -459,7 +273,6 @@ impl<'a> InformativePlanning<'a> {
     /// [`InformativePlanning::single_step_objectives`]).
     pub fn set_reward(&mut self, reward: RewardKind) {
         self.reward = reward;
-        self.cache.clear();
         self.conditioner.reset();
     }
 
@@ -484,7 +297,6 @@ impl<'a> InformativePlanning<'a> {
             out.push((action, [reduction, hotspot]));
         }
         self.conditioner.reset();
-        self.cache.materialized.clear();
     }
 
     /// Conditions the scratch on the samples of `action` from `state`; returns (variance
@@ -561,24 +373,8 @@ impl Problem for InformativePlanning<'_> {
         self.admissible_from(state.pose, actions);
     }
 
-    fn begin_trajectory(&mut self, root: &PlanningState) {
-        self.in_rollout = false;
-        if !self.caching() {
-            self.conditioner.reset();
-            return;
-        }
-        if self.cache.root.as_ref() != Some(root) {
-            self.cache.clear();
-            self.conditioner.reset();
-            self.cache.root = Some(*root);
-        }
-        // The conditioner keeps what it holds until a step has to be computed (`sync`).
-        self.cache.path.clear();
-        self.cache.on_cache = true;
-    }
-
-    fn begin_rollout(&mut self, _state: &PlanningState) {
-        self.in_rollout = true;
+    fn begin_trajectory(&mut self, _root: &PlanningState) {
+        self.conditioner.reset();
     }
 
     fn step(&mut self, state: &PlanningState, action: &usize, reward: &mut [f64]) -> PlanningState {
@@ -587,40 +383,9 @@ impl Problem for InformativePlanning<'_> {
             RewardKind::Ucb { beta_sqrt } => beta_sqrt,
             _ => 0.0,
         };
-        let caching = self.caching();
-        let mut cacheable = false;
-        if caching && self.cache.on_cache {
-            if !self.in_rollout
-                && let Some(edge) = self.cache.child(*action)
-            {
-                self.cache.hits += 1;
-                self.cache.path.push(edge);
-                let cached = &self.cache.edges[edge as usize];
-                let next = cached.next;
-                write_reward(kind, cached.rewards, reward);
-                return next;
-            }
-            self.cache.sync(&mut self.conditioner);
-            self.cache.on_cache = false;
-            cacheable = !self.in_rollout;
-        }
-        let before = self.conditioner.len();
         let rewards = self.evaluate_step(state, *action, kind.needs_information(), beta_sqrt);
-        let next = self.next_state(state, *action);
-        if cacheable {
-            self.cache.misses += 1;
-            let segment = self.conditioner.segment_from(before);
-            let end_len = self.conditioner.len();
-            if let Some(edge) = self.cache.insert(*action, rewards, next, segment, end_len) {
-                // The conditioner now holds exactly the path through the new edge, and the
-                // next tree step (if any) may be cached under it.
-                self.cache.path.push(edge);
-                self.cache.materialized.push(edge);
-                self.cache.on_cache = true;
-            }
-        }
         write_reward(kind, rewards, reward);
-        next
+        self.next_state(state, *action)
     }
 
     fn is_terminal(&self, state: &PlanningState) -> bool {
