@@ -1,7 +1,7 @@
 //! Benchmarks of pmcts-core: non-dominated sets, one Pareto UCB selection, and search
 //! iterations per second on the fixed-map hotspot problem.
 
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use pmcts_benches::hotspot::{FixedMapHotspot, Pose, StraightRollout};
 use pmcts_core::bandit::ParetoUcb;
 use pmcts_core::chooser::Uniform;
@@ -87,4 +87,9 @@ fn search(c: &mut Criterion) {
 }
 
 criterion_group!(benches, pareto, bandit, search);
-criterion_main!(benches);
+/// Names the machine first, then runs the benchmarks as `criterion_main!` would.
+fn main() {
+    pmcts_benches::machine::print_machine();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

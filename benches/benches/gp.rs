@@ -9,7 +9,8 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group};
+use pmcts_benches::machine::{PEAK_CHAINS, fma_chains};
 use pmcts_gp::faer::{self, Mat, Par};
 use pmcts_gp::{
     ExactGp, FitOptions, GridPosterior, InducingSelection, Kernel, KernelKind, PredictiveVariance,
@@ -219,30 +220,6 @@ fn dense_kernels(c: &mut Criterion, x: &[f64], test: &[f64]) {
     group.finish();
 }
 
-/// Independent accumulators, enough to cover the multiply-add latency on every common core.
-const PEAK_CHAINS: usize = 64;
-
-/// `rounds` fused multiply-adds on each of [`PEAK_CHAINS`] independent accumulators, compiled
-/// for the best instruction set the machine has (AVX-512 or AVX2 + FMA on x86-64).
-fn fma_chains(rounds: usize) -> f64 {
-    struct Chains(usize);
-    impl pulp::WithSimd for Chains {
-        type Output = f64;
-        #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, _simd: S) -> f64 {
-            let mut accumulators = [1.0f64; PEAK_CHAINS];
-            let (factor, offset) = (black_box(0.999_999_9), black_box(1e-9));
-            for _ in 0..self.0 {
-                for value in accumulators.iter_mut() {
-                    *value = value.mul_add(factor, offset);
-                }
-            }
-            accumulators.iter().sum()
-        }
-    }
-    pulp::Arch::new().dispatch(Chains(rounds))
-}
-
 fn add_sample(c: &mut Criterion) {
     let n = 2000;
     let (x, y) = training_data(n + 1);
@@ -379,4 +356,9 @@ fn sparse(c: &mut Criterion) {
 }
 
 criterion_group!(benches, fit_predict, add_sample, variance_reduction, sparse);
-criterion_main!(benches);
+/// Names the machine first, then runs the benchmarks as `criterion_main!` would.
+fn main() {
+    pmcts_benches::machine::print_machine();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

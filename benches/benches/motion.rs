@@ -4,7 +4,7 @@
 use std::f64::consts::PI;
 use std::hint::black_box;
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group};
 use pmcts_motion::{Pose2, PrimitiveLibrary, PrimitiveSet, Robot, Workspace, dubins};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
@@ -107,4 +107,9 @@ fn bench_primitives(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench_shortest, bench_primitives);
-criterion_main!(benches);
+/// Names the machine first, then runs the benchmarks as `criterion_main!` would.
+fn main() {
+    pmcts_benches::machine::print_machine();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -466,6 +466,7 @@ fn mission() {
 }
 
 fn main() {
+    pmcts_benches::machine::print_machine();
     // `cargo bench` passes `--bench`; the first other argument picks the part.
     let part = std::env::args()
         .skip(1)

@@ -6,113 +6,21 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, criterion_group};
+use pmcts_benches::decision::fixture;
 use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
 use pmcts_motion::{Pose2, Workspace};
-use pmcts_sim::config::{
-    MissionConfig, ParetoChooser, PlannerConfig, PlanningHorizon, ReturnsKind, WorldConfig,
-};
+use pmcts_sim::GridSpec;
+use pmcts_sim::config::{ParetoChooser, PlannerConfig, PlanningHorizon, ReturnsKind};
 use pmcts_sim::planner::Decider;
 use pmcts_sim::primitives::PrimitiveTable;
 use pmcts_sim::problem::DecisionInputs;
 use pmcts_sim::safety::SafeArea;
 use pmcts_sim::world::CellMask;
-use pmcts_sim::{GridSpec, World};
 use rand_chacha::ChaCha8Rng;
-use rand_core::{RngCore, SeedableRng};
+use rand_core::SeedableRng;
 
 const SAMPLE_COUNTS: [usize; 3] = [100, 500, 1000];
-
-/// The paper's synthetic world (seed 7), `n` noisy samples at seeded random positions, the GP
-/// on them (RBF, the mission's default hyperparameters) and its posterior over the grid.
-struct Fixture {
-    world: World,
-    table: PrimitiveTable,
-    area: SafeArea,
-    mission: MissionConfig,
-    posterior: GridPosterior,
-    mean: Vec<f64>,
-    std_dev: Vec<f64>,
-    inputs: Vec<f64>,
-    targets: Vec<f64>,
-}
-
-fn uniform(rng: &mut ChaCha8Rng) -> f64 {
-    (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-}
-
-fn fixture(n_samples: usize) -> Fixture {
-    let world =
-        World::build(&WorldConfig::default().validate().expect("valid"), 7).expect("default world");
-    let mut mission = MissionConfig::default();
-    mission.search.iterations = 1000;
-    mission.sample_budget = n_samples + 1000;
-    let table = PrimitiveTable::new(&mission).expect("default primitives");
-    let workspace = Workspace::new(0.0, 10_000.0, 0.0, 10_000.0).expect("workspace");
-    let area = SafeArea::new(&table, workspace, None).expect("area");
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let mut inputs = Vec::with_capacity(2 * n_samples);
-    let mut targets = Vec::with_capacity(n_samples);
-    for _ in 0..n_samples {
-        let (x, y) = (10_000.0 * uniform(&mut rng), 10_000.0 * uniform(&mut rng));
-        inputs.extend([x, y]);
-        targets.push(world.field().value(x, y) + 0.05 * (uniform(&mut rng) - 0.5));
-    }
-    let gp_config = &mission.gp;
-    let kernel = Kernel::isotropic(
-        KernelKind::Rbf,
-        gp_config.signal_variance,
-        gp_config.length_scale,
-    )
-    .expect("valid kernel");
-    let gp = ExactGp::fit(
-        kernel,
-        gp_config.noise_variance,
-        &inputs,
-        2,
-        &targets,
-        FitOptions::default(),
-    )
-    .expect("GP fit");
-    let posterior =
-        GridPosterior::new(&gp, &world.planning_grid().centres()).expect("grid posterior");
-    let mut mean = vec![0.0; posterior.n_points()];
-    let mut std_dev = vec![0.0; posterior.n_points()];
-    posterior.means(&mut mean);
-    posterior.std_devs(&mut std_dev);
-    Fixture {
-        world,
-        table,
-        area,
-        mission,
-        posterior,
-        mean,
-        std_dev,
-        inputs,
-        targets,
-    }
-}
-
-impl Fixture {
-    /// The inputs of a decision at `n_samples` samples (the decision number a mission taking 7
-    /// samples per primitive would be at).
-    fn inputs(&self, n_samples: usize) -> DecisionInputs<'_> {
-        DecisionInputs {
-            table: &self.table,
-            planning: self.world.planning_grid(),
-            area: &self.area,
-            loitered: 0.0,
-            posterior: &self.posterior,
-            mean: &self.mean,
-            std_dev: &self.std_dev,
-            samples_taken: n_samples,
-            sample_budget: self.mission.sample_budget,
-            decision: n_samples / 7,
-            // An iteration budget never reads the clock.
-            started: Instant::now(),
-        }
-    }
-}
 
 fn decision(c: &mut Criterion) {
     let mut group = c.benchmark_group("sim/decision_1000_iterations");
@@ -208,18 +116,8 @@ fn decision_horizons(c: &mut Criterion) {
         name: None,
         chooser: ParetoChooser::Uniform,
     };
-    // `_uncached`: the tree-path cache off, as every decision ran before it existed.
+    // `tree_plus_rollout`: the decision's horizon before the fixed horizons, for comparison.
     let variants = [
-        (
-            "tree_plus_rollout_uncached",
-            PlanningHorizon::TreePlusRollout,
-            ReturnsKind::Total,
-        ),
-        (
-            "samples_20_uncached",
-            PlanningHorizon::Samples(20),
-            ReturnsKind::Total,
-        ),
         (
             "tree_plus_rollout",
             PlanningHorizon::TreePlusRollout,
@@ -251,9 +149,6 @@ fn decision_horizons(c: &mut Criterion) {
             fixture.world.grid(),
         )
         .expect("planner");
-        if label.ends_with("_uncached") {
-            planner.set_path_cache_budget(0);
-        }
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let inputs = fixture.inputs(1000);
         let pose = Pose2::new(5_000.0, 5_000.0, 0.4);
@@ -347,4 +242,9 @@ fn model_updates(c: &mut Criterion) {
 }
 
 criterion_group!(benches, decision, decision_horizons, model_updates);
-criterion_main!(benches);
+/// Names the machine first, then runs the benchmarks as `criterion_main!` would.
+fn main() {
+    pmcts_benches::machine::print_machine();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

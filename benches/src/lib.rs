@@ -5,5 +5,7 @@
 
 #![deny(missing_docs)]
 
+pub mod decision;
 pub mod hotspot;
+pub mod machine;
 pub mod robot;

@@ -1,0 +1,208 @@
+//! The two decisions against the lower bounds their work implies on this machine, measured in
+//! one run (`cargo bench -p pmcts-benches --bench limits`, or `cargo xtask bench limits`):
+//!
+//! - **the core search** on the fixed-map hotspot problem (1000 iterations, as
+//!   `benches/core.rs`): every point of a trajectory needs the heading of the point before, so
+//!   the search takes at least (points stepped) x (the latency of one step of that recurrence,
+//!   measured here alone);
+//! - **the informative decision** (Pareto MCTS, the default 20-sample horizon, 1000
+//!   iterations, 1000 samples in the GP, 30 x 30 planning grid, as `benches/sim.rs`): the row
+//!   updates of its sequential conditioning read `sum_j j m` values of earlier rows, which live
+//!   in the L2 cache (a 20-sample trajectory's rows are about 144 KB), do as many fused
+//!   multiply-adds, and read one covariance column of `m` values from the 6.5 MB covariance
+//!   per candidate; the bound is the largest of the times those take at the measured FMA peak
+//!   and read bandwidths.
+//!
+//! Each figure is printed with its percent of the bound (bound / measured time): the figure of
+//! merit, comparable across CPUs where milliseconds are not. See `docs/performance.md`.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use pmcts_benches::decision::fixture;
+use pmcts_benches::hotspot::{
+    FixedMapHotspot, Pose, STEPS_PER_PRIMITIVE, STRAIGHT, StraightRollout,
+};
+use pmcts_benches::machine::{
+    best_seconds, fma_peak_gflops, print_machine, read_bandwidth_gbs, rotation_step_ns,
+};
+use pmcts_core::chooser::Uniform;
+use pmcts_core::search::{Budget, NoClock, Problem, RolloutPolicy, Search, SearchConfig};
+use pmcts_motion::Pose2;
+use pmcts_sim::config::{ParetoChooser, PlannerConfig};
+use pmcts_sim::planner::Decider;
+use rand_chacha::ChaCha8Rng;
+use rand_core::{RngCore, SeedableRng};
+
+/// Timed repetitions of each decision; the median is reported.
+const REPEATS: usize = 31;
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
+
+/// The machine's figures the bounds are stated in.
+struct Machine {
+    peak_gflops: f64,
+    l2_gbs: f64,
+    covariance_gbs: f64,
+    step_ns: f64,
+}
+
+fn measure_machine() -> Machine {
+    let machine = Machine {
+        peak_gflops: fma_peak_gflops(),
+        // A buffer the size of a long trajectory's rows (L2), and one the size of the 900 x 900
+        // covariance of the planning grid.
+        l2_gbs: read_bandwidth_gbs(256 << 10),
+        covariance_gbs: read_bandwidth_gbs(900 * 900 * 8),
+        step_ns: rotation_step_ns(),
+    };
+    println!(
+        "one core: FMA peak {:.1} GFlop/s; read bandwidth {:.1} GB/s from 256 KiB (L2), \
+         {:.1} GB/s from 6.5 MB (the covariance); hotspot step recurrence {:.2} ns per step",
+        machine.peak_gflops, machine.l2_gbs, machine.covariance_gbs, machine.step_ns
+    );
+    machine
+}
+
+/// The hotspot problem with a count of the primitives it steps (for the bound only: the timed
+/// searches run the problem itself).
+struct Counting {
+    problem: FixedMapHotspot,
+    steps: u64,
+}
+
+impl Problem for Counting {
+    type State = Pose;
+    type Action = u8;
+
+    fn n_objectives(&self) -> usize {
+        self.problem.n_objectives()
+    }
+
+    fn actions(&self, state: &Pose, actions: &mut Vec<u8>) {
+        self.problem.actions(state, actions);
+    }
+
+    fn step(&mut self, state: &Pose, action: &u8, reward: &mut [f64]) -> Pose {
+        self.steps += 1;
+        self.problem.step(state, action, reward)
+    }
+}
+
+/// [`StraightRollout`] for the counting problem.
+struct CountingRollout;
+
+impl RolloutPolicy<Counting> for CountingRollout {
+    fn choose<R: RngCore>(&mut self, _: &Counting, _: &Pose, _: &[u8], _: &mut R) -> usize {
+        STRAIGHT
+    }
+}
+
+fn core_search(machine: &Machine) {
+    let config = SearchConfig {
+        budget: Budget::iterations(1000),
+        rollout_depth: 5,
+        ..SearchConfig::default()
+    };
+    let root = Pose::new(50.0, 50.0, 0.0);
+    let mut search = Search::new(config, 2).expect("valid search");
+    let mut problem = FixedMapHotspot::new(7, 6);
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let mut run = |problem: &mut FixedMapHotspot| {
+        search.reset();
+        black_box(search.run_with(
+            problem,
+            &root,
+            &mut Uniform,
+            &mut StraightRollout,
+            &NoClock,
+            &mut rng,
+        ));
+    };
+    run(&mut problem);
+    let times: Vec<f64> = (0..REPEATS)
+        .map(|_| best_seconds(1, || run(&mut problem)))
+        .collect();
+    let measured = median(times);
+    let mut counting = Counting {
+        problem: FixedMapHotspot::new(7, 6),
+        steps: 0,
+    };
+    let mut count_search = Search::new(config, 2).expect("valid search");
+    let _ = count_search.run_with(
+        &mut counting,
+        &root,
+        &mut Uniform,
+        &mut CountingRollout,
+        &NoClock,
+        &mut ChaCha8Rng::seed_from_u64(4),
+    );
+    let points = counting.steps * STEPS_PER_PRIMITIVE as u64;
+    let bound = points as f64 * machine.step_ns * 1e-9;
+    println!(
+        "core search, fixed-map hotspot, 1000 iterations: {:.3} ms (median of {REPEATS}); \
+         {points} points stepped, bound {:.3} ms: {:.0}% of the bound",
+        measured * 1e3,
+        bound * 1e3,
+        100.0 * bound / measured
+    );
+}
+
+fn informative_decision(machine: &Machine) {
+    let fixture = fixture(1000);
+    let planner_config = PlannerConfig::ParetoMcts {
+        name: None,
+        chooser: ParetoChooser::Uniform,
+    };
+    let mut decider = Decider::new(
+        &planner_config.validate().expect("valid"),
+        &fixture.mission.validate().expect("valid"),
+        fixture.world.grid(),
+    )
+    .expect("planner");
+    let inputs = fixture.inputs(1000);
+    let pose = Pose2::new(5_000.0, 5_000.0, 0.4);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut work = None;
+    let times: Vec<f64> = (0..=REPEATS)
+        .map(|_| {
+            let start = Instant::now();
+            let choice = decider.decide(&inputs, pose, &mut rng).expect("decision");
+            let seconds = start.elapsed().as_secs_f64();
+            work = Some(choice.conditioning);
+            seconds
+        })
+        .skip(1)
+        .collect();
+    let measured = median(times);
+    let work = work.expect("decisions ran");
+    let m = fixture.posterior.n_points() as f64;
+    let multiply_adds = work.row_multiply_adds as f64;
+    let flops = multiply_adds * 2.0 / (machine.peak_gflops * 1e9);
+    let loads = multiply_adds * 8.0 / (machine.l2_gbs * 1e9)
+        + work.candidates as f64 * m * 8.0 / (machine.covariance_gbs * 1e9);
+    let bound = flops.max(loads);
+    println!(
+        "informative decision, Pareto MCTS, 20-sample horizon, 1000 iterations, n = 1000, \
+         {m} cells: {:.2} ms (median of {REPEATS}); {} candidates, {:.1} M row multiply-adds; \
+         bound {:.2} ms ({} bound; arithmetic {:.2} ms, loads {:.2} ms): {:.0}% of the bound",
+        measured * 1e3,
+        work.candidates,
+        multiply_adds / 1e6,
+        bound * 1e3,
+        if loads >= flops { "load" } else { "arithmetic" },
+        flops * 1e3,
+        loads * 1e3,
+        100.0 * bound / measured
+    );
+}
+
+fn main() {
+    print_machine();
+    let machine = measure_machine();
+    core_search(&machine);
+    informative_decision(&machine);
+}

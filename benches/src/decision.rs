@@ -1,0 +1,117 @@
+//! The decision benchmarks' fixture: the paper's synthetic world, a GP on seeded samples and
+//! its posterior over the planning grid, shared by `benches/sim.rs` and `benches/limits.rs`.
+
+use std::time::Instant;
+
+use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
+use pmcts_motion::Workspace;
+use pmcts_sim::World;
+use pmcts_sim::config::{MissionConfig, WorldConfig};
+use pmcts_sim::primitives::PrimitiveTable;
+use pmcts_sim::problem::DecisionInputs;
+use pmcts_sim::safety::SafeArea;
+use rand_chacha::ChaCha8Rng;
+use rand_core::{RngCore, SeedableRng};
+
+/// The paper's synthetic world (seed 7), `n` noisy samples at seeded random positions, the GP
+/// on them (RBF, the mission's default hyperparameters) and its posterior over the grid.
+#[derive(Debug)]
+pub struct Fixture {
+    /// The world (seed 7, default configuration).
+    pub world: World,
+    /// The default mission's primitives.
+    pub table: PrimitiveTable,
+    /// The open-water admissibility rules over the 10 km workspace.
+    pub area: SafeArea,
+    /// The default mission with 1000 iterations per decision.
+    pub mission: MissionConfig,
+    /// The GP's posterior over the planning grid.
+    pub posterior: GridPosterior,
+    /// Its mean per planning cell.
+    pub mean: Vec<f64>,
+    /// Its standard deviation per planning cell.
+    pub std_dev: Vec<f64>,
+    /// The samples' positions (x, y pairs).
+    pub inputs: Vec<f64>,
+    /// The samples' noisy values.
+    pub targets: Vec<f64>,
+}
+
+/// A uniform value in [0, 1) from 53 random bits.
+pub fn uniform(rng: &mut ChaCha8Rng) -> f64 {
+    (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// The fixture with `n_samples` samples in the GP.
+pub fn fixture(n_samples: usize) -> Fixture {
+    let world =
+        World::build(&WorldConfig::default().validate().expect("valid"), 7).expect("default world");
+    let mut mission = MissionConfig::default();
+    mission.search.iterations = 1000;
+    mission.sample_budget = n_samples + 1000;
+    let table = PrimitiveTable::new(&mission).expect("default primitives");
+    let workspace = Workspace::new(0.0, 10_000.0, 0.0, 10_000.0).expect("workspace");
+    let area = SafeArea::new(&table, workspace, None).expect("area");
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut inputs = Vec::with_capacity(2 * n_samples);
+    let mut targets = Vec::with_capacity(n_samples);
+    for _ in 0..n_samples {
+        let (x, y) = (10_000.0 * uniform(&mut rng), 10_000.0 * uniform(&mut rng));
+        inputs.extend([x, y]);
+        targets.push(world.field().value(x, y) + 0.05 * (uniform(&mut rng) - 0.5));
+    }
+    let gp_config = &mission.gp;
+    let kernel = Kernel::isotropic(
+        KernelKind::Rbf,
+        gp_config.signal_variance,
+        gp_config.length_scale,
+    )
+    .expect("valid kernel");
+    let gp = ExactGp::fit(
+        kernel,
+        gp_config.noise_variance,
+        &inputs,
+        2,
+        &targets,
+        FitOptions::default(),
+    )
+    .expect("GP fit");
+    let posterior =
+        GridPosterior::new(&gp, &world.planning_grid().centres()).expect("grid posterior");
+    let mut mean = vec![0.0; posterior.n_points()];
+    let mut std_dev = vec![0.0; posterior.n_points()];
+    posterior.means(&mut mean);
+    posterior.std_devs(&mut std_dev);
+    Fixture {
+        world,
+        table,
+        area,
+        mission,
+        posterior,
+        mean,
+        std_dev,
+        inputs,
+        targets,
+    }
+}
+
+impl Fixture {
+    /// The inputs of a decision at `n_samples` samples (the decision number a mission taking 7
+    /// samples per primitive would be at).
+    pub fn inputs(&self, n_samples: usize) -> DecisionInputs<'_> {
+        DecisionInputs {
+            table: &self.table,
+            planning: self.world.planning_grid(),
+            area: &self.area,
+            loitered: 0.0,
+            posterior: &self.posterior,
+            mean: &self.mean,
+            std_dev: &self.std_dev,
+            samples_taken: n_samples,
+            sample_budget: self.mission.sample_budget,
+            decision: n_samples / 7,
+            // An iteration budget never reads the clock.
+            started: Instant::now(),
+        }
+    }
+}
