@@ -200,9 +200,28 @@ fn informative_decision(machine: &Machine) {
     );
 }
 
+/// Runs the parts whose name (`limits/core_search`, `limits/informative_decision`) contains the
+/// filter, the first argument that is not a flag (as `cargo bench -- FILTER` passes it), or
+/// both without one.
 fn main() {
+    let filter = std::env::args()
+        .skip(1)
+        .find(|argument| !argument.starts_with('-'))
+        .unwrap_or_default();
+    let parts: [(&str, fn(&Machine)); 2] = [
+        ("limits/core_search", core_search),
+        ("limits/informative_decision", informative_decision),
+    ];
+    let chosen: Vec<_> = parts
+        .iter()
+        .filter(|(name, _)| name.contains(filter.as_str()))
+        .collect();
+    if chosen.is_empty() {
+        return;
+    }
     print_machine();
     let machine = measure_machine();
-    core_search(&machine);
-    informative_decision(&machine);
+    for (_, part) in chosen {
+        part(&machine);
+    }
 }

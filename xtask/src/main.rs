@@ -25,7 +25,8 @@ enum Command {
     Ci,
     /// Check repository conventions (crate docs, architecture map, file headers).
     Tidy,
-    /// Run the criterion benchmarks (all, or those whose name matches FILTER).
+    /// Run the benchmarks (all, or those whose name matches FILTER): criterion's, and the
+    /// figures against their lower bounds on this machine (`limits`).
     Bench {
         /// Only run benchmarks matching this criterion filter.
         filter: Option<String>,
