@@ -1,10 +1,12 @@
 //! Integration tests of pmcts-core: the paper's bandit theorems checked empirically, the search's
 //! controls of its own biases, trajectory length and return scaling, properties of the
-//! non-dominated set and the hypervolume, the search engine's behaviour, and the tree-path
-//! contract of `Problem::begin_rollout`. One test binary for the crate: one link, not six.
+//! non-dominated set and the hypervolume, the search engine's behaviour, the tree-path contract
+//! of `Problem::begin_rollout`, and golden digests of fixed-seed runs. One test binary for the
+//! crate: one link, not seven.
 
 mod bandit_theorems;
 mod controls;
+mod golden;
 mod horizon;
 mod pareto_properties;
 mod search;
