@@ -2,12 +2,12 @@
 //! iterations per second on the fixed-map hotspot problem.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use pmcts_benches::hotspot::{FixedMapHotspot, Pose, StraightRollout};
+use pmcts_benches::hotspot::{StraightRollout, benchmark_case};
 use pmcts_core::bandit::ParetoUcb;
 use pmcts_core::chooser::Uniform;
 use pmcts_core::pareto::{non_dominated, non_dominated_pairwise, non_dominated_sweep_2d};
 use pmcts_core::random::unit_f64;
-use pmcts_core::search::{Budget, NoClock, Search, SearchConfig};
+use pmcts_core::search::{NoClock, Search};
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 use std::hint::black_box;
@@ -61,13 +61,7 @@ fn search(c: &mut Criterion) {
     let mut group = c.benchmark_group("search_fixed_map_hotspot");
     let iterations = 1000;
     group.throughput(Throughput::Elements(iterations));
-    let config = SearchConfig {
-        budget: Budget::iterations(iterations),
-        rollout_depth: 5,
-        ..SearchConfig::default()
-    };
-    let mut problem = FixedMapHotspot::new(7, 6);
-    let root = Pose::new(50.0, 50.0, 0.0);
+    let (mut problem, root, config) = benchmark_case(iterations);
     let mut search = Search::new(config, 2).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     group.bench_function("1000_iterations", |b| {

@@ -8,7 +8,7 @@
 //! Points off the grid are worth 0.
 
 use pmcts_core::random::unit_f64;
-use pmcts_core::search::{Problem, RolloutPolicy};
+use pmcts_core::search::{Budget, Problem, RolloutPolicy, SearchConfig};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 
@@ -136,6 +136,22 @@ impl Problem for FixedMapHotspot {
     }
 }
 
+/// The case of the `search_fixed_map_hotspot` benchmark (`benches/core.rs`): the problem, the
+/// root pose and the search configuration for `iterations` iterations. The benchmark's random
+/// generator is `ChaCha8Rng::seed_from_u64(4)`, its rollout [`StraightRollout`].
+pub fn benchmark_case(iterations: u64) -> (FixedMapHotspot, Pose, SearchConfig) {
+    let config = SearchConfig {
+        budget: Budget::iterations(iterations),
+        rollout_depth: 5,
+        ..SearchConfig::default()
+    };
+    (
+        FixedMapHotspot::new(7, 6),
+        Pose::new(50.0, 50.0, 0.0),
+        config,
+    )
+}
+
 /// The benchmark's rollout: always drive straight.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct StraightRollout;
@@ -149,6 +165,121 @@ impl RolloutPolicy<FixedMapHotspot> for StraightRollout {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pmcts_core::chooser::Uniform;
+    use pmcts_core::search::{NoClock, NodeId, Search};
+
+    /// FNV-1a over 64-bit words.
+    struct Digest(u64);
+
+    impl Digest {
+        fn new() -> Self {
+            Self(0xcbf2_9ce4_8422_2325)
+        }
+
+        fn word(&mut self, word: u64) {
+            for byte in word.to_le_bytes() {
+                self.0 ^= u64::from(byte);
+                self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        }
+
+        fn float(&mut self, value: f64) {
+            self.word(value.to_bits());
+        }
+
+        fn pose(&mut self, pose: &Pose) {
+            for value in [pose.x, pose.y, pose.cos_heading, pose.sin_heading] {
+                self.float(value);
+            }
+        }
+    }
+
+    /// The bits of the maps at every cell and of the rewards and end poses of every action from
+    /// poses inside, across the edges of and outside the grid, against the digest of the problem
+    /// as first committed. A change of the problem's code must keep its floating-point operations
+    /// and their order; if its results are meant to change, replace the expected value by the
+    /// one the failure prints.
+    #[test]
+    fn maps_rewards_and_poses_keep_their_bits() {
+        let mut problem = FixedMapHotspot::new(7, 6);
+        let mut digest = Digest::new();
+        for map in 0..2 {
+            for row in 0..SIZE {
+                for col in 0..SIZE {
+                    digest.float(problem.value(map, col as f64 + 0.5, row as f64 + 0.5));
+                }
+            }
+        }
+        let starts = [
+            Pose::new(50.0, 50.0, 0.0),
+            Pose::new(3.2, 97.9, 1.1),
+            Pose::new(95.5, 4.25, -0.4),
+            Pose::new(0.5, 0.5, 3.5),
+            Pose::new(-4.0, 50.0, 0.05),
+            Pose::new(50.0, 105.0, -2.0),
+            Pose::new(99.99, 99.99, 0.785),
+        ];
+        let mut reward = [0.0; 2];
+        for start in &starts {
+            let mut pose = *start;
+            for step in 0..40 {
+                let action = (step * 3 + 1) % STEERING.len();
+                for candidate in 0..STEERING.len() as u8 {
+                    reward.fill(0.0);
+                    let end = problem.step(&pose, &candidate, &mut reward);
+                    digest.pose(&end);
+                    reward.iter().for_each(|&r| digest.float(r));
+                }
+                reward.fill(0.0);
+                pose = problem.step(&pose, &(action as u8), &mut reward);
+            }
+        }
+        assert_eq!(
+            digest.0, 0xf5be_4def_f5e9_2647,
+            "new digest: {:#018x}",
+            digest.0
+        );
+    }
+
+    /// Two consecutive searches of the benchmark's case with one generator (as the benchmark
+    /// runs them): every node's visit count, the root children's visit counts and mean returns
+    /// as bits, the chosen child and the Pareto set, against the digest as first committed.
+    #[test]
+    fn the_benchmark_search_keeps_its_bits() {
+        let (mut problem, root, config) = benchmark_case(1000);
+        let mut search = Search::new(config, 2).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut digest = Digest::new();
+        for _ in 0..2 {
+            search.reset();
+            let result = search.run_with(
+                &mut problem,
+                &root,
+                &mut Uniform,
+                &mut StraightRollout,
+                &NoClock,
+                &mut rng,
+            );
+            digest.word(result.best.map_or(u64::MAX, |best| best as u64));
+            for child in &result.children {
+                digest.word(u64::from(child.action));
+                digest.word(child.n_visits);
+                child.mean_return.iter().for_each(|&m| digest.float(m));
+            }
+            result
+                .pareto_front
+                .iter()
+                .for_each(|&i| digest.word(i as u64));
+            for node in 0..search.n_nodes() {
+                digest.word(search.n_visits(NodeId(node as u32)).unwrap_or(u64::MAX));
+            }
+        }
+        assert_eq!(
+            digest.0, 0x6869_a75d_6787_41b4,
+            "new digest: {:#018x}",
+            digest.0
+        );
+    }
 
     #[test]
     fn a_straight_primitive_moves_ten_units_and_sums_the_maps() {
