@@ -136,8 +136,8 @@ pub fn incomparable(a: &[f64], b: &[f64]) -> bool {
 /// The ascending indices of the points that no other point dominates.
 ///
 /// `points` is row-major, `n_objectives` values per point. Exact duplicates are all kept.
-/// For two objectives and more than a handful of points this uses an `O(n log n)` sweep; otherwise
-/// the `O(n^2 D)` pairwise test ([`non_dominated_pairwise`]). Both give identical results.
+/// For two objectives and more than 64 points this uses an `O(n log n)` sweep; otherwise the
+/// `O(n^2 D)` pairwise test ([`non_dominated_pairwise`]). Both give identical results.
 ///
 /// # Panics
 ///
@@ -165,44 +165,74 @@ pub fn try_non_dominated(points: &[f64], n_objectives: usize) -> Result<Vec<usiz
 }
 
 /// Writes the ascending non-dominated indices into `out` (cleared first), allocating only if `out`
-/// must grow. Used on the search's hot path.
+/// must grow. Used on the search's hot path: up to 64 points it keeps the dominated ones as the
+/// bits of a `u64`, and two objectives are compared without a loop over the coordinates.
 ///
 /// # Panics
 ///
 /// As [`non_dominated`].
+#[inline]
 pub fn non_dominated_into(points: &[f64], n_objectives: usize, out: &mut Vec<usize>) {
-    assert!(
-        n_objectives > 0 && points.len().is_multiple_of(n_objectives),
-        "non_dominated: {} coordinates do not split into points of {} objectives",
-        points.len(),
-        n_objectives
-    );
-    let n_points = points.len() / n_objectives;
-    if n_objectives == 2 && n_points > SWEEP_THRESHOLD && points.iter().all(|v| !v.is_nan()) {
+    assert_shape(points, n_objectives);
+    if n_objectives == 2 && points.len() <= 2 * MASK_BITS {
+        let pairs = points.as_chunks::<2>().0;
+        push_kept(dominated_mask_2d(pairs), pairs.len(), out);
+    } else {
+        non_dominated_large_into(points, n_objectives, out);
+    }
+}
+
+/// [`non_dominated_into`] past the case of at most [`MASK_BITS`] points of two objectives.
+fn non_dominated_large_into(points: &[f64], n_objectives: usize, out: &mut Vec<usize>) {
+    if n_objectives == 2 && points.iter().all(|v| !v.is_nan()) {
         non_dominated_sweep_2d_into(points, out);
     } else {
         non_dominated_pairwise_into(points, n_objectives, out);
     }
 }
 
-/// Below this many points the pairwise test beats sorting (measured in `benches/`).
-const SWEEP_THRESHOLD: usize = 32;
+/// Panics as [`non_dominated`] does if `points` do not split into points of `n_objectives`.
+#[inline]
+fn assert_shape(points: &[f64], n_objectives: usize) {
+    if n_objectives == 0 || !points.len().is_multiple_of(n_objectives) {
+        shape_panic(points.len(), n_objectives);
+    }
+}
 
-/// The `O(n^2 D)` reference implementation of [`non_dominated`], for any number of objectives.
+#[cold]
+#[inline(never)]
+fn shape_panic(len: usize, n_objectives: usize) -> ! {
+    panic!("non_dominated: {len} coordinates do not split into points of {n_objectives} objectives")
+}
+
+/// Up to this many points the pairwise test keeps the dominated ones as the bits of a `u64`; for
+/// two objectives it beats the sweep's sorting up to there (measured in `benches/`).
+const MASK_BITS: usize = 64;
+
+/// The `O(n^2 D)` pairwise test behind [`non_dominated`], for any number of objectives.
 ///
 /// # Panics
 ///
 /// As [`non_dominated`].
 pub fn non_dominated_pairwise(points: &[f64], n_objectives: usize) -> Vec<usize> {
-    assert!(n_objectives > 0 && points.len().is_multiple_of(n_objectives));
+    assert_shape(points, n_objectives);
     let mut out = Vec::new();
     non_dominated_pairwise_into(points, n_objectives, &mut out);
     out
 }
 
 fn non_dominated_pairwise_into(points: &[f64], n_objectives: usize, out: &mut Vec<usize>) {
-    out.clear();
     let n_points = points.len() / n_objectives;
+    if n_points <= MASK_BITS {
+        let dominated = if n_objectives == 2 {
+            dominated_mask_2d(points.as_chunks::<2>().0)
+        } else {
+            dominated_mask(points, n_objectives)
+        };
+        push_kept(dominated, n_points, out);
+        return;
+    }
+    out.clear();
     let point = |i: usize| &points[i * n_objectives..(i + 1) * n_objectives];
     'candidates: for i in 0..n_points {
         let candidate = point(i);
@@ -213,6 +243,81 @@ fn non_dominated_pairwise_into(points: &[f64], n_objectives: usize, out: &mut Ve
         }
         out.push(i);
     }
+}
+
+/// Writes into `out` (cleared first) the ascending indices below `n_points` (at most
+/// [`MASK_BITS`]) whose bit in `dominated` is clear.
+#[inline]
+fn push_kept(dominated: u64, n_points: usize, out: &mut Vec<usize>) {
+    out.clear();
+    let below_n_points = u64::MAX
+        .checked_shr((MASK_BITS - n_points) as u32)
+        .unwrap_or(0);
+    let mut kept = !dominated & below_n_points;
+    out.reserve(kept.count_ones() as usize);
+    while kept != 0 {
+        out.push(kept.trailing_zeros() as usize);
+        kept &= kept - 1;
+    }
+}
+
+/// Bit `i` set iff point `i` of at most [`MASK_BITS`] points is dominated by another.
+///
+/// Each pair is compared at most once, in both directions. A point found dominated is compared
+/// no further: whatever it dominates, the non-dominated point at the end of its chain of
+/// dominators dominates too (dominance is transitive), and that point's comparisons are all made.
+fn dominated_mask(points: &[f64], n_objectives: usize) -> u64 {
+    let n_points = points.len() / n_objectives;
+    let point = |i: usize| &points[i * n_objectives..(i + 1) * n_objectives];
+    let mut dominated = 0u64;
+    for i in 0..n_points {
+        if dominated & (1 << i) != 0 {
+            continue;
+        }
+        let a = point(i);
+        for j in i + 1..n_points {
+            let (a_at_least, b_at_least) = at_least_both_ways(a, point(j));
+            if b_at_least & !a_at_least {
+                dominated |= 1 << i;
+                break;
+            }
+            dominated |= u64::from(a_at_least & !b_at_least) << j;
+        }
+    }
+    dominated
+}
+
+/// [`dominated_mask`] for two objectives, with the coordinates compared directly.
+#[inline]
+fn dominated_mask_2d(points: &[[f64; 2]]) -> u64 {
+    let mut dominated = 0u64;
+    for (i, &[a_0, a_1]) in points.iter().enumerate() {
+        if dominated & (1 << i) != 0 {
+            continue;
+        }
+        for (j, &[b_0, b_1]) in points.iter().enumerate().skip(i + 1) {
+            // `a ⪰ b` and `b ⪰ a`; both mean equal, and a NaN coordinate makes both false.
+            let a_at_least = (a_0 >= b_0) & (a_1 >= b_1);
+            let b_at_least = (b_0 >= a_0) & (b_1 >= a_1);
+            if b_at_least & !a_at_least {
+                dominated |= 1 << i;
+                break;
+            }
+            dominated |= u64::from(a_at_least & !b_at_least) << j;
+        }
+    }
+    dominated
+}
+
+/// `(a ⪰ b, b ⪰ a)` in one pass over the objectives; `a ≻ b` is `a ⪰ b` without `b ⪰ a`.
+#[inline]
+fn at_least_both_ways(a: &[f64], b: &[f64]) -> (bool, bool) {
+    let (mut a_at_least, mut b_at_least) = (true, true);
+    for (&a_d, &b_d) in a.iter().zip(b) {
+        a_at_least &= a_d >= b_d;
+        b_at_least &= b_d >= a_d;
+    }
+    (a_at_least, b_at_least)
 }
 
 /// The `O(n log n)` sweep for two objectives and NaN-free points: sort by the first objective
