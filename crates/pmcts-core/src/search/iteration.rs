@@ -1,7 +1,12 @@
 //! One search iteration as named steps (select and expand, roll out, backpropagate), with the
 //! scratch buffers they reuse so that the loop does not allocate.
+//!
+//! The steps take the number of objectives as a const parameter `D`: a search with two
+//! objectives runs them compiled for `D = 2`, so that every loop over the objectives has a
+//! length known at compile time, and any other search for `D = 0`, the number read at run time
+//! (see [`objectives`]). Both do the same floating-point operations in the same order.
 
-use crate::bandit::{pareto_ucb_bonus_over, pareto_ucb_numerator};
+use crate::bandit::{pareto_ucb_bonus_over, pareto_ucb_numerator_with};
 use crate::chooser::{Candidates, ChildChooser};
 use crate::pareto::non_dominated_into;
 use crate::random::uniform_index;
@@ -10,6 +15,13 @@ use crate::search::{Problem, ReturnScaling, RolloutPolicy, Search};
 use alloc::vec;
 use alloc::vec::Vec;
 use rand_core::RngCore;
+
+/// The number of objectives of steps compiled for `D`: `D` itself, or `n_objectives` (the
+/// search's, known at run time) for `D = 0`.
+#[inline(always)]
+pub(crate) const fn objectives<const D: usize>(n_objectives: usize) -> usize {
+    if D == 0 { n_objectives } else { D }
+}
 
 /// The running totals of the current trajectory.
 #[derive(Clone, Debug)]
@@ -28,19 +40,21 @@ impl Trajectory {
     /// Takes `action` in `state` and adds its reward (and, when `per_cost`, its cost) to the
     /// totals; returns the next state.
     #[inline]
-    fn step<P: Problem>(
+    fn step<const D: usize, P: Problem>(
         &mut self,
         problem: &mut P,
         state: &P::State,
         action: &P::Action,
         per_cost: bool,
     ) -> P::State {
-        self.step_reward.fill(0.0);
+        let d = objectives::<D>(self.step_reward.len());
+        let step_reward = &mut self.step_reward[..d];
+        step_reward.fill(0.0);
         if per_cost {
             self.total_cost += problem.step_cost(state, action);
         }
-        let next = problem.step(state, action, &mut self.step_reward);
-        add_assign(&mut self.total_return, &self.step_reward);
+        let next = problem.step(state, action, step_reward);
+        add_assign(&mut self.total_return[..d], step_reward);
         next
     }
 }
@@ -61,6 +75,8 @@ pub(crate) struct Scratch<A> {
     ucb: Vec<f64>,
     /// The non-dominated children of the node being selected from.
     front: Vec<usize>,
+    /// `ln D`, the part of the UCB bonus's numerator that every selection shares.
+    log_n_objectives: f64,
 }
 
 impl<A> Scratch<A> {
@@ -80,6 +96,7 @@ impl<A> Scratch<A> {
             means: Vec::new(),
             ucb: Vec::new(),
             front: Vec::new(),
+            log_n_objectives: libm::log(n_objectives as f64),
         }
     }
 
@@ -102,8 +119,10 @@ impl<A> Scratch<A> {
 }
 
 impl<A: Clone> Search<A> {
-    /// One iteration; returns false if the trajectory's return was not finite.
-    pub(crate) fn iterate<P, C, Ro, R>(
+    /// One iteration, compiled for `D` objectives (see [`objectives`]); returns false if the
+    /// trajectory's return was not finite.
+    #[inline]
+    pub(crate) fn iterate<const D: usize, P, C, Ro, R>(
         &mut self,
         problem: &mut P,
         root: &P::State,
@@ -125,17 +144,18 @@ impl<A: Clone> Search<A> {
         problem.begin_trajectory(root);
         let state = root.clone();
         self.scratch.begin_trajectory();
-        let (state, depth) = self.select_expand(problem, state, chooser, rng);
+        let (state, depth) = self.select_expand::<D, _, _, _>(problem, state, chooser, rng);
         problem.begin_rollout(&state);
         let rollout_steps = self.config.rollout_steps(depth);
-        self.rollout(problem, state, rollout_steps, rollout, rng);
-        self.backpropagate()
+        self.rollout::<D, _, _, _>(problem, state, rollout_steps, rollout, rng);
+        self.backpropagate::<D>()
     }
 
     /// Selection and expansion: from the root, descends by the chooser through fully expanded
     /// nodes and tries one untried child of the first node that has one, stepping the problem
     /// along; returns the state the tree path reached and its depth.
-    fn select_expand<P, C, R>(
+    #[inline]
+    fn select_expand<const D: usize, P, C, R>(
         &mut self,
         problem: &mut P,
         mut state: P::State,
@@ -155,7 +175,8 @@ impl<A: Clone> Search<A> {
             || max_depth.is_some_and(|max| depth >= max)
             || problem.ends_tree(&state))
         {
-            let Some((child, expanded)) = self.next_child(node, problem, &state, chooser, rng)
+            let Some((child, expanded)) =
+                self.next_child::<D, _, _, _>(node, problem, &state, chooser, rng)
             else {
                 break;
             };
@@ -163,7 +184,7 @@ impl<A: Clone> Search<A> {
             state = self
                 .scratch
                 .trajectory
-                .step(problem, &state, action, per_cost);
+                .step::<D, _>(problem, &state, action, per_cost);
             self.scratch.path.push(child);
             node = child;
             depth += 1;
@@ -178,7 +199,7 @@ impl<A: Clone> Search<A> {
     /// takes next, listing the children first if needed: a newly tried child (`true`) while
     /// some are untried, else the chooser's pick. `None` if the tree path ends at `node`.
     #[inline]
-    fn next_child<P, C, R>(
+    fn next_child<const D: usize, P, C, R>(
         &mut self,
         node: NodeId,
         problem: &P,
@@ -208,7 +229,7 @@ impl<A: Clone> Search<A> {
             let pick = n_expanded + uniform_index(rng, (n_children - n_expanded) as usize) as u32;
             Some((self.tree.expand(node, pick), true))
         } else {
-            Some((self.select(node, chooser, rng), false))
+            Some((self.select::<D, _, _>(node, chooser, rng), false))
         }
     }
 
@@ -225,28 +246,33 @@ impl<A: Clone> Search<A> {
     }
 
     /// Pareto UCB selection among the (all visited) children of `node`.
-    fn select<C: ChildChooser, R: RngCore>(
+    fn select<const D: usize, C: ChildChooser, R: RngCore>(
         &mut self,
         node: NodeId,
         chooser: &mut C,
         rng: &mut R,
     ) -> NodeId {
+        let d = objectives::<D>(self.tree.n_objectives());
         let parent = self.tree.node(node);
-        let d = self.tree.n_objectives();
         let children = self.tree.children(&parent);
         let n_total: u64 = children.iter().map(|c| u64::from(c.n_visits)).sum();
         let scratch = &mut self.scratch;
-        scratch.ucb.clear();
-        scratch.means.clear();
-        let numerator = pareto_ucb_numerator(n_total, d);
-        for (child, sums) in children.iter().zip(self.tree.children_reward_sums(&parent)) {
+        let numerator = pareto_ucb_numerator_with(n_total, scratch.log_n_objectives);
+        let n_values = children.len() * d;
+        scratch.means.resize(n_values, 0.0);
+        scratch.ucb.resize(n_values, 0.0);
+        let (offset, scale) = (&scratch.norm_offset[..d], &scratch.norm_scale[..d]);
+        let rows = (self.tree.children_reward_sums(&parent).chunks_exact(d))
+            .zip(scratch.means.chunks_exact_mut(d))
+            .zip(scratch.ucb.chunks_exact_mut(d));
+        for (child, ((sums, means), ucb)) in children.iter().zip(rows) {
             let n_visits = u64::from(child.n_visits.max(1));
             let bonus = self.config.exploration * pareto_ucb_bonus_over(numerator, n_visits);
-            let scales = scratch.norm_offset.iter().zip(&scratch.norm_scale);
-            for (&sum, (&offset, &scale)) in sums.iter().zip(scales) {
-                let normalized = (sum / n_visits as f64 - offset) * scale;
-                scratch.means.push(normalized);
-                scratch.ucb.push(normalized + bonus);
+            for objective in 0..d {
+                let normalized =
+                    (sums[objective] / n_visits as f64 - offset[objective]) * scale[objective];
+                means[objective] = normalized;
+                ucb[objective] = normalized + bonus;
             }
         }
         non_dominated_into(&scratch.ucb, d, &mut scratch.front);
@@ -265,7 +291,8 @@ impl<A: Clone> Search<A> {
 
     /// Simulation: up to `steps` steps of the rollout policy from `state`, until a terminal
     /// state or a state without actions.
-    fn rollout<P, Ro, R>(
+    #[inline]
+    fn rollout<const D: usize, P, Ro, R>(
         &mut self,
         problem: &mut P,
         mut state: P::State,
@@ -295,25 +322,30 @@ impl<A: Clone> Search<A> {
                 index = uniform_index(rng, n_actions);
             }
             let action = &scratch.actions[index];
-            state = scratch.trajectory.step(problem, &state, action, per_cost);
+            state = scratch
+                .trajectory
+                .step::<D, _>(problem, &state, action, per_cost);
         }
     }
 
     /// Backpropagation: scales the trajectory's return per cost if asked, replaces its
     /// non-finite components, widens the return range by it and adds it to every node on the
     /// tree path; false if the return was not finite.
-    fn backpropagate(&mut self) -> bool {
+    #[inline]
+    fn backpropagate<const D: usize>(&mut self) -> bool {
+        let d = objectives::<D>(self.tree.n_objectives());
         let trajectory = &mut self.scratch.trajectory;
         let cost = trajectory.total_cost;
+        let total_return = &mut trajectory.total_return[..d];
         if self.config.return_scaling == ReturnScaling::PerCost && cost > 0.0 {
-            for value in &mut trajectory.total_return {
+            for value in total_return.iter_mut() {
                 *value /= cost;
             }
         }
-        let finite = self.returns.sanitize(&mut trajectory.total_return);
-        self.returns.record(&trajectory.total_return);
+        let finite = self.returns.sanitize(total_return);
+        self.returns.record(total_return);
         for &id in &self.scratch.path {
-            self.tree.record_visit(id, &trajectory.total_return);
+            self.tree.record_visit(id, total_return);
         }
         finite
     }

@@ -248,6 +248,33 @@ impl<A: Clone> Search<A> {
             self.n_objectives(),
             "the problem's number of objectives differs from the search's"
         );
+        let (iterations, non_finite_returns, early_ends) = if self.n_objectives() == 2 {
+            self.run_iterations::<2, P, C, Ro, K, R>(problem, root, chooser, rollout, clock, rng)
+        } else {
+            self.run_iterations::<0, P, C, Ro, K, R>(problem, root, chooser, rollout, clock, rng)
+        };
+        SearchResult::of_tree(&self.tree, iterations, non_finite_returns, early_ends)
+    }
+
+    /// The loop of iterations of [`run_with`](Self::run_with), compiled for `D` objectives (2,
+    /// or 0 for any number: see the `iteration` module); returns the iterations run, those
+    /// whose return was not finite and those that ended early.
+    fn run_iterations<const D: usize, P, C, Ro, K, R>(
+        &mut self,
+        problem: &mut P,
+        root: &P::State,
+        chooser: &mut C,
+        rollout: &mut Ro,
+        clock: &K,
+        rng: &mut R,
+    ) -> (u64, u64, u64)
+    where
+        P: Problem<Action = A>,
+        C: ChildChooser,
+        Ro: RolloutPolicy<P>,
+        K: Clock,
+        R: RngCore,
+    {
         let start = clock.now();
         let mut iterations = 0;
         let mut non_finite_returns = 0;
@@ -258,7 +285,7 @@ impl<A: Clone> Search<A> {
             {
                 break;
             }
-            if !self.iterate(problem, root, chooser, rollout, rng) {
+            if !self.iterate::<D, P, C, Ro, R>(problem, root, chooser, rollout, rng) {
                 non_finite_returns += 1;
             }
             if self.scratch.ended_early() {
@@ -266,7 +293,7 @@ impl<A: Clone> Search<A> {
             }
             iterations += 1;
         }
-        SearchResult::of_tree(&self.tree, iterations, non_finite_returns, early_ends)
+        (iterations, non_finite_returns, early_ends)
     }
 
     /// Keeps the subtree of the root child `child_index` (an index into the last result's

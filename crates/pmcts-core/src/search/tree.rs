@@ -137,13 +137,13 @@ impl<A: Clone> Tree<A> {
         &self.nodes[first..first + parent.n_children as usize]
     }
 
-    /// The reward sums of the children of the listed node `parent`, in order (see
-    /// [`reward_sum`](Self::reward_sum)).
+    /// The reward sums of the children of the listed node `parent`, row-major in the children's
+    /// order (see [`reward_sum`](Self::reward_sum)).
     #[inline]
-    pub(crate) fn children_reward_sums(&self, parent: &Node) -> core::slice::ChunksExact<'_, f64> {
+    pub(crate) fn children_reward_sums(&self, parent: &Node) -> &[f64] {
         let d = self.n_objectives;
         let first = parent.first_child.index();
-        self.reward_sums[first * d..(first + parent.n_children as usize) * d].chunks_exact(d)
+        &self.reward_sums[first * d..(first + parent.n_children as usize) * d]
     }
 
     /// Makes `actions` (emptied) the unvisited children of `parent`; false, leaving everything
@@ -175,16 +175,15 @@ impl<A: Clone> Tree<A> {
         next
     }
 
-    /// Counts one more visit of `id` and adds `value` to its reward sums.
+    /// Counts one more visit of `id` and adds `value` (one value per objective) to its reward
+    /// sums.
     #[inline]
     pub(crate) fn record_visit(&mut self, id: NodeId, value: &[f64]) {
-        let d = self.n_objectives;
+        debug_assert_eq!(value.len(), self.n_objectives);
+        let d = value.len();
         let node = &mut self.nodes[id.index()];
         node.n_visits = node.n_visits.saturating_add(1);
-        add_assign(
-            &mut self.reward_sums[id.index() * d..(id.index() + 1) * d],
-            value,
-        );
+        add_assign(&mut self.reward_sums[id.index() * d..][..d], value);
     }
 
     /// Makes the subtree under `kept_root` the whole tree, `kept_root` its root, with every
