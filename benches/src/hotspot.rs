@@ -49,8 +49,9 @@ impl Pose {
 /// The two fixed reward maps and the steering rotations.
 #[derive(Clone, Debug)]
 pub struct FixedMapHotspot {
-    /// Row-major maps, `maps[m][row * SIZE + col]` for map `m`.
-    maps: [Vec<f64>; 2],
+    /// Both maps interleaved, row-major: `cells[row * SIZE + col][m]` for map `m`, so that a
+    /// point's two values are one index computation and one cache line.
+    cells: Box<[[f64; 2]; SIZE * SIZE]>,
     /// `(cos, sin)` of each steering value.
     rotations: [(f64, f64); 5],
 }
@@ -59,22 +60,36 @@ impl FixedMapHotspot {
     /// Maps of `n_bumps` Gaussian bumps each, placed from `seed`.
     pub fn new(seed: u64, n_bumps: usize) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let maps = [bump_map(&mut rng, n_bumps), bump_map(&mut rng, n_bumps)];
+        let first = bump_map(&mut rng, n_bumps);
+        let second = bump_map(&mut rng, n_bumps);
+        let cells: Vec<[f64; 2]> = first.into_iter().zip(second).map(|(a, b)| [a, b]).collect();
+        let cells = cells
+            .into_boxed_slice()
+            .try_into()
+            .expect("bump_map gives SIZE * SIZE cells");
         let rotations = STEERING.map(|steer: f64| (steer.cos(), steer.sin()));
-        Self { maps, rotations }
+        Self { cells, rotations }
     }
 
-    /// The value of map `map` at `(x, y)` (nearest cell; 0 off the grid).
+    /// The value of map `map` (0 or 1) at `(x, y)` (the cell containing the point; 0 off the
+    /// grid).
     #[inline]
     pub fn value(&self, map: usize, x: f64, y: f64) -> f64 {
+        self.values(x, y)[map]
+    }
+
+    /// The values of both maps at `(x, y)`, as [`value`](Self::value) gives them.
+    #[inline]
+    pub fn values(&self, x: f64, y: f64) -> [f64; 2] {
         if x < 0.0 || y < 0.0 {
-            return 0.0;
+            return [0.0; 2];
         }
-        let (col, row) = (x as usize, y as usize);
+        // Truncation: NaN becomes 0, and values too large for `u32` saturate, off the grid.
+        let (col, row) = (x as u32 as usize, y as u32 as usize);
         if col >= SIZE || row >= SIZE {
-            return 0.0;
+            return [0.0; 2];
         }
-        self.maps[map][row * SIZE + col]
+        self.cells[row * SIZE + col]
     }
 }
 
@@ -127,8 +142,9 @@ impl Problem for FixedMapHotspot {
             next.sin_heading = sin_heading;
             next.x += cos_heading;
             next.y += sin_heading;
-            first += self.value(0, next.x, next.y);
-            second += self.value(1, next.x, next.y);
+            let [value_first, value_second] = self.values(next.x, next.y);
+            first += value_first;
+            second += value_second;
         }
         reward[0] = first;
         reward[1] = second;
