@@ -254,7 +254,7 @@ fn push_kept(dominated: u64, n_points: usize, out: &mut Vec<usize>) {
         .checked_shr((MASK_BITS - n_points) as u32)
         .unwrap_or(0);
     let mut kept = !dominated & below_n_points;
-    out.reserve(kept.count_ones() as usize);
+    out.reserve(n_points);
     while kept != 0 {
         out.push(kept.trailing_zeros() as usize);
         kept &= kept - 1;
@@ -291,11 +291,12 @@ fn dominated_mask(points: &[f64], n_objectives: usize) -> u64 {
 #[inline]
 fn dominated_mask_2d(points: &[[f64; 2]]) -> u64 {
     let mut dominated = 0u64;
-    for (i, &[a_0, a_1]) in points.iter().enumerate() {
+    for i in 0..points.len() {
         if dominated & (1 << i) != 0 {
             continue;
         }
-        for (j, &[b_0, b_1]) in points.iter().enumerate().skip(i + 1) {
+        let [a_0, a_1] = points[i];
+        for (j, &[b_0, b_1]) in (i + 1..).zip(&points[i + 1..]) {
             // `a ⪰ b` and `b ⪰ a`; both mean equal, and a NaN coordinate makes both false.
             let a_at_least = (a_0 >= b_0) & (a_1 >= b_1);
             let b_at_least = (b_0 >= a_0) & (b_1 >= a_1);
