@@ -29,14 +29,14 @@ pub fn pareto_ucb_bonus(n_total: u64, n_pulls: u64, n_objectives: usize) -> f64 
 /// computed once per selection, so that the logarithms are not taken once per arm.
 #[inline]
 pub(crate) fn pareto_ucb_numerator(n_total: u64, n_objectives: usize) -> f64 {
-    pareto_ucb_numerator_with(n_total, libm::log(n_objectives as f64))
+    pareto_ucb_numerator_of_logs(libm::log(n_total as f64), libm::log(n_objectives as f64))
 }
 
-/// [`pareto_ucb_numerator`] from `ln D` computed beforehand (the same bits), for a search whose
-/// `D` does not change.
+/// [`pareto_ucb_numerator`] from the logarithms `ln n` and `ln D` (the same bits when they are
+/// `libm::log` of the same values), for a search that keeps them instead of taking them anew.
 #[inline]
-pub(crate) fn pareto_ucb_numerator_with(n_total: u64, log_n_objectives: f64) -> f64 {
-    4.0 * libm::log(n_total as f64) + log_n_objectives
+pub(crate) fn pareto_ucb_numerator_of_logs(log_n_total: f64, log_n_objectives: f64) -> f64 {
+    4.0 * log_n_total + log_n_objectives
 }
 
 /// [`pareto_ucb_bonus`] of an arm pulled `n_pulls` times, from the selection's

@@ -6,7 +6,7 @@
 //! length known at compile time, and any other search for `D = 0`, the number read at run time
 //! (see [`objectives`]). Both do the same floating-point operations in the same order.
 
-use crate::bandit::{pareto_ucb_bonus_over, pareto_ucb_numerator_with};
+use crate::bandit::{pareto_ucb_bonus_over, pareto_ucb_numerator_of_logs};
 use crate::chooser::{Candidates, ChildChooser};
 use crate::pareto::non_dominated_into;
 use crate::random::uniform_index;
@@ -59,6 +59,41 @@ impl Trajectory {
     }
 }
 
+/// `libm::log(n)` of the integers `n` below [`LogTable::LEN`], each computed the first time it is
+/// asked for and kept (across searches too): the UCB bonus takes `ln n` of a visit total in every
+/// selection, and the totals repeat.
+#[derive(Clone, Debug, Default)]
+struct LogTable {
+    /// `logs[n] = libm::log(n as f64)`.
+    logs: Vec<f64>,
+}
+
+impl LogTable {
+    /// The integers the table keeps the logarithm of: `0..LEN` (32 KiB).
+    const LEN: usize = 1 << 12;
+
+    /// `libm::log(n as f64)`, the same bits.
+    #[inline]
+    fn log(&mut self, n: u64) -> f64 {
+        match self.logs.get(n as usize) {
+            Some(&log) => log,
+            None => self.log_missing(n),
+        }
+    }
+
+    /// [`log`](Self::log) of an `n` not in the table yet: fills it up to `n` if `n` is below
+    /// [`LEN`](Self::LEN).
+    #[cold]
+    fn log_missing(&mut self, n: u64) -> f64 {
+        if n as usize >= Self::LEN {
+            return libm::log(n as f64);
+        }
+        let filled = self.logs.len() as u64;
+        self.logs.extend((filled..=n).map(|k| libm::log(k as f64)));
+        self.logs[n as usize]
+    }
+}
+
 /// Buffers an iteration reuses.
 #[derive(Clone, Debug)]
 pub(crate) struct Scratch<A> {
@@ -77,6 +112,8 @@ pub(crate) struct Scratch<A> {
     front: Vec<usize>,
     /// `ln D`, the part of the UCB bonus's numerator that every selection shares.
     log_n_objectives: f64,
+    /// `ln n` of the visit totals seen so far.
+    logs: LogTable,
 }
 
 impl<A> Scratch<A> {
@@ -97,6 +134,7 @@ impl<A> Scratch<A> {
             ucb: Vec::new(),
             front: Vec::new(),
             log_n_objectives: libm::log(n_objectives as f64),
+            logs: LogTable::default(),
         }
     }
 
@@ -257,7 +295,8 @@ impl<A: Clone> Search<A> {
         let children = self.tree.children(&parent);
         let n_total: u64 = children.iter().map(|c| u64::from(c.n_visits)).sum();
         let scratch = &mut self.scratch;
-        let numerator = pareto_ucb_numerator_with(n_total, scratch.log_n_objectives);
+        let log_n_total = scratch.logs.log(n_total);
+        let numerator = pareto_ucb_numerator_of_logs(log_n_total, scratch.log_n_objectives);
         let n_values = children.len() * d;
         scratch.means.resize(n_values, 0.0);
         scratch.ucb.resize(n_values, 0.0);
