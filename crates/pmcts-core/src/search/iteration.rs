@@ -389,3 +389,26 @@ impl<A: Clone> Search<A> {
         finite
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_log_table_gives_libm_bits_in_any_order_of_requests() {
+        let mut table = LogTable::default();
+        let requests = [7, 3, 0, 1, 4095, 4096, 12, 1_000_000, 4094, 2, 7];
+        for n in requests {
+            assert_eq!(
+                table.log(n).to_bits(),
+                libm::log(n as f64).to_bits(),
+                "ln {n}"
+            );
+        }
+        assert_eq!(
+            table.logs.len(),
+            LogTable::LEN,
+            "filled up to 4095, no further"
+        );
+    }
+}
