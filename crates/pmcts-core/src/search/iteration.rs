@@ -301,15 +301,14 @@ impl<A: Clone> Search<A> {
         scratch.means.resize(n_values, 0.0);
         scratch.ucb.resize(n_values, 0.0);
         let (offset, scale) = (&scratch.norm_offset[..d], &scratch.norm_scale[..d]);
-        let rows = (self.tree.children_reward_sums(&parent).chunks_exact(d))
+        let rows = (self.tree.children_mean_returns(&parent).chunks_exact(d))
             .zip(scratch.means.chunks_exact_mut(d))
             .zip(scratch.ucb.chunks_exact_mut(d));
-        for (child, ((sums, means), ucb)) in children.iter().zip(rows) {
+        for (child, ((mean_returns, means), ucb)) in children.iter().zip(rows) {
             let n_visits = u64::from(child.n_visits.max(1));
             let bonus = self.config.exploration * pareto_ucb_bonus_over(numerator, n_visits);
             for objective in 0..d {
-                let normalized =
-                    (sums[objective] / n_visits as f64 - offset[objective]) * scale[objective];
+                let normalized = (mean_returns[objective] - offset[objective]) * scale[objective];
                 means[objective] = normalized;
                 ucb[objective] = normalized + bonus;
             }
@@ -383,7 +382,9 @@ impl<A: Clone> Search<A> {
         }
         let finite = self.returns.sanitize(total_return);
         self.returns.record(total_return);
-        for &id in &self.scratch.path {
+        // The tree path starts at the root.
+        self.tree.record_root_visit(total_return);
+        for &id in &self.scratch.path[1..] {
             self.tree.record_visit(id, total_return);
         }
         finite

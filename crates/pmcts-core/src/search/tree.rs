@@ -1,6 +1,6 @@
 //! The search tree's arena: nodes in one `Vec` addressed by [`NodeId`], the children of a node in
-//! one contiguous block, and the statistics (visits, reward sums, incoming actions) in flat
-//! arrays indexed by the same id.
+//! one contiguous block, and the statistics (visits, reward sums, mean returns, incoming actions)
+//! in flat arrays indexed by the same id.
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -68,6 +68,10 @@ pub(crate) struct Tree<A> {
     nodes: Vec<Node>,
     /// Row-major per node: `reward_sums[i * D..(i + 1) * D]`.
     reward_sums: Vec<f64>,
+    /// Row-major per node, `reward_sums` divided by `n_visits`, updated at every visit so that a
+    /// selection reads its children's means instead of dividing (not kept for the root, whose
+    /// mean no selection reads).
+    mean_returns: Vec<f64>,
     /// The action leading to node `i` is `incoming[i - 1]` (the root has none).
     incoming: Vec<A>,
 }
@@ -79,6 +83,7 @@ impl<A: Clone> Tree<A> {
             n_objectives,
             nodes: Vec::new(),
             reward_sums: Vec::new(),
+            mean_returns: Vec::new(),
             incoming: Vec::new(),
         };
         tree.clear();
@@ -89,9 +94,11 @@ impl<A: Clone> Tree<A> {
     pub(crate) fn clear(&mut self) {
         self.nodes.clear();
         self.reward_sums.clear();
+        self.mean_returns.clear();
         self.incoming.clear();
         self.nodes.push(Node::NEW);
         self.reward_sums.resize(self.n_objectives, 0.0);
+        self.mean_returns.resize(self.n_objectives, 0.0);
     }
 
     /// The number of objectives `D`.
@@ -137,13 +144,13 @@ impl<A: Clone> Tree<A> {
         &self.nodes[first..first + parent.n_children as usize]
     }
 
-    /// The reward sums of the children of the listed node `parent`, row-major in the children's
-    /// order (see [`reward_sum`](Self::reward_sum)).
+    /// The mean returns (reward sums divided by visits) of the children of the listed node
+    /// `parent`, row-major in the children's order; 0 for a child never visited.
     #[inline]
-    pub(crate) fn children_reward_sums(&self, parent: &Node) -> &[f64] {
+    pub(crate) fn children_mean_returns(&self, parent: &Node) -> &[f64] {
         let d = self.n_objectives;
         let first = parent.first_child.index();
-        &self.reward_sums[first * d..(first + parent.n_children as usize) * d]
+        &self.mean_returns[first * d..(first + parent.n_children as usize) * d]
     }
 
     /// Makes `actions` (emptied) the unvisited children of `parent`; false, leaving everything
@@ -156,6 +163,8 @@ impl<A: Clone> Tree<A> {
         }
         self.nodes.extend(core::iter::repeat_n(Node::NEW, count));
         self.reward_sums
+            .resize((first + count) * self.n_objectives, 0.0);
+        self.mean_returns
             .resize((first + count) * self.n_objectives, 0.0);
         self.incoming.append(actions);
         let node = &mut self.nodes[parent.index()];
@@ -175,15 +184,32 @@ impl<A: Clone> Tree<A> {
         next
     }
 
-    /// Counts one more visit of `id` and adds `value` (one value per objective) to its reward
-    /// sums.
+    /// Counts one more visit of the root and adds `value` (one value per objective) to its
+    /// reward sums.
+    #[inline]
+    pub(crate) fn record_root_visit(&mut self, value: &[f64]) {
+        debug_assert_eq!(value.len(), self.n_objectives);
+        let d = value.len();
+        let root = &mut self.nodes[NodeId::ROOT.index()];
+        root.n_visits = root.n_visits.saturating_add(1);
+        add_assign(&mut self.reward_sums[..d], value);
+    }
+
+    /// Counts one more visit of `id` (not the root), adds `value` (one value per objective) to
+    /// its reward sums and updates its mean returns.
     #[inline]
     pub(crate) fn record_visit(&mut self, id: NodeId, value: &[f64]) {
         debug_assert_eq!(value.len(), self.n_objectives);
         let d = value.len();
         let node = &mut self.nodes[id.index()];
         node.n_visits = node.n_visits.saturating_add(1);
-        add_assign(&mut self.reward_sums[id.index() * d..][..d], value);
+        let n_visits = f64::from(node.n_visits);
+        let sums = &mut self.reward_sums[id.index() * d..][..d];
+        add_assign(sums, value);
+        let means = &mut self.mean_returns[id.index() * d..][..d];
+        for (mean, &sum) in means.iter_mut().zip(sums.iter()) {
+            *mean = sum / n_visits;
+        }
     }
 
     /// Makes the subtree under `kept_root` the whole tree, `kept_root` its root, with every
@@ -191,6 +217,7 @@ impl<A: Clone> Tree<A> {
     pub(crate) fn keep_subtree(&mut self, kept_root: NodeId) {
         let mut nodes = Vec::with_capacity(self.nodes.len());
         let mut reward_sums = Vec::with_capacity(self.reward_sums.len());
+        let mut mean_returns = Vec::with_capacity(self.mean_returns.len());
         let mut incoming = Vec::with_capacity(self.incoming.len());
         // Breadth first: when a node is processed its children get one contiguous block.
         let mut order: Vec<NodeId> = vec![kept_root];
@@ -207,6 +234,8 @@ impl<A: Clone> Tree<A> {
             }
             nodes.push(node);
             reward_sums.extend_from_slice(self.reward_sum(old));
+            let d = self.n_objectives;
+            mean_returns.extend_from_slice(&self.mean_returns[old.index() * d..][..d]);
             if position > 0 {
                 incoming.push(self.incoming(old).clone());
             }
@@ -214,6 +243,7 @@ impl<A: Clone> Tree<A> {
         }
         self.nodes = nodes;
         self.reward_sums = reward_sums;
+        self.mean_returns = mean_returns;
         self.incoming = incoming;
     }
 }
