@@ -52,8 +52,8 @@ pub struct FixedMapHotspot {
     /// Both maps interleaved, row-major: `cells[row * SIZE + col][m]` for map `m`, so that a
     /// point's two values are one index computation and one cache line.
     cells: Box<[[f64; 2]; SIZE * SIZE]>,
-    /// `(cos, sin)` of each steering value.
-    rotations: [(f64, f64); 5],
+    /// `[cos, -sin, sin]` of each steering value.
+    rotations: [[f64; 3]; 5],
 }
 
 impl FixedMapHotspot {
@@ -67,7 +67,7 @@ impl FixedMapHotspot {
             .into_boxed_slice()
             .try_into()
             .expect("bump_map gives SIZE * SIZE cells");
-        let rotations = STEERING.map(|steer: f64| (steer.cos(), steer.sin()));
+        let rotations = STEERING.map(|steer: f64| [steer.cos(), -steer.sin(), steer.sin()]);
         Self { cells, rotations }
     }
 
@@ -132,11 +132,15 @@ impl Problem for FixedMapHotspot {
 
     #[inline]
     fn step(&mut self, pose: &Pose, action: &u8, reward: &mut [f64]) -> Pose {
-        let (cos_steer, sin_steer) = self.rotations[usize::from(*action)];
+        let [cos_steer, minus_sin_steer, sin_steer] = self.rotations[usize::from(*action)];
         let mut next = *pose;
         let (mut first, mut second) = (0.0, 0.0);
         for _ in 0..STEPS_PER_PRIMITIVE {
-            let cos_heading = next.cos_heading * cos_steer - next.sin_heading * sin_steer;
+            // `cos * cos_steer - sin * sin_steer`, bit for bit: IEEE 754 defines `a - b` as
+            // `a + (-b)`, and `sin * -sin_steer` is exactly `-(sin * sin_steer)`. Written as a sum
+            // it has the shape of the sine's line, so that the compiler computes the two as one
+            // pair of products and one addition.
+            let cos_heading = next.cos_heading * cos_steer + next.sin_heading * minus_sin_steer;
             let sin_heading = next.sin_heading * cos_steer + next.cos_heading * sin_steer;
             next.cos_heading = cos_heading;
             next.sin_heading = sin_heading;
