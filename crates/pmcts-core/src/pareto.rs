@@ -246,19 +246,17 @@ fn non_dominated_pairwise_into(points: &[f64], n_objectives: usize, out: &mut Ve
 }
 
 /// Writes into `out` (cleared first) the ascending indices below `n_points` (at most
-/// [`MASK_BITS`]) whose bit in `dominated` is clear.
+/// [`MASK_BITS`]) whose bit in `dominated` is clear, without a branch per index.
 #[inline]
 fn push_kept(dominated: u64, n_points: usize, out: &mut Vec<usize>) {
     out.clear();
-    let below_n_points = u64::MAX
-        .checked_shr((MASK_BITS - n_points) as u32)
-        .unwrap_or(0);
-    let mut kept = !dominated & below_n_points;
-    out.reserve(n_points);
-    while kept != 0 {
-        out.push(kept.trailing_zeros() as usize);
-        kept &= kept - 1;
+    out.extend(0..n_points);
+    let mut n_kept = 0;
+    for index in 0..n_points {
+        out[n_kept] = index;
+        n_kept += usize::from(dominated & (1 << index) == 0);
     }
+    out.truncate(n_kept);
 }
 
 /// Bit `i` set iff point `i` of at most [`MASK_BITS`] points is dominated by another.
@@ -287,9 +285,14 @@ fn dominated_mask(points: &[f64], n_objectives: usize) -> u64 {
     dominated
 }
 
-/// [`dominated_mask`] for two objectives, with the coordinates compared directly.
+/// [`dominated_mask`] for two objectives, with the coordinates compared directly. Below
+/// [`ALL_PAIRS_BELOW`] points every pair is compared, without a branch on the outcome; from there
+/// on the comparisons stop early as in [`dominated_mask`].
 #[inline]
 fn dominated_mask_2d(points: &[[f64; 2]]) -> u64 {
+    if points.len() < ALL_PAIRS_BELOW {
+        return dominated_mask_2d_all_pairs(points);
+    }
     let mut dominated = 0u64;
     for i in 0..points.len() {
         if dominated & (1 << i) != 0 {
@@ -305,6 +308,47 @@ fn dominated_mask_2d(points: &[[f64; 2]]) -> u64 {
                 break;
             }
             dominated |= u64::from(a_at_least & !b_at_least) << j;
+        }
+    }
+    dominated
+}
+
+/// Below this many points of two objectives, comparing every pair without branching on the
+/// outcomes beats stopping early, whose branches the processor cannot predict (measured on the
+/// UCB vectors of the hotspot benchmark's selections and on random sets).
+const ALL_PAIRS_BELOW: usize = 9;
+
+/// [`dominated_mask_2d`] comparing every pair once, in both directions, for fewer than
+/// [`ALL_PAIRS_BELOW`] points: one kernel per number of points, so that the compiler unrolls
+/// every comparison.
+#[inline]
+fn dominated_mask_2d_all_pairs(points: &[[f64; 2]]) -> u64 {
+    match points.len() {
+        2 => all_pairs_of::<2>(points),
+        3 => all_pairs_of::<3>(points),
+        4 => all_pairs_of::<4>(points),
+        5 => all_pairs_of::<5>(points),
+        6 => all_pairs_of::<6>(points),
+        7 => all_pairs_of::<7>(points),
+        8 => all_pairs_of::<8>(points),
+        // No pairs (fewer than 2 points), or too many for this kernel (not called so).
+        _ => 0,
+    }
+}
+
+/// [`dominated_mask_2d_all_pairs`] of the first `N` points.
+#[inline(never)]
+fn all_pairs_of<const N: usize>(points: &[[f64; 2]]) -> u64 {
+    let Some(points) = points.first_chunk::<N>() else {
+        return 0;
+    };
+    let mut dominated = 0u64;
+    for (i, &[a_0, a_1]) in points.iter().enumerate() {
+        for (j, &[b_0, b_1]) in points.iter().enumerate().skip(i + 1) {
+            let a_at_least = (a_0 >= b_0) & (a_1 >= b_1);
+            let b_at_least = (b_0 >= a_0) & (b_1 >= a_1);
+            dominated |= u64::from(a_at_least & !b_at_least) << j;
+            dominated |= u64::from(b_at_least & !a_at_least) << i;
         }
     }
     dominated
@@ -500,6 +544,43 @@ mod tests {
                 "weakly_dominates({a:?}, {b:?})"
             );
             assert_eq!(incomparable(a, b), incomp, "incomparable({a:?}, {b:?})");
+        }
+    }
+
+    /// The indices no other point dominates, straight from the definition.
+    fn by_definition(points: &[f64], n_objectives: usize) -> Vec<usize> {
+        let point = |i: usize| &points[i * n_objectives..(i + 1) * n_objectives];
+        let n_points = points.len() / n_objectives;
+        (0..n_points)
+            .filter(|&i| (0..n_points).all(|j| !dominates(point(j), point(i))))
+            .collect()
+    }
+
+    #[test]
+    fn every_size_and_dimension_agrees_with_the_definition() {
+        // Coordinates on a coarse lattice (ties everywhere), with a NaN now and then, for every
+        // number of points up to past the mask and every kernel's dimension.
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 33) as u32
+        };
+        for n_objectives in 1..=4 {
+            for n_points in 0..=70 {
+                for _ in 0..20 {
+                    let points: Vec<f64> = (0..n_points * n_objectives)
+                        .map(|_| match next() % 40 {
+                            0 => f64::NAN,
+                            value => f64::from(value % 4),
+                        })
+                        .collect();
+                    let expected = by_definition(&points, n_objectives);
+                    assert_eq!(non_dominated(&points, n_objectives), expected, "{points:?}");
+                    assert_eq!(non_dominated_pairwise(&points, n_objectives), expected);
+                }
+            }
         }
     }
 
