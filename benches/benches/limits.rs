@@ -21,13 +21,13 @@ use std::time::Instant;
 
 use pmcts_benches::decision::fixture;
 use pmcts_benches::hotspot::{
-    FixedMapHotspot, Pose, STEPS_PER_PRIMITIVE, STRAIGHT, StraightRollout,
+    FixedMapHotspot, Pose, STEPS_PER_PRIMITIVE, STRAIGHT, StraightRollout, benchmark_case,
 };
 use pmcts_benches::machine::{
     best_seconds, fma_peak_gflops, print_machine, read_bandwidth_gbs, rotation_step_ns,
 };
 use pmcts_core::chooser::Uniform;
-use pmcts_core::search::{Budget, NoClock, Problem, RolloutPolicy, Search, SearchConfig};
+use pmcts_core::search::{NoClock, Problem, RolloutPolicy, Search};
 use pmcts_motion::Pose2;
 use pmcts_sim::config::{ParetoChooser, PlannerConfig};
 use pmcts_sim::planner::Decider;
@@ -102,14 +102,8 @@ impl RolloutPolicy<Counting> for CountingRollout {
 }
 
 fn core_search(machine: &Machine) {
-    let config = SearchConfig {
-        budget: Budget::iterations(1000),
-        rollout_depth: 5,
-        ..SearchConfig::default()
-    };
-    let root = Pose::new(50.0, 50.0, 0.0);
+    let (mut problem, root, config) = benchmark_case(1000);
     let mut search = Search::new(config, 2).expect("valid search");
-    let mut problem = FixedMapHotspot::new(7, 6);
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let mut run = |problem: &mut FixedMapHotspot| {
         search.reset();
@@ -128,7 +122,7 @@ fn core_search(machine: &Machine) {
         .collect();
     let measured = median(times);
     let mut counting = Counting {
-        problem: FixedMapHotspot::new(7, 6),
+        problem: benchmark_case(1000).0,
         steps: 0,
     };
     let mut count_search = Search::new(config, 2).expect("valid search");
