@@ -194,6 +194,9 @@ fn informative_decision(machine: &Machine) {
     );
 }
 
+/// One part of the run, given the machine's figures.
+type Part = fn(&Machine);
+
 /// Runs the parts whose name (`limits/core_search`, `limits/informative_decision`) contains the
 /// filter, the first argument that is not a flag (as `cargo bench -- FILTER` passes it), or
 /// both without one.
@@ -202,7 +205,7 @@ fn main() {
         .skip(1)
         .find(|argument| !argument.starts_with('-'))
         .unwrap_or_default();
-    let parts: [(&str, fn(&Machine)); 2] = [
+    let parts: [(&str, Part); 2] = [
         ("limits/core_search", core_search),
         ("limits/informative_decision", informative_decision),
     ];
