@@ -20,7 +20,8 @@
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
-use pmcts_benches::robot::{Robot, cpu_model, quantile};
+use pmcts_benches::machine::cpu_model;
+use pmcts_benches::robot::{Robot, quantile};
 use pmcts_core::search::Budget;
 use pmcts_sim::config::MissionConfig;
 

@@ -17,7 +17,8 @@
 
 use std::time::{Duration, Instant};
 
-use pmcts_benches::robot::{Robot, cpu_model, quantile, resident_bytes};
+use pmcts_benches::machine::cpu_model;
+use pmcts_benches::robot::{Robot, quantile, resident_bytes};
 use pmcts_motion::Pose2;
 use pmcts_sim::config::MissionConfig;
 use pmcts_sim::online::OnlinePlanner;
