@@ -484,9 +484,13 @@ fn main() {
                 .expect("accuracy DIR");
             accuracy(Path::new(&dir));
         }
-        _ => {
+        "" => {
             cost_tables(&[1_000, 2_000, 5_000, 10_000, 20_000]);
             maps();
         }
+        // A filter for the other benchmarks (`cargo bench -p pmcts-benches -- FILTER`).
+        other => println!(
+            "scale: no part named {other:?} (mission, quick, map, accuracy DIR): nothing run"
+        ),
     }
 }
