@@ -187,30 +187,12 @@ mod tests {
     use super::*;
     use pmcts_core::chooser::Uniform;
     use pmcts_core::search::{NoClock, NodeId, Search};
+    use pmcts_test_support::Digest;
 
-    /// FNV-1a over 64-bit words.
-    struct Digest(u64);
-
-    impl Digest {
-        fn new() -> Self {
-            Self(0xcbf2_9ce4_8422_2325)
-        }
-
-        fn word(&mut self, word: u64) {
-            for byte in word.to_le_bytes() {
-                self.0 ^= u64::from(byte);
-                self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-            }
-        }
-
-        fn float(&mut self, value: f64) {
-            self.word(value.to_bits());
-        }
-
-        fn pose(&mut self, pose: &Pose) {
-            for value in [pose.x, pose.y, pose.cos_heading, pose.sin_heading] {
-                self.float(value);
-            }
+    /// Adds a pose's bits to `digest`.
+    fn add_pose(digest: &mut Digest, pose: &Pose) {
+        for value in [pose.x, pose.y, pose.cos_heading, pose.sin_heading] {
+            digest.float(value);
         }
     }
 
@@ -247,7 +229,7 @@ mod tests {
                 for candidate in 0..STEERING.len() as u8 {
                     reward.fill(0.0);
                     let end = problem.step(&pose, &candidate, &mut reward);
-                    digest.pose(&end);
+                    add_pose(&mut digest, &end);
                     reward.iter().for_each(|&r| digest.float(r));
                 }
                 reward.fill(0.0);
@@ -255,9 +237,10 @@ mod tests {
             }
         }
         assert_eq!(
-            digest.0, 0xf5be_4def_f5e9_2647,
+            digest.value(),
+            0xf5be_4def_f5e9_2647,
             "new digest: {:#018x}",
-            digest.0
+            digest.value()
         );
     }
 
@@ -295,9 +278,10 @@ mod tests {
             }
         }
         assert_eq!(
-            digest.0, 0x6869_a75d_6787_41b4,
+            digest.value(),
+            0x6869_a75d_6787_41b4,
             "new digest: {:#018x}",
-            digest.0
+            digest.value()
         );
     }
 

@@ -17,6 +17,10 @@
 #![deny(missing_docs)]
 
 use std::io::Write;
+
+pub use digest::Digest;
+
+mod digest;
 use std::path::{Path, PathBuf};
 
 /// The shared directory beside the repository (it may not exist).

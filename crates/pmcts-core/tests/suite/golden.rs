@@ -21,6 +21,7 @@ use pmcts_core::search::{
     SearchResult, UniformRollout,
 };
 use pmcts_core::testbeds::{DeepSeaTreasure, Move, SubmarineState};
+use pmcts_test_support::Digest;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 
@@ -46,26 +47,6 @@ const EXPECTED: &[(&str, u64)] = &[
     ("front_sets", 0xa17c94010b80e05c),
 ];
 
-/// FNV-1a over 64-bit words.
-struct Digest(u64);
-
-impl Digest {
-    fn new() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-
-    fn word(&mut self, word: u64) {
-        for byte in word.to_le_bytes() {
-            self.0 ^= u64::from(byte);
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-
-    fn float(&mut self, value: f64) {
-        self.word(value.to_bits());
-    }
-}
-
 /// The digest of a search and its result; `action` encodes an action as a word.
 fn search_digest<A: Clone>(
     search: &Search<A>,
@@ -90,7 +71,7 @@ fn search_digest<A: Clone>(
     for node in 0..search.n_nodes() {
         digest.word(search.n_visits(NodeId(node as u32)).unwrap_or(u64::MAX));
     }
-    digest.0
+    digest.value()
 }
 
 fn move_word(action: &Move) -> u64 {
@@ -137,7 +118,7 @@ fn dst_reused(seed: u64) -> u64 {
     let mut digest = Digest::new();
     digest.word(search_digest(&search, &first, move_word));
     digest.word(search_digest(&search, &second, move_word));
-    digest.0
+    digest.value()
 }
 
 /// A walk of `width` actions per step and `n_objectives` objectives, terminal at depth 12. A
@@ -222,7 +203,7 @@ fn bandit_run(means: &[Vec<f64>], pulls: usize, seed: u64) -> u64 {
         .unwrap()
         .iter()
         .for_each(|&u| digest.float(u));
-    digest.0
+    digest.value()
 }
 
 /// Random point sets of 0 to 80 points and 1 to 4 objectives, with many ties and a few NaN
@@ -249,7 +230,7 @@ fn front_sets(seed: u64) -> u64 {
         digest.word(n_points as u64);
         front.iter().for_each(|&i| digest.word(i as u64));
     }
-    digest.0
+    digest.value()
 }
 
 /// A chooser that always answers out of range, so that the search's fallback picks.
