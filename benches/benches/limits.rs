@@ -21,18 +21,18 @@ use std::time::Instant;
 
 use pmcts_benches::decision::fixture;
 use pmcts_benches::hotspot::{
-    FixedMapHotspot, Pose, STEPS_PER_PRIMITIVE, STRAIGHT, StraightRollout, benchmark_case,
+    FixedMapHotspot, Pose, STEPS_PER_PRIMITIVE, StraightRollout, benchmark_case,
 };
 use pmcts_benches::machine::{
     best_seconds, fma_peak_gflops, print_machine, read_bandwidth_gbs, rotation_step_ns,
 };
 use pmcts_core::chooser::Uniform;
-use pmcts_core::search::{NoClock, Problem, RolloutPolicy, Search};
+use pmcts_core::search::{NoClock, Problem, Search};
 use pmcts_motion::Pose2;
 use pmcts_sim::config::{ParetoChooser, PlannerConfig};
 use pmcts_sim::planner::Decider;
 use rand_chacha::ChaCha8Rng;
-use rand_core::{RngCore, SeedableRng};
+use rand_core::SeedableRng;
 
 /// Timed repetitions of each decision; the median is reported.
 const REPEATS: usize = 31;
@@ -92,15 +92,6 @@ impl Problem for Counting {
     }
 }
 
-/// [`StraightRollout`] for the counting problem.
-struct CountingRollout;
-
-impl RolloutPolicy<Counting> for CountingRollout {
-    fn choose<R: RngCore>(&mut self, _: &Counting, _: &Pose, _: &[u8], _: &mut R) -> usize {
-        STRAIGHT
-    }
-}
-
 fn core_search(machine: &Machine) {
     let (mut problem, root, config) = benchmark_case(1000);
     let mut search = Search::new(config, 2).expect("valid search");
@@ -130,7 +121,7 @@ fn core_search(machine: &Machine) {
         &mut counting,
         &root,
         &mut Uniform,
-        &mut CountingRollout,
+        &mut StraightRollout,
         &NoClock,
         &mut ChaCha8Rng::seed_from_u64(4),
     );

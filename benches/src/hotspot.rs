@@ -176,8 +176,10 @@ pub fn benchmark_case(iterations: u64) -> (FixedMapHotspot, Pose, SearchConfig) 
 #[derive(Clone, Copy, Debug, Default)]
 pub struct StraightRollout;
 
-impl RolloutPolicy<FixedMapHotspot> for StraightRollout {
-    fn choose<R: RngCore>(&mut self, _: &FixedMapHotspot, _: &Pose, _: &[u8], _: &mut R) -> usize {
+/// For the hotspot problem and any problem over its poses and steering actions (a wrapper that
+/// counts its steps, say).
+impl<P: Problem<State = Pose, Action = u8>> RolloutPolicy<P> for StraightRollout {
+    fn choose<R: RngCore>(&mut self, _: &P, _: &Pose, _: &[u8], _: &mut R) -> usize {
         STRAIGHT
     }
 }
