@@ -75,6 +75,27 @@ impl KernelKind {
         }
     }
 
+    /// `length_scale_factor / correlation` without an exponential: the factor `q` with
+    /// `dk/d(ln l_d) = k q u_d` for a kernel value `k` already computed.
+    #[inline]
+    fn length_factor_over_correlation(self, r2: f64) -> f64 {
+        match self {
+            KernelKind::Rbf => 1.0,
+            KernelKind::Matern12 => {
+                if r2 > 0.0 {
+                    1.0 / math::sqrt(r2)
+                } else {
+                    0.0
+                }
+            }
+            KernelKind::Matern32 => 3.0 / (1.0 + SQRT3 * math::sqrt(r2)),
+            KernelKind::Matern52 => {
+                let a = SQRT5 * math::sqrt(r2);
+                (5.0 / 3.0) * (1.0 + a) / (1.0 + a + a * a / 3.0)
+            }
+        }
+    }
+
     /// Applies [`KernelKind::correlation`] times `scale` to every squared distance in place,
     /// vectorised where the kind allows.
     #[inline(always)]
@@ -315,6 +336,58 @@ impl Kernel {
             }
         }
         value
+    }
+
+    /// Adds `sum_i w_i dk(a_i, b) / d(log parameter)` to `out` (length
+    /// [`Kernel::n_parameters`]) for one point `b` against the points `a` (scaled columns from
+    /// [`Kernel::scaled_columns`], `n_a` of them), given the kernel values `k(a_i, b)` already
+    /// computed (`values`) and the weights `w_i`: [`Kernel::gradient`] summed, without
+    /// evaluating an exponential again.
+    pub(crate) fn add_weighted_gradient(
+        &self,
+        scaled_a: &[f64],
+        n_a: usize,
+        b: &[f64],
+        values: &[f64],
+        weights: &[f64],
+        out: &mut [f64],
+    ) {
+        let dim = b.len();
+        let mut scaled_b = [0.0; 8];
+        let mut scaled_b_vec = Vec::new();
+        let scaled_b: &mut [f64] = if dim <= 8 {
+            &mut scaled_b[..dim]
+        } else {
+            scaled_b_vec.resize(dim, 0.0);
+            &mut scaled_b_vec
+        };
+        for (d, s) in scaled_b.iter_mut().enumerate() {
+            *s = b[d] * self.inverse_length(d);
+        }
+        let isotropic = self.is_isotropic();
+        let (mut signal, mut length) = (0.0, 0.0);
+        for i in 0..n_a {
+            let wk = weights[i] * values[i];
+            signal += wk;
+            let mut r2 = 0.0;
+            for (d, &sb) in scaled_b.iter().enumerate() {
+                let u = scaled_a[d * n_a + i] - sb;
+                r2 += u * u;
+            }
+            let q = wk * self.kind.length_factor_over_correlation(r2);
+            if isotropic {
+                length += q * r2;
+            } else {
+                for (d, &sb) in scaled_b.iter().enumerate() {
+                    let u = scaled_a[d * n_a + i] - sb;
+                    out[1 + d] += q * u * u;
+                }
+            }
+        }
+        out[0] += signal;
+        if isotropic {
+            out[1] += length;
+        }
     }
 
     /// Per-dimension scaled coordinates, structure-of-arrays: `out[d * n + i] = x[i][d] / l_d`.

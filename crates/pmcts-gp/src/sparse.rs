@@ -21,8 +21,10 @@ use crate::linalg::{cholesky_lower_in_place, solve_lower_transpose_vector, solve
 use crate::math;
 use crate::optimize::{self, HyperparameterFit, HyperparameterSearch, MarginalLikelihood};
 
+mod persistent;
 mod selection;
 
+pub use persistent::{InducingUpdate, NEIGHBOUR_CORRELATION, update_inducing_points};
 pub use selection::{InducingSelection, select_inducing_points};
 
 /// Configuration of a sparse model.
@@ -631,33 +633,40 @@ impl SparseGp {
     }
 
     /// The `K(Z, Z)` term of the kernel parameters' gradient: `sum G_uu dK(Z, Z)`, into
-    /// `out`, `O(M^2)` kernel-gradient evaluations.
+    /// `out`, from the kernel values of `K(Z, Z)` (`O(M^2)`, no second exponential).
     fn add_inducing_term(&self, g_uu: MatRef<'_, f64>, out: &mut [f64]) {
         let (m, dim) = (self.n_inducing, self.dim);
-        let mut gradient = vec![0.0; self.kernel.n_parameters()];
+        let scaled_z = self.kernel.scaled_columns(&self.inducing, dim);
+        let mut kuu = vec![0.0; m * m];
+        self.kernel
+            .fill_matrix_scaled(&scaled_z, m, &scaled_z, m, dim, &mut kuu, m, false);
+        let mut weights = vec![0.0; m];
         for c in 0..m {
-            let z_c = &self.inducing[c * dim..(c + 1) * dim];
-            for a in 0..m {
-                self.kernel
-                    .gradient(&self.inducing[a * dim..(a + 1) * dim], z_c, &mut gradient);
-                for (o, g) in out.iter_mut().zip(&gradient) {
-                    *o += g_uu[(a, c)] * g;
-                }
+            for (a, w) in weights.iter_mut().enumerate() {
+                *w = g_uu[(a, c)];
             }
+            self.kernel.add_weighted_gradient(
+                &scaled_z,
+                m,
+                &self.inducing[c * dim..(c + 1) * dim],
+                &kuu[c * m..(c + 1) * m],
+                &weights,
+                out,
+            );
         }
     }
 
     /// The `K(Z, X)` term of the kernel parameters' gradient, by blocks of samples:
     /// `sum G_uf dK(Z, X)` with `G_uf = 2 H K_uf + v y~^T / noise^2`, into `out`,
-    /// `O(n M^2)` plus `O(n M)` kernel-gradient evaluations.
+    /// `O(n M^2)` for `H K_uf` and `O(n M)` for the sums (from the kernel values of the block).
     fn add_cross_term(&self, h: MatRef<'_, f64>, v: &[f64], out: &mut [f64]) {
         let (m, n, dim) = (self.n_inducing, self.y.len(), self.dim);
         let par = self.par();
         let (mu, s) = (self.y_offset, self.y_scale);
         let noise2 = self.noise_variance * self.noise_variance;
-        let mut gradient = vec![0.0; self.kernel.n_parameters()];
         let scaled_z = self.kernel.scaled_columns(&self.inducing, dim);
         let mut g_block = Mat::<f64>::zeros(m, BLOCK.min(n.max(1)));
+        let mut weights = vec![0.0; m];
         self.kernel.for_each_cross_block(
             &scaled_z,
             m,
@@ -671,18 +680,17 @@ impl SparseGp {
                 for j in 0..count {
                     let index = start + j;
                     let y_std = (self.y[index] - mu) / s;
-                    let x_j = &self.x[index * dim..(index + 1) * dim];
-                    for u in 0..m {
-                        let weight = g[(u, j)] + v[u] * y_std / noise2;
-                        self.kernel.gradient(
-                            &self.inducing[u * dim..(u + 1) * dim],
-                            x_j,
-                            &mut gradient,
-                        );
-                        for (o, gr) in out.iter_mut().zip(&gradient) {
-                            *o += weight * gr;
-                        }
+                    for (u, w) in weights.iter_mut().enumerate() {
+                        *w = g[(u, j)] + v[u] * y_std / noise2;
                     }
+                    self.kernel.add_weighted_gradient(
+                        &scaled_z,
+                        m,
+                        &self.x[index * dim..(index + 1) * dim],
+                        &block[j * m..(j + 1) * m],
+                        &weights,
+                        out,
+                    );
                 }
             },
         );
