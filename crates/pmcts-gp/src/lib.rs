@@ -135,4 +135,7 @@ pub use grid::{
 pub use kernel::{Kernel, KernelKind};
 pub use model::{Model, ModelConfig, Regressor};
 pub use optimize::{HyperparameterFit, HyperparameterSearch};
-pub use sparse::{InducingSelection, SparseConfig, SparseGp, select_inducing_points};
+pub use sparse::{
+    InducingSelection, InducingUpdate, NEIGHBOUR_CORRELATION, SparseConfig, SparseGp,
+    select_inducing_points, update_inducing_points,
+};

@@ -7,6 +7,7 @@ mod exact;
 mod golden;
 mod gradients;
 mod grid;
+mod persistent;
 mod predictor;
 mod prior_mean;
 mod sparse;
