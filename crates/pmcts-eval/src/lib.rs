@@ -45,9 +45,9 @@ mod recorder;
 
 pub use error::EvalError;
 pub use metrics::{
-    GroundTruth, Metric, Metrics, finite_median, hotspot_fraction, hotspot_mae, hotspot_mask,
-    hotspot_rmse, mae, peak_mask, rmse, try_hotspot_fraction, try_hotspot_fraction_by,
-    try_hotspot_mae, try_hotspot_rmse, try_mae, try_rmse,
+    GroundTruth, Metric, Metrics, SampleTally, finite_median, hotspot_fraction, hotspot_mae,
+    hotspot_mask, hotspot_rmse, mae, peak_mask, rmse, try_hotspot_fraction,
+    try_hotspot_fraction_by, try_hotspot_mae, try_hotspot_rmse, try_mae, try_rmse,
 };
 pub use recorder::Recorder;
 

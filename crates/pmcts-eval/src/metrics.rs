@@ -483,6 +483,22 @@ impl GroundTruth {
         self.metrics_with_fractions(estimate, fraction, peak_fraction)
     }
 
+    /// The metrics of `estimate`, with the hotspot and peak fractions of the samples counted
+    /// by `tally` (`O(cells)`, nothing per sample): the same numbers as
+    /// [`GroundTruth::metrics`] over the same samples' cells. Errors as [`GroundTruth::metrics`]
+    /// ([`EvalError::NoSamples`] for an empty tally).
+    pub fn metrics_from_tally(
+        &self,
+        estimate: &[f64],
+        tally: &SampleTally,
+    ) -> Result<Metrics, EvalError> {
+        if tally.samples == 0 {
+            return Err(EvalError::NoSamples);
+        }
+        let n = tally.samples as f64;
+        self.metrics_with_fractions(estimate, tally.hotspot as f64 / n, tally.peak as f64 / n)
+    }
+
     /// The metrics of `estimate`, with the hotspot and peak fractions the caller computed
     /// (for example with [`try_hotspot_fraction_by`]). Errors as [`try_rmse`], and when a
     /// fraction is not in `[0, 1]`.
@@ -533,5 +549,52 @@ impl GroundTruth {
             peak_mae: peak.mae(),
             peak_fraction,
         })
+    }
+}
+
+/// Running counts of the samples in hotspot and in peak cells of a [`GroundTruth`], so that
+/// the fractions at a metric point cost `O(samples since the last one)`, not `O(all samples)`
+/// ([`GroundTruth::metrics_from_tally`]).
+///
+/// ```
+/// use pmcts_eval::{GroundTruth, SampleTally};
+/// let truth = GroundTruth::new(&[0.0, 1.0, 2.0, 3.0]).unwrap();
+/// let mut tally = SampleTally::default();
+/// for cell in [3, 0, 2] {
+///     tally.add(&truth, cell).unwrap();
+/// }
+/// let estimate = [0.0, 1.0, 2.0, 3.0];
+/// assert_eq!(truth.metrics_from_tally(&estimate, &tally).unwrap(),
+///            truth.metrics(&estimate, &[3, 0, 2]).unwrap());
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SampleTally {
+    samples: usize,
+    hotspot: usize,
+    peak: usize,
+}
+
+impl SampleTally {
+    /// Counts one more sample, in cell `cell` of `truth`.
+    ///
+    /// # Errors
+    /// [`EvalError::SampleCellOutOfRange`] for a cell outside the grid (nothing is counted).
+    pub fn add(&mut self, truth: &GroundTruth, cell: usize) -> Result<(), EvalError> {
+        if cell >= truth.len() {
+            return Err(EvalError::SampleCellOutOfRange {
+                sample: self.samples,
+                cell,
+                n_cells: truth.len(),
+            });
+        }
+        self.samples += 1;
+        self.hotspot += usize::from(truth.hotspot[cell]);
+        self.peak += usize::from(truth.peak[cell]);
+        Ok(())
+    }
+
+    /// Samples counted.
+    pub fn samples(&self) -> usize {
+        self.samples
     }
 }

@@ -415,3 +415,34 @@ fn peaks_are_the_cells_above_the_midpoint_of_the_range() {
     assert_close(metrics.rmse, (2.0f64 / 7.0).sqrt(), "rmse");
     assert_eq!(metrics.get(Metric::PeakRmse), metrics.peak_rmse);
 }
+
+#[test]
+fn a_tally_gives_the_metrics_of_the_cells_it_counted_at_every_prefix() {
+    use pmcts_eval::SampleTally;
+    // A masked cell, a spread of values, samples revisiting cells in a fixed pseudo-random order.
+    let truth_values = [0.1, NAN, 0.9, 0.4, 0.7, 0.2, 1.0, 0.55, 0.3];
+    let truth = GroundTruth::new(&truth_values).unwrap();
+    let estimate = [0.2, 0.0, 0.8, 0.4, 0.6, 0.3, 0.9, 0.5, 0.3];
+    let cells: Vec<usize> = (0..40).map(|i| (i * 7 + i / 3) % 9).collect();
+    let mut tally = SampleTally::default();
+    assert!(matches!(
+        truth.metrics_from_tally(&estimate, &tally),
+        Err(EvalError::NoSamples)
+    ));
+    for (n, &cell) in cells.iter().enumerate() {
+        tally.add(&truth, cell).unwrap();
+        assert_eq!(tally.samples(), n + 1);
+        assert_eq!(
+            truth.metrics_from_tally(&estimate, &tally).unwrap(),
+            truth.metrics(&estimate, &cells[..=n]).unwrap(),
+            "after {} samples",
+            n + 1
+        );
+    }
+    let before = tally;
+    assert!(matches!(
+        tally.add(&truth, 9),
+        Err(EvalError::SampleCellOutOfRange { cell: 9, n_cells: 9, .. })
+    ));
+    assert_eq!(tally, before, "a rejected cell is not counted");
+}
