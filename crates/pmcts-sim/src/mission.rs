@@ -32,6 +32,7 @@
 use std::path::Path;
 
 use pmcts_env::Sensor;
+use pmcts_eval::SampleTally;
 use pmcts_motion::{DubinsPath, Pose2};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -183,6 +184,9 @@ struct MissionRun<'a> {
     metrics_every: usize,
     /// Scratch for the driven path's poses.
     path_poses: Vec<Pose2>,
+    /// The samples' hotspot and peak counts, kept up to date at each metric point (recounted
+    /// from all samples once after a resume).
+    tally: SampleTally,
 }
 
 /// How the decisions of one [`run_mission_with`] call ended.
@@ -228,6 +232,7 @@ impl<'a> MissionRun<'a> {
             map: crate::map::EstimationMap::new(world),
             metrics_every: metrics_every(config, world),
             path_poses: Vec::new(),
+            tally: SampleTally::default(),
         })
     }
 
@@ -303,7 +308,14 @@ impl<'a> MissionRun<'a> {
         } else {
             None
         };
-        let mut record = record(self.world, decision - 1, samples, self.state.position, mean)?;
+        let mut record = record(
+            self.world,
+            decision - 1,
+            samples,
+            &mut self.tally,
+            self.state.position,
+            mean,
+        )?;
         record.early_ends = early_ends;
         Ok(record)
     }
@@ -353,6 +365,7 @@ impl<'a> MissionRun<'a> {
                 self.world,
                 last.decision,
                 self.online.samples(),
+                &mut self.tally,
                 position,
                 Some(self.map.mean()),
             )?;
@@ -494,11 +507,13 @@ impl MissionProgress {
 }
 
 /// The record of decision `decision`, with the metrics of the map `mean` on the estimation grid
-/// (NaN without one).
+/// (NaN without one). `tally` counts `samples[..tally.samples()]` already and is brought up to
+/// all of them before scoring, so a metric point costs `O(new samples)`, not `O(n)`.
 fn record(
     world: &World,
     decision: usize,
     samples: &[Sample],
+    tally: &mut SampleTally,
     position: [f64; 3],
     mean: Option<&[f64]>,
 ) -> Result<DecisionRecord, SimError> {
@@ -507,14 +522,13 @@ fn record(
     let metrics = match mean {
         None => pmcts_eval::Metrics::NAN,
         Some(mean) => {
-            let cells: Vec<usize> = samples
-                .iter()
-                .map(|sample| grid.cell_of(sample.x, sample.y))
-                .collect();
-            if cells.is_empty() {
+            for sample in &samples[tally.samples().min(samples.len())..] {
+                tally.add(scorer, grid.cell_of(sample.x, sample.y))?;
+            }
+            if samples.is_empty() {
                 scorer.metrics_with_fractions(mean, 0.0, 0.0)
             } else {
-                scorer.metrics(mean, &cells)
+                scorer.metrics_from_tally(mean, tally)
             }?
         }
     };
