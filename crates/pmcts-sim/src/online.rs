@@ -53,8 +53,8 @@ use std::time::{Duration, Instant};
 
 use pmcts_core::search::{Budget, ChildStats};
 use pmcts_gp::{
-    ExactGp, FitOptions, GridPosterior, HyperparameterSearch, InducingSelection, Kernel, PriorMean,
-    SparseGp, select_inducing_points,
+    ExactGp, FitOptions, GpError, GridPosterior, HyperparameterSearch, InducingSelection, Kernel,
+    PriorMean, SparseGp, select_inducing_points, update_inducing_points,
 };
 use pmcts_motion::{DubinsPath, Pose2, Workspace};
 use rand_chacha::ChaCha8Rng;
@@ -63,7 +63,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 use crate::config::{
-    GpConfig, Lookahead, MissionConfig, PriorMeanConfig, ValidMission, ValidPlanner,
+    GpConfig, LongRefit, Lookahead, MissionConfig, PriorMeanConfig, ValidMission, ValidPlanner,
 };
 use crate::planner::{Decider, LawnmowerState, Motion};
 use crate::primitives::PrimitiveTable;
@@ -160,6 +160,17 @@ impl PlannerState {
     /// The current hyperparameters.
     pub fn hyperparameters(&self) -> Hyperparameters {
         self.hyperparameters
+    }
+
+    /// The inducing points `[x, y]` of the sparse model (empty while the model is exact).
+    pub fn inducing_points(&self) -> &[[f64; 2]] {
+        &self.inducing
+    }
+
+    /// The model was last rebuilt from the first this many samples (the later ones were
+    /// streamed into it).
+    pub fn model_base(&self) -> usize {
+        self.model_base
     }
 
     /// Trajectories with a non-finite return, summed over the decisions.
@@ -485,18 +496,20 @@ impl OnlinePlanner {
         // Built aside and committed only when all of it succeeded.
         let mut refit_rng = state.refit_rng.clone();
         let mut inducing_rng = state.inducing_rng.clone();
-        let (hyperparameters, outcome) = if refit_due {
-            match refit(gp, state.hyperparameters, &state.samples, &mut refit_rng)? {
-                Ok(hyperparameters) => (hyperparameters, ModelUpdate::Applied),
-                Err(reason) => (state.hyperparameters, ModelUpdate::RefitFailed(reason)),
-            }
+        let (hyperparameters, outcome, inducing) = if gp.long_refit == LongRefit::Warm {
+            warm_update(gp, state, refit_due, &mut refit_rng, &mut inducing_rng)?
         } else {
-            (state.hyperparameters, ModelUpdate::Applied)
-        };
-        let inducing = if gp.is_sparse_at(n) {
-            inducing_points(gp, hyperparameters, &state.samples, &mut inducing_rng)?
-        } else {
-            Vec::new()
+            let (hyperparameters, outcome) = if refit_due {
+                short_refit(gp, state.hyperparameters, &state.samples, &mut refit_rng)?
+            } else {
+                (state.hyperparameters, ModelUpdate::Applied)
+            };
+            let inducing = if gp.is_sparse_at(n) {
+                inducing_points(gp, hyperparameters, &state.samples, &mut inducing_rng)?
+            } else {
+                Vec::new()
+            };
+            (hyperparameters, outcome, inducing)
         };
         let model = Model::rebuild(
             gp,
@@ -799,6 +812,183 @@ fn inducing_points(
     Ok(chosen.chunks_exact(2).map(|p| [p[0], p[1]]).collect())
 }
 
+/// [`refit`] as a model update sees it: the new hyperparameters and
+/// [`ModelUpdate::Applied`], or the current ones and [`ModelUpdate::RefitFailed`].
+fn short_refit(
+    config: &GpConfig,
+    current: Hyperparameters,
+    samples: &[Sample],
+    rng: &mut ChaCha8Rng,
+) -> Result<(Hyperparameters, ModelUpdate), SimError> {
+    Ok(match refit(config, current, samples, rng)? {
+        Ok(hyperparameters) => (hyperparameters, ModelUpdate::Applied),
+        Err(reason) => (current, ModelUpdate::RefitFailed(reason)),
+    })
+}
+
+/// A model update under [`LongRefit::Warm`]: the hyperparameters (refitted when `refit_due`:
+/// by [`refit`] up to `refit_max_samples` samples, from the current values alone past them)
+/// and the inducing points of a sparse model (k-means++ at the switch to it, then the current
+/// ones, moved by `pmcts_gp::update_inducing_points` at a refit).
+fn warm_update(
+    config: &GpConfig,
+    state: &PlannerState,
+    refit_due: bool,
+    refit_rng: &mut ChaCha8Rng,
+    inducing_rng: &mut ChaCha8Rng,
+) -> Result<(Hyperparameters, ModelUpdate, Vec<[f64; 2]>), SimError> {
+    let current = state.hyperparameters;
+    let samples = &state.samples;
+    let long = samples.len() > config.refit_max_samples;
+    if !config.is_sparse_at(samples.len()) {
+        let (hyperparameters, outcome) = match (refit_due, long) {
+            (false, _) => (current, ModelUpdate::Applied),
+            (true, false) => short_refit(config, current, samples, refit_rng)?,
+            (true, true) => {
+                let subset = evenly_spaced(samples, config.refit_max_samples);
+                warm_fit(config, &mut exact_gp(config, current, &subset)?, refit_rng)
+            }
+        };
+        return Ok((hyperparameters, outcome, Vec::new()));
+    }
+    let switch = state.inducing.is_empty();
+    let (hyperparameters, outcome) = match (refit_due, long) {
+        (false, _) => (current, ModelUpdate::Applied),
+        (true, false) => short_refit(config, current, samples, refit_rng)?,
+        (true, true) if switch => (current, ModelUpdate::Applied),
+        (true, true) => {
+            let mut gp = sparse_gp(config, current, samples, &state.inducing)?;
+            warm_fit(config, &mut gp, refit_rng)
+        }
+    };
+    if switch {
+        // The first sparse model: k-means++ with the hyperparameters the exact model had
+        // (refitted on its samples when due); the bound is fitted from the next refit on.
+        let inducing = inducing_points(config, hyperparameters, samples, inducing_rng)?;
+        return Ok((hyperparameters, outcome, inducing));
+    }
+    if !refit_due {
+        return Ok((hyperparameters, outcome, state.inducing.clone()));
+    }
+    let flat: Vec<f64> = state.inducing.iter().flatten().copied().collect();
+    let since: Vec<f64> = samples[state.model_base.min(samples.len())..]
+        .iter()
+        .flat_map(|s| [s.x, s.y])
+        .collect();
+    let max_moves = (config.inducing_moves * state.inducing.len() as f64).ceil() as usize;
+    let update = update_inducing_points(
+        &kernel(config, hyperparameters)?,
+        &flat,
+        &since,
+        2,
+        max_moves,
+        hyperparameters.noise_variance,
+        &fit_options(config),
+    )?;
+    let inducing = update
+        .points
+        .chunks_exact(2)
+        .map(|p| [p[0], p[1]])
+        .collect();
+    Ok((hyperparameters, outcome, inducing))
+}
+
+/// The hyperparameter search of `config` from `gp`'s current values alone (no random restarts):
+/// the fitted hyperparameters and [`ModelUpdate::Applied`], or the values before the search
+/// and [`ModelUpdate::RefitFailed`] when it fails.
+fn warm_fit<G: FittedModel>(
+    config: &GpConfig,
+    gp: &mut G,
+    rng: &mut ChaCha8Rng,
+) -> (Hyperparameters, ModelUpdate) {
+    let before = gp.hyperparameters();
+    // The stopping rules of scipy's L-BFGS-B (factr = 1e7, pgtol = 1e-5), which GPflow's and
+    // scikit-learn's fits use, rather than pmcts-gp's stricter defaults: from a warm start the
+    // search stops once the objective stops moving instead of running to its iteration cap
+    // (each evaluation of the sparse bound costs `O(n M^2)`).
+    let search = HyperparameterSearch {
+        relative_tolerance: 2.2e-9,
+        gradient_tolerance: 1e-5,
+        ..search(config, 0)
+    };
+    match gp.fit(rng, &search) {
+        Ok(()) => (gp.hyperparameters(), ModelUpdate::Applied),
+        Err(error) => (
+            before,
+            ModelUpdate::RefitFailed(format!("the hyperparameter search failed: {error}")),
+        ),
+    }
+}
+
+/// A GP whose hyperparameters a refit fits, in natural units.
+trait FittedModel {
+    fn hyperparameters(&self) -> Hyperparameters;
+    fn fit(&mut self, rng: &mut ChaCha8Rng, search: &HyperparameterSearch) -> Result<(), GpError>;
+}
+
+macro_rules! fitted_model {
+    ($model:ty) => {
+        impl FittedModel for $model {
+            fn hyperparameters(&self) -> Hyperparameters {
+                Hyperparameters {
+                    signal_variance: self.kernel().signal_variance(),
+                    length_scale: self.kernel().length_scales()[0],
+                    noise_variance: self.noise_variance(),
+                }
+            }
+            fn fit(
+                &mut self,
+                rng: &mut ChaCha8Rng,
+                search: &HyperparameterSearch,
+            ) -> Result<(), GpError> {
+                self.fit_hyperparameters(rng, search).map(|_| ())
+            }
+        }
+    };
+}
+
+fitted_model!(ExactGp);
+fitted_model!(SparseGp);
+
+/// The search of a refit: `config`'s bounds and iteration cap, `restarts` random restarts.
+fn search(config: &GpConfig, restarts: usize) -> HyperparameterSearch {
+    HyperparameterSearch {
+        restarts,
+        signal_variance_bounds: (
+            config.signal_variance_bounds[0],
+            config.signal_variance_bounds[1],
+        ),
+        length_scale_bounds: (config.length_scale_bounds[0], config.length_scale_bounds[1]),
+        noise_variance_bounds: (
+            config.noise_variance_bounds[0],
+            config.noise_variance_bounds[1],
+        ),
+        max_iterations: config.refit_max_iterations,
+        ..HyperparameterSearch::default()
+    }
+}
+
+/// The sparse GP of `config` with fixed `hyperparameters` over all `samples` and the
+/// inducing points `inducing`.
+fn sparse_gp(
+    config: &GpConfig,
+    hyperparameters: Hyperparameters,
+    samples: &[Sample],
+    inducing: &[[f64; 2]],
+) -> Result<SparseGp, SimError> {
+    let (inputs, targets) = inputs_and_targets(samples);
+    let inducing: Vec<f64> = inducing.iter().flatten().copied().collect();
+    Ok(SparseGp::with_inducing(
+        kernel(config, hyperparameters)?,
+        hyperparameters.noise_variance,
+        &inputs,
+        2,
+        &targets,
+        &inducing,
+        fit_options(config),
+    )?)
+}
+
 /// At most `limit` of `samples`, evenly spaced (all of them when there are no more).
 fn evenly_spaced(samples: &[Sample], limit: usize) -> Vec<Sample> {
     let n = samples.len();
@@ -822,17 +1012,7 @@ impl Model {
         let posterior = if inducing.is_empty() {
             GridPosterior::new(&exact_gp(config, hyperparameters, samples)?, grid_points)?
         } else {
-            let (inputs, targets) = inputs_and_targets(samples);
-            let inducing: Vec<f64> = inducing.iter().flatten().copied().collect();
-            let gp = SparseGp::with_inducing(
-                kernel(config, hyperparameters)?,
-                hyperparameters.noise_variance,
-                &inputs,
-                2,
-                &targets,
-                &inducing,
-                fit_options(config),
-            )?;
+            let gp = sparse_gp(config, hyperparameters, samples, inducing)?;
             GridPosterior::from_sparse(&gp, grid_points)?
         };
         Ok(Model { posterior })
@@ -888,26 +1068,10 @@ pub fn refit(
             &evenly_spaced(samples, config.refit_max_samples),
         )?
     };
-    let search = HyperparameterSearch {
-        restarts: config.refit_restarts,
-        signal_variance_bounds: (
-            config.signal_variance_bounds[0],
-            config.signal_variance_bounds[1],
-        ),
-        length_scale_bounds: (config.length_scale_bounds[0], config.length_scale_bounds[1]),
-        noise_variance_bounds: (
-            config.noise_variance_bounds[0],
-            config.noise_variance_bounds[1],
-        ),
-        max_iterations: config.refit_max_iterations,
-        ..HyperparameterSearch::default()
-    };
-    Ok(match gp.fit_hyperparameters(rng, &search) {
-        Ok(_) => Ok(Hyperparameters {
-            signal_variance: gp.kernel().signal_variance(),
-            length_scale: gp.kernel().length_scales()[0],
-            noise_variance: gp.noise_variance(),
-        }),
-        Err(error) => Err(format!("the hyperparameter search failed: {error}")),
-    })
+    Ok(
+        match gp.fit_hyperparameters(rng, &search(config, config.refit_restarts)) {
+            Ok(_) => Ok(gp.hyperparameters()),
+            Err(error) => Err(format!("the hyperparameter search failed: {error}")),
+        },
+    )
 }

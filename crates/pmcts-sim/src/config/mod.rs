@@ -264,7 +264,8 @@ pub struct GpConfig {
     /// [`GpModelKind`].
     pub model: GpModelKind,
     /// Inducing points `M` of the sparse model, chosen by k-means++ from the samples (seeded
-    /// from the trial) and chosen afresh at every refit. Default 1000: the sparse map of a
+    /// from the trial) at the switch to the sparse model, then kept or chosen afresh at every
+    /// refit as `long_refit` says. Default 1000: the sparse map of a
     /// 2,000-sample mission is within a few percent of the exact one (docs/experiments.md,
     /// "Large missions"). Must not exceed `mission.sample_budget`.
     pub inducing_points: usize,
@@ -280,6 +281,39 @@ pub struct GpConfig {
     /// last rebuild, so that rebuilding from all `n` samples (`O(n M^2)` sparse, `O(n^3)`
     /// exact) costs a bounded amount per sample. Default 1.1; must be >= 1.
     pub refit_growth: f64,
+    /// How a refit treats a model over more than `refit_max_samples` samples: `"warm"`
+    /// (default) or `"afresh"`. See [`LongRefit`].
+    pub long_refit: LongRefit,
+    /// With `long_refit = "warm"`: at most this fraction of the inducing points move at a
+    /// refit (rounded up; 0 keeps them all). Default 0.05, "a few": 50 of 1,000 points, so
+    /// that over the ten refits from 2,000 to 5,000 samples up to half of them can follow the
+    /// robot.
+    pub inducing_moves: f64,
+}
+
+/// How a mission refits a model over more than `refit_max_samples` samples (see
+/// [`GpConfig::long_refit`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LongRefit {
+    /// A refit changes the map where the data say so and nowhere else. The hyperparameter
+    /// search starts from the current values only (no random restarts, which could jump to
+    /// another optimum): the sparse model maximises its own evidence bound (VFE, Titsias 2009)
+    /// over all samples with its current inducing points, `O(n M^2)` per evaluation; the exact
+    /// model its likelihood on `refit_max_samples` evenly spaced samples (`O(n^3)` would not
+    /// stay bounded), which along a track 200 m apart with length scales of hundreds of
+    /// metres or more keeps most of the information. The inducing points persist: the
+    /// k-means++ choice at the switch to the sparse model, then at every refit at most
+    /// `inducing_moves` of them move onto the samples taken since the last one, each only where
+    /// it explains more prior variance than it leaves and more than the noise variance
+    /// (`pmcts_gp::update_inducing_points`).
+    #[default]
+    Warm,
+    /// As before this option existed: the search on `refit_max_samples` evenly spaced samples
+    /// with the exact likelihood and `refit_restarts` random restarts, and inducing points
+    /// chosen afresh by k-means++ at every rebuild (the map can jump at every refit; kept to
+    /// reproduce results recorded with it).
+    Afresh,
 }
 
 /// The GP's prior mean (see [`GpConfig::prior_mean`]).
@@ -342,6 +376,8 @@ impl Default for GpConfig {
             sparse_above: 2000,
             refit_max_samples: 1000,
             refit_growth: 1.1,
+            long_refit: LongRefit::Warm,
+            inducing_moves: 0.05,
         }
     }
 }
@@ -591,6 +627,12 @@ impl MissionConfig {
             return Err(SimError::config(
                 format!("{gp}.refit_growth"),
                 format!("must be finite and >= 1, got {}", self.gp.refit_growth),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.gp.inducing_moves) {
+            return Err(SimError::config(
+                format!("{gp}.inducing_moves"),
+                format!("must be in [0, 1], got {}", self.gp.inducing_moves),
             ));
         }
         match self.gp.prior_mean {

@@ -328,3 +328,129 @@ fn a_posterior_map_equals_the_gp_prediction_at_any_thread_count() {
     // Mismatched lengths are errors.
     assert!(posterior_map(&posterior, &points[..3], &mut mean, None).is_err());
 }
+
+/// Drives an online planner with `mission` over a smooth field for `decisions` decisions,
+/// applying every model update; returns the state after each update that rebuilt the model:
+/// `(samples, hyperparameters, inducing points)`.
+fn model_history(
+    mission: &MissionConfig,
+    decisions: usize,
+) -> Vec<(
+    Vec<pmcts_sim::record::Sample>,
+    pmcts_sim::online::Hyperparameters,
+    Vec<[f64; 2]>,
+)> {
+    use pmcts_sim::online::{ModelUpdate, OnlinePlanner};
+    let area = GridSpec::over(20, 20, 10_000.0, 10_000.0);
+    let mut online = OnlinePlanner::new(
+        &mission.validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area,
+        None,
+        11,
+    )
+    .unwrap();
+    let mut pose = pmcts_motion::Pose2::new(1_000.0, 1_000.0, 0.8);
+    let mut history = Vec::new();
+    for _ in 0..decisions {
+        let update = online.update_model().unwrap();
+        if matches!(update, ModelUpdate::Applied | ModelUpdate::RefitFailed(_)) {
+            let state = online.state();
+            history.push((
+                state.samples().to_vec(),
+                state.hyperparameters(),
+                state.inducing_points().to_vec(),
+            ));
+        }
+        let plan = online.plan(pose).unwrap();
+        let points: Vec<[f64; 2]> = plan.waypoints.iter().map(|p| [p.x, p.y]).collect();
+        let values: Vec<f64> = points
+            .iter()
+            .map(|p| (p[0] / 1_700.0).sin() * (p[1] / 2_300.0).cos())
+            .collect();
+        online.observe(&points, &values).unwrap();
+        pose = plan.path.end();
+    }
+    history
+}
+
+/// A sparse mission (40 inducing points above 40 samples) whose refits past 60 samples follow
+/// `long_refit`, refitting at every decision.
+fn long_refit_mission(long_refit: pmcts_sim::config::LongRefit) -> MissionConfig {
+    let mut mission = sparse_mission();
+    mission.sample_budget = 400;
+    mission.gp.refit_every = 1;
+    mission.gp.refit_max_samples = 60;
+    mission.gp.refit_growth = 1.0;
+    mission.gp.long_refit = long_refit;
+    mission
+}
+
+#[test]
+fn warm_refits_keep_the_inducing_points_and_climb_the_sparse_bound() {
+    use pmcts_sim::config::LongRefit;
+    let mission = long_refit_mission(LongRefit::Warm);
+    let history = model_history(&mission, 45);
+    let sparse: Vec<_> = history.iter().filter(|h| !h.2.is_empty()).collect();
+    assert!(sparse.len() >= 10, "{} sparse rebuilds", sparse.len());
+    let max_moves = (0.05_f64 * 40.0).ceil() as usize;
+    let (mut moved_total, mut long_refits) = (0, 0);
+    for pair in sparse.windows(2) {
+        let (before, after) = (&pair[0].2, &pair[1].2);
+        let moved = before.iter().zip(after).filter(|(a, b)| a != b).count();
+        assert!(moved <= max_moves, "{moved} points moved at one refit");
+        moved_total += moved;
+        if pair[1].0.len() <= 60 {
+            // Up to `refit_max_samples` the refit searches the exact likelihood with restarts.
+            continue;
+        }
+        long_refits += 1;
+        // Past them the refit maximised the sparse model's own bound over all its samples, from the
+        // previous values: the bound with the inducing points it used does not fall.
+        let (samples, old, new) = (&pair[1].0, pair[0].1, pair[1].1);
+        let bound = |h: pmcts_sim::online::Hyperparameters| {
+            let x: Vec<f64> = samples.iter().flat_map(|s| [s.x, s.y]).collect();
+            let y: Vec<f64> = samples.iter().map(|s| s.value).collect();
+            let z: Vec<f64> = before.iter().flatten().copied().collect();
+            let kernel = Kernel::isotropic(KernelKind::Rbf, h.signal_variance, h.length_scale);
+            let options = FitOptions {
+                prior_mean: pmcts_gp::PriorMean::SampleMean,
+                ..FitOptions::default()
+            };
+            pmcts_gp::SparseGp::with_inducing(
+                kernel.unwrap(),
+                h.noise_variance,
+                &x,
+                2,
+                &y,
+                &z,
+                options,
+            )
+            .unwrap()
+            .log_marginal_likelihood()
+        };
+        assert!(
+            bound(new) >= bound(old) - 1e-6 * bound(old).abs(),
+            "{old:?} -> {new:?}"
+        );
+    }
+    assert!(long_refits >= 10, "{long_refits} refits past 60 samples");
+    assert!(moved_total > 0, "the points never followed the robot");
+}
+
+#[test]
+fn afresh_refits_choose_new_inducing_points_every_time() {
+    use pmcts_sim::config::LongRefit;
+    let history = model_history(&long_refit_mission(LongRefit::Afresh), 30);
+    let sparse: Vec<_> = history.iter().filter(|h| !h.2.is_empty()).collect();
+    assert!(sparse.len() >= 5);
+    for pair in sparse.windows(2) {
+        let moved = pair[0]
+            .2
+            .iter()
+            .zip(&pair[1].2)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(moved > 20, "only {moved} of 40 points changed");
+    }
+}
