@@ -279,6 +279,28 @@ fn parse_selection(text: &str) -> Result<(String, usize), String> {
 }
 
 /// Runs `cargo xtask figures DIR`.
+/// `cargo xtask stability DIR`: the stability criterion over the experiment's stored trials,
+/// printed and written to `DIR/stability.md`, with every mission's RMSE curve in
+/// `DIR/figures/stability.png`.
+pub(crate) fn stability(
+    dir: &Path,
+    rule: pmcts_experiment::stability::StabilityRule,
+) -> Result<()> {
+    use pmcts_experiment::stability::{StabilityReport, draw_stability_curves};
+    let records = pmcts_experiment::read_trials(dir)?;
+    if records.is_empty() {
+        bail!("no trials in {}", dir.display());
+    }
+    let report = StabilityReport::assess(&records, rule);
+    let markdown = report.markdown();
+    std::fs::write(dir.join("stability.md"), &markdown)?;
+    let figures = dir.join("figures");
+    std::fs::create_dir_all(&figures)?;
+    draw_stability_curves(&figures.join("stability.png"), &records)?;
+    print!("{markdown}");
+    Ok(())
+}
+
 pub(crate) fn figures(dir: &Path) -> Result<()> {
     let written = redraw(dir)?;
     eprintln!("rewrote {} files in {}", written.len(), dir.display());

@@ -42,6 +42,21 @@ enum Command {
         /// The experiment directory (`<out>/<name>`).
         dir: PathBuf,
     },
+    /// Judge whether an experiment's maps kept improving (the criterion of
+    /// `experiments/large.toml`): writes `DIR/stability.md` and `DIR/figures/stability.png`.
+    Stability {
+        /// The experiment directory (`<out>/<name>`).
+        dir: PathBuf,
+        /// Metric points after this many samples are judged.
+        #[arg(long, default_value_t = 2000)]
+        after: usize,
+        /// Largest allowed excess over a mission's running minimum RMSE (0.05: 5%).
+        #[arg(long, default_value_t = 0.05)]
+        tolerance: f64,
+        /// The mean final RMSE must be below the mean RMSE at this many samples.
+        #[arg(long, default_value_t = 5000)]
+        midpoint: usize,
+    },
 }
 
 fn main() -> Result<()> {
@@ -55,6 +70,19 @@ fn main() -> Result<()> {
         Command::Merge(args) => merge::run(&root, &args),
         Command::Fuzz(args) => fuzz::run(&root, &args),
         Command::Figures { dir } => experiment::figures(&dir),
+        Command::Stability {
+            dir,
+            after,
+            tolerance,
+            midpoint,
+        } => experiment::stability(
+            &dir,
+            pmcts_experiment::stability::StabilityRule {
+                after,
+                tolerance,
+                midpoint,
+            },
+        ),
     }
 }
 

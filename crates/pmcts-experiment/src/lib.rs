@@ -68,6 +68,7 @@ pub mod rescore;
 mod runner;
 pub mod seeding;
 pub mod spread;
+pub mod stability;
 pub mod stats;
 mod study;
 mod tables;

@@ -277,7 +277,7 @@ fn log_ticks(bottom: f64, top: f64) -> Vec<f64> {
 }
 
 /// An axis label: up to three significant digits, without trailing zeros.
-fn significant_label(value: f64) -> String {
+pub(crate) fn significant_label(value: f64) -> String {
     if value == 0.0 || !value.is_finite() {
         return "0".to_owned();
     }

@@ -12,8 +12,8 @@
 //! path-and-estimate figure and [`curves`] the error and hotspot-fraction curves.
 
 pub(crate) mod backend;
-mod colours;
-mod curves;
+pub(crate) mod colours;
+pub(crate) mod curves;
 mod paths;
 
 use crate::curves::Metric;
