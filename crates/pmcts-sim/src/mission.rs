@@ -12,11 +12,13 @@
 //! 3. each reading updates the GP's posterior over the planning grid incrementally (a rank-one
 //!    update, [`pmcts_gp::GridPosterior::observe_point`]: `O(n^2 + n m + m^2)` for the exact GP,
 //!    `O(M^2 + M m + m^2)` for the sparse one); every `gp.refit_every` decisions the
-//!    hyperparameters are refitted by marginal likelihood (bounded L-BFGS with seeded restarts,
-//!    on at most `gp.refit_max_samples` samples) and the posterior is rebuilt from all samples,
-//!    exact or sparse as `gp.model` says (with inducing points chosen afresh); past
+//!    hyperparameters are refitted by marginal likelihood (bounded L-BFGS with seeded restarts)
+//!    and the posterior is rebuilt from all samples, exact or sparse as `gp.model` says; past
 //!    `gp.refit_max_samples` samples, refits wait for the samples to grow by `gp.refit_growth`,
-//!    which bounds the rebuilding cost per sample;
+//!    which bounds the rebuilding cost per sample, and follow `gp.long_refit`: by default they
+//!    start from the current values alone (the sparse model maximising its own bound on all
+//!    samples) and keep the inducing points, moving a few onto the new samples
+//!    ([`crate::config::LongRefit`]);
 //! 4. at the metric points (`metrics_every`), the map (the GP mean on the estimation grid,
 //!    [`crate::map`]) is scored against the ground truth: RMSE, MAE, hotspot RMSE, hotspot MAE
 //!    and the hotspot-sample fraction ([`DecisionRecord`]; NaN between metric points);

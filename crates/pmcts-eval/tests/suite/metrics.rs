@@ -442,7 +442,11 @@ fn a_tally_gives_the_metrics_of_the_cells_it_counted_at_every_prefix() {
     let before = tally;
     assert!(matches!(
         tally.add(&truth, 9),
-        Err(EvalError::SampleCellOutOfRange { cell: 9, n_cells: 9, .. })
+        Err(EvalError::SampleCellOutOfRange {
+            cell: 9,
+            n_cells: 9,
+            ..
+        })
     ));
     assert_eq!(tally, before, "a rejected cell is not counted");
 }
