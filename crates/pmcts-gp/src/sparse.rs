@@ -8,7 +8,9 @@ use alloc::vec::Vec;
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self as triangular_matmul, BlockStructure};
-use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use rand_core::RngCore;
 
@@ -566,74 +568,77 @@ impl SparseGp {
 
     /// Gradient of the collapsed bound [`SparseGp::log_marginal_likelihood`] with respect to
     /// the log-space hyperparameters (inducing points fixed), into `out`.
-    /// Cost `O(n M^2 + M^3)` plus `O(n M p)` kernel-gradient evaluations.
+    /// Cost `O(n M^2 + M^3)` plus `O(n M p)` sums over kernel values.
+    ///
+    /// With `Q = K_fu K_uu^-1 K_uf` and `alpha = (Q + noise I)^-1 y~`, a kernel parameter moves
+    /// the bound by `sum G_uf dK_uf - sum G_uu dK_uu / 2 - tr(dK_ff) / (2 noise)`, where
+    /// `G_uf = K_uu^-1 K_uf W` and `G_uu = G_uf K_fu K_uu^-1` for
+    /// `W = alpha alpha^T - (Q + noise I)^-1 + I / noise`. In whitened form (`L` the factor of
+    /// `K_uu`, `B` the bound's `I + L^-1 K_uf K_fu L^-T / noise`, `w` the mean weights and `mu`
+    /// the latent means at the samples): `alpha = (y~ - mu) / noise`,
+    /// `G_uf = w alpha^T + L^-T (I - B^-1) L^-1 K_uf / noise` and
+    /// `G_uu = w w^T + L^-T (B - 2 I + B^-1) L^-1`. Every matrix there is formed from `B^-1`
+    /// (between 0 and I) by the same triangular solves on both sides, so nothing cancels
+    /// between two inverses of an ill-conditioned `K_uu`, as it would with `K_uu^-1` and
+    /// `(K_uu + K_uf K_fu / noise)^-1` formed explicitly. The jitter on `K_uu` scales with the
+    /// signal variance, so it takes part in that parameter's derivative. The noise:
+    /// `d/d noise = |alpha|^2 / 2 - (n - M + tr B^-1) / (2 noise) + tr(K_ff - Q) / (2 noise^2)`.
     pub fn log_marginal_likelihood_gradient(&self, out: &mut [f64]) -> Result<(), GpError> {
         let p = self.n_hyperparameters();
         GpError::check_length(p, out.len())?;
         out.fill(0.0);
-        let m = self.n_inducing;
+        let (m, n) = (self.n_inducing, self.y.len());
         let par = self.par();
         let noise = self.noise_variance;
-        let (kuu_inv, sigma_inv) = self.inverses(par);
-        // v = Sigma^-1 b~, b~ = K(Z, X) y~.
-        let (mu, s) = (self.y_offset, self.y_scale);
-        let b: Vec<f64> = (0..m)
-            .map(|u| (self.sum_ky[u] - mu * self.sum_k[u]) / s)
-            .collect();
-        let v: Vec<f64> = (0..m)
-            .map(|a| (0..m).map(|c| sigma_inv[(a, c)] * b[c]).sum())
-            .collect();
-        let noise2 = noise * noise;
-        // Phi = L T L^T.
-        let phi = product(
-            product(self.kuu_factor.as_ref(), self.whitened_gram.as_ref(), par).as_ref(),
-            self.kuu_factor.transpose(),
-            par,
-        );
-        let kinv_phi = product(kuu_inv.as_ref(), phi.as_ref(), par);
-        let kinv_phi_kinv = product(kinv_phi.as_ref(), kuu_inv.as_ref(), par);
-        let g_uu = Mat::from_fn(m, m, |a, c| {
-            -0.5 * sigma_inv[(a, c)] + 0.5 * kuu_inv[(a, c)]
-                - 0.5 * v[a] * v[c] / noise2
-                - 0.5 * kinv_phi_kinv[(a, c)] / noise
-        });
-        let h = Mat::from_fn(m, m, |a, c| {
-            -0.5 * sigma_inv[(a, c)] / noise - 0.5 * v[a] * v[c] / (noise2 * noise)
-                + 0.5 * kuu_inv[(a, c)] / noise
-        });
-        self.add_inducing_term(g_uu.as_ref(), out);
-        self.add_cross_term(h.as_ref(), &v, out);
-        // tr K(X, X) = n s depends on ln s only.
-        out[0] -= 0.5 * self.trace_kff / noise;
-        // Noise: dF/d(noise), times noise for the log parameter.
-        out[p - 1] = noise * self.noise_derivative(sigma_inv.as_ref(), phi.as_ref(), &b, &v);
-        Ok(())
-    }
-
-    /// `(K(Z, Z)^-1, Sigma^-1)` for the bound's gradient: `K^-1 = Linv^T Linv` and
-    /// `Sigma^-1 = P^T P` with `P = L_B^-1 Linv`, `O(M^3)`.
-    fn inverses(&self, par: Par) -> (Mat<f64>, Mat<f64>) {
-        let m = self.n_inducing;
-        let mut linv = Mat::<f64>::zeros(m, m);
+        // B^-1 = L_B^-T L_B^-1, then I - B^-1 and B - 2 I + B^-1 = T / noise - (I - B^-1).
+        let mut b_inverse_factor = Mat::<f64>::zeros(m, m);
         faer::linalg::triangular_inverse::invert_lower_triangular(
-            linv.as_mut(),
-            self.kuu_factor.as_ref(),
+            b_inverse_factor.as_mut(),
+            self.b_factor.as_ref(),
             par,
         );
         for j in 0..m {
             for i in 0..j {
-                linv[(i, j)] = 0.0;
+                b_inverse_factor[(i, j)] = 0.0;
             }
         }
-        let mut pmat = linv.clone();
-        solve_lower_triangular_in_place(self.b_factor.as_ref(), pmat.as_mut(), par);
-        let kuu_inv = product(linv.transpose(), linv.as_ref(), par);
-        let sigma_inv = product(pmat.transpose(), pmat.as_ref(), par);
-        (kuu_inv, sigma_inv)
+        let b_inverse = product(b_inverse_factor.transpose(), b_inverse_factor.as_ref(), par);
+        let trace_b_inverse: f64 = (0..m).map(|i| b_inverse[(i, i)]).sum();
+        let shrink = Mat::from_fn(m, m, |i, j| {
+            let identity = if i == j { 1.0 } else { 0.0 };
+            identity - 0.5 * (b_inverse[(i, j)] + b_inverse[(j, i)])
+        });
+        let t = &self.whitened_gram;
+        let curvature = Mat::from_fn(m, m, |i, j| {
+            0.5 * (t[(i, j)] + t[(j, i)]) / noise - shrink[(i, j)]
+        });
+        let mut h = whitened_sandwich(self.kuu_factor.as_ref(), shrink.as_ref(), par);
+        for j in 0..m {
+            for i in 0..m {
+                h[(i, j)] /= noise;
+            }
+        }
+        let w = &self.mean_weights;
+        let mut g_uu = whitened_sandwich(self.kuu_factor.as_ref(), curvature.as_ref(), par);
+        for j in 0..m {
+            for i in 0..m {
+                g_uu[(i, j)] = -0.5 * (g_uu[(i, j)] + w[i] * w[j]);
+            }
+        }
+        self.add_inducing_term(g_uu.as_ref(), out);
+        let alpha2 = self.add_cross_term(h.as_ref(), out);
+        // tr K(X, X) = n s depends on ln s only.
+        out[0] -= 0.5 * self.trace_kff / noise;
+        let noise_derivative = 0.5 * alpha2 - 0.5 * (n as f64 - m as f64 + trace_b_inverse) / noise
+            + 0.5 * (self.trace_kff - self.trace_q) / (noise * noise);
+        out[p - 1] = noise * noise_derivative;
+        Ok(())
     }
 
-    /// The `K(Z, Z)` term of the kernel parameters' gradient: `sum G_uu dK(Z, Z)`, into
-    /// `out`, from the kernel values of `K(Z, Z)` (`O(M^2)`, no second exponential).
+    /// The `K(Z, Z)` term of the kernel parameters' gradient: `sum G dK(Z, Z)` for the weights
+    /// `g_uu` (already scaled by -1/2), into `out`, from the kernel values of `K(Z, Z)`
+    /// (`O(M^2)`, no second exponential); the jitter, proportional to the signal variance, adds
+    /// `jitter tr(G)` to that parameter's term.
     fn add_inducing_term(&self, g_uu: MatRef<'_, f64>, out: &mut [f64]) {
         let (m, dim) = (self.n_inducing, self.dim);
         let scaled_z = self.kernel.scaled_columns(&self.inducing, dim);
@@ -654,19 +659,24 @@ impl SparseGp {
                 out,
             );
         }
+        out[0] += self.jitter * (0..m).map(|i| g_uu[(i, i)]).sum::<f64>();
     }
 
     /// The `K(Z, X)` term of the kernel parameters' gradient, by blocks of samples:
-    /// `sum G_uf dK(Z, X)` with `G_uf = 2 H K_uf + v y~^T / noise^2`, into `out`,
-    /// `O(n M^2)` for `H K_uf` and `O(n M)` for the sums (from the kernel values of the block).
-    fn add_cross_term(&self, h: MatRef<'_, f64>, v: &[f64], out: &mut [f64]) {
+    /// `sum G_uf dK(Z, X)` with `G_uf = w alpha^T + H K_uf` (`w` the mean weights,
+    /// `alpha_j = (y~_j - mu_j) / noise` from the latent mean `mu_j = k_j . w`), into `out`;
+    /// returns `|alpha|^2`. `O(n M^2)` for `H K_uf` and `O(n M)` for the sums (from the
+    /// kernel values of the block).
+    fn add_cross_term(&self, h: MatRef<'_, f64>, out: &mut [f64]) -> f64 {
         let (m, n, dim) = (self.n_inducing, self.y.len(), self.dim);
         let par = self.par();
         let (mu, s) = (self.y_offset, self.y_scale);
-        let noise2 = self.noise_variance * self.noise_variance;
+        let noise = self.noise_variance;
+        let w = &self.mean_weights;
         let scaled_z = self.kernel.scaled_columns(&self.inducing, dim);
         let mut g_block = Mat::<f64>::zeros(m, BLOCK.min(n.max(1)));
         let mut weights = vec![0.0; m];
+        let mut alpha2 = 0.0;
         self.kernel.for_each_cross_block(
             &scaled_z,
             m,
@@ -676,51 +686,27 @@ impl SparseGp {
             |start, count, block| {
                 let kub = MatRef::from_column_major_slice(block, m, count);
                 let mut g = g_block.as_mut().submatrix_mut(0, 0, m, count);
-                matmul(g.as_mut(), Accum::Replace, h, kub, 2.0, par);
+                matmul(g.as_mut(), Accum::Replace, h, kub, 1.0, par);
                 for j in 0..count {
                     let index = start + j;
-                    let y_std = (self.y[index] - mu) / s;
-                    for (u, w) in weights.iter_mut().enumerate() {
-                        *w = g[(u, j)] + v[u] * y_std / noise2;
+                    let column = &block[j * m..(j + 1) * m];
+                    let alpha = ((self.y[index] - mu) / s - math::dot(column, w)) / noise;
+                    alpha2 += alpha * alpha;
+                    for (u, weight) in weights.iter_mut().enumerate() {
+                        *weight = g[(u, j)] + w[u] * alpha;
                     }
                     self.kernel.add_weighted_gradient(
                         &scaled_z,
                         m,
                         &self.x[index * dim..(index + 1) * dim],
-                        &block[j * m..(j + 1) * m],
+                        column,
                         &weights,
                         out,
                     );
                 }
             },
         );
-    }
-
-    /// `dF/d(noise)` of the collapsed bound, given `Sigma^-1`, `Phi`, `b~ = K(Z, X) y~` and
-    /// `v = Sigma^-1 b~`.
-    fn noise_derivative(
-        &self,
-        sigma_inv: MatRef<'_, f64>,
-        phi: MatRef<'_, f64>,
-        b: &[f64],
-        v: &[f64],
-    ) -> f64 {
-        let (m, n) = (self.n_inducing, self.y.len());
-        let noise = self.noise_variance;
-        let noise2 = noise * noise;
-        let trace_sigma_phi: f64 = (0..m)
-            .map(|a| (0..m).map(|c| sigma_inv[(a, c)] * phi[(c, a)]).sum::<f64>())
-            .sum();
-        let b_v: f64 = b.iter().zip(v).map(|(x, y)| x * y).sum();
-        let phi_v: Vec<f64> = (0..m)
-            .map(|a| (0..m).map(|c| phi[(a, c)] * v[c]).sum())
-            .collect();
-        let v_phi_v: f64 = v.iter().zip(&phi_v).map(|(x, y)| x * y).sum();
-        0.5 * trace_sigma_phi / noise2 - 0.5 * n as f64 / noise
-            + 0.5 * self.standardised_norm2() / noise2
-            - b_v / (noise2 * noise)
-            + 0.5 * v_phi_v / (noise2 * noise2)
-            + 0.5 * (self.trace_kff - self.trace_q) / noise2
+        alpha2
     }
 
     /// Replaces the hyperparameters (inducing points unchanged) and refits from the stored
@@ -783,6 +769,17 @@ fn accumulate(sum_ky: &mut [f64], sum_k: &mut [f64], column: &[f64], y: f64) {
         *ky += c * y;
         *k += c;
     }
+}
+
+/// `L^-T X L^-1` for a lower factor `L` and a symmetric `X` (`O(M^3)`), symmetrised: two
+/// triangular solves, `Y = L^-T X` and `L^-T Y^T`.
+fn whitened_sandwich(factor: MatRef<'_, f64>, x: MatRef<'_, f64>, par: Par) -> Mat<f64> {
+    let m = factor.nrows();
+    let mut y = x.to_owned();
+    solve_upper_triangular_in_place(factor.transpose(), y.as_mut(), par);
+    let mut z = y.transpose().to_owned();
+    solve_upper_triangular_in_place(factor.transpose(), z.as_mut(), par);
+    Mat::from_fn(m, m, |i, j| 0.5 * (z[(i, j)] + z[(j, i)]))
 }
 
 fn product(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) -> Mat<f64> {

@@ -140,3 +140,54 @@ proptest! {
         check("collapsed bound", &theta, &analytic, |t| fit(t).log_marginal_likelihood())?;
     }
 }
+
+/// The bound's gradient where a long mission meets it: many samples along a track, inducing
+/// points closer than the length scale (so `K(Z, Z)` is ill-conditioned and needs jitter) and
+/// little noise. Forming `K(Z, Z)^-1` and the posterior precision's inverse explicitly and
+/// subtracting them lost every digit here (the signal variance's derivative came out as -1e6
+/// for a true value of about 30); the whitened form keeps them.
+#[test]
+fn sparse_bound_gradient_holds_with_dense_inducing_points_and_little_noise() {
+    // A track of 800 samples 200 m apart over 8 km x 8 km, and 200 inducing points on it.
+    let mut x = Vec::new();
+    let (mut px, mut py, mut heading) = (500.0_f64, 500.0_f64, 0.6_f64);
+    for i in 0..800 {
+        heading += 0.35 * ((i as f64 * 0.37).sin());
+        px += 200.0 * heading.cos();
+        py += 200.0 * heading.sin();
+        if !(0.0..8_000.0).contains(&px) || !(0.0..8_000.0).contains(&py) {
+            heading += std::f64::consts::PI;
+            px = px.clamp(0.0, 7_999.0);
+            py = py.clamp(0.0, 7_999.0);
+        }
+        x.extend([px, py]);
+    }
+    let y: Vec<f64> = x
+        .chunks(2)
+        .map(|p| (p[0] / 2_300.0).sin() * (p[1] / 3_100.0).cos())
+        .collect();
+    let inducing: Vec<f64> = x.chunks(2).step_by(4).flatten().copied().collect();
+    let theta = [0.035_f64.ln(), 1_100.0_f64.ln(), 2e-4_f64.ln()];
+    let fit = |t: &[f64]| {
+        let kernel = Kernel::isotropic(KernelKind::Rbf, t[0].exp(), t[1].exp()).unwrap();
+        SparseGp::with_inducing(kernel, t[2].exp(), &x, 2, &y, &inducing, FitOptions::default())
+            .unwrap()
+    };
+    let gp = fit(&theta);
+    assert!(gp.jitter() > 0.0, "the case must need jitter");
+    let mut analytic = [0.0; 3];
+    gp.log_marginal_likelihood_gradient(&mut analytic).unwrap();
+    for p in 0..3 {
+        let h = 1e-4;
+        let (mut plus, mut minus) = (theta, theta);
+        plus[p] += h;
+        minus[p] -= h;
+        let numeric = (fit(&plus).log_marginal_likelihood() - fit(&minus).log_marginal_likelihood())
+            / (2.0 * h);
+        assert!(
+            (numeric - analytic[p]).abs() < 1e-3 * numeric.abs().max(1.0),
+            "parameter {p}: analytic {} vs numeric {numeric}",
+            analytic[p]
+        );
+    }
+}
