@@ -10,6 +10,7 @@
 //! cargo bench -p pmcts-benches --bench scale                 # the cost tables (~10 min)
 //! cargo bench -p pmcts-benches --bench scale -- mission      # one 10,000-sample mission
 //! cargo bench -p pmcts-benches --bench scale -- quick        # n up to 2,000 only
+//! cargo bench -p pmcts-benches --bench scale -- update       # the per-sample update alone
 //! cargo bench -p pmcts-benches --bench scale -- accuracy DIR # exact and sparse maps from
 //!                                                            # the samples of DIR's trials
 //! ```
@@ -277,6 +278,37 @@ fn cost_tables(sample_counts: &[usize]) {
     );
 }
 
+/// The per-sample update alone (`GridPosterior::observe_point` on the 30 x 30 planning grid):
+/// sparse at n = 10,000 (M = 1,000) and exact at n = 1,000 and 2,000, each the median of
+/// [`UPDATE_RUNS`] runs of [`update_seconds`] (the spread of the runs alongside).
+fn updates() {
+    const UPDATE_RUNS: usize = 9;
+    println!("## Update per sample (30 x 30 planning grid, median of {UPDATE_RUNS} runs)\n");
+    println!("| model | n | M | samples per run | median (ms) | fastest (ms) | slowest (ms) |");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
+    let grid = world(30).planning_grid();
+    for (n, sparse) in [(10_000, true), (1_000, false), (2_000, false)] {
+        let (inputs, targets) = samples(n);
+        let posterior = posterior(&inputs, &targets, sparse, &grid);
+        let count = if sparse { 50 } else { 20 };
+        let mut times: Vec<f64> = (0..UPDATE_RUNS)
+            .map(|_| 1e3 * update_seconds(&posterior, count))
+            .collect();
+        times.sort_by(f64::total_cmp);
+        let (label, inducing) = if sparse {
+            ("sparse", INDUCING.to_string())
+        } else {
+            ("exact", "-".to_owned())
+        };
+        println!(
+            "| {label} | {n} | {inducing} | {count} | {:.3} | {:.3} | {:.3} |",
+            times[UPDATE_RUNS / 2],
+            times[0],
+            times[UPDATE_RUNS - 1]
+        );
+    }
+}
+
 fn maps() {
     println!("\n## Full-resolution map (360 x 360 = 129,600 cells)\n");
     println!("| model | centres | mean (s) | mean and std (s) |");
@@ -476,6 +508,7 @@ fn main() {
         "mission" => mission(),
         "quick" => cost_tables(&[1_000, 2_000]),
         "map" => maps(),
+        "update" => updates(),
         "accuracy" => {
             let dir = std::env::args()
                 .skip(1)
@@ -490,7 +523,7 @@ fn main() {
         }
         // A filter for the other benchmarks (`cargo bench -p pmcts-benches -- FILTER`).
         other => println!(
-            "scale: no part named {other:?} (mission, quick, map, accuracy DIR): nothing run"
+            "scale: no part named {other:?} (mission, quick, map, update, accuracy DIR): nothing run"
         ),
     }
 }
