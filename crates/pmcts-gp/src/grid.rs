@@ -435,15 +435,7 @@ impl GridPosterior {
             }
             Conditioning::Sparse(sparse) => {
                 let whitened = sparse.grid_column(index).to_vec();
-                let (cross_column, variance) = self.inducing_observation(sparse, &whitened);
-                self.append(
-                    &point,
-                    &whitened,
-                    cross_column,
-                    variance,
-                    value,
-                    noise_variance,
-                )
+                self.observe_inducing(&point, &whitened, value, noise_variance)
             }
         }
     }
@@ -485,8 +477,7 @@ impl GridPosterior {
             Conditioning::Sparse(sparse) => {
                 let mut whitened = vec![0.0; sparse.n_inducing];
                 self.whiten_inducing(sparse, x, &mut whitened);
-                let (cross_column, variance) = self.inducing_observation(sparse, &whitened);
-                self.append(x, &whitened, cross_column, variance, value, noise_variance)
+                self.observe_inducing(x, &whitened, value, noise_variance)
             }
         }
     }
@@ -578,7 +569,8 @@ impl GridPosterior {
     /// Conditions on `value` at `x`, given the sample's `row` (exact: `L^-1 k(X, x)`; sparse:
     /// `a = L_uu^-1 k(Z, x)`), `cross_column = cov(f_G, f(x))` as the back end sees it and
     /// `variance` (the predictive variance of `f(x)` before noise). On error the posterior
-    /// is unchanged.
+    /// is unchanged. The sparse back end has updated its factor before this
+    /// ([`GridPosterior::observe_inducing`]), having checked what this checks.
     fn append(
         &mut self,
         x: &[f64],
@@ -595,7 +587,7 @@ impl GridPosterior {
             return Err(GpError::NotPositiveDefinite { pivot: n });
         }
         let pivot = crate::math::sqrt(pivot2);
-        let predicted = self.predicted_latent(row, noise_variance)?;
+        let predicted = self.predicted_latent(row);
         // The unit targets' prediction too, before the back end changes.
         let predicted_unit =
             (self.sample_mean.as_ref()).map(|offset| offset.predicted(row, &self.conditioning));
@@ -617,30 +609,25 @@ impl GridPosterior {
                 whitened.push(z);
                 points.extend_from_slice(x);
             }
-            Conditioning::Sparse(sparse) => {
-                sparse.commit_update(row, standardised, noise_variance, self.par);
-            }
+            // (y~ - a^T E[v]) / (noise + q).
+            Conditioning::Sparse(sparse) => sparse.commit_update(z / pivot),
         }
         if let Some(predicted_unit) = predicted_unit {
             let unit_innovation = (1.0 - predicted_unit) / pivot;
-            self.follow_sample_mean(row, &cross_column, unit_innovation, value, noise_variance);
+            self.follow_sample_mean(&cross_column, unit_innovation, value, pivot);
         }
         Ok(())
     }
 
     /// The latent prediction (standardised units) at a sample with row `row`, before it is
-    /// absorbed. The sparse back end also factors `B + a a^T / noise` aside here, so that a
-    /// failure changes nothing.
-    fn predicted_latent(&mut self, row: &[f64], noise_variance: f64) -> Result<f64, GpError> {
-        Ok(match &mut self.conditioning {
+    /// absorbed.
+    fn predicted_latent(&self, row: &[f64]) -> f64 {
+        match &self.conditioning {
             Conditioning::Exact { whitened, .. } => {
                 row.iter().zip(whitened.iter()).map(|(a, b)| a * b).sum()
             }
-            Conditioning::Sparse(sparse) => {
-                sparse.prepare_update(row, noise_variance)?;
-                crate::math::dot(row, &sparse.whitened_mean)
-            }
-        })
+            Conditioning::Sparse(sparse) => crate::math::dot(row, &sparse.whitened_mean),
+        }
     }
 
     /// `Sigma -= w w^T` (a rank-one downdate) and `mean += w z`, with `w = Sigma(G, x) / pivot`

@@ -14,6 +14,10 @@ use faer::linalg::triangular_solve::{
 use faer::reborrow::ReborrowMut;
 use faer::{MatMut, MatRef, Par};
 
+mod rank_one;
+
+pub(crate) use rank_one::update_and_solve;
+
 /// Cholesky factorisation of the lower triangle of `matrix` in place; on failure returns the
 /// index of the first non-positive pivot. The strict upper triangle is set to zero.
 pub(crate) fn cholesky_lower_in_place(mut matrix: MatMut<'_, f64>, par: Par) -> Result<(), usize> {

@@ -10,8 +10,6 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
-use faer::linalg::cholesky::llt::factor::LltError;
-use faer::linalg::cholesky::llt::update::rank_r_update_clobber;
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self as triangular_matmul, BlockStructure};
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
@@ -20,9 +18,14 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 use crate::error::{GpError, Hyperparameter};
 use crate::grid::offset::SampleMeanOffset;
 use crate::grid::{Conditioning, GridFrame, GridPosterior};
-use crate::linalg::{solve_lower_transpose_vector, solve_lower_vector};
+use crate::linalg::{solve_lower_transpose_vector, solve_lower_vector, update_and_solve};
 use crate::math;
 use crate::sparse::SparseGp;
+
+/// The largest `(1 + |a|^2 + |a|^2 / noise) M max_i B_ii` an update accepts: every value the
+/// update and its solves produce is below the square root of that, times a small constant
+/// (see [`InducingConditioning::check_update`]), so far below `f64::MAX`.
+const MAGNITUDE_LIMIT: f64 = 1e300;
 
 /// The state of the sparse back end (see the module docs for the notation).
 #[derive(Clone, Debug)]
@@ -33,17 +36,21 @@ pub(super) struct InducingConditioning {
     pub(super) scaled_inducing: Vec<f64>,
     /// `L_uu`, the sparse GP's factor of `K(Z, Z) + jitter I`.
     pub(super) kuu_factor: Mat<f64>,
-    /// `L_B`, the Cholesky factor of the precision `B` of `v`.
+    /// `L_B`, the Cholesky factor of the precision `B` of `v`, updated in place by each
+    /// observation (only its lower triangle is read or written).
     pub(super) b_factor: Mat<f64>,
-    /// The next `L_B`, made by [`InducingConditioning::prepare_update`] before anything else
-    /// changes (so that a failed update leaves the posterior as it was).
-    next_b_factor: Mat<f64>,
+    /// An upper bound on the largest diagonal entry of `B` (the squared row norms of `L_B`),
+    /// for the overflow check of [`InducingConditioning::check_update`].
+    b_diagonal_bound: f64,
     /// `A_G = L_uu^-1 K(Z, G)`, `M x m` column-major: column `g` is `a_g`.
     grid_whitened: Vec<f64>,
-    /// `B E[v] = sum_i a_i y~_i / noise_i`.
-    information: Vec<f64>,
-    /// `E[v] = B^-1 information`, the posterior mean of the whitened inducing variables.
+    /// `E[v]`, the posterior mean of the whitened inducing variables.
     pub(super) whitened_mean: Vec<f64>,
+    /// `t = B^-1 a` of the last sample absorbed, `B` as it was before it: written with the
+    /// factor update, read by the mean updates that follow it (Sherman-Morrison).
+    pub(super) direction: Vec<f64>,
+    /// Scratch of the factor update (`M` values).
+    residual: Vec<f64>,
     /// Samples absorbed: the sparse GP's plus the observations since.
     pub(super) n_samples: usize,
 }
@@ -59,12 +66,23 @@ impl InducingConditioning {
         MatRef::from_column_major_slice(&self.grid_whitened, self.n_inducing, m).transpose()
     }
 
-    /// Factors `B + a a^T / noise` into `next_b_factor` by a rank-one Cholesky update
-    /// (`O(M^2)`); `self` is otherwise unchanged.
-    pub(super) fn prepare_update(
-        &mut self,
+    /// Checks everything that could make the update by the sample with `a = whitened` fail
+    /// or overflow, so that [`InducingConditioning::absorb_factor`] can change the factor in
+    /// place (`O(M)`).
+    ///
+    /// Refused: a noise variance that is not positive; a non-finite `a`; and magnitudes
+    /// that could overflow (`(1 + |a|^2 + |x|^2) M max_i B_ii` above [`MAGNITUDE_LIMIT`], `x =
+    /// a / sqrt(noise)`). Past these checks the update cannot fail: `B >= I`, so `q = a^T
+    /// B^-1 a <= |a|^2` and `noise + q` is positive and finite (what
+    /// [`GridPosterior::append`] checks); every pivot of `L_B` is positive and the in-place
+    /// pass only multiplies them by `gamma_j >= 1` (`linalg::rank_one`); and every value it
+    /// and the solves form is bounded by about `sqrt((1 + |a|^2 + |x|^2) M max B_ii)` (`|s|
+    /// <= |a|`, `|p| <= |x|`, `|L_ij| <= sqrt(B_ii)`, `|beta_j| <= 1`, `|B^-1 a| <= |a|`).
+    fn check_update(
+        &self,
         whitened: &[f64],
         noise_variance: f64,
+        n_conditioning: usize,
     ) -> Result<(), GpError> {
         if noise_variance.is_nan() || noise_variance <= 0.0 {
             return Err(GpError::InvalidHyperparameter {
@@ -72,54 +90,80 @@ impl InducingConditioning {
                 value: noise_variance,
             });
         }
-        self.next_b_factor.copy_from(&self.b_factor);
-        let scale = 1.0 / math::sqrt(noise_variance);
-        let mut update: Vec<f64> = whitened.iter().map(|a| a * scale).collect();
-        let mut weight = [1.0];
-        rank_r_update_clobber(
-            self.next_b_factor.as_mut(),
-            MatMut::from_column_major_slice_mut(&mut update, self.n_inducing, 1),
-            faer::diag::DiagMut::from_slice_mut(&mut weight),
-        )
-        .map_err(|error| match error {
-            LltError::NonPositivePivot { index } => GpError::NotPositiveDefinite { pivot: index },
-        })
+        let a_squared = math::dot(whitened, whitened);
+        let magnitude = (1.0 + a_squared + a_squared / noise_variance)
+            * self.b_diagonal_bound
+            * self.n_inducing as f64;
+        // Also false for NaN, so a non-finite `a` is refused here.
+        if magnitude <= MAGNITUDE_LIMIT {
+            Ok(())
+        } else {
+            Err(GpError::NotPositiveDefinite {
+                pivot: n_conditioning,
+            })
+        }
     }
 
-    /// Makes the factor from [`InducingConditioning::prepare_update`] current and absorbs
-    /// the standardised target into the posterior of `v` (`O(M^2)`).
-    pub(super) fn commit_update(
+    /// Absorbs the sample with `a = whitened` into the factor: checks it
+    /// ([`InducingConditioning::check_update`]; on error nothing changes), then makes `L_B`
+    /// the factor `L_B'` of `B' = B + a a^T / noise` in place, fused with the forward solve,
+    /// and solves `t = B^-1 a = (1 + q / noise) B'^-1 a` (into `direction`) by one backward
+    /// solve against `L_B'`. Returns `cov(f_G, a^T v) = C t = A_G^T t` and `var(a^T v) = q`
+    /// (GP units): what the sample tells the grid in the DTC model. `O(M^2 + M m)`: `L_B`'s
+    /// lower triangle read twice and written once, `A_G` read once.
+    fn absorb_factor(
         &mut self,
         whitened: &[f64],
-        standardised: f64,
         noise_variance: f64,
+        n_conditioning: usize,
+        m: usize,
         par: Par,
-    ) {
-        core::mem::swap(&mut self.b_factor, &mut self.next_b_factor);
-        let weight = standardised / noise_variance;
-        for (info, &a) in self.information.iter_mut().zip(whitened) {
-            *info += a * weight;
+    ) -> Result<(Vec<f64>, f64), GpError> {
+        self.check_update(whitened, noise_variance, n_conditioning)?;
+        let scale = 1.0 / math::sqrt(noise_variance);
+        let variance = update_and_solve(
+            self.b_factor.as_mut(),
+            whitened,
+            scale,
+            &mut self.direction,
+            &mut self.residual,
+        );
+        solve_lower_transpose_vector(self.b_factor.as_ref(), &mut self.direction, par);
+        let inflation = 1.0 + variance / noise_variance;
+        for t in &mut self.direction {
+            *t *= inflation;
         }
-        // E[v] = L_B^-T L_B^-1 (B E[v]), solved again rather than updated, so that it never
-        // drifts from the current factor.
-        self.whitened_mean.copy_from_slice(&self.information);
-        solve_lower_vector(self.b_factor.as_ref(), &mut self.whitened_mean, par);
-        solve_lower_transpose_vector(self.b_factor.as_ref(), &mut self.whitened_mean, par);
+        // B_ii grows by x_i^2.
+        let largest = whitened
+            .iter()
+            .fold(0.0f64, |largest, a| largest.max(a * a));
+        self.b_diagonal_bound += largest / noise_variance;
+        let mut cross_column = vec![0.0; m];
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut cross_column, m, 1),
+            Accum::Replace,
+            self.grid_whitened_transpose(m),
+            MatRef::from_column_major_slice(&self.direction, self.n_inducing, 1),
+            1.0,
+            par,
+        );
+        Ok((cross_column, variance))
+    }
+
+    /// After [`InducingConditioning::absorb_factor`]: moves `E[v]` by Sherman-Morrison,
+    /// `E'[v] = E[v] + t (y~ - a^T E[v]) / (noise + q)`, given that weight (`weight`).
+    /// `O(M)`.
+    pub(super) fn commit_update(&mut self, weight: f64) {
+        for (mean, &t) in self.whitened_mean.iter_mut().zip(&self.direction) {
+            *mean += t * weight;
+        }
         self.n_samples += 1;
     }
 
     /// Raises the offset of the targets by `shift`: `y~ -> y~ - shift` for every sample
-    /// absorbed, given the unit targets' `B E_1[v]` (`unit_information`) and `E_1[v]`
-    /// (`unit_mean`). `O(M)`.
-    pub(super) fn shift_targets(
-        &mut self,
-        shift: f64,
-        unit_information: &[f64],
-        unit_mean: &[f64],
-    ) {
-        for (info, &unit) in self.information.iter_mut().zip(unit_information) {
-            *info -= shift * unit;
-        }
+    /// absorbed, given the unit targets' `E_1[v]` (`unit_mean`): `E[v] -= shift E_1[v]`.
+    /// `O(M)`.
+    pub(super) fn shift_targets(&mut self, shift: f64, unit_mean: &[f64]) {
         for (mean, &unit) in self.whitened_mean.iter_mut().zip(unit_mean) {
             *mean -= shift * unit;
         }
@@ -183,7 +227,8 @@ impl GridPosterior {
             &restored,
             par,
         );
-        let (whitened_mean, information) = inducing_posterior(gp, b_factor.as_ref(), par);
+        let whitened_mean = inducing_mean(gp, b_factor.as_ref(), par);
+        let b_diagonal_bound = largest_squared_row(b_factor.as_ref());
         let sample_mean = SampleMeanOffset::sparse(
             gp,
             kuu_factor.as_ref(),
@@ -196,11 +241,12 @@ impl GridPosterior {
             n_inducing,
             scaled_inducing,
             kuu_factor,
-            next_b_factor: b_factor.clone(),
             b_factor,
+            b_diagonal_bound,
             grid_whitened,
-            information,
             whitened_mean,
+            direction: vec![0.0; n_inducing],
+            residual: vec![0.0; n_inducing],
             n_samples: gp.n_samples(),
         });
         Ok(GridPosterior::assemble(
@@ -235,28 +281,28 @@ impl GridPosterior {
         solve_lower_vector(sparse.kuu_factor.as_ref(), out, self.par);
     }
 
-    /// What a sample at a point with `a_x = whitened` tells the grid in the DTC model, where
-    /// it sees the field through the inducing variables only: returns `cov(f_G, a_x^T v) =
-    /// C B^-1 a_x` and `var(a_x^T v) = a_x^T B^-1 a_x` (GP units), `O(M^2 + M m)`.
-    pub(super) fn inducing_observation(
-        &self,
-        sparse: &InducingConditioning,
+    /// Observes `value` (target units) at `x`, whose `a_x = L_uu^-1 k(Z, x)` is `whitened`,
+    /// with noise variance `noise_variance` (GP units, positive): the factor update of
+    /// [`InducingConditioning::absorb_factor`], then the grid's downdate and the
+    /// Sherman-Morrison updates of the means ([`GridPosterior::append`]). On error nothing
+    /// changes: every check is made before the factor is touched, and nothing after it can
+    /// fail. `O(M^2 + M m + m^2)`.
+    pub(super) fn observe_inducing(
+        &mut self,
+        x: &[f64],
         whitened: &[f64],
-    ) -> (Vec<f64>, f64) {
-        let mut solved = whitened.to_vec();
-        solve_lower_vector(sparse.b_factor.as_ref(), &mut solved, self.par);
-        let variance = math::dot(&solved, &solved);
-        solve_lower_transpose_vector(sparse.b_factor.as_ref(), &mut solved, self.par);
-        let mut cross_column = vec![0.0; self.m];
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut cross_column, self.m, 1),
-            Accum::Replace,
-            sparse.grid_whitened_transpose(self.m),
-            MatRef::from_column_major_slice(&solved, sparse.n_inducing, 1),
-            1.0,
-            self.par,
-        );
-        (cross_column, variance)
+        value: f64,
+        noise_variance: f64,
+    ) -> Result<(), GpError> {
+        let n = self.n_conditioning();
+        let (m, par) = (self.m, self.par);
+        let (cross_column, variance) = match &mut self.conditioning {
+            Conditioning::Sparse(sparse) => {
+                sparse.absorb_factor(whitened, noise_variance, n, m, par)?
+            }
+            Conditioning::Exact { .. } => unreachable!("the exact back end has no inducing points"),
+        };
+        self.append(x, whitened, cross_column, variance, value, noise_variance)
     }
 
     /// [`GridPosterior::posterior_at`] of the sparse back end: `row = [a_x, L_B^-1 a_x]`,
@@ -328,24 +374,26 @@ fn whiten_grid(
     restored
 }
 
-/// The posterior of the whitened inducing variables `v` that the sparse GP `gp` holds, as
-/// `(E[v], B E[v])`: `E[v] = L_B^-T c` and `B E[v] = L_B c`, with `c = L_B^-1 A y~ / noise`
-/// from the sparse GP and `b_factor` its `L_B`. `O(M^2)`.
-fn inducing_posterior(gp: &SparseGp, b_factor: MatRef<'_, f64>, par: Par) -> (Vec<f64>, Vec<f64>) {
-    let whitened_data = gp.whitened_data();
-    let n_inducing = whitened_data.len();
-    let mut whitened_mean = whitened_data.to_vec();
+/// The posterior mean `E[v] = L_B^-T c` of the whitened inducing variables `v` that the
+/// sparse GP `gp` holds, with `c = L_B^-1 A y~ / noise` from the sparse GP and `b_factor` its
+/// `L_B`. `O(M^2)`.
+fn inducing_mean(gp: &SparseGp, b_factor: MatRef<'_, f64>, par: Par) -> Vec<f64> {
+    let mut whitened_mean = gp.whitened_data().to_vec();
     solve_lower_transpose_vector(b_factor, &mut whitened_mean, par);
-    let mut information = vec![0.0; n_inducing];
-    matmul(
-        MatMut::from_column_major_slice_mut(&mut information, n_inducing, 1),
-        Accum::Replace,
-        b_factor,
-        MatRef::from_column_major_slice(whitened_data, n_inducing, 1),
-        1.0,
-        par,
-    );
-    (whitened_mean, information)
+    whitened_mean
+}
+
+/// `max_i sum_j L[i, j]^2`, the largest diagonal entry of `L L^T`, from the lower triangle
+/// of `lower`. `O(M^2)`.
+fn largest_squared_row(lower: MatRef<'_, f64>) -> f64 {
+    let n = lower.nrows();
+    let mut rows = vec![0.0; n];
+    for j in 0..n {
+        for (i, row) in rows.iter_mut().enumerate().skip(j) {
+            *row += lower[(i, j)] * lower[(i, j)];
+        }
+    }
+    rows.into_iter().fold(0.0, f64::max)
 }
 
 /// `covariance += D^T D - A_G^T A_G` on the lower triangle of the `m x m` column-major

@@ -7,7 +7,7 @@
 //! mean is `K(G, X) K_y^-1 (y - m 1)`. Conditioning unit targets alongside the real ones gives
 //! `u = K(G, X) K_y^-1 1`, so moving the offset from `m` to `m'` subtracts `(m' - m) u` from
 //! the latent mean, and likewise from the back end's whitened targets: `O(m + n)` per
-//! observation for the exact back end, `O(m + M^2)` for the sparse one. The covariance does
+//! observation for the exact back end, `O(m + M)` for the sparse one. The covariance does
 //! not depend on the targets.
 
 use alloc::vec;
@@ -29,11 +29,12 @@ pub(super) struct SampleMeanOffset {
     target_sum: f64,
     /// `u = K(G, X) K_y^-1 1`: the latent grid mean that unit targets give (GP units).
     unit_mean: Vec<f64>,
-    /// The unit targets' whitened state: `L^-1 1` (exact back end, one value per
-    /// conditioning sample) or `B E_1[v] = sum_i a_i / noise_i` (sparse, `M` values).
+    /// Exact back end: the unit targets' whitened state `L^-1 1`, one value per conditioning
+    /// sample. Empty for the sparse back end.
     unit_whitened: Vec<f64>,
-    /// Sparse back end: `E_1[v] = B^-1 unit_whitened`, the posterior mean of the whitened
-    /// inducing variables that unit targets give. Empty for the exact back end.
+    /// Sparse back end: `E_1[v] = B^-1 sum_i a_i / noise_i`, the posterior mean of the
+    /// whitened inducing variables that unit targets give, moved by Sherman-Morrison with each
+    /// observation. Empty for the exact back end.
     unit_inducing_mean: Vec<f64>,
 }
 
@@ -98,7 +99,7 @@ impl SampleMeanOffset {
         Some(SampleMeanOffset {
             target_sum: gp.target_sum(),
             unit_mean,
-            unit_whitened,
+            unit_whitened: Vec::new(),
             unit_inducing_mean,
         })
     }
@@ -122,18 +123,20 @@ fn inducing_mean(b_factor: MatRef<'_, f64>, information: &[f64], par: Par) -> Ve
 }
 
 impl GridPosterior {
-    /// After the back end absorbed the sample `value` at a point with row `row`: conditions
-    /// the unit targets on it too (`unit_innovation` is the unit target's whitened residual
-    /// `(1 - predicted) / pivot`, `cross_column` the grid's `Sigma(G, x) / pivot`), then moves
-    /// the offset to the new sample mean. Does nothing unless the offset follows the sample
-    /// mean.
+    /// After the back end absorbed the sample `value`: conditions the unit targets on it too
+    /// (`unit_innovation` is the unit target's whitened residual `(1 - predicted) / pivot`,
+    /// `cross_column` the grid's `Sigma(G, x) / pivot`, `pivot^2` the sample's predictive
+    /// variance with noise), then moves the offset to the new sample mean. Does nothing
+    /// unless the offset follows the sample mean.
+    ///
+    /// The sparse back end moves `E_1[v]` by Sherman-Morrison with the direction `t = B^-1 a`
+    /// of its factor update: `E_1' = E_1 + t (1 - a^T E_1) / (noise + q)`, `O(M)`.
     pub(super) fn follow_sample_mean(
         &mut self,
-        row: &[f64],
         cross_column: &[f64],
         unit_innovation: f64,
         value: f64,
-        noise_variance: f64,
+        pivot: f64,
     ) {
         let n_samples = self.n_conditioning();
         let Some(offset) = self.sample_mean.as_mut() else {
@@ -145,12 +148,10 @@ impl GridPosterior {
         match &self.conditioning {
             Conditioning::Exact { .. } => offset.unit_whitened.push(unit_innovation),
             Conditioning::Sparse(sparse) => {
-                let weight = 1.0 / noise_variance;
-                for (info, &a) in offset.unit_whitened.iter_mut().zip(row) {
-                    *info += a * weight;
+                let weight = unit_innovation / pivot;
+                for (mean, &t) in offset.unit_inducing_mean.iter_mut().zip(&sparse.direction) {
+                    *mean += t * weight;
                 }
-                offset.unit_inducing_mean =
-                    inducing_mean(sparse.b_factor.as_ref(), &offset.unit_whitened, self.par);
             }
         }
         offset.target_sum += value;
@@ -167,9 +168,7 @@ impl GridPosterior {
                     *z -= shift * unit;
                 }
             }
-            Conditioning::Sparse(sparse) => {
-                sparse.shift_targets(shift, &offset.unit_whitened, &offset.unit_inducing_mean)
-            }
+            Conditioning::Sparse(sparse) => sparse.shift_targets(shift, &offset.unit_inducing_mean),
         }
     }
 }

@@ -3,7 +3,8 @@
 
 use pmcts_gp::{
     ExactGp, FitOptions, GpError, GridPosterior, Hyperparameter, InducingSelection, Kernel,
-    KernelKind, PredictiveVariance, SequentialConditioner, SparseGp, select_inducing_points,
+    KernelKind, PredictiveVariance, PriorMean, SequentialConditioner, SparseGp,
+    select_inducing_points,
 };
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -477,4 +478,120 @@ fn sparse_grid_errors_are_typed_and_leave_the_posterior_unchanged() {
     );
     assert!(scratch.add_point(&[0.0, 0.0, 0.0]).is_err());
     assert!(scratch.is_empty());
+}
+
+/// 40 samples to fit on, then `extra` more streamed one by one, all from the smooth field, with
+/// 25 inducing points chosen from the first ones.
+fn long_stream(extra: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let (x, y) = smooth_data(65, 40 + extra);
+    let kernel = Kernel::ard(KernelKind::Matern52, 0.7, &[1.8, 2.4]).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let inducing = select_inducing_points(
+        &kernel,
+        &x[..80],
+        2,
+        25,
+        InducingSelection::GreedyVariance,
+        &mut rng,
+    )
+    .unwrap();
+    (x, y, inducing)
+}
+
+#[test]
+fn a_long_stream_of_in_place_updates_stays_on_the_batch_fit() {
+    // The factor is updated in place and E[v] (and, with a sample-mean prior, the unit
+    // targets' E_1[v]) by Sherman-Morrison, never re-solved: 400 samples must not drift.
+    let points = grid(6);
+    let (x, y, inducing) = long_stream(400);
+    for prior_mean in [PriorMean::Zero, PriorMean::SampleMean] {
+        let options = FitOptions {
+            prior_mean,
+            ..FitOptions::default()
+        };
+        let first = sparse_fit(&x[..80], &y[..40], &inducing, options);
+        let mut streamed = GridPosterior::from_sparse(&first, &points).unwrap();
+        for (point, &value) in x[80..].chunks(2).zip(&y[40..]) {
+            streamed.observe_point(point, value).unwrap();
+        }
+        let batch =
+            GridPosterior::from_sparse(&sparse_fit(&x, &y, &inducing, options), &points).unwrap();
+        assert_eq!(streamed.n_conditioning(), 440);
+        let (mean_s, covariance_s) = moments(&streamed);
+        let (mean_b, covariance_b) = moments(&batch);
+        let mean_error = max_abs_diff(&mean_s, &mean_b);
+        let covariance_error = max_abs_diff(&covariance_s, &covariance_b);
+        assert!(
+            mean_error < 1e-9 && covariance_error < 1e-9,
+            "{prior_mean:?}: mean {mean_error:e}, covariance {covariance_error:e}"
+        );
+        let (offset_s, offset_b) = (streamed.output_transform().0, batch.output_transform().0);
+        assert!(
+            (offset_s - offset_b).abs() < 1e-12,
+            "{prior_mean:?}: offset"
+        );
+        // The predictor reads E[v] and L_B.
+        let probes = [0.3, 9.1, 4.4, 4.6, 7.7, 1.2];
+        let (mut mean_a, mut variance_a) = ([0.0; 3], [0.0; 3]);
+        let (mut mean_c, mut variance_c) = ([0.0; 3], [0.0; 3]);
+        streamed
+            .predictor()
+            .mean_and_variance(&probes, &mut mean_a, &mut variance_a)
+            .unwrap();
+        batch
+            .predictor()
+            .mean_and_variance(&probes, &mut mean_c, &mut variance_c)
+            .unwrap();
+        assert!(max_abs_diff(&mean_a, &mean_c) < 1e-9);
+        assert!(max_abs_diff(&variance_a, &variance_c) < 1e-9);
+    }
+}
+
+#[test]
+fn the_same_observations_give_the_same_bits() {
+    let points = grid(5);
+    let (x, y, inducing) = long_stream(30);
+    let first = sparse_fit(&x[..80], &y[..40], &inducing, FitOptions::default());
+    let run = || {
+        let mut posterior = GridPosterior::from_sparse(&first, &points).unwrap();
+        for (point, &value) in x[80..].chunks(2).zip(&y[40..]) {
+            posterior.observe_point(point, value).unwrap();
+        }
+        let (mean, covariance) = moments(&posterior);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        (bits(&mean), bits(&covariance))
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn an_update_that_could_overflow_is_refused_and_changes_nothing() {
+    // A noise variance of 1e-300 would put entries of 1e300 and more into the precision of
+    // the inducing variables; the check before the in-place factor update refuses it.
+    let points = grid(4);
+    let (x, y) = smooth_data(66, 30);
+    let gp = sparse_fit(&x, &y, &x[..12], FitOptions::default());
+    let mut posterior = GridPosterior::from_sparse(&gp, &points).unwrap();
+    let before = moments(&posterior);
+    let n = posterior.n_conditioning();
+    assert_eq!(
+        posterior.observe_point_with_noise(&[2.0, 3.0], 0.4, 1e-300),
+        Err(GpError::NotPositiveDefinite { pivot: n })
+    );
+    assert_eq!(
+        posterior.observe_grid_with_noise(5, 0.4, 1e-300),
+        Err(GpError::NotPositiveDefinite { pivot: n })
+    );
+    assert_eq!(moments(&posterior), before);
+    assert_eq!(posterior.n_conditioning(), n);
+    // And the posterior still observes as one that was never asked.
+    let mut fresh = GridPosterior::from_sparse(&gp, &points).unwrap();
+    posterior.observe_point(&[2.0, 3.0], 0.4).unwrap();
+    fresh.observe_point(&[2.0, 3.0], 0.4).unwrap();
+    assert_eq!(moments(&posterior), moments(&fresh));
+    // A small noise that keeps the magnitudes representable is absorbed.
+    posterior
+        .observe_point_with_noise(&[6.0, 1.0], 0.2, 1e-12)
+        .unwrap();
+    assert!(posterior.variance(0).is_finite());
 }
