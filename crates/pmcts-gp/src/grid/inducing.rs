@@ -18,7 +18,10 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 use crate::error::{GpError, Hyperparameter};
 use crate::grid::offset::SampleMeanOffset;
 use crate::grid::{Conditioning, GridFrame, GridPosterior};
-use crate::linalg::{solve_lower_transpose_vector, solve_lower_vector, update_and_solve};
+use crate::linalg::{
+    solve_lower_by_columns, solve_lower_transpose_by_columns, solve_lower_transpose_vector,
+    solve_lower_vector, update_and_solve,
+};
 use crate::math;
 use crate::sparse::SparseGp;
 
@@ -128,7 +131,7 @@ impl InducingConditioning {
             &mut self.direction,
             &mut self.residual,
         );
-        solve_lower_transpose_vector(self.b_factor.as_ref(), &mut self.direction, par);
+        solve_lower_transpose_by_columns(self.b_factor.as_ref(), &mut self.direction);
         let inflation = 1.0 + variance / noise_variance;
         for t in &mut self.direction {
             *t *= inflation;
@@ -278,7 +281,7 @@ impl GridPosterior {
             sparse.n_inducing,
             false,
         );
-        solve_lower_vector(sparse.kuu_factor.as_ref(), out, self.par);
+        solve_lower_by_columns(sparse.kuu_factor.as_ref(), out);
     }
 
     /// Observes `value` (target units) at `x`, whose `a_x = L_uu^-1 k(Z, x)` is `whitened`,
