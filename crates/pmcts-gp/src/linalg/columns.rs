@@ -1,14 +1,16 @@
 //! Triangular solves of one vector against a lower-triangular factor, by columns: each reads
 //! rows `>= j` of column `j` once, as one contiguous stream, and nothing of the strict upper
 //! triangle. For a factor far larger than the caches (the sparse back end's `M x M` factors)
-//! that is the least memory traffic a solve can have; the loops are plain so that the compiler
-//! vectorises them, in a fixed order of operations.
+//! that is the least memory traffic a solve can have. The loops run on the widest vectors the
+//! processor has (`pulp`'s run-time dispatch, fused multiply-adds where it has them), in a
+//! fixed order of operations for a given instruction set, like faer's kernels.
 
 use faer::MatRef;
+use pulp::{Simd, WithSimd};
 
 /// Rows `from..` of column `j` of `lower` as a slice.
 #[inline]
-fn column_from(lower: MatRef<'_, f64>, j: usize, from: usize) -> &[f64] {
+pub(super) fn column_from(lower: MatRef<'_, f64>, j: usize, from: usize) -> &[f64] {
     &lower
         .col(j)
         .try_as_col_major()
@@ -24,30 +26,108 @@ fn column_from(lower: MatRef<'_, f64>, j: usize, from: usize) -> &[f64] {
 pub(crate) fn solve_lower_by_columns(lower: MatRef<'_, f64>, rhs: &mut [f64]) {
     let n = rhs.len();
     assert!(lower.nrows() == n && lower.ncols() == n, "an n x n factor");
-    for j in 0..n {
-        let (pivot, below) = column_from(lower, j, j).split_first().expect("row j");
-        let x = rhs[j] / pivot;
-        rhs[j] = x;
-        for (r, &l) in rhs[j + 1..].iter_mut().zip(below) {
-            *r -= x * l;
-        }
-    }
+    pulp::Arch::new().dispatch(Forward { lower, rhs });
 }
 
 /// Solves `L^T x = b` in place (`rhs` holds `b`), as backward substitution by columns: `x_j
-/// = (b_j - L[j+1.., j] . x[j+1..]) / L[j, j]`, the dot product as [`crate::math::dot`] sums
-/// it. `O(n^2)`.
+/// = (b_j - L[j+1.., j] . x[j+1..]) / L[j, j]`. `O(n^2)`.
 ///
 /// # Panics
 /// When `lower` is not `rhs.len()` square or its columns are not contiguous.
 pub(crate) fn solve_lower_transpose_by_columns(lower: MatRef<'_, f64>, rhs: &mut [f64]) {
     let n = rhs.len();
     assert!(lower.nrows() == n && lower.ncols() == n, "an n x n factor");
-    for j in (0..n).rev() {
-        let (pivot, below) = column_from(lower, j, j).split_first().expect("row j");
-        let (head, later) = rhs.split_at_mut(j + 1);
-        head[j] = (head[j] - crate::math::dot(below, later)) / pivot;
+    pulp::Arch::new().dispatch(Backward { lower, rhs });
+}
+
+/// The arguments of [`solve_lower_by_columns`], run once per instruction set by `pulp`.
+struct Forward<'a> {
+    lower: MatRef<'a, f64>,
+    rhs: &'a mut [f64],
+}
+
+impl WithSimd for Forward<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        let Self { lower, rhs } = self;
+        for j in 0..rhs.len() {
+            let (pivot, below) = column_from(lower, j, j).split_first().expect("row j");
+            let x = rhs[j] / pivot;
+            rhs[j] = x;
+            axpy(simd, -x, below, &mut rhs[j + 1..]);
+        }
     }
+}
+
+/// The arguments of [`solve_lower_transpose_by_columns`], run once per instruction set.
+struct Backward<'a> {
+    lower: MatRef<'a, f64>,
+    rhs: &'a mut [f64],
+}
+
+impl WithSimd for Backward<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        let Self { lower, rhs } = self;
+        for j in (0..rhs.len()).rev() {
+            let (pivot, below) = column_from(lower, j, j).split_first().expect("row j");
+            let (head, later) = rhs.split_at_mut(j + 1);
+            head[j] = (head[j] - dot(simd, below, later)) / pivot;
+        }
+    }
+}
+
+/// `y += alpha x` (equal lengths), by fused multiply-adds.
+#[inline(always)]
+pub(super) fn axpy<S: Simd>(simd: S, alpha: f64, x: &[f64], y: &mut [f64]) {
+    let (x_head, x_tail) = S::as_simd_f64s(x);
+    let (y_head, y_tail) = S::as_mut_simd_f64s(y);
+    let alpha = simd.splat_f64s(alpha);
+    for (y, &x) in y_head.iter_mut().zip(x_head) {
+        *y = simd.mul_add_f64s(alpha, x, *y);
+    }
+    if !y_tail.is_empty() {
+        let x = simd.partial_load_f64s(x_tail);
+        let y = simd.partial_load_f64s(y_tail);
+        simd.partial_store_f64s(y_tail, simd.mul_add_f64s(alpha, x, y));
+    }
+}
+
+/// `a . b` (equal lengths) in four vector partial sums, in a fixed order.
+#[inline(always)]
+pub(super) fn dot<S: Simd>(simd: S, a: &[f64], b: &[f64]) -> f64 {
+    let (a_head, a_tail) = S::as_simd_f64s(a);
+    let (b_head, b_tail) = S::as_simd_f64s(b);
+    let zero = simd.splat_f64s(0.0);
+    let mut partial = [zero; 4];
+    let blocks = a_head.len() / 4 * 4;
+    for (x, y) in a_head[..blocks]
+        .chunks_exact(4)
+        .zip(b_head[..blocks].chunks_exact(4))
+    {
+        for lane in 0..4 {
+            partial[lane] = simd.mul_add_f64s(x[lane], y[lane], partial[lane]);
+        }
+    }
+    for (lane, (&x, &y)) in a_head[blocks..].iter().zip(&b_head[blocks..]).enumerate() {
+        partial[lane] = simd.mul_add_f64s(x, y, partial[lane]);
+    }
+    if !a_tail.is_empty() {
+        let (x, y) = (
+            simd.partial_load_f64s(a_tail),
+            simd.partial_load_f64s(b_tail),
+        );
+        partial[3] = simd.mul_add_f64s(x, y, partial[3]);
+    }
+    let sum = simd.add_f64s(
+        simd.add_f64s(partial[0], partial[1]),
+        simd.add_f64s(partial[2], partial[3]),
+    );
+    simd.reduce_sum_f64s(sum)
 }
 
 #[cfg(test)]

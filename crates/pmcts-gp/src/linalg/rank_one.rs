@@ -31,6 +31,7 @@
 
 use faer::MatMut;
 use faer::reborrow::ReborrowMut;
+use pulp::{Simd, WithSimd};
 
 /// Replaces the lower-triangular factor `L` of `B` (`lower`, `n x n`; only rows `>= j` of
 /// column `j` are read or written, the strict upper triangle is left as it is) by the factor
@@ -44,7 +45,7 @@ use faer::reborrow::ReborrowMut;
 /// # Panics
 /// When the lengths do not agree, or `lower`'s columns are not contiguous.
 pub(crate) fn update_and_solve(
-    mut lower: MatMut<'_, f64>,
+    lower: MatMut<'_, f64>,
     a: &[f64],
     scale: f64,
     solved: &mut [f64],
@@ -56,42 +57,94 @@ pub(crate) fn update_and_solve(
         solved.len() == n && residual.len() == n,
         "one value per row"
     );
-    // The residual of L p = x, x = scale a.
-    for (w, &value) in residual.iter_mut().zip(a) {
-        *w = scale * value;
+    pulp::Arch::new().dispatch(UpdateAndSolve {
+        lower,
+        a,
+        scale,
+        solved,
+        residual,
+    })
+}
+
+/// The arguments of [`update_and_solve`], run once per instruction set by `pulp`.
+struct UpdateAndSolve<'a> {
+    lower: MatMut<'a, f64>,
+    a: &'a [f64],
+    scale: f64,
+    solved: &'a mut [f64],
+    residual: &'a mut [f64],
+}
+
+impl WithSimd for UpdateAndSolve<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> f64 {
+        let Self {
+            mut lower,
+            a,
+            scale,
+            solved,
+            residual,
+        } = self;
+        // The residual of L p = x, x = scale a.
+        for (w, &value) in residual.iter_mut().zip(a) {
+            *w = scale * value;
+        }
+        let (mut alpha, mut sigma, mut variance) = (1.0, 0.0, 0.0);
+        for j in 0..a.len() {
+            let column = lower
+                .rb_mut()
+                .col_mut(j)
+                .try_as_col_major_mut()
+                .expect("contiguous columns")
+                .as_slice_mut();
+            let (pivot, below) = column[j..].split_first_mut().expect("row j");
+            let p = residual[j] / *pivot;
+            let squared = 1.0 + alpha * p * p;
+            let gamma = crate::math::sqrt(squared);
+            let beta = alpha * p / gamma;
+            alpha /= squared;
+            update_column(simd, below, &mut residual[j + 1..], gamma, beta, p);
+            *pivot *= gamma;
+            let s = p / scale;
+            variance += s * s;
+            let y = (s - p * sigma) / gamma;
+            sigma += beta * y;
+            solved[j] = y;
+        }
+        variance
     }
-    let (mut alpha, mut sigma, mut variance) = (1.0, 0.0, 0.0);
-    for j in 0..n {
-        let column = lower
-            .rb_mut()
-            .col_mut(j)
-            .try_as_col_major_mut()
-            .expect("contiguous columns")
-            .as_slice_mut();
-        let (pivot, below) = column[j..].split_first_mut().expect("row j");
-        let p = residual[j] / *pivot;
-        let squared = 1.0 + alpha * p * p;
-        let gamma = crate::math::sqrt(squared);
-        let beta = alpha * p / gamma;
-        alpha /= squared;
-        update_column(below, &mut residual[j + 1..], gamma, beta, p);
-        *pivot *= gamma;
-        let s = p / scale;
-        variance += s * s;
-        let y = (s - p * sigma) / gamma;
-        sigma += beta * y;
-        solved[j] = y;
-    }
-    variance
 }
 
 /// One column below its pivot (`below = L[j+1.., j]`, `w` the residual's matching rows):
 /// `w -= p below`, then `below = gamma below + beta w` (the new `w`).
 #[inline(always)]
-fn update_column(below: &mut [f64], residual: &mut [f64], gamma: f64, beta: f64, p: f64) {
-    for (value, w) in below.iter_mut().zip(residual.iter_mut()) {
-        *w -= p * *value;
-        *value = gamma * *value + beta * *w;
+fn update_column<S: Simd>(
+    simd: S,
+    below: &mut [f64],
+    residual: &mut [f64],
+    gamma: f64,
+    beta: f64,
+    p: f64,
+) {
+    let (values, values_tail) = S::as_mut_simd_f64s(below);
+    let (sums, sums_tail) = S::as_mut_simd_f64s(residual);
+    let (minus_p, gamma, beta) = (
+        simd.splat_f64s(-p),
+        simd.splat_f64s(gamma),
+        simd.splat_f64s(beta),
+    );
+    for (value, w) in values.iter_mut().zip(sums.iter_mut()) {
+        *w = simd.mul_add_f64s(minus_p, *value, *w);
+        *value = simd.mul_add_f64s(gamma, *value, simd.mul_f64s(beta, *w));
+    }
+    if !values_tail.is_empty() {
+        let value = simd.partial_load_f64s(values_tail);
+        let w = simd.mul_add_f64s(minus_p, value, simd.partial_load_f64s(sums_tail));
+        simd.partial_store_f64s(sums_tail, w);
+        let value = simd.mul_add_f64s(gamma, value, simd.mul_f64s(beta, w));
+        simd.partial_store_f64s(values_tail, value);
     }
 }
 
