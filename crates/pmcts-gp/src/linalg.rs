@@ -17,7 +17,7 @@ use faer::{MatMut, MatRef, Par};
 mod columns;
 mod rank_one;
 
-pub(crate) use columns::{solve_lower_by_columns, solve_lower_transpose_by_columns};
+pub(crate) use columns::solve_lower_transpose_by_columns;
 pub(crate) use rank_one::update_and_solve;
 
 /// Cholesky factorisation of the lower triangle of `matrix` in place; on failure returns the

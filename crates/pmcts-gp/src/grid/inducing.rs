@@ -19,8 +19,8 @@ use crate::error::{GpError, Hyperparameter};
 use crate::grid::offset::SampleMeanOffset;
 use crate::grid::{Conditioning, GridFrame, GridPosterior};
 use crate::linalg::{
-    solve_lower_by_columns, solve_lower_transpose_by_columns, solve_lower_transpose_vector,
-    solve_lower_vector, update_and_solve,
+    solve_lower_transpose_by_columns, solve_lower_transpose_vector, solve_lower_vector,
+    update_and_solve,
 };
 use crate::math;
 use crate::sparse::SparseGp;
@@ -281,7 +281,7 @@ impl GridPosterior {
             sparse.n_inducing,
             false,
         );
-        solve_lower_by_columns(sparse.kuu_factor.as_ref(), out);
+        solve_lower_vector(sparse.kuu_factor.as_ref(), out, self.par);
     }
 
     /// Observes `value` (target units) at `x`, whose `a_x = L_uu^-1 k(Z, x)` is `whitened`,

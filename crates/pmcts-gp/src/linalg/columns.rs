@@ -1,32 +1,22 @@
-//! Triangular solves of one vector against a lower-triangular factor, by columns: each reads
-//! rows `>= j` of column `j` once, as one contiguous stream, and nothing of the strict upper
-//! triangle. For a factor far larger than the caches (the sparse back end's `M x M` factors)
-//! that is the least memory traffic a solve can have. The loops run on the widest vectors the
-//! processor has (`pulp`'s run-time dispatch, fused multiply-adds where it has them), in a
-//! fixed order of operations for a given instruction set, like faer's kernels.
+//! The backward solve `L^T x = b` of one vector against a lower-triangular factor, by
+//! columns: it reads rows `>= j` of column `j` once, as one contiguous stream (a dot product
+//! with the part of `x` already solved), and nothing of the strict upper triangle. The loop
+//! runs on the widest vectors the processor has (`pulp`'s run-time dispatch, fused
+//! multiply-adds where it has them), in a fixed order of operations for a given instruction
+//! set, like faer's kernels. (For the forward solve faer's blocked kernel measured faster on
+//! the sparse back end's factor, so there is none here.)
 
 use faer::MatRef;
 use pulp::{Simd, WithSimd};
 
 /// Rows `from..` of column `j` of `lower` as a slice.
 #[inline]
-pub(super) fn column_from(lower: MatRef<'_, f64>, j: usize, from: usize) -> &[f64] {
+fn column_from(lower: MatRef<'_, f64>, j: usize, from: usize) -> &[f64] {
     &lower
         .col(j)
         .try_as_col_major()
         .expect("contiguous columns")
         .as_slice()[from..]
-}
-
-/// Solves `L x = b` in place (`rhs` holds `b`), as forward substitution by columns: `x_j =
-/// r_j / L[j, j]`, then `r -= x_j L[j+1.., j]`. `O(n^2)`.
-///
-/// # Panics
-/// When `lower` is not `rhs.len()` square or its columns are not contiguous.
-pub(crate) fn solve_lower_by_columns(lower: MatRef<'_, f64>, rhs: &mut [f64]) {
-    let n = rhs.len();
-    assert!(lower.nrows() == n && lower.ncols() == n, "an n x n factor");
-    pulp::Arch::new().dispatch(Forward { lower, rhs });
 }
 
 /// Solves `L^T x = b` in place (`rhs` holds `b`), as backward substitution by columns: `x_j
@@ -38,27 +28,6 @@ pub(crate) fn solve_lower_transpose_by_columns(lower: MatRef<'_, f64>, rhs: &mut
     let n = rhs.len();
     assert!(lower.nrows() == n && lower.ncols() == n, "an n x n factor");
     pulp::Arch::new().dispatch(Backward { lower, rhs });
-}
-
-/// The arguments of [`solve_lower_by_columns`], run once per instruction set by `pulp`.
-struct Forward<'a> {
-    lower: MatRef<'a, f64>,
-    rhs: &'a mut [f64],
-}
-
-impl WithSimd for Forward<'_> {
-    type Output = ();
-
-    #[inline(always)]
-    fn with_simd<S: Simd>(self, simd: S) {
-        let Self { lower, rhs } = self;
-        for j in 0..rhs.len() {
-            let (pivot, below) = column_from(lower, j, j).split_first().expect("row j");
-            let x = rhs[j] / pivot;
-            rhs[j] = x;
-            axpy(simd, -x, below, &mut rhs[j + 1..]);
-        }
-    }
 }
 
 /// The arguments of [`solve_lower_transpose_by_columns`], run once per instruction set.
@@ -81,25 +50,9 @@ impl WithSimd for Backward<'_> {
     }
 }
 
-/// `y += alpha x` (equal lengths), by fused multiply-adds.
-#[inline(always)]
-pub(super) fn axpy<S: Simd>(simd: S, alpha: f64, x: &[f64], y: &mut [f64]) {
-    let (x_head, x_tail) = S::as_simd_f64s(x);
-    let (y_head, y_tail) = S::as_mut_simd_f64s(y);
-    let alpha = simd.splat_f64s(alpha);
-    for (y, &x) in y_head.iter_mut().zip(x_head) {
-        *y = simd.mul_add_f64s(alpha, x, *y);
-    }
-    if !y_tail.is_empty() {
-        let x = simd.partial_load_f64s(x_tail);
-        let y = simd.partial_load_f64s(y_tail);
-        simd.partial_store_f64s(y_tail, simd.mul_add_f64s(alpha, x, y));
-    }
-}
-
 /// `a . b` (equal lengths) in four vector partial sums, in a fixed order.
 #[inline(always)]
-pub(super) fn dot<S: Simd>(simd: S, a: &[f64], b: &[f64]) -> f64 {
+fn dot<S: Simd>(simd: S, a: &[f64], b: &[f64]) -> f64 {
     let (a_head, a_tail) = S::as_simd_f64s(a);
     let (b_head, b_tail) = S::as_simd_f64s(b);
     let zero = simd.splat_f64s(0.0);
@@ -137,11 +90,11 @@ mod tests {
     use faer::{Mat, Par};
     use proptest::prelude::*;
 
-    use crate::linalg::{solve_lower_transpose_vector, solve_lower_vector};
+    use crate::linalg::solve_lower_transpose_vector;
 
     proptest! {
         #[test]
-        fn column_solves_agree_with_faers(n in 1usize..90, seed in 0u64..1000) {
+        fn the_column_solve_agrees_with_faers(n in 1usize..90, seed in 0u64..1000) {
             let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
             let mut next = move || {
                 state ^= state << 13;
@@ -158,14 +111,10 @@ mod tests {
             });
             let clean = Mat::from_fn(n, n, |i, j| if i >= j { lower[(i, j)] } else { 0.0 });
             let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
-            let (mut ours, mut faers) = (b.clone(), b.clone());
-            solve_lower_by_columns(lower.as_ref(), &mut ours);
-            solve_lower_vector(clean.as_ref(), &mut faers, Par::Seq);
             let close = |x: &[f64], y: &[f64]| {
                 let scale = y.iter().fold(1.0f64, |m, v| m.max(v.abs()));
                 x.iter().zip(y).all(|(a, b)| (a - b).abs() <= 1e-12 * scale)
             };
-            prop_assert!(close(&ours, &faers), "forward");
             let (mut ours, mut faers) = (b.clone(), b);
             solve_lower_transpose_by_columns(lower.as_ref(), &mut ours);
             solve_lower_transpose_vector(clean.as_ref(), &mut faers, Par::Seq);
