@@ -307,6 +307,34 @@ fn updates() {
             times[UPDATE_RUNS - 1]
         );
     }
+    update_bound(INDUCING, grid.len());
+}
+
+/// The memory-traffic bound of the sparse update with `n_inducing` inducing points on `m` grid
+/// cells: the bytes one sample reads and writes (`L_uu`'s lower triangle read by the solve for
+/// `a`; `L_B`'s read and written by the in-place update and read again by the backward
+/// solve; `A_G` read for the grid's cross-covariance; the `m x m` covariance read and
+/// written by the downdate) over this machine's read bandwidth from a buffer of the working
+/// set's size (the four matrices once each) and from one of a sixteenth of it.
+fn update_bound(n_inducing: usize, m: usize) {
+    let triangle = n_inducing * (n_inducing + 1) / 2 * 8;
+    let (cross, covariance) = (n_inducing * m * 8, m * m * 8);
+    let bytes = 4 * triangle + cross + 2 * covariance;
+    let working_set = 2 * triangle + cross + covariance;
+    let megabytes = |b: usize| b as f64 / 1e6;
+    println!(
+        "\nsparse update: {:.1} MB read or written per sample, working set {:.1} MB",
+        megabytes(bytes),
+        megabytes(working_set)
+    );
+    for size in [working_set, working_set / 16] {
+        let bandwidth = pmcts_benches::machine::read_bandwidth_gbs(size);
+        println!(
+            "read bandwidth from {:.1} MB: {bandwidth:.1} GB/s, bound {:.2} ms per sample",
+            megabytes(size),
+            1e3 * bytes as f64 / (bandwidth * 1e9)
+        );
+    }
 }
 
 fn maps() {
