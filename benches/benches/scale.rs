@@ -10,6 +10,7 @@
 //! cargo bench -p pmcts-benches --bench scale                 # the cost tables (~10 min)
 //! cargo bench -p pmcts-benches --bench scale -- mission      # one 10,000-sample mission
 //! cargo bench -p pmcts-benches --bench scale -- quick        # n up to 2,000 only
+//! cargo bench -p pmcts-benches --bench scale -- update       # the per-sample update alone
 //! cargo bench -p pmcts-benches --bench scale -- accuracy DIR # exact and sparse maps from
 //!                                                            # the samples of DIR's trials
 //! ```
@@ -277,6 +278,65 @@ fn cost_tables(sample_counts: &[usize]) {
     );
 }
 
+/// The per-sample update alone (`GridPosterior::observe_point` on the 30 x 30 planning grid):
+/// sparse at n = 10,000 (M = 1,000) and exact at n = 1,000 and 2,000, each the median of
+/// [`UPDATE_RUNS`] runs of [`update_seconds`] (the spread of the runs alongside).
+fn updates() {
+    const UPDATE_RUNS: usize = 9;
+    println!("## Update per sample (30 x 30 planning grid, median of {UPDATE_RUNS} runs)\n");
+    println!("| model | n | M | samples per run | median (ms) | fastest (ms) | slowest (ms) |");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
+    let grid = world(30).planning_grid();
+    for (n, sparse) in [(10_000, true), (1_000, false), (2_000, false)] {
+        let (inputs, targets) = samples(n);
+        let posterior = posterior(&inputs, &targets, sparse, &grid);
+        let count = if sparse { 50 } else { 20 };
+        let mut times: Vec<f64> = (0..UPDATE_RUNS)
+            .map(|_| 1e3 * update_seconds(&posterior, count))
+            .collect();
+        times.sort_by(f64::total_cmp);
+        let (label, inducing) = if sparse {
+            ("sparse", INDUCING.to_string())
+        } else {
+            ("exact", "-".to_owned())
+        };
+        println!(
+            "| {label} | {n} | {inducing} | {count} | {:.3} | {:.3} | {:.3} |",
+            times[UPDATE_RUNS / 2],
+            times[0],
+            times[UPDATE_RUNS - 1]
+        );
+    }
+    update_bound(INDUCING, grid.len());
+}
+
+/// The memory-traffic bound of the sparse update with `n_inducing` inducing points on `m` grid
+/// cells: the bytes one sample reads and writes (`L_uu`'s lower triangle read by the solve for
+/// `a`; `L_B`'s read and written by the in-place update and read again by the backward
+/// solve; `A_G` read for the grid's cross-covariance; the `m x m` covariance read and
+/// written by the downdate) over this machine's read bandwidth from a buffer of the working
+/// set's size (the four matrices once each) and from one of a sixteenth of it.
+fn update_bound(n_inducing: usize, m: usize) {
+    let triangle = n_inducing * (n_inducing + 1) / 2 * 8;
+    let (cross, covariance) = (n_inducing * m * 8, m * m * 8);
+    let bytes = 4 * triangle + cross + 2 * covariance;
+    let working_set = 2 * triangle + cross + covariance;
+    let megabytes = |b: usize| b as f64 / 1e6;
+    println!(
+        "\nsparse update: {:.1} MB read or written per sample, working set {:.1} MB",
+        megabytes(bytes),
+        megabytes(working_set)
+    );
+    for size in [working_set, working_set / 16] {
+        let bandwidth = pmcts_benches::machine::read_bandwidth_gbs(size);
+        println!(
+            "read bandwidth from {:.1} MB: {bandwidth:.1} GB/s, bound {:.2} ms per sample",
+            megabytes(size),
+            1e3 * bytes as f64 / (bandwidth * 1e9)
+        );
+    }
+}
+
 fn maps() {
     println!("\n## Full-resolution map (360 x 360 = 129,600 cells)\n");
     println!("| model | centres | mean (s) | mean and std (s) |");
@@ -476,6 +536,7 @@ fn main() {
         "mission" => mission(),
         "quick" => cost_tables(&[1_000, 2_000]),
         "map" => maps(),
+        "update" => updates(),
         "accuracy" => {
             let dir = std::env::args()
                 .skip(1)
@@ -490,7 +551,7 @@ fn main() {
         }
         // A filter for the other benchmarks (`cargo bench -p pmcts-benches -- FILTER`).
         other => println!(
-            "scale: no part named {other:?} (mission, quick, map, accuracy DIR): nothing run"
+            "scale: no part named {other:?} (mission, quick, map, update, accuracy DIR): nothing run"
         ),
     }
 }
