@@ -893,7 +893,8 @@ fn warm_update(
     Ok((hyperparameters, outcome, inducing))
 }
 
-/// The hyperparameter search of `config` from `gp`'s current values alone (no random restarts):
+/// The hyperparameter search of `config` from `gp`'s current values alone (no random restarts,
+/// at most `long_refit_iterations` iterations):
 /// the fitted hyperparameters and [`ModelUpdate::Applied`], or the values before the search
 /// and [`ModelUpdate::RefitFailed`] when it fails.
 fn warm_fit<G: FittedModel>(
@@ -909,6 +910,7 @@ fn warm_fit<G: FittedModel>(
     let search = HyperparameterSearch {
         relative_tolerance: 2.2e-9,
         gradient_tolerance: 1e-5,
+        max_iterations: config.long_refit_iterations,
         ..search(config, 0)
     };
     match gp.fit(rng, &search) {

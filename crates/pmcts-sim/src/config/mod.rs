@@ -289,6 +289,12 @@ pub struct GpConfig {
     /// that over the ten refits from 2,000 to 5,000 samples up to half of them can follow the
     /// robot.
     pub inducing_moves: f64,
+    /// With `long_refit = "warm"`: the iteration cap of a refit past `refit_max_samples`
+    /// samples (in place of `refit_max_iterations`). Default 5: the search starts at the
+    /// previous optimum and the samples grew by `refit_growth` since, so a few steps follow the
+    /// optimum from refit to refit, while each step of the sparse model's bound costs
+    /// `O(n M^2)` (about a second at n = 10,000 and M = 1,000, docs/performance.md).
+    pub long_refit_iterations: usize,
 }
 
 /// How a mission refits a model over more than `refit_max_samples` samples (see
@@ -298,8 +304,9 @@ pub struct GpConfig {
 pub enum LongRefit {
     /// A refit changes the map where the data say so and nowhere else. The hyperparameter
     /// search starts from the current values only (no random restarts, which could jump to
-    /// another optimum): the sparse model maximises its own evidence bound (VFE, Titsias 2009)
-    /// over all samples with its current inducing points, `O(n M^2)` per evaluation; the exact
+    /// another optimum) and takes at most `long_refit_iterations` steps: the sparse model
+    /// maximises its own evidence bound (VFE, Titsias 2009) over all samples with its current
+    /// inducing points, `O(n M^2)` per evaluation; the exact
     /// model its likelihood on `refit_max_samples` evenly spaced samples (`O(n^3)` would not
     /// stay bounded), which along a track 200 m apart with length scales of hundreds of
     /// metres or more keeps most of the information. The inducing points persist: the
@@ -378,6 +385,7 @@ impl Default for GpConfig {
             refit_growth: 1.1,
             long_refit: LongRefit::Warm,
             inducing_moves: 0.05,
+            long_refit_iterations: 5,
         }
     }
 }
@@ -629,6 +637,12 @@ impl MissionConfig {
                 format!("must be finite and >= 1, got {}", self.gp.refit_growth),
             ));
         }
+        at_least(
+            &gp,
+            "long_refit_iterations",
+            self.gp.long_refit_iterations,
+            1,
+        )?;
         if !(0.0..=1.0).contains(&self.gp.inducing_moves) {
             return Err(SimError::config(
                 format!("{gp}.inducing_moves"),
