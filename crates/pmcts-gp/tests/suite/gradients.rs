@@ -170,8 +170,16 @@ fn sparse_bound_gradient_holds_with_dense_inducing_points_and_little_noise() {
     let theta = [0.035_f64.ln(), 1_100.0_f64.ln(), 2e-4_f64.ln()];
     let fit = |t: &[f64]| {
         let kernel = Kernel::isotropic(KernelKind::Rbf, t[0].exp(), t[1].exp()).unwrap();
-        SparseGp::with_inducing(kernel, t[2].exp(), &x, 2, &y, &inducing, FitOptions::default())
-            .unwrap()
+        SparseGp::with_inducing(
+            kernel,
+            t[2].exp(),
+            &x,
+            2,
+            &y,
+            &inducing,
+            FitOptions::default(),
+        )
+        .unwrap()
     };
     let gp = fit(&theta);
     assert!(gp.jitter() > 0.0, "the case must need jitter");
@@ -182,7 +190,8 @@ fn sparse_bound_gradient_holds_with_dense_inducing_points_and_little_noise() {
         let (mut plus, mut minus) = (theta, theta);
         plus[p] += h;
         minus[p] -= h;
-        let numeric = (fit(&plus).log_marginal_likelihood() - fit(&minus).log_marginal_likelihood())
+        let numeric = (fit(&plus).log_marginal_likelihood()
+            - fit(&minus).log_marginal_likelihood())
             / (2.0 * h);
         assert!(
             (numeric - analytic[p]).abs() < 1e-3 * numeric.abs().max(1.0),
