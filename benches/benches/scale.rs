@@ -11,6 +11,7 @@
 //! cargo bench -p pmcts-benches --bench scale -- mission      # one 10,000-sample mission
 //! cargo bench -p pmcts-benches --bench scale -- quick        # n up to 2,000 only
 //! cargo bench -p pmcts-benches --bench scale -- update       # the per-sample update alone
+//! cargo bench -p pmcts-benches --bench scale -- refit        # the sparse model's refit
 //! cargo bench -p pmcts-benches --bench scale -- accuracy DIR # exact and sparse maps from
 //!                                                            # the samples of DIR's trials
 //! ```
@@ -337,6 +338,63 @@ fn update_bound(n_inducing: usize, m: usize) {
     }
 }
 
+/// The sparse model's refit (`scale -- refit`): one evaluation of its evidence bound (the
+/// model rebuilt with new hyperparameters, `O(n M^2)`) and of the bound's gradient at
+/// n = 2,000, 5,000 and 10,000 with M = 1,000, then a warm refit as a mission makes it past
+/// `refit_max_samples` (from the hyperparameters fitted on 10/11 of the samples, at most 5
+/// L-BFGS steps, scipy's stopping rules) on all n.
+fn refits() {
+    use pmcts_gp::HyperparameterSearch;
+    println!("## The sparse model's refit (M = {INDUCING})\n");
+    println!("| n | bound (s) | gradient (s) | warm refit (s) | evaluations |");
+    println!("|---:|---:|---:|---:|---:|");
+    for n in [2_000, 5_000, 10_000] {
+        let (inputs, targets) = samples(n);
+        let inducing = inducing_of(&inputs);
+        let build = |kernel: Kernel, noise: f64, count: usize| {
+            SparseGp::with_inducing(
+                kernel,
+                noise,
+                &inputs[..2 * count],
+                2,
+                &targets[..count],
+                &inducing,
+                FitOptions::default(),
+            )
+            .expect("sparse GP")
+        };
+        let bound = seconds(3, || {
+            black_box(build(kernel(), noise(), n).log_marginal_likelihood());
+        });
+        let gp = build(kernel(), noise(), n);
+        let mut gradient = [0.0; 3];
+        let gradient_time = seconds(3, || {
+            gp.log_marginal_likelihood_gradient(&mut gradient)
+                .expect("gradient");
+        });
+        let search = HyperparameterSearch {
+            restarts: 0,
+            max_iterations: 5,
+            relative_tolerance: 2.2e-9,
+            gradient_tolerance: 1e-5,
+            length_scale_bounds: (200.0, 5_000.0),
+            signal_variance_bounds: (1e-3, 10.0),
+            noise_variance_bounds: (1e-5, 0.1),
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut earlier = build(kernel(), noise(), n * 10 / 11);
+        earlier.fit_hyperparameters(&mut rng, &search).expect("fit");
+        let mut warm = build(earlier.kernel().clone(), earlier.noise_variance(), n);
+        let started = Instant::now();
+        let fit = warm.fit_hyperparameters(&mut rng, &search).expect("fit");
+        let refit = started.elapsed().as_secs_f64();
+        println!(
+            "| {n} | {bound:.2} | {gradient_time:.2} | {refit:.1} | {} |",
+            fit.n_evaluations
+        );
+    }
+}
+
 fn maps() {
     println!("\n## Full-resolution map (360 x 360 = 129,600 cells)\n");
     println!("| model | centres | mean (s) | mean and std (s) |");
@@ -537,6 +595,7 @@ fn main() {
         "quick" => cost_tables(&[1_000, 2_000]),
         "map" => maps(),
         "update" => updates(),
+        "refit" => refits(),
         "accuracy" => {
             let dir = std::env::args()
                 .skip(1)
@@ -551,7 +610,7 @@ fn main() {
         }
         // A filter for the other benchmarks (`cargo bench -p pmcts-benches -- FILTER`).
         other => println!(
-            "scale: no part named {other:?} (mission, quick, map, update, accuracy DIR): nothing run"
+            "scale: no part named {other:?} (mission, quick, map, update, refit, accuracy DIR): nothing run"
         ),
     }
 }
