@@ -290,8 +290,14 @@ mod tests {
         let mut solved = a.clone();
         solve_lower_vector(lower.as_ref(), &mut solved, Par::Seq);
         let expected_variance: f64 = solved.iter().map(|s| s * s).sum();
+        // Two orders of the same forward solve: they agree to rounding amplified by the
+        // conditioning of L (about 3e4 and more for the shapes without B >= I).
+        let variance_tolerance = match shape {
+            Shape::Precision | Shape::StiffPrecision => 1e-13,
+            Shape::NearlySingular | Shape::Graded => 1e-9,
+        };
         prop_assert!(
-            (variance - expected_variance).abs() <= 1e-13 * expected_variance,
+            (variance - expected_variance).abs() <= variance_tolerance * expected_variance,
             "{shape:?}, n = {n}: variance {variance} against {expected_variance}"
         );
         let x = Mat::from_fn(n, 1, |i, _| scale * a[i]);
@@ -328,19 +334,25 @@ mod tests {
         for j in 0..n {
             prop_assert!(updated[(j, j)] >= lower[(j, j)]);
         }
+        // Entrywise against faer's update and the fresh factor: to 1e-12 where B is well
+        // conditioned; elsewhere the factor's entries are as sensitive as B is ill-conditioned,
+        // so within 1e-6 or four times faer's own distance from the fresh factor.
+        let lower_part =
+            |m: &Mat<f64>| Mat::from_fn(n, n, |i, j| if i >= j { m[(i, j)] } else { 0.0 });
+        let distance = |a: &Mat<f64>, b: &Mat<f64>| {
+            max_abs((&lower_part(a) - &lower_part(b)).as_ref()) / max_abs(b.as_ref())
+        };
         let tolerance = match shape {
             Shape::Precision => 1e-12,
-            // The factor's entries are as sensitive as the matrix is ill-conditioned.
-            Shape::StiffPrecision | Shape::NearlySingular | Shape::Graded => 1e-6,
+            Shape::StiffPrecision | Shape::NearlySingular | Shape::Graded => {
+                1e-6f64.max(4.0 * distance(&by_faer, &fresh))
+            }
         };
         for reference in [&by_faer, &fresh] {
-            let lower_part =
-                |m: &Mat<f64>| Mat::from_fn(n, n, |i, j| if i >= j { m[(i, j)] } else { 0.0 });
-            let difference = max_abs((&lower_part(&updated) - &lower_part(reference)).as_ref())
-                / max_abs(reference.as_ref());
+            let difference = distance(&updated, reference);
             prop_assert!(
                 difference < tolerance,
-                "{shape:?}, n = {n}: factor {difference:e}"
+                "{shape:?}, n = {n}: factor {difference:e} (tolerance {tolerance:e})"
             );
         }
         // B^-1 a, for B >= I as in the back end (otherwise q, and the inflation 1 + scale^2
