@@ -238,7 +238,11 @@ pub fn draw_stability_curves(path: &Path, records: &[TrialRecord]) -> Result<(),
     draw_curves(path, records).map_err(|error| figure_error(path, &*error))
 }
 
-fn draw_curves(path: &Path, records: &[TrialRecord]) -> DrawResult {
+/// Every mission's `(samples, rmse)` metric points with its planner, and the planners in order
+/// of first appearance.
+type MissionCurves<'a> = (Vec<(&'a str, Vec<(f64, f64)>)>, Vec<&'a str>);
+
+fn mission_curves(records: &[TrialRecord]) -> MissionCurves<'_> {
     let curves: Vec<(&str, Vec<(f64, f64)>)> = records
         .iter()
         .map(|record| {
@@ -249,15 +253,17 @@ fn draw_curves(path: &Path, records: &[TrialRecord]) -> DrawResult {
             (record.spec.planner.as_str(), points)
         })
         .collect();
-    let planners: Vec<&str> = {
-        let mut seen: Vec<&str> = Vec::new();
-        for (planner, _) in &curves {
-            if !seen.contains(planner) {
-                seen.push(planner);
-            }
+    let mut planners: Vec<&str> = Vec::new();
+    for (planner, _) in &curves {
+        if !planners.contains(planner) {
+            planners.push(planner);
         }
-        seen
-    };
+    }
+    (curves, planners)
+}
+
+fn draw_curves(path: &Path, records: &[TrialRecord]) -> DrawResult {
+    let (curves, planners) = mission_curves(records);
     let values = || curves.iter().flat_map(|(_, points)| points.iter());
     let right = values().map(|p| p.0).fold(1.0, f64::max);
     let low = values()
