@@ -4,7 +4,9 @@
 //! Metrics follow the paper: RMSE and MAE over the grid, the same two over the *hotspots* (cells
 //! whose ground truth is strictly above its median), and the fraction of the robot's samples
 //! that fall in hotspots. A [`Recorder`] keeps them against the number of samples taken, and
-//! [`hypervolume`] scores a Pareto front through `pmcts-core`.
+//! [`hypervolume`] scores a Pareto front through `pmcts-core`. [`PredictiveMetrics`] scores a
+//! probabilistic map (mean and standard deviation at evaluation points: SMSE, MSLL, NLPD) as the
+//! sparse-GP mapping literature reports it.
 //!
 //! Central design decision: a grid is a flat slice of `f64` in which a non-finite ground-truth
 //! value (NaN, the usual marker of land or missing data) marks a masked cell. A masked cell is
@@ -41,6 +43,7 @@
 
 mod error;
 mod metrics;
+mod predictive;
 mod recorder;
 
 pub use error::EvalError;
@@ -49,6 +52,7 @@ pub use metrics::{
     hotspot_mask, hotspot_rmse, mae, peak_mask, rmse, try_hotspot_fraction,
     try_hotspot_fraction_by, try_hotspot_mae, try_hotspot_rmse, try_mae, try_rmse,
 };
+pub use predictive::PredictiveMetrics;
 pub use recorder::Recorder;
 
 /// Hypervolume of row-major objective vectors (`n_objectives` values each; every objective

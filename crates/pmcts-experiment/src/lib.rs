@@ -58,6 +58,7 @@ pub mod coast;
 mod config;
 mod curves;
 mod error;
+pub mod evaluation;
 mod experiment;
 mod figures;
 pub mod manifest;

@@ -199,6 +199,7 @@ pub fn render(context: &ReportContext<'_>, records: &[TrialRecord]) -> String {
         .collect();
     header_section(&mut text, context, records);
     final_metrics_section(&mut text, &by_planner);
+    crate::evaluation::report_section(&mut text, records);
     driving_section(&mut text, context, &by_planner);
     spread_section(&mut text, &by_planner);
     if let Some(rescoring) = context.rescoring {

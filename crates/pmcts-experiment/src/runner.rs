@@ -560,6 +560,11 @@ fn write_tables(
     let path = experiment_dir.join(tables::ALL_DECISIONS_FILE);
     write_atomically(&path, tables::all_decisions_csv(ordered).as_bytes())?;
     outputs.push(path);
+    if let Some(text) = crate::evaluation::evaluations_csv(ordered) {
+        let path = experiment_dir.join(crate::evaluation::EVALUATIONS_FILE);
+        write_atomically(&path, text.as_bytes())?;
+        outputs.push(path);
+    }
     for record in ordered {
         let path = experiment_dir
             .join("decisions")

@@ -88,6 +88,7 @@ pub(crate) fn synthetic_outcome(
         planner: planner.to_owned(),
         seed,
         decisions,
+        evaluations: Vec::new(),
         samples,
         path,
         grid,

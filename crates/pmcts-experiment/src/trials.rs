@@ -8,7 +8,7 @@
 
 use crate::error::ExperimentError;
 use pmcts_sim::GridSpec;
-use pmcts_sim::record::{DecisionRecord, MissionEnd, MissionOutcome, Sample};
+use pmcts_sim::record::{DecisionRecord, EvaluationRecord, MissionEnd, MissionOutcome, Sample};
 use serde::de::{self, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
@@ -242,6 +242,9 @@ struct StoredOutcome {
     planner: String,
     seed: u64,
     decisions: Vec<StoredDecision>,
+    // Only for a world with evaluation points, so that other trial files keep their bytes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    evaluations: Vec<StoredEvaluation>,
     samples: Vec<[JsonFloat; 3]>,
     path: Vec<[JsonFloat; 3]>,
     grid: StoredGrid,
@@ -301,6 +304,56 @@ impl From<StoredEnd> for MissionEnd {
     }
 }
 
+/// An [`EvaluationRecord`], with NaN kept as in the decision records.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StoredEvaluation {
+    decision: usize,
+    samples: usize,
+    rmse: JsonFloat,
+    mae: JsonFloat,
+    smse: JsonFloat,
+    msll: JsonFloat,
+    nlpd: JsonFloat,
+}
+
+impl From<&EvaluationRecord> for StoredEvaluation {
+    fn from(record: &EvaluationRecord) -> Self {
+        let EvaluationRecord {
+            decision,
+            samples,
+            rmse,
+            mae,
+            smse,
+            msll,
+            nlpd,
+        } = *record;
+        Self {
+            decision,
+            samples,
+            rmse: JsonFloat(rmse),
+            mae: JsonFloat(mae),
+            smse: JsonFloat(smse),
+            msll: JsonFloat(msll),
+            nlpd: JsonFloat(nlpd),
+        }
+    }
+}
+
+impl From<StoredEvaluation> for EvaluationRecord {
+    fn from(stored: StoredEvaluation) -> Self {
+        Self {
+            decision: stored.decision,
+            samples: stored.samples,
+            rmse: stored.rmse.0,
+            mae: stored.mae.0,
+            smse: stored.smse.0,
+            msll: stored.msll.0,
+            nlpd: stored.nlpd.0,
+        }
+    }
+}
+
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct StoredGrid {
@@ -350,6 +403,7 @@ impl From<&MissionOutcome> for StoredOutcome {
             planner,
             seed,
             decisions,
+            evaluations,
             samples,
             path,
             grid,
@@ -363,6 +417,7 @@ impl From<&MissionOutcome> for StoredOutcome {
             planner: planner.clone(),
             seed: *seed,
             decisions: decisions.iter().map(StoredDecision::from).collect(),
+            evaluations: evaluations.iter().map(StoredEvaluation::from).collect(),
             samples: samples
                 .iter()
                 .map(|sample| {
@@ -400,6 +455,9 @@ impl From<StoredOutcome> for MissionOutcome {
                 .decisions
                 .into_iter()
                 .map(DecisionRecord::from)
+                .collect(),
+            evaluations: (stored.evaluations.into_iter())
+                .map(EvaluationRecord::from)
                 .collect(),
             samples: stored
                 .samples

@@ -27,8 +27,8 @@ use crate::SimError;
 /// model's inducing points and their random stream; 4: the online planner's state apart from
 /// the mission's progress; 5: the loiter length and how a mission ended; 6: a refit owed by a
 /// deadline-bound plan; 7: the peak metrics and early-ended trajectories of each decision
-/// record).
-pub(crate) const FORMAT_VERSION: u32 = 7;
+/// record; 8: the predictive scores at the evaluation points).
+pub(crate) const FORMAT_VERSION: u32 = 8;
 
 /// Bytes of the checksum after the encoded checkpoint.
 const CHECKSUM_BYTES: usize = 8;

@@ -43,7 +43,7 @@ use crate::SimError;
 use crate::checkpoint::{self, Checkpoint, FORMAT_VERSION, Fnv1a};
 use crate::config::{MissionConfig, PlannerConfig, ValidMission, ValidPlanner};
 use crate::online::{OnlinePlanner, Plan, PlannerState, stream};
-use crate::record::{DecisionRecord, MissionEnd, MissionOutcome, Sample};
+use crate::record::{DecisionRecord, EvaluationRecord, MissionEnd, MissionOutcome, Sample};
 use crate::world::World;
 
 const SENSOR_STREAM: u64 = 2;
@@ -298,28 +298,42 @@ impl<'a> MissionRun<'a> {
         max_decisions: usize,
     ) -> Result<DecisionRecord, SimError> {
         let decision = self.online.state().decisions();
-        let samples = self.online.samples();
+        let n_samples = self.online.samples().len();
         let metrics_every = self.metrics_every;
-        let last = samples.len() >= self.config.sample_budget || decision >= max_decisions;
+        let last = n_samples >= self.config.sample_budget || decision >= max_decisions;
         let scored = last
             || metrics_every == 0
-            || samples.len() / metrics_every > samples_before / metrics_every;
-        let mean = if scored {
+            || n_samples / metrics_every > samples_before / metrics_every;
+        if scored {
             self.map.update(self.online.posterior())?;
-            Some(self.map.mean())
-        } else {
-            None
-        };
+            self.evaluate(decision - 1)?;
+        }
+        let mean = scored.then(|| self.map.mean());
         let mut record = record(
             self.world,
             decision - 1,
-            samples,
+            self.online.samples(),
             &mut self.tally,
             self.state.position,
             mean,
         )?;
         record.early_ends = early_ends;
         Ok(record)
+    }
+
+    /// Scores the map at the world's evaluation points, if it has them, as the record of
+    /// decision `decision` (see [`evaluation_record`]).
+    fn evaluate(&mut self, decision: usize) -> Result<(), SimError> {
+        if let Some(set) = self.world.evaluation_points() {
+            let record = evaluation_record(
+                set,
+                self.online.posterior(),
+                self.online.samples(),
+                decision,
+            )?;
+            self.state.evaluations.push(record);
+        }
+        Ok(())
     }
 
     /// Writes the checkpoint every `checkpoint_every` decisions while the budget is not spent.
@@ -358,14 +372,22 @@ impl<'a> MissionRun<'a> {
             checkpoint::remove(path)?;
         }
         self.map.update(self.online.posterior())?;
-        if let Some(last) = self.state.decisions.last_mut()
-            && last.rmse.is_nan()
+        let unscored = (self.state.decisions.last()).filter(|last| last.rmse.is_nan());
+        if let Some(&DecisionRecord {
+            decision,
+            early_ends,
+            x,
+            y,
+            theta,
+            ..
+        }) = unscored
         {
-            let position = [last.x, last.y, last.theta];
-            let early_ends = last.early_ends;
+            self.evaluate(decision)?;
+            let position = [x, y, theta];
+            let last = self.state.decisions.last_mut().expect("checked above");
             *last = record(
                 self.world,
-                last.decision,
+                decision,
                 self.online.samples(),
                 &mut self.tally,
                 position,
@@ -378,6 +400,7 @@ impl<'a> MissionRun<'a> {
             planner: self.online.planner_config().label().to_owned(),
             seed,
             decisions: self.state.decisions,
+            evaluations: self.state.evaluations,
             samples: self.online.samples().to_vec(),
             path: self.state.path,
             grid: world.grid(),
@@ -434,6 +457,8 @@ struct MissionProgress {
     /// Robot pose `[x, y, theta]`.
     position: [f64; 3],
     decisions: Vec<DecisionRecord>,
+    /// The predictive scores at the evaluation points, one per metric point.
+    evaluations: Vec<EvaluationRecord>,
     path: Vec<[f64; 3]>,
     sensor_rng: ChaCha8Rng,
     /// Readings that were not finite.
@@ -455,6 +480,7 @@ impl MissionProgress {
         MissionProgress {
             position: [start.x, start.y, wrap_angle(start.theta)],
             decisions: Vec::new(),
+            evaluations: Vec::new(),
             path: vec![[start.x, start.y, wrap_angle(start.theta)]],
             sensor_rng: stream(seed, SENSOR_STREAM),
             dropped_samples: 0,
@@ -552,6 +578,55 @@ fn record(
     })
 }
 
+/// The map of `posterior` scored at the evaluation points `set` after decision `decision`: the
+/// GP's mean and latent variance there ([`crate::map::posterior_map`]), the variance of a noisy
+/// reading (plus the model's noise, in target units) for the predictive density, and the
+/// samples' values for the MSLL's trivial model. With fewer than two samples, or samples that
+/// all read the same value, the scores that need the trivial model are undefined and the
+/// record holds NaN scores.
+///
+/// # Errors
+/// [`SimError::Model`] when the map cannot be computed; [`SimError::Metrics`] for a map that is
+/// not finite at a point with finite truth.
+fn evaluation_record(
+    set: &crate::world::EvaluationSet,
+    posterior: &pmcts_gp::GridPosterior,
+    samples: &[Sample],
+    decision: usize,
+) -> Result<EvaluationRecord, SimError> {
+    let n = set.truth.len();
+    let (mut mean, mut std) = (vec![0.0; n], vec![0.0; n]);
+    crate::map::posterior_map(posterior, &set.points, &mut mean, Some(&mut std))?;
+    let (_, scale) = posterior.output_transform();
+    let noise = posterior.noise_variance() * scale * scale;
+    for s in &mut std {
+        *s = (*s * *s + noise).sqrt();
+    }
+    let targets: Vec<f64> = samples.iter().map(|sample| sample.value).collect();
+    let nan = EvaluationRecord {
+        decision,
+        samples: samples.len(),
+        rmse: f64::NAN,
+        mae: f64::NAN,
+        smse: f64::NAN,
+        msll: f64::NAN,
+        nlpd: f64::NAN,
+    };
+    let trivial_undefined = targets.len() < 2 || targets.iter().all(|&t| t == targets[0]);
+    if trivial_undefined {
+        return Ok(nan);
+    }
+    let metrics = pmcts_eval::PredictiveMetrics::new(&set.truth, &mean, &std, &targets)?;
+    Ok(EvaluationRecord {
+        rmse: metrics.rmse,
+        mae: metrics.mae,
+        smse: metrics.smse,
+        msll: metrics.msll,
+        nlpd: metrics.nlpd,
+        ..nan
+    })
+}
+
 /// Appends the driven path, every half sampling interval, to the mission path (without
 /// repeating its start, which ends the previous path).
 fn append_path(
@@ -593,6 +668,11 @@ fn fingerprint(config: &MissionConfig, planner: &PlannerConfig, world: &World, s
     }
     for value in world.ground_truth() {
         hash.write(&value.to_bits().to_le_bytes());
+    }
+    if let Some(set) = world.evaluation_points() {
+        for value in &set.points {
+            hash.write(&value.to_bits().to_le_bytes());
+        }
     }
     hash.finish()
 }

@@ -59,6 +59,27 @@ impl DecisionRecord {
     }
 }
 
+/// The map scored as a probabilistic prediction at the world's evaluation points
+/// ([`crate::config::WorldConfig::evaluation_points`]) after one decision, at the metric points
+/// of the estimation grid's metrics (see [`pmcts_eval::PredictiveMetrics`] for the definitions).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvaluationRecord {
+    /// Index of the decision within the mission, from 0.
+    pub decision: usize,
+    /// Total number of samples the robot has taken so far.
+    pub samples: usize,
+    /// RMSE of the GP mean at the evaluation points.
+    pub rmse: f64,
+    /// MAE of the GP mean at the evaluation points.
+    pub mae: f64,
+    /// Standardised mean squared error.
+    pub smse: f64,
+    /// Mean standardised log loss (against the Gaussian of the samples' values).
+    pub msll: f64,
+    /// Mean negative log predictive density.
+    pub nlpd: f64,
+}
+
 /// One noisy measurement taken by the robot.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
@@ -79,6 +100,9 @@ pub struct MissionOutcome {
     pub seed: u64,
     /// Metrics after every decision, in order.
     pub decisions: Vec<DecisionRecord>,
+    /// The predictive scores at the world's evaluation points, one per metric point, in order;
+    /// empty for a world without evaluation points.
+    pub evaluations: Vec<EvaluationRecord>,
     /// Every sample taken, in order.
     pub samples: Vec<Sample>,
     /// The executed path, densely sampled, as `[x, y, theta]` poses.

@@ -211,6 +211,17 @@ pub struct World {
     grid: GridSpec,
     planning: GridSpec,
     truth: GroundTruth,
+    /// The evaluation points and the truth there (see [`World::evaluation_points`]).
+    evaluation: Option<EvaluationSet>,
+}
+
+/// Points at which a map is scored as a probabilistic prediction, with the truth there.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvaluationSet {
+    /// Row-major `[x, y]` pairs.
+    pub points: Vec<f64>,
+    /// The field's value at each point; NaN where it is masked.
+    pub truth: Vec<f64>,
 }
 
 impl World {
@@ -263,7 +274,14 @@ impl World {
                 EstimationGrid::Native => planning,
             },
         };
-        World::from_field(field, description, grid, planning, "world.field")
+        let mut world = World::from_field(field, description, grid, planning, "world.field")?;
+        if let Some(lattice) = &config.evaluation_points {
+            let points = lattice.points(config.width, config.height);
+            let mut truth = vec![0.0; points.len() / 2];
+            world.field().values(&points, &mut truth);
+            world.evaluation = Some(EvaluationSet { points, truth });
+        }
+        Ok(world)
     }
 
     /// A world over an explicit set of Gaussian sources (for tests and examples), with a
@@ -333,6 +351,7 @@ impl World {
             grid,
             planning,
             truth,
+            evaluation: None,
         })
     }
 
@@ -388,6 +407,12 @@ impl World {
     /// The ground truth at the estimation grid's cell centres, row-major; NaN = masked.
     pub fn ground_truth(&self) -> &[f64] {
         self.truth.values()
+    }
+
+    /// The evaluation points of `world.evaluation_points` with the truth there, `None`
+    /// without them.
+    pub fn evaluation_points(&self) -> Option<&EvaluationSet> {
+        self.evaluation.as_ref()
     }
 
     /// Hotspot cells of the estimation grid (ground truth strictly above its median).

@@ -8,7 +8,7 @@ use pmcts_experiment::{
     seeding,
 };
 use pmcts_sim::GridSpec;
-use pmcts_sim::record::{DecisionRecord, MissionEnd, MissionOutcome, Sample};
+use pmcts_sim::record::{DecisionRecord, EvaluationRecord, MissionEnd, MissionOutcome, Sample};
 use proptest::prelude::*;
 use std::collections::HashSet;
 use std::path::Path;
@@ -213,6 +213,15 @@ proptest! {
             planner: "pareto_mcts".to_owned(),
             seed: 3,
             decisions: decisions_with(&[1, 2], &metrics[..2]),
+            evaluations: vec![EvaluationRecord {
+                decision: 1,
+                samples: 2,
+                rmse: metrics[5],
+                mae: metrics[6],
+                smse: metrics[7],
+                msll: values[0],
+                nlpd: metrics[0],
+            }],
             samples: values.chunks(3).map(|chunk| Sample {
                 x: chunk[0],
                 y: *chunk.get(1).unwrap_or(&0.0),

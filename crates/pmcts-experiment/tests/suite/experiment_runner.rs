@@ -118,6 +118,7 @@ impl TrialRunner for WalkRunner {
             planner: spec.planner.clone(),
             seed: spec.trial_seed,
             decisions,
+            evaluations: Vec::new(),
             samples,
             path,
             grid,

@@ -43,9 +43,9 @@ mod world;
 
 pub use valid::{ValidMission, ValidPlanner, ValidWorld};
 pub use world::{
-    BackgroundConfig, CropConfig, CropSize, CropSource, EstimationGrid, FieldConfig, GridConfig,
-    GridCropsConfig, MAX_ESTIMATION_CELLS, SourceShapeKind, SyntheticConfig, WaterDisc,
-    WorldConfig,
+    BackgroundConfig, CropConfig, CropSize, CropSource, EstimationGrid, EvaluationPoints,
+    FieldConfig, GridConfig, GridCropsConfig, MAX_ESTIMATION_CELLS, SourceShapeKind,
+    SyntheticConfig, WaterDisc, WorldConfig,
 };
 
 // ---------------------------------------------------------------------------------------------

@@ -43,8 +43,77 @@ pub struct WorldConfig {
     /// or `{ rows = R, cols = C }`, onto which a grid field is down-sampled by whole blocks (the
     /// paper's real-data run: 30 x 30).
     pub estimation_grid: EstimationGrid,
+    /// Points at which the map is scored as a probabilistic prediction as well
+    /// ([`pmcts_eval::PredictiveMetrics`]: RMSE, MAE, SMSE, MSLL and NLPD of the GP's mean and
+    /// standard deviation), at the same metric points as the estimation grid's metrics. Absent
+    /// (default): none, and a mission computes no standard deviation. See
+    /// [`EvaluationPoints`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evaluation_points: Option<EvaluationPoints>,
     /// The ground-truth field.
     pub field: FieldConfig,
+}
+
+/// A lattice of evaluation points (see [`WorldConfig::evaluation_points`]):
+/// `{ rows = R, cols = C, margin = d }` gives `C` evenly spaced x from `d` to `width - d` and
+/// `R` evenly spaced y from `d` to `height - d`, both ends included, in row-major order (y
+/// outer, from the south; x inner, from the west), as `numpy.meshgrid(linspace(..),
+/// linspace(..))` lays them out. The truth there is the field's value at the point.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvaluationPoints {
+    /// Points along y (at least 2).
+    pub rows: usize,
+    /// Points along x (at least 2).
+    pub cols: usize,
+    /// Distance (metres) of the outermost points from the world's edges: at least 0 and less
+    /// than half the smaller extent. Default 0.
+    #[serde(default)]
+    pub margin: f64,
+}
+
+impl EvaluationPoints {
+    /// The points (row-major `[x, y]` pairs) over a `width x height` world.
+    pub fn points(&self, width: f64, height: f64) -> Vec<f64> {
+        let along = |n: usize, extent: f64| -> Vec<f64> {
+            let (start, end) = (self.margin, extent - self.margin);
+            (0..n)
+                .map(|i| start + (end - start) * i as f64 / (n - 1) as f64)
+                .collect()
+        };
+        let (xs, ys) = (along(self.cols, width), along(self.rows, height));
+        ys.iter()
+            .flat_map(|&y| xs.iter().flat_map(move |&x| [x, y]))
+            .collect()
+    }
+
+    /// Checks the keys under `key` (`world.evaluation_points`) for a `width x height` world.
+    fn check_at(&self, key: &str, width: f64, height: f64) -> Result<(), SimError> {
+        at_least(key, "rows", self.rows, 2)?;
+        at_least(key, "cols", self.cols, 2)?;
+        if self.rows.saturating_mul(self.cols) > MAX_ESTIMATION_CELLS {
+            return Err(SimError::config(
+                key,
+                format!(
+                    "must have at most {MAX_ESTIMATION_CELLS} points, got {} x {}",
+                    self.rows, self.cols
+                ),
+            ));
+        }
+        non_negative(key, "margin", self.margin)?;
+        let smallest = width.min(height);
+        if 2.0 * self.margin >= smallest {
+            return Err(SimError::config(
+                format!("{key}.margin"),
+                format!(
+                    "must be < half the smaller world extent ({}), got {}",
+                    smallest / 2.0,
+                    self.margin
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for WorldConfig {
@@ -56,6 +125,7 @@ impl Default for WorldConfig {
             planning_cols: 30,
             planning_memory_limit_mb: 1024,
             estimation_grid: EstimationGrid::Native,
+            evaluation_points: None,
             field: FieldConfig::default(),
         }
     }
@@ -495,6 +565,13 @@ impl WorldConfig {
                     format!("must have at most {MAX_ESTIMATION_CELLS} cells, got {rows} x {cols}"),
                 ));
             }
+        }
+        if let Some(points) = &self.evaluation_points {
+            points.check_at(
+                &format!("{prefix}.evaluation_points"),
+                self.width,
+                self.height,
+            )?;
         }
         match &self.field {
             FieldConfig::Synthetic(synthetic) => self.validate_synthetic(synthetic, prefix)?,

@@ -281,3 +281,132 @@ fn ucb_mcts_samples_hotspots_more_than_information_mcts() {
         "UCB {ucb_fraction} vs information {information_fraction}"
     );
 }
+
+/// The default world with a 5 x 4 lattice of evaluation points 500 m in from its edges.
+fn evaluation_world(seed: u64) -> World {
+    let config = WorldConfig {
+        evaluation_points: Some(pmcts_sim::config::EvaluationPoints {
+            rows: 4,
+            cols: 5,
+            margin: 500.0,
+        }),
+        ..WorldConfig::default()
+    };
+    World::build(&config.validate().unwrap(), seed).unwrap()
+}
+
+#[test]
+fn evaluation_points_lie_on_the_lattice_and_carry_the_field_there() {
+    let world = evaluation_world(8);
+    let set = world.evaluation_points().unwrap();
+    assert_eq!(set.points.len(), 2 * 20);
+    // Row-major, y outer from the south, x inner from the west, both ends included.
+    assert_eq!(&set.points[..4], &[500.0, 500.0, 2_750.0, 500.0]);
+    assert_eq!(&set.points[8..12], &[9_500.0, 500.0, 500.0, 3_500.0]);
+    assert_eq!(&set.points[38..], &[9_500.0, 9_500.0]);
+    for (point, truth) in set.points.chunks(2).zip(&set.truth) {
+        assert_eq!(world.field().value(point[0], point[1]), *truth);
+    }
+    assert!(
+        World::build(&WorldConfig::default().validate().unwrap(), 8)
+            .unwrap()
+            .evaluation_points()
+            .is_none()
+    );
+}
+
+#[test]
+fn a_mission_scores_its_map_at_the_evaluation_points_at_every_metric_point() {
+    let world = evaluation_world(8);
+    let mut mission = small_mission();
+    mission.metrics_every = 20;
+    let planner = PlannerConfig::InformationMcts { name: None };
+    let outcome = run_valid(&mission, &planner, &world, 5);
+    let scored: Vec<_> = (outcome.decisions.iter())
+        .filter(|d| d.rmse.is_finite())
+        .map(|d| (d.decision, d.samples))
+        .collect();
+    let evaluated: Vec<_> = (outcome.evaluations.iter())
+        .map(|e| (e.decision, e.samples))
+        .collect();
+    assert_eq!(evaluated, scored);
+    assert!(scored.len() >= 3, "{scored:?}");
+    for e in &outcome.evaluations {
+        for value in [e.rmse, e.mae, e.smse, e.msll, e.nlpd] {
+            assert!(value.is_finite(), "{e:?}");
+        }
+        assert!(e.smse > 0.0 && e.mae <= e.rmse, "{e:?}");
+    }
+    // More samples give a better map.
+    let (first, last) = (outcome.evaluations[0], *outcome.evaluations.last().unwrap());
+    assert!(
+        last.msll < first.msll || last.rmse < first.rmse,
+        "{first:?} -> {last:?}"
+    );
+    // Without evaluation points the outcome has none, and the map is the same.
+    let plain = World::build(&WorldConfig::default().validate().unwrap(), 8).unwrap();
+    let without = run_valid(&mission, &planner, &plain, 5);
+    assert!(without.evaluations.is_empty());
+    // (NaN metrics between metric points: compare their printed form.)
+    assert_eq!(
+        format!("{:?}", without.decisions),
+        format!("{:?}", outcome.decisions)
+    );
+}
+
+#[test]
+fn a_resumed_mission_keeps_its_evaluation_records() {
+    let dir = scratch_dir("resume-evaluations");
+    let world = evaluation_world(8);
+    let mut mission = small_mission();
+    mission.metrics_every = 10;
+    let planner = PlannerConfig::InformationMcts { name: None };
+    let uninterrupted = run_valid(&mission, &planner, &world, 3);
+    let path = dir.join("trial.ckpt");
+    let stop = MissionOptions {
+        checkpoint: Some(&path),
+        stop_after_decisions: Some(2 * mission.checkpoint_every + 1),
+        on_decision: None,
+    };
+    let (valid_mission, valid_planner) = (mission.validate().unwrap(), planner.validate().unwrap());
+    run_mission_with(&valid_mission, &valid_planner, &world, 3, &stop).unwrap();
+    let resumed = run_mission(&valid_mission, &valid_planner, &world, 3, Some(&path)).unwrap();
+    assert_eq!(resumed.evaluations, uninterrupted.evaluations);
+    assert!(!resumed.evaluations.is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_evaluation_points_are_errors_that_name_the_key() {
+    type Edit = fn(&mut pmcts_sim::config::EvaluationPoints);
+    let cases: &[(Edit, &str)] = &[
+        (|p| p.rows = 1, "world.evaluation_points.rows"),
+        (|p| p.cols = 0, "world.evaluation_points.cols"),
+        (|p| p.margin = -1.0, "world.evaluation_points.margin"),
+        (|p| p.margin = f64::NAN, "world.evaluation_points.margin"),
+        (|p| p.margin = 5_000.0, "world.evaluation_points.margin"),
+        (|p| p.rows = 1 << 23, "world.evaluation_points"),
+    ];
+    for (edit, key) in cases {
+        let mut points = pmcts_sim::config::EvaluationPoints {
+            rows: 10,
+            cols: 10,
+            margin: 0.0,
+        };
+        edit(&mut points);
+        let config = WorldConfig {
+            evaluation_points: Some(points),
+            ..WorldConfig::default()
+        };
+        match config.validate().unwrap_err() {
+            SimError::InvalidConfig { key: got, .. } => assert_eq!(&got, key),
+            other => panic!("{key}: expected InvalidConfig, got {other:?}"),
+        }
+    }
+    let parsed: WorldConfig = toml::from_str("evaluation_points = { rows = 3, cols = 4 }").unwrap();
+    assert_eq!(parsed.evaluation_points.unwrap().margin, 0.0);
+    assert!(
+        toml::from_str::<WorldConfig>("evaluation_points = { rows = 3, cols = 4, step = 1 }")
+            .is_err()
+    );
+}
