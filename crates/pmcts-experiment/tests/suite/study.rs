@@ -104,6 +104,53 @@ fn the_registered_study_has_its_seven_conditions_at_fifty_seeds() {
     );
 }
 
+#[test]
+fn the_poam_study_varies_only_the_model_within_a_map() {
+    use pmcts_sim::config::{GpModelKind, LongRefit};
+    let text = fs::read_to_string(experiments_dir().join("poam.toml")).unwrap();
+    let study = StudyConfig::from_toml(&text, "experiments/poam.toml", false).unwrap();
+    assert_eq!(study.conditions.len(), 9);
+    let mut maps = Vec::new();
+    for (index, (condition, experiment)) in study.conditions.iter().enumerate() {
+        let FieldConfig::Grid(grid) = &experiment.world.field else {
+            panic!("{}: a grid world", condition.name);
+        };
+        let map = grid
+            .path
+            .file_stem()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        assert!(
+            condition.name.ends_with(&map["srtm_".len()..]),
+            "{}",
+            condition.name
+        );
+        let gp = &experiment.mission.gp;
+        let model = (gp.model, gp.long_refit, gp.inducing_points);
+        let expected = match index % 3 {
+            0 => (GpModelKind::Exact, LongRefit::Warm, 500),
+            1 => (GpModelKind::Sparse, LongRefit::Warm, 500),
+            _ => (GpModelKind::Sparse, LongRefit::Afresh, 500),
+        };
+        assert_eq!(model, expected, "{}", condition.name);
+        let points = experiment.world.evaluation_points.unwrap();
+        assert_eq!((points.rows, points.cols, points.margin), (50, 50, 1.0));
+        assert_eq!(experiment.mission.sample_budget, 5000);
+        assert_eq!(experiment.experiment.seeds, 10);
+        // The three conditions of a map share its world, so the study pairs them.
+        if index % 3 == 0 {
+            maps.push(map);
+        } else {
+            assert_eq!(
+                experiment.world,
+                study.conditions[index - index % 3].1.world
+            );
+        }
+    }
+    assert_eq!(maps, ["srtm_N17E073", "srtm_N43W080", "srtm_N45W123"]);
+}
+
 /// A study of two conditions, two seeds and tiny missions.
 const TINY: &str = r#"
 [study]
