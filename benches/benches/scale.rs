@@ -12,6 +12,7 @@
 //! cargo bench -p pmcts-benches --bench scale -- quick        # n up to 2,000 only
 //! cargo bench -p pmcts-benches --bench scale -- update       # the per-sample update alone
 //! cargo bench -p pmcts-benches --bench scale -- refit        # the sparse model's refit
+//! cargo bench -p pmcts-benches --bench scale -- checkpoint   # what checkpoints cost
 //! cargo bench -p pmcts-benches --bench scale -- accuracy DIR # exact and sparse maps from
 //!                                                            # the samples of DIR's trials
 //! ```
@@ -583,6 +584,81 @@ fn mission() {
     );
 }
 
+/// What checkpoints cost a mission (`scale -- checkpoint`): a lawnmower mission of `n` samples
+/// on the default synthetic world with a cheap model (sparse, 50 inducing points, no refits, one
+/// metric point), run alternately with a checkpoint after every decision and with none, three
+/// times each; the cost per checkpoint is the difference of the medians over the decisions.
+/// Then the bytes on disk when the mission stops one decision before its end (the checkpoint
+/// file and its append-only log).
+fn checkpoints() {
+    println!("## Checkpoints (lawnmower, checkpoint after every decision, median of 3 runs)\n");
+    println!(
+        "| n | decisions | without (s) | with (s) | per checkpoint (ms) | files on disk (kB) |"
+    );
+    println!("|---:|---:|---:|---:|---:|---:|");
+    let world = World::build(&WorldConfig::default().validate().expect("valid"), 0).expect("world");
+    let planner = PlannerConfig::Lawnmower {
+        name: None,
+        spacing: 1_000.0,
+    };
+    let planner = planner.validate().expect("valid");
+    let dir = std::env::temp_dir().join(format!("pmcts-scale-checkpoint-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch directory");
+    let checkpoint = dir.join("mission.bin");
+    for n in [2_000, 5_000, 10_000] {
+        let mut mission = MissionConfig {
+            sample_budget: n,
+            checkpoint_every: 1,
+            metrics_every: n,
+            ..MissionConfig::default()
+        };
+        mission.gp.model = pmcts_sim::config::GpModelKind::Sparse;
+        mission.gp.inducing_points = 50;
+        mission.gp.refit_every = 0;
+        let mission = mission.validate().expect("valid");
+        let run = |path: Option<&Path>, stop: Option<usize>| {
+            let options = pmcts_sim::MissionOptions {
+                checkpoint: path,
+                stop_after_decisions: stop,
+                on_decision: None,
+            };
+            let started = Instant::now();
+            let status = pmcts_sim::run_mission_with(&mission, &planner, &world, 7, &options)
+                .expect("mission");
+            (started.elapsed().as_secs_f64(), status)
+        };
+        let (mut with, mut without) = (Vec::new(), Vec::new());
+        let mut decisions = 0;
+        for _ in 0..3 {
+            let (seconds, status) = run(None, None);
+            without.push(seconds);
+            if let pmcts_sim::MissionStatus::Finished(outcome) = status {
+                decisions = outcome.decisions.len();
+            }
+            with.push(run(Some(&checkpoint), None).0);
+        }
+        run(Some(&checkpoint), Some(decisions - 1));
+        let bytes: u64 = std::fs::read_dir(&dir)
+            .expect("scratch directory")
+            .map(|entry| entry.expect("entry").metadata().expect("metadata").len())
+            .sum();
+        for entry in std::fs::read_dir(&dir).expect("scratch directory") {
+            std::fs::remove_file(entry.expect("entry").path()).expect("removable");
+        }
+        let median = |values: &mut Vec<f64>| {
+            values.sort_by(f64::total_cmp);
+            values[values.len() / 2]
+        };
+        let (with, without) = (median(&mut with), median(&mut without));
+        println!(
+            "| {n} | {decisions} | {without:.2} | {with:.2} | {:.3} | {:.0} |",
+            1e3 * (with - without) / decisions as f64,
+            bytes as f64 / 1e3
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn main() {
     pmcts_benches::machine::print_machine();
     // `cargo bench` passes `--bench`; the first other argument picks the part.
@@ -596,6 +672,7 @@ fn main() {
         "map" => maps(),
         "update" => updates(),
         "refit" => refits(),
+        "checkpoint" => checkpoints(),
         "accuracy" => {
             let dir = std::env::args()
                 .skip(1)
@@ -610,7 +687,7 @@ fn main() {
         }
         // A filter for the other benchmarks (`cargo bench -p pmcts-benches -- FILTER`).
         other => println!(
-            "scale: no part named {other:?} (mission, quick, map, update, refit, accuracy DIR): nothing run"
+            "scale: no part named {other:?} (mission, quick, map, update, refit, checkpoint, accuracy DIR): nothing run"
         ),
     }
 }

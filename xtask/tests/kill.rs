@@ -163,27 +163,45 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
-/// The decision records a mission checkpoint holds, read from its leading fields: the format
-/// version, the fingerprint, then the mission's progress, which starts with the robot's pose
-/// (three floats) and the records (`decision`, `samples`, eight floats, `early_ends`, three
-/// floats each). The file's
-/// checksum is checked first, and the records must be numbered 0, 1, ..., so a change of the
-/// layout fails here, loudly, rather than giving a wrong count.
+/// The decision records a mission checkpoint holds. A checkpoint is a journal
+/// (`crates/pmcts-sim/src/journal.rs`): a 28-byte header (`PMCTSJNL`, the format version, the
+/// fingerprint, the header's checksum), then frames of a length, a bincode body and its
+/// checksum; a frame torn by the kill is left out, as the mission's reader leaves it out. Each
+/// body starts with four totals, the samples (three floats each) and the decision records
+/// since the previous frame (`decision`, `samples`, eight floats, `early_ends`, three floats
+/// each). The checksums are checked and the records must be numbered 0, 1, ..., and add up to
+/// the frames' totals, so a change of the layout fails here, loudly, rather than giving a wrong
+/// count.
 fn checkpoint_records(name: &str, bytes: &[u8]) -> Vec<DecisionRecord> {
-    let (body, sum) = bytes.split_at(bytes.len() - 8);
+    if bytes.len() < 28 && b"PMCTSJNL".starts_with(&bytes[..bytes.len().min(8)]) {
+        return Vec::new(); // the first write, torn by the kill
+    }
+    assert_eq!(&bytes[..8], b"PMCTSJNL", "{name}: no journal header");
     assert_eq!(
-        fnv1a(body).to_le_bytes(),
-        sum,
-        "{name}: checksum mismatch in a checkpoint written atomically"
+        fnv1a(&bytes[..20]).to_le_bytes(),
+        bytes[20..28],
+        "{name}: checksum mismatch in the header"
     );
-    let mut reader = Bincode { bytes: body, at: 0 };
-    let _format_version = reader.varint();
-    let _fingerprint = reader.varint();
-    let _pose = [reader.f64(), reader.f64(), reader.f64()];
-    let count = reader.usize();
-    assert!(count <= 10 * SAMPLE_BUDGET, "{name}: {count} decisions?");
-    (0..count)
-        .map(|index| {
+    let mut records = Vec::new();
+    let mut at = 28;
+    while let Some(length) = bytes.get(at..at + 8) {
+        let length = usize::try_from(u64::from_le_bytes(length.try_into().unwrap())).unwrap();
+        let Some(stored) = bytes.get(at + 8 + length..at + 16 + length) else {
+            break; // torn by the kill
+        };
+        let body = &bytes[at + 8..at + 8 + length];
+        assert_eq!(
+            fnv1a(body).to_le_bytes(),
+            stored,
+            "{name}: checksum mismatch in a frame"
+        );
+        let mut reader = Bincode { bytes: body, at: 0 };
+        let totals: Vec<usize> = (0..4).map(|_| reader.usize()).collect();
+        let samples = reader.usize();
+        reader.take(24 * samples);
+        let count = reader.usize();
+        assert!(count <= 10 * SAMPLE_BUDGET, "{name}: {count} decisions?");
+        for _ in 0..count {
             let record = DecisionRecord {
                 decision: reader.usize(),
                 samples: reader.usize(),
@@ -200,10 +218,21 @@ fn checkpoint_records(name: &str, bytes: &[u8]) -> Vec<DecisionRecord> {
                 y: reader.f64(),
                 theta: reader.f64(),
             };
-            assert_eq!(record.decision, index, "{name}: records out of order");
-            record
-        })
-        .collect()
+            assert_eq!(
+                record.decision,
+                records.len(),
+                "{name}: records out of order"
+            );
+            records.push(record);
+        }
+        assert_eq!(
+            totals[1],
+            records.len(),
+            "{name}: the frame's total of records"
+        );
+        at += 16 + length;
+    }
+    records
 }
 
 /// Whether two floats are the same value (NaN equal to NaN: records hold NaN between metric
@@ -233,7 +262,8 @@ impl Reference {
     }
 
     /// Checks the checkpoints in `files` and returns their decision counts by trial stem: each
-    /// holds a positive multiple of `checkpoint_every` decisions of an unfinished trial, the
+    /// holds a positive multiple of `checkpoint_every` decisions of an unfinished trial (or none,
+    /// when the kill tore its first write), the
     /// first decisions of the reference's trial, bit for bit.
     fn checkpoints(
         &self,
@@ -250,6 +280,10 @@ impl Reference {
             };
             let records = checkpoint_records(name, bytes);
             let count = records.len();
+            if count == 0 {
+                // A first checkpoint torn by the kill: no checkpoint (the trial restarts).
+                continue;
+            }
             assert!(
                 count > 0 && count.is_multiple_of(CHECKPOINT_EVERY),
                 "{when}: {name} holds {count} decisions"

@@ -1,19 +1,20 @@
-//! Mission checkpoints: the whole mission state in one bincode file, written atomically.
+//! The sealed single-file format of a saved online planner ([`crate::online`]'s `save`), and
+//! what it shares with mission checkpoints: the format version and the FNV-1a checksum.
 //!
-//! A checkpoint holds everything the loop needs to continue exactly where it stopped: the
-//! samples, the records and path so far, the robot's pose, the GP hyperparameters and how many
-//! samples the grid posterior was last rebuilt from, every RNG state (ChaCha8 with its serde
-//! support) and the planner's own progress. The grid posterior itself is not stored: it is
-//! rebuilt by replaying the same operations (a rebuild from the first `model_base` samples, then
-//! one rank-one update per later sample), which gives bit-identical numbers. A fingerprint of
-//! the mission's configuration, planner, seed and ground truth guards against resuming a
-//! different mission.
+//! A mission checkpoint is a journal of frames ([`crate::journal`]): the whole mission state
+//! as the frames add it up, the samples, the records and the path so far, the robot's pose,
+//! the GP hyperparameters and how many samples the grid posterior was last rebuilt from, every
+//! RNG state (ChaCha8 with its serde support) and the planner's own progress. The grid
+//! posterior itself is not stored: it is rebuilt by replaying the same operations (a rebuild
+//! from the first `model_base` samples, then one rank-one update per later sample), which gives
+//! bit-identical numbers. A fingerprint of the mission's configuration, planner, seed and
+//! ground truth guards against resuming a different mission.
 //!
-//! Format: `bincode::serde::encode_to_vec` with `bincode::config::standard()`, behind a
-//! format version, followed by the FNV-1a (64 bit, little endian) of those bytes: a truncated,
-//! damaged or altered checkpoint is an error naming the file, never decoded into a state.
-//! Writes go to `<file>.tmp` first and are then renamed over the checkpoint, so an interrupt
-//! never leaves a torn file.
+//! Format of a saved planner: `bincode::serde::encode_to_vec` with
+//! `bincode::config::standard()`, behind a format version, followed by the FNV-1a (64 bit,
+//! little endian) of those bytes: a truncated, damaged or altered file is an error naming it,
+//! never decoded into a state. Writes go to `<file>.tmp` first and are then renamed over the
+//! file, so an interrupt never leaves a torn file.
 
 use std::fs;
 use std::io::Write;
@@ -27,7 +28,8 @@ use crate::SimError;
 /// model's inducing points and their random stream; 4: the online planner's state apart from
 /// the mission's progress; 5: the loiter length and how a mission ended; 6: a refit owed by a
 /// deadline-bound plan; 7: the peak metrics and early-ended trajectories of each decision
-/// record; 8: the predictive scores at the evaluation points).
+/// record; 8: mission checkpoints as journals of frames, with the predictive scores at the
+/// evaluation points).
 pub(crate) const FORMAT_VERSION: u32 = 8;
 
 /// Bytes of the checksum after the encoded checkpoint.
@@ -93,25 +95,6 @@ pub(crate) fn encode<S: Serialize>(
     Ok(seal(bytes))
 }
 
-/// Reads the checkpoint at `path`: `Ok(None)` when there is none, an error when the file is
-/// unreadable, corrupt, of another format version, or belongs to another mission.
-pub(crate) fn load<S: for<'de> Deserialize<'de>>(
-    path: &Path,
-    fingerprint: u64,
-) -> Result<Option<Checkpoint<S>>, SimError> {
-    let bytes = match fs::read(path) {
-        Ok(bytes) => bytes,
-        Err(error) if error.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(source) => {
-            return Err(SimError::Io {
-                path: path.to_owned(),
-                source,
-            });
-        }
-    };
-    decode(&bytes, path, fingerprint).map(Some)
-}
-
 /// What a sealed file holds, for its error messages.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct FileKind {
@@ -121,26 +104,11 @@ pub(crate) struct FileKind {
     other: &'static str,
 }
 
-/// A mission checkpoint.
-pub(crate) const MISSION: FileKind = FileKind {
-    remedy: "delete it to restart the trial",
-    other: "another mission",
-};
-
 /// A saved online planner ([`crate::online::OnlinePlanner::save`]).
 pub(crate) const PLANNER: FileKind = FileKind {
     remedy: "it cannot be restored; start a new planner",
     other: "something other than a saved planner",
 };
-
-/// Decodes and checks the bytes of a checkpoint file; `path` names it in errors.
-pub(crate) fn decode<S: for<'de> Deserialize<'de>>(
-    bytes: &[u8],
-    path: &Path,
-    fingerprint: u64,
-) -> Result<Checkpoint<S>, SimError> {
-    decode_kind(bytes, path, fingerprint, MISSION)
-}
 
 /// Decodes and checks the bytes of a sealed file of `kind`; `path` names it in errors.
 pub(crate) fn decode_kind<S: for<'de> Deserialize<'de>>(
@@ -244,6 +212,24 @@ impl Fnv1a {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A test kind of sealed file.
+    const TEST: FileKind = FileKind {
+        remedy: "delete it to restart the trial",
+        other: "another mission",
+    };
+
+    /// The sealed file at `path` (`None` when there is none).
+    fn load<S: for<'de> Deserialize<'de>>(
+        path: &Path,
+        fingerprint: u64,
+    ) -> Result<Option<Checkpoint<S>>, SimError> {
+        match fs::read(path) {
+            Ok(bytes) => decode_kind(&bytes, path, fingerprint, TEST).map(Some),
+            Err(error) if error.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(source) => Err(SimError::io(path, source)),
+        }
+    }
 
     fn scratch_dir(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!(

@@ -70,6 +70,7 @@
 mod checkpoint;
 pub mod config;
 mod error;
+mod journal;
 pub mod map;
 pub mod mission;
 pub mod online;

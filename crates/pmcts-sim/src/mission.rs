@@ -40,8 +40,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
-use crate::checkpoint::{self, Checkpoint, FORMAT_VERSION, Fnv1a};
+use crate::checkpoint::{self, Fnv1a};
 use crate::config::{MissionConfig, PlannerConfig, ValidMission, ValidPlanner};
+use crate::journal;
 use crate::online::{OnlinePlanner, Plan, PlannerState, stream};
 use crate::record::{DecisionRecord, EvaluationRecord, MissionEnd, MissionOutcome, Sample};
 use crate::world::World;
@@ -189,6 +190,114 @@ struct MissionRun<'a> {
     /// The samples' hotspot and peak counts, kept up to date at each metric point (recounted
     /// from all samples once after a resume).
     tally: SampleTally,
+    /// What the checkpoint's journal holds so far.
+    journal: JournalPosition,
+}
+
+/// How much of a mission the checkpoint's journal ([`crate::journal`]) holds: its valid length
+/// (0: none written or read by this run yet), the lengths of the four growing lists it holds
+/// (samples, decision records, evaluation records, path poses), and the inducing points of its
+/// last frame.
+#[derive(Debug, Default)]
+struct JournalPosition {
+    valid_len: u64,
+    totals: [u64; 4],
+    inducing: Vec<[f64; 2]>,
+}
+
+/// One frame of a mission's journal as written: the samples, records and path poses since the
+/// previous frame, the inducing points when they changed since then (always in the first), and
+/// the rest of the state whole. [`Frame`] reads it back (the same fields in the same order).
+#[derive(Serialize)]
+struct FrameOut<'a> {
+    /// The lengths of the four lists after this frame, a check on the reader's sums.
+    totals: [u64; 4],
+    samples: &'a [Sample],
+    decisions: &'a [DecisionRecord],
+    evaluations: &'a [EvaluationRecord],
+    path: &'a [[f64; 3]],
+    inducing: Option<&'a [[f64; 2]]>,
+    /// The progress without its records and path.
+    progress: MissionProgress,
+    /// The planner's state without its samples and inducing points.
+    planner: PlannerState,
+}
+
+/// A frame of a mission's journal as read (see [`FrameOut`]).
+#[derive(Deserialize)]
+struct Frame {
+    totals: [u64; 4],
+    samples: Vec<Sample>,
+    decisions: Vec<DecisionRecord>,
+    evaluations: Vec<EvaluationRecord>,
+    path: Vec<[f64; 3]>,
+    inducing: Option<Vec<[f64; 2]>>,
+    progress: MissionProgress,
+    planner: PlannerState,
+}
+
+/// The mission state a journal's frames describe, and the journal's position after them; an
+/// error (the reason) when the frames' totals do not add up.
+fn assemble(frames: Vec<Frame>, valid_len: u64) -> Result<(MissionState, JournalPosition), String> {
+    let (mut samples, mut decisions, mut evaluations, mut path) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut inducing = Vec::new();
+    let mut last = None;
+    for (index, frame) in frames.into_iter().enumerate() {
+        samples.extend(frame.samples);
+        decisions.extend(frame.decisions);
+        evaluations.extend(frame.evaluations);
+        path.extend(frame.path);
+        if let Some(points) = frame.inducing {
+            inducing = points;
+        }
+        let totals = [
+            samples.len(),
+            decisions.len(),
+            evaluations.len(),
+            path.len(),
+        ];
+        if frame.totals != totals.map(|total| total as u64) {
+            return Err(format!(
+                "frame {index} says its lists hold {:?} items, they hold {totals:?}",
+                frame.totals
+            ));
+        }
+        last = Some((frame.progress, frame.planner));
+    }
+    let (mut progress, planner) = last.ok_or("no frame")?;
+    let totals = [
+        samples.len(),
+        decisions.len(),
+        evaluations.len(),
+        path.len(),
+    ];
+    progress.decisions = decisions;
+    progress.evaluations = evaluations;
+    progress.path = path;
+    let position = JournalPosition {
+        valid_len,
+        totals: totals.map(|total| total as u64),
+        inducing: inducing.clone(),
+    };
+    let planner = planner.with_growth(samples, inducing);
+    Ok((MissionState { progress, planner }, position))
+}
+
+/// The mission state of the journal at `path`, if there is one (see [`crate::journal`]).
+fn load_journal(
+    path: &Path,
+    fingerprint: u64,
+) -> Result<Option<(MissionState, JournalPosition)>, SimError> {
+    let Some((frames, valid_len)) = journal::read::<Frame>(path, fingerprint)? else {
+        return Ok(None);
+    };
+    assemble(frames, valid_len)
+        .map(Some)
+        .map_err(|reason| SimError::Checkpoint {
+            path: path.to_owned(),
+            reason: format!("{reason}; delete it to restart the trial"),
+        })
 }
 
 /// How the decisions of one [`run_mission_with`] call ended.
@@ -210,17 +319,15 @@ impl<'a> MissionRun<'a> {
         checkpoint: Option<&Path>,
     ) -> Result<MissionRun<'a>, SimError> {
         let resumed = match checkpoint {
-            Some(path) => checkpoint::load::<MissionState>(path, fingerprint)?,
+            Some(path) => load_journal(path, fingerprint)?,
             None => None,
         };
-        let (state, planner_state) = match resumed {
-            Some(checkpoint) => {
-                let MissionState { progress, planner } = checkpoint.state;
-                (progress, planner)
-            }
+        let (state, planner_state, journal) = match resumed {
+            Some((MissionState { progress, planner }, journal)) => (progress, planner, journal),
             None => (
                 MissionProgress::start(config, seed),
                 PlannerState::start(config, seed),
+                JournalPosition::default(),
             ),
         };
         let online =
@@ -235,6 +342,7 @@ impl<'a> MissionRun<'a> {
             metrics_every: metrics_every(config, world),
             path_poses: Vec::new(),
             tally: SampleTally::default(),
+            journal,
         })
     }
 
@@ -336,8 +444,9 @@ impl<'a> MissionRun<'a> {
         Ok(())
     }
 
-    /// Writes the checkpoint every `checkpoint_every` decisions while the budget is not spent.
-    fn checkpoint_if_due(&self, path: Option<&Path>) -> Result<(), SimError> {
+    /// Writes the checkpoint every `checkpoint_every` decisions while the budget is not spent:
+    /// one frame appended to its journal, with what changed since the last one.
+    fn checkpoint_if_due(&mut self, path: Option<&Path>) -> Result<(), SimError> {
         let Some(path) = path else {
             return Ok(());
         };
@@ -347,17 +456,35 @@ impl<'a> MissionRun<'a> {
         {
             return Ok(());
         }
-        checkpoint::save(
-            path,
-            &Checkpoint {
-                format_version: FORMAT_VERSION,
-                fingerprint: self.fingerprint,
-                state: MissionState {
-                    progress: self.state.clone(),
-                    planner: self.online.state().clone(),
-                },
-            },
-        )
+        let planner = self.online.state();
+        let [samples, decisions, evaluations, path_poses] =
+            self.journal.totals.map(|total| total as usize);
+        let progress = &self.state;
+        let inducing = planner.inducing_points();
+        let changed = self.journal.valid_len == 0 || inducing != self.journal.inducing.as_slice();
+        let frame = FrameOut {
+            totals: [
+                planner.samples().len(),
+                progress.decisions.len(),
+                progress.evaluations.len(),
+                progress.path.len(),
+            ]
+            .map(|total| total as u64),
+            samples: &planner.samples()[samples..],
+            decisions: &progress.decisions[decisions..],
+            evaluations: &progress.evaluations[evaluations..],
+            path: &progress.path[path_poses..],
+            inducing: changed.then_some(inducing),
+            progress: progress.head(),
+            planner: planner.head(),
+        };
+        let valid_len = journal::append(path, self.fingerprint, self.journal.valid_len, &frame)?;
+        self.journal.totals = frame.totals;
+        if changed {
+            self.journal.inducing = inducing.to_vec();
+        }
+        self.journal.valid_len = valid_len;
+        Ok(())
     }
 
     /// The outcome of the mission that ended with `end`: the checkpoint removed, the final map,
@@ -490,6 +617,19 @@ impl MissionProgress {
 
     fn pose(&self) -> Pose2 {
         Pose2::new(self.position[0], self.position[1], self.position[2])
+    }
+
+    /// A copy without the records and the path, which a journal's frames store apart.
+    fn head(&self) -> MissionProgress {
+        MissionProgress {
+            position: self.position,
+            decisions: Vec::new(),
+            evaluations: Vec::new(),
+            path: Vec::new(),
+            sensor_rng: self.sensor_rng.clone(),
+            dropped_samples: self.dropped_samples,
+            distance: self.distance,
+        }
     }
 
     /// Drives `plan` (cut at the sample budget), measures the field at its waypoints and gives
@@ -678,17 +818,27 @@ fn fingerprint(config: &MissionConfig, planner: &PlannerConfig, world: &World, s
 }
 
 /// Decodes `bytes` as a mission checkpoint file, as a resumed mission would (the fuzz target of
-/// `cargo xtask fuzz checkpoint`). With `sealed`, the bytes are taken as the checkpoint's body
-/// and given their valid checksum first, so that the decoder behind the checksum is reached.
+/// `cargo xtask fuzz checkpoint`). With `sealed`, the bytes are taken as the body of the only
+/// frame of a journal with a valid header and checksums, so that the frame decoder behind the
+/// checksums is reached.
 #[doc(hidden)]
 pub fn fuzz_checkpoint(bytes: &[u8], sealed: bool) -> Result<(), SimError> {
     let path = Path::new("<fuzz input>");
     let bytes = if sealed {
-        checkpoint::seal(bytes.to_vec())
+        journal::sealed_journal(0, bytes)
     } else {
         bytes.to_vec()
     };
-    checkpoint::decode::<MissionState>(&bytes, path, 0).map(drop)
+    let (frames, valid_len) = journal::decode::<Frame>(&bytes, path, 0)?;
+    if frames.is_empty() {
+        return Ok(());
+    }
+    assemble(frames, valid_len)
+        .map(drop)
+        .map_err(|reason| SimError::Checkpoint {
+            path: path.to_owned(),
+            reason,
+        })
 }
 
 #[cfg(test)]

@@ -147,6 +147,37 @@ impl PlannerState {
         }
     }
 
+    /// A copy without the samples and the inducing points, the parts that a mission's
+    /// journal stores apart (see [`crate::journal`]).
+    pub(crate) fn head(&self) -> PlannerState {
+        PlannerState {
+            decision: self.decision,
+            samples: Vec::new(),
+            hyperparameters: self.hyperparameters,
+            model_base: self.model_base,
+            inducing: Vec::new(),
+            update_pending: self.update_pending,
+            refit_owed: self.refit_owed,
+            planning_rng: self.planning_rng.clone(),
+            refit_rng: self.refit_rng.clone(),
+            inducing_rng: self.inducing_rng.clone(),
+            lawnmower: self.lawnmower,
+            non_finite_returns: self.non_finite_returns,
+            loitered: self.loitered,
+        }
+    }
+
+    /// The [`PlannerState::head`] `self` with its samples and inducing points given back.
+    pub(crate) fn with_growth(
+        mut self,
+        samples: Vec<Sample>,
+        inducing: Vec<[f64; 2]>,
+    ) -> PlannerState {
+        self.samples = samples;
+        self.inducing = inducing;
+        self
+    }
+
     /// Decisions made so far.
     pub fn decisions(&self) -> usize {
         self.decision

@@ -410,3 +410,61 @@ fn bad_evaluation_points_are_errors_that_name_the_key() {
             .is_err()
     );
 }
+
+/// A checkpoint is a journal of frames: a mission stopped, its last frame torn as by a crash,
+/// resumed and stopped again (appending over the torn tail), then resumed to the end, equals
+/// the uninterrupted mission, with the sparse model whose inducing points change at refits.
+#[test]
+fn a_journal_with_a_torn_tail_resumes_from_its_last_complete_frame() {
+    let dir = scratch_dir("torn-journal");
+    let world = World::build(&WorldConfig::default().validate().unwrap(), 8).unwrap();
+    let mut mission = small_mission();
+    mission.checkpoint_every = 1;
+    mission.gp.model = pmcts_sim::config::GpModelKind::Sparse;
+    mission.gp.inducing_points = 12;
+    let planner = PlannerConfig::ParetoMcts {
+        name: None,
+        chooser: ParetoChooser::Uniform,
+    };
+    let uninterrupted = run_valid(&mission, &planner, &world, 4);
+    let (mission, planner) = (mission.validate().unwrap(), planner.validate().unwrap());
+    let path = dir.join("trial.bin");
+    let stop = |decisions| MissionOptions {
+        checkpoint: Some(&path),
+        stop_after_decisions: Some(decisions),
+        on_decision: None,
+    };
+    let status = run_mission_with(&mission, &planner, &world, 4, &stop(4)).unwrap();
+    assert_eq!(status, MissionStatus::Stopped { decisions: 4 });
+    let written = std::fs::read(&path).unwrap();
+    // Tear the last frame (decision 4): the next run resumes after decision 3.
+    std::fs::write(&path, &written[..written.len() - 5]).unwrap();
+    let seen = AtomicUsize::new(usize::MAX);
+    let callback = |record: &pmcts_sim::record::DecisionRecord| {
+        seen.fetch_min(record.decision, Ordering::Relaxed);
+    };
+    let options = MissionOptions {
+        checkpoint: Some(&path),
+        stop_after_decisions: Some(3),
+        on_decision: Some(&callback),
+    };
+    let status = run_mission_with(&mission, &planner, &world, 4, &options).unwrap();
+    assert_eq!(
+        seen.load(Ordering::Relaxed),
+        3,
+        "resumed after the third decision"
+    );
+    assert_eq!(status, MissionStatus::Stopped { decisions: 6 });
+    // Each frame holds what changed, so six frames take about 6/4 of four frames' bytes
+    // (frames of the whole state would take 21/10 of them).
+    let grown = std::fs::metadata(&path).unwrap().len() as usize;
+    assert!(
+        grown > written.len() && 4 * grown < 7 * written.len(),
+        "{grown} vs {}",
+        written.len()
+    );
+    let resumed = run_mission(&mission, &planner, &world, 4, Some(&path)).unwrap();
+    assert_eq!(resumed, uninterrupted);
+    assert!(!path.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
