@@ -6,9 +6,9 @@
 //! ([`EVALUATIONS_HEADER`], one row per trial and metric point, floats in Rust's shortest
 //! round-trip form) and a section of its report with each planner's final scores. A study reads
 //! its conditions' tables back ([`read_evaluations`]) and compares conditions on the same world
-//! seed by seed: each condition against the first condition of the study file with the same
-//! `[world]` table (for a study of models on several maps: every model against the first
-//! model on its map). Experiments without evaluation points write none of this, so their
+//! (the same `[world]` table) seed by seed: each condition against every earlier condition of
+//! the study file on its world (for a study of models on several maps: every pair of models on
+//! each map). Experiments without evaluation points write none of this, so their
 //! outputs are what they were.
 
 use crate::error::ExperimentError;
@@ -291,7 +291,8 @@ pub(crate) fn report_section(text: &mut String, records: &[TrialRecord]) {
 pub(crate) struct ConditionScores<'a> {
     /// The condition's name.
     pub(crate) name: &'a str,
-    /// The index of the condition it is compared with (the first on its world), if another.
+    /// The index of the first condition of the study on its world, if another: the
+    /// conditions on one world are compared pair by pair.
     pub(crate) against: Option<usize>,
     /// Its trials' scores.
     pub(crate) trials: Vec<TrialEvaluations>,
@@ -300,7 +301,8 @@ pub(crate) struct ConditionScores<'a> {
 }
 
 /// The study report's section on the predictive scores: the final scores per condition and
-/// planner, and the paired differences of each condition against the first on its world.
+/// planner, and the paired differences of each condition against every earlier one on its
+/// world.
 pub(crate) fn study_section(text: &mut String, conditions: &[ConditionScores<'_>]) {
     if conditions.iter().all(|c| c.trials.is_empty()) {
         return;
@@ -355,14 +357,15 @@ fn grid_rmse(condition: &ConditionScores<'_>, planner: &str) -> BTreeMap<u64, f6
         .collect()
 }
 
-/// The paired differences (condition minus the first condition on its world), seed by seed.
+/// The paired differences of each condition against every earlier condition on its world
+/// (condition minus earlier), seed by seed.
 fn paired_table(text: &mut String, conditions: &[ConditionScores<'_>]) {
     if conditions.iter().all(|c| c.against.is_none()) {
         return;
     }
     let _ = writeln!(
         text,
-        "\nPaired differences, condition minus the first condition of the study on the same \
+        "\nPaired differences, condition minus each earlier condition of the study on the same \
          world, seed by seed (negative: the condition's score is lower, for every score here \
          the better direction); \"lower\" counts the seeds where it is lower.\n"
     );
@@ -375,10 +378,12 @@ fn paired_table(text: &mut String, conditions: &[ConditionScores<'_>]) {
         ("lower", Align::Right),
         ("paired t p", Align::Right),
     ]);
-    for condition in conditions {
-        let Some(against) = condition.against.map(|index| &conditions[index]) else {
-            continue;
-        };
+    let world = |index: usize| conditions[index].against.unwrap_or(index);
+    let pairs = (0..conditions.len())
+        .flat_map(|later| (0..later).map(move |earlier| (earlier, later)))
+        .filter(|&(earlier, later)| world(earlier) == world(later));
+    for (earlier, later) in pairs {
+        let (against, condition) = (&conditions[earlier], &conditions[later]);
         for planner in planners(&condition.trials) {
             let grid = (grid_rmse(against, planner), grid_rmse(condition, planner));
             let pairs = std::iter::once(("grid RMSE", grid)).chain(Score::ALL.map(|score| {
@@ -614,6 +619,12 @@ mod tests {
                 trials: trials(&[1.5, 2.5, 3.5]),
                 grid_rmse: grid(&[2.0, 2.0, 0.0]),
             },
+            ConditionScores {
+                name: "afresh",
+                against: Some(0),
+                trials: trials(&[1.25, 2.0, 3.25]),
+                grid_rmse: grid(&[2.0, 2.0, 0.0]),
+            },
         ];
         let mut text = String::new();
         study_section(&mut text, &conditions);
@@ -629,6 +640,13 @@ mod tests {
             text.contains("| grid RMSE | 0.3333 [-2.535, 3.202] | 1 of 3 |"),
             "{text}"
         );
+        // Every pair on the world: afresh against exact and against sparse too.
+        assert!(
+            text.contains("| afresh | exact | information_mcts | RMSE | 0.1667 ["),
+            "{text}"
+        );
+        // (differences -0.25, -0.5, -0.25: sd 0.1443, t(0.975, 2) = 4.303, half-width 0.3585)
+        assert!(text.contains("| afresh | sparse | information_mcts | RMSE | -0.3333 [-0.6919, 0.02522] | 3 of 3 |"), "{text}");
         // MSLL is -value: lower for the sparse condition on every seed.
         assert!(
             text.contains("| MSLL | -0.5000 [-0.5000, -0.5000] | 3 of 3 |"),
