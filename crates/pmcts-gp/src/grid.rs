@@ -38,7 +38,7 @@ mod row_update;
 
 pub use conditioner::{ConditionerSegment, ConditionerWork, SequentialConditioner};
 use inducing::InducingConditioning;
-use offset::SampleMeanOffset;
+use offset::{SampleMeanOffset, SampleMeanStep};
 pub use predictor::PointPredictor;
 
 /// The posterior mean and full covariance of a GP over `m` fixed evaluation points (a grid),
@@ -422,20 +422,22 @@ impl GridPosterior {
                 let n = self.n_conditioning();
                 let m = self.m;
                 let whitened_row: Vec<f64> = (0..n).map(|i| cross[index + i * m]).collect();
-                let cross_column = self.column(index).to_vec();
-                let prior_variance = self.covariance_entry(index, index);
-                self.append(
-                    &point,
-                    &whitened_row,
-                    cross_column,
-                    prior_variance,
+                let mut cross_column = self.column(index).to_vec();
+                let sample = PreparedSample {
+                    x: &point,
+                    row: &whitened_row,
+                    variance: self.covariance_entry(index, index),
+                    direction: None,
                     value,
                     noise_variance,
-                )
+                };
+                self.absorb(sample, &mut cross_column)?;
+                self.downdate_covariance(&cross_column);
+                Ok(())
             }
             Conditioning::Sparse(sparse) => {
                 let whitened = sparse.grid_column(index).to_vec();
-                self.observe_inducing(&point, &whitened, value, noise_variance)
+                self.observe_inducing(&point, &whitened, &[value], noise_variance)
             }
         }
     }
@@ -465,19 +467,22 @@ impl GridPosterior {
                 let mut whitened_row = vec![0.0; self.n_conditioning()];
                 let mut cross_column = vec![0.0; self.m];
                 let variance = self.posterior_at(x, &mut whitened_row, &mut cross_column);
-                self.append(
+                let sample = PreparedSample {
                     x,
-                    &whitened_row,
-                    cross_column,
+                    row: &whitened_row,
                     variance,
+                    direction: None,
                     value,
                     noise_variance,
-                )
+                };
+                self.absorb(sample, &mut cross_column)?;
+                self.downdate_covariance(&cross_column);
+                Ok(())
             }
             Conditioning::Sparse(sparse) => {
                 let mut whitened = vec![0.0; sparse.n_inducing];
-                self.whiten_inducing(sparse, x, &mut whitened);
-                self.observe_inducing(x, &whitened, value, noise_variance)
+                self.whiten_points(sparse, x, &mut whitened);
+                self.observe_inducing(x, &whitened, &[value], noise_variance)
             }
         }
     }
@@ -566,37 +571,36 @@ impl GridPosterior {
         self.scale2()
     }
 
-    /// Conditions on `value` at `x`, given the sample's `row` (exact: `L^-1 k(X, x)`; sparse:
-    /// `a = L_uu^-1 k(Z, x)`), `cross_column = cov(f_G, f(x))` as the back end sees it and
-    /// `variance` (the predictive variance of `f(x)` before noise). On error the posterior
-    /// is unchanged. The sparse back end has updated its factor before this
-    /// ([`GridPosterior::observe_inducing`]), having checked what this checks.
-    fn append(
+    /// Conditions everything but the covariance on `sample` (see [`PreparedSample`]), given
+    /// `cross_column = cov(f_G, f(x))` as the back end sees it, which it leaves scaled as the
+    /// covariance downdate needs it (`Sigma(G, x) / pivot`, the downdate being the caller's:
+    /// nothing here reads the covariance). On error nothing changes. The sparse back end has
+    /// updated its factor before this ([`GridPosterior::observe_inducing`]), having checked
+    /// what makes this fail.
+    fn absorb(
         &mut self,
-        x: &[f64],
-        row: &[f64],
-        mut cross_column: Vec<f64>,
-        variance: f64,
-        value: f64,
-        noise_variance: f64,
+        sample: PreparedSample<'_>,
+        cross_column: &mut [f64],
     ) -> Result<(), GpError> {
         let n = self.n_conditioning();
         let m = self.m;
-        let pivot2 = variance + noise_variance;
+        let pivot2 = sample.variance + sample.noise_variance;
         if pivot2.is_nan() || pivot2 <= 0.0 {
             return Err(GpError::NotPositiveDefinite { pivot: n });
         }
         let pivot = crate::math::sqrt(pivot2);
-        let predicted = self.predicted_latent(row);
+        let predicted = self.predicted_latent(sample.row);
         // The unit targets' prediction too, before the back end changes.
-        let predicted_unit =
-            (self.sample_mean.as_ref()).map(|offset| offset.predicted(row, &self.conditioning));
-        let standardised = (value - self.y_offset) / self.y_scale;
+        let predicted_unit = (self.sample_mean.as_ref())
+            .map(|offset| offset.predicted(sample.row, &self.conditioning));
+        let standardised = (sample.value - self.y_offset) / self.y_scale;
         let z = (standardised - predicted) / pivot;
         for c in cross_column.iter_mut() {
             *c /= pivot;
         }
-        self.downdate(&cross_column, z);
+        for (mu, &w) in self.mean.iter_mut().zip(cross_column.iter()) {
+            *mu += w * z;
+        }
         match &mut self.conditioning {
             Conditioning::Exact {
                 points,
@@ -604,17 +608,27 @@ impl GridPosterior {
                 cross,
                 whitened,
             } => {
-                extend_factor(factor, n, row, pivot);
-                push_cross_column(cross, &cross_column, n, m);
+                extend_factor(factor, n, sample.row, pivot);
+                push_cross_column(cross, cross_column, n, m);
                 whitened.push(z);
-                points.extend_from_slice(x);
+                points.extend_from_slice(sample.x);
             }
             // (y~ - a^T E[v]) / (noise + q).
-            Conditioning::Sparse(sparse) => sparse.commit_update(z / pivot),
+            Conditioning::Sparse(sparse) => {
+                let direction = sample.direction.expect("the sparse back end's direction");
+                sparse.commit_update(z / pivot, direction);
+            }
         }
         if let Some(predicted_unit) = predicted_unit {
             let unit_innovation = (1.0 - predicted_unit) / pivot;
-            self.follow_sample_mean(&cross_column, unit_innovation, value, pivot);
+            let step = SampleMeanStep {
+                cross_column,
+                unit_innovation,
+                value: sample.value,
+                pivot,
+                direction: sample.direction,
+            };
+            self.follow_sample_mean(step);
         }
         Ok(())
     }
@@ -630,9 +644,10 @@ impl GridPosterior {
         }
     }
 
-    /// `Sigma -= w w^T` (a rank-one downdate) and `mean += w z`, with `w = Sigma(G, x) / pivot`
-    /// (`cross_column`) and `z` the whitened innovation of the sample.
-    fn downdate(&mut self, cross_column: &[f64], z: f64) {
+    /// `Sigma -= w w^T` (a rank-one downdate, faer's product) with `w = Sigma(G, x) / pivot`
+    /// (`cross_column`): the exact back end's covariance update, after
+    /// [`GridPosterior::absorb`].
+    fn downdate_covariance(&mut self, cross_column: &[f64]) {
         let m = self.m;
         let w = MatRef::from_column_major_slice(cross_column, m, 1);
         matmul(
@@ -643,10 +658,23 @@ impl GridPosterior {
             -1.0,
             self.par,
         );
-        for (mu, &w) in self.mean.iter_mut().zip(cross_column) {
-            *mu += w * z;
-        }
     }
+}
+
+/// One sample as a back end has prepared it for [`GridPosterior::absorb`].
+struct PreparedSample<'a> {
+    /// Its coordinates (`dim` values).
+    x: &'a [f64],
+    /// Its row: exact `L^-1 k(X, x)`; sparse `a = L_uu^-1 k(Z, x)`.
+    row: &'a [f64],
+    /// The predictive variance of `f(x)` before noise (GP units).
+    variance: f64,
+    /// Sparse: `t = B^-1 a`, `B` the precision before the sample; `None` exact.
+    direction: Option<&'a [f64]>,
+    /// The value observed (target units).
+    value: f64,
+    /// Its noise variance (GP units).
+    noise_variance: f64,
 }
 
 /// `covariance -= W^T W` on the lower triangle of the `m x m` column-major `covariance`,

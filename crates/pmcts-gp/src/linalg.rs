@@ -15,9 +15,11 @@ use faer::reborrow::ReborrowMut;
 use faer::{MatMut, MatRef, Par};
 
 mod columns;
+mod products;
 mod rank_one;
 
-pub(crate) use columns::solve_lower_transpose_by_columns;
+pub(crate) use columns::{solve_lower_by_columns, solve_lower_transpose_by_columns};
+pub(crate) use products::{subtract_outer_products, transpose_products};
 pub(crate) use rank_one::update_and_solve;
 
 /// Cholesky factorisation of the lower triangle of `matrix` in place; on failure returns the

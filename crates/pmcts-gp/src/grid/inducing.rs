@@ -6,6 +6,17 @@
 //! the whitened inducing variables (prior `N(0, I)`), `a_x = L_uu^-1 k(Z, x)`,
 //! `A_G = L_uu^-1 K(Z, G)` (`M x m`, so `C = K(G, Z) L_uu^-T = A_G^T`) and `B` the posterior
 //! precision of `v`, `I + sum_i a_i a_i^T / noise_i`, with Cholesky factor `L_B`.
+//!
+//! **An update** by `k` samples streams four large matrices: `L_uu`'s triangle for the `a_i`
+//! (one forward solve of all `k`), `L_B`'s for the factor updates (in place, then a backward
+//! solve, once per sample: each update needs the factor the one before left), `A_G` for the
+//! cross-covariances `A_G^T t_i` (all `k` in one pass) and the `m x m` covariance for the
+//! downdates (all `k` in one pass). Between them, in sample order, run each sample's scalars
+//! and its `O(M + m)` mean updates (Sherman-Morrison with `t_i = B_{i-1}^-1 a_i`), which read
+//! none of the large matrices but `A_G`'s results. The shared passes are `linalg`'s own
+//! kernels (`linalg/columns`, `linalg/products`), which give every column of a `k`-column
+//! product the bits of a one-column product, so `k` samples together give the posterior of
+//! `k` one-sample updates bit for bit.
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -17,17 +28,17 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use crate::error::{GpError, Hyperparameter};
 use crate::grid::offset::SampleMeanOffset;
-use crate::grid::{Conditioning, GridFrame, GridPosterior};
+use crate::grid::{Conditioning, GridFrame, GridPosterior, PreparedSample};
 use crate::linalg::{
-    solve_lower_transpose_by_columns, solve_lower_transpose_vector, solve_lower_vector,
-    update_and_solve,
+    solve_lower_by_columns, solve_lower_transpose_by_columns, solve_lower_transpose_vector,
+    solve_lower_vector, subtract_outer_products, transpose_products, update_and_solve,
 };
 use crate::math;
 use crate::sparse::SparseGp;
 
 /// The largest `(1 + |a|^2 + |a|^2 / noise) M max_i B_ii` an update accepts: every value the
 /// update and its solves produce is below the square root of that, times a small constant
-/// (see [`InducingConditioning::check_update`]), so far below `f64::MAX`.
+/// (see [`InducingConditioning::check_updates`]), so far below `f64::MAX`.
 const MAGNITUDE_LIMIT: f64 = 1e300;
 
 /// The state of the sparse back end (see the module docs for the notation).
@@ -43,15 +54,12 @@ pub(super) struct InducingConditioning {
     /// observation (only its lower triangle is read or written).
     pub(super) b_factor: Mat<f64>,
     /// An upper bound on the largest diagonal entry of `B` (the squared row norms of `L_B`),
-    /// for the overflow check of [`InducingConditioning::check_update`].
+    /// for the overflow check of [`InducingConditioning::check_updates`].
     b_diagonal_bound: f64,
     /// `A_G = L_uu^-1 K(Z, G)`, `M x m` column-major: column `g` is `a_g`.
     grid_whitened: Vec<f64>,
     /// `E[v]`, the posterior mean of the whitened inducing variables.
     pub(super) whitened_mean: Vec<f64>,
-    /// `t = B^-1 a` of the last sample absorbed, `B` as it was before it: written with the
-    /// factor update, read by the mean updates that follow it (Sherman-Morrison).
-    pub(super) direction: Vec<f64>,
     /// Scratch of the factor update (`M` values).
     residual: Vec<f64>,
     /// Samples absorbed: the sparse GP's plus the observations since.
@@ -69,19 +77,21 @@ impl InducingConditioning {
         MatRef::from_column_major_slice(&self.grid_whitened, self.n_inducing, m).transpose()
     }
 
-    /// Checks everything that could make the update by the sample with `a = whitened` fail
-    /// or overflow, so that [`InducingConditioning::absorb_factor`] can change the factor in
-    /// place (`O(M)`).
+    /// Checks everything that could make the updates by the `k` samples whose `a_i` are the
+    /// columns of `whitened` (`M x k`, column-major) fail or overflow, each against the bound
+    /// on `B`'s diagonal that the ones before it leave, so that
+    /// [`InducingConditioning::absorb_factor`] can change the factor in place (`O(k M)`).
     ///
     /// Refused: a noise variance that is not positive; a non-finite `a`; and magnitudes
     /// that could overflow (`(1 + |a|^2 + |x|^2) M max_i B_ii` above [`MAGNITUDE_LIMIT`], `x =
-    /// a / sqrt(noise)`). Past these checks the update cannot fail: `B >= I`, so `q = a^T
-    /// B^-1 a <= |a|^2` and `noise + q` is positive and finite (what
-    /// [`GridPosterior::append`] checks); every pivot of `L_B` is positive and the in-place
+    /// a / sqrt(noise)`), as [`GpError::NotPositiveDefinite`] naming the sample's place
+    /// (`n_conditioning` is the first one's). Past these checks the update cannot fail: `B >=
+    /// I`, so `q = a^T B^-1 a <= |a|^2` and `noise + q` is positive and finite (what
+    /// [`GridPosterior::absorb`] checks); every pivot of `L_B` is positive and the in-place
     /// pass only multiplies them by `gamma_j >= 1` (`linalg::rank_one`); and every value it
     /// and the solves form is bounded by about `sqrt((1 + |a|^2 + |x|^2) M max B_ii)` (`|s|
     /// <= |a|`, `|p| <= |x|`, `|L_ij| <= sqrt(B_ii)`, `|beta_j| <= 1`, `|B^-1 a| <= |a|`).
-    fn check_update(
+    fn check_updates(
         &self,
         whitened: &[f64],
         noise_variance: f64,
@@ -93,71 +103,58 @@ impl InducingConditioning {
                 value: noise_variance,
             });
         }
-        let a_squared = math::dot(whitened, whitened);
-        let magnitude = (1.0 + a_squared + a_squared / noise_variance)
-            * self.b_diagonal_bound
-            * self.n_inducing as f64;
-        // Also false for NaN, so a non-finite `a` is refused here.
-        if magnitude <= MAGNITUDE_LIMIT {
-            Ok(())
-        } else {
-            Err(GpError::NotPositiveDefinite {
-                pivot: n_conditioning,
-            })
+        let mut b_diagonal_bound = self.b_diagonal_bound;
+        for (i, a) in whitened.chunks_exact(self.n_inducing).enumerate() {
+            let a_squared = math::dot(a, a);
+            let magnitude = (1.0 + a_squared + a_squared / noise_variance)
+                * b_diagonal_bound
+                * self.n_inducing as f64;
+            // Also false for NaN, so a non-finite `a` is refused here.
+            let representable = magnitude <= MAGNITUDE_LIMIT;
+            if !representable {
+                return Err(GpError::NotPositiveDefinite {
+                    pivot: n_conditioning + i,
+                });
+            }
+            b_diagonal_bound = grown_bound(b_diagonal_bound, a, noise_variance);
         }
+        Ok(())
     }
 
-    /// Absorbs the sample with `a = whitened` into the factor: checks it
-    /// ([`InducingConditioning::check_update`]; on error nothing changes), then makes `L_B`
-    /// the factor `L_B'` of `B' = B + a a^T / noise` in place, fused with the forward solve,
-    /// and solves `t = B^-1 a = (1 + q / noise) B'^-1 a` (into `direction`) by one backward
-    /// solve against `L_B'`. Returns `cov(f_G, a^T v) = C t = A_G^T t` and `var(a^T v) = q`
-    /// (GP units): what the sample tells the grid in the DTC model. `O(M^2 + M m)`: `L_B`'s
-    /// lower triangle read twice and written once, `A_G` read once.
+    /// Absorbs the sample with `a = whitened` into the factor, which
+    /// [`InducingConditioning::check_updates`] has checked: makes `L_B` the factor `L_B'` of
+    /// `B' = B + a a^T / noise` in place, fused with the forward solve, and solves `t = B^-1 a
+    /// = (1 + q / noise) B'^-1 a` into `direction` by one backward solve against `L_B'`.
+    /// Returns `var(a^T v) = q` (GP units). `O(M^2)`: `L_B`'s lower triangle read twice and
+    /// written once.
     fn absorb_factor(
         &mut self,
         whitened: &[f64],
         noise_variance: f64,
-        n_conditioning: usize,
-        m: usize,
-        par: Par,
-    ) -> Result<(Vec<f64>, f64), GpError> {
-        self.check_update(whitened, noise_variance, n_conditioning)?;
+        direction: &mut [f64],
+    ) -> f64 {
         let scale = 1.0 / math::sqrt(noise_variance);
         let variance = update_and_solve(
             self.b_factor.as_mut(),
             whitened,
             scale,
-            &mut self.direction,
+            direction,
             &mut self.residual,
         );
-        solve_lower_transpose_by_columns(self.b_factor.as_ref(), &mut self.direction);
+        solve_lower_transpose_by_columns(self.b_factor.as_ref(), direction);
         let inflation = 1.0 + variance / noise_variance;
-        for t in &mut self.direction {
+        for t in direction.iter_mut() {
             *t *= inflation;
         }
-        // B_ii grows by x_i^2.
-        let largest = whitened
-            .iter()
-            .fold(0.0f64, |largest, a| largest.max(a * a));
-        self.b_diagonal_bound += largest / noise_variance;
-        let mut cross_column = vec![0.0; m];
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut cross_column, m, 1),
-            Accum::Replace,
-            self.grid_whitened_transpose(m),
-            MatRef::from_column_major_slice(&self.direction, self.n_inducing, 1),
-            1.0,
-            par,
-        );
-        Ok((cross_column, variance))
+        self.b_diagonal_bound = grown_bound(self.b_diagonal_bound, whitened, noise_variance);
+        variance
     }
 
-    /// After [`InducingConditioning::absorb_factor`]: moves `E[v]` by Sherman-Morrison,
-    /// `E'[v] = E[v] + t (y~ - a^T E[v]) / (noise + q)`, given that weight (`weight`).
-    /// `O(M)`.
-    pub(super) fn commit_update(&mut self, weight: f64) {
-        for (mean, &t) in self.whitened_mean.iter_mut().zip(&self.direction) {
+    /// After [`InducingConditioning::absorb_factor`] and the sample's scalars: moves `E[v]`
+    /// by Sherman-Morrison, `E'[v] = E[v] + t (y~ - a^T E[v]) / (noise + q)`, given that
+    /// weight (`weight`) and the sample's `t = B^-1 a` (`direction`). `O(M)`.
+    pub(super) fn commit_update(&mut self, weight: f64, direction: &[f64]) {
+        for (mean, &t) in self.whitened_mean.iter_mut().zip(direction) {
             *mean += t * weight;
         }
         self.n_samples += 1;
@@ -171,6 +168,15 @@ impl InducingConditioning {
             *mean -= shift * unit;
         }
     }
+}
+
+/// The bound on `B`'s largest diagonal entry after the sample with `a = whitened`: `B_ii`
+/// grows by `a_i^2 / noise`.
+fn grown_bound(b_diagonal_bound: f64, whitened: &[f64], noise_variance: f64) -> f64 {
+    let largest = whitened
+        .iter()
+        .fold(0.0f64, |largest, a| largest.max(a * a));
+    b_diagonal_bound + largest / noise_variance
 }
 
 impl GridPosterior {
@@ -248,7 +254,6 @@ impl GridPosterior {
             b_diagonal_bound,
             grid_whitened,
             whitened_mean,
-            direction: vec![0.0; n_inducing],
             residual: vec![0.0; n_inducing],
             n_samples: gp.n_samples(),
         });
@@ -263,49 +268,74 @@ impl GridPosterior {
         ))
     }
 
-    /// `a_x = L_uu^-1 k(Z, x)` into `out` (`M` values), `O(M^2)`.
-    pub(super) fn whiten_inducing(
-        &self,
-        sparse: &InducingConditioning,
-        x: &[f64],
-        out: &mut [f64],
-    ) {
+    /// `a_i = L_uu^-1 k(Z, x_i)` of the `k` points `x` (row-major) into the columns of `out`
+    /// (`M x k`, column-major): their kernel columns, then one forward solve of all `k`
+    /// against `L_uu` in one pass over its triangle, each column with the bits it would have
+    /// alone (so one point, as [`GridPosterior::posterior_at`] whitens it, gets the bits of an
+    /// observation's). `O(k M^2)` operations, `O(M^2)` bytes of `L_uu`.
+    pub(super) fn whiten_points(&self, sparse: &InducingConditioning, x: &[f64], out: &mut [f64]) {
         let scaled_x = self.kernel.scaled_columns(x, self.dim);
         self.kernel.fill_matrix_scaled(
             &sparse.scaled_inducing,
             sparse.n_inducing,
             &scaled_x,
-            1,
+            x.len() / self.dim,
             self.dim,
             out,
             sparse.n_inducing,
             false,
         );
-        solve_lower_vector(sparse.kuu_factor.as_ref(), out, self.par);
+        solve_lower_by_columns(sparse.kuu_factor.as_ref(), out);
     }
 
-    /// Observes `value` (target units) at `x`, whose `a_x = L_uu^-1 k(Z, x)` is `whitened`,
-    /// with noise variance `noise_variance` (GP units, positive): the factor update of
-    /// [`InducingConditioning::absorb_factor`], then the grid's downdate and the
-    /// Sherman-Morrison updates of the means ([`GridPosterior::append`]). On error nothing
-    /// changes: every check is made before the factor is touched, and nothing after it can
-    /// fail. `O(M^2 + M m + m^2)`.
+    /// Observes `values[i]` (target units) at point `i` of `x`, whose `a_i = L_uu^-1 k(Z,
+    /// x_i)` is column `i` of `whitened` (`M x k`), with noise variance `noise_variance` (GP
+    /// units, positive), as `k` one-sample updates in order would, bit for bit:
+    /// [`InducingConditioning::check_updates`] for all of them (on error nothing changes, and
+    /// nothing after it can fail); the `k` factor updates, in order, keeping each sample's `t_i
+    /// = B_{i-1}^-1 a_i` and `q_i`; the cross-covariances `A_G^T [t_1 .. t_k]` in one pass over
+    /// `A_G`; each sample's scalars and `O(M + m)` mean updates ([`GridPosterior::absorb`]),
+    /// in order; and the downdates of the covariance by all `k` in one pass. `O(k M^2 + k M m +
+    /// k m^2)` operations, `O(k M^2 + M^2 + M m + m^2)` bytes.
     pub(super) fn observe_inducing(
         &mut self,
         x: &[f64],
         whitened: &[f64],
-        value: f64,
+        values: &[f64],
         noise_variance: f64,
     ) -> Result<(), GpError> {
-        let n = self.n_conditioning();
-        let (m, par) = (self.m, self.par);
-        let (cross_column, variance) = match &mut self.conditioning {
-            Conditioning::Sparse(sparse) => {
-                sparse.absorb_factor(whitened, noise_variance, n, m, par)?
-            }
-            Conditioning::Exact { .. } => unreachable!("the exact back end has no inducing points"),
+        let (n, m, dim) = (self.n_conditioning(), self.m, self.dim);
+        let Conditioning::Sparse(sparse) = &mut self.conditioning else {
+            unreachable!("the exact back end has no inducing points");
         };
-        self.append(x, whitened, cross_column, variance, value, noise_variance)
+        sparse.check_updates(whitened, noise_variance, n)?;
+        let n_inducing = sparse.n_inducing;
+        let mut directions = vec![0.0; whitened.len()];
+        let variances: Vec<f64> = whitened
+            .chunks_exact(n_inducing)
+            .zip(directions.chunks_exact_mut(n_inducing))
+            .map(|(a, direction)| sparse.absorb_factor(a, noise_variance, direction))
+            .collect();
+        let mut cross_columns = vec![0.0; m * values.len()];
+        transpose_products(
+            &sparse.grid_whitened,
+            n_inducing,
+            &directions,
+            &mut cross_columns,
+        );
+        for (i, cross_column) in cross_columns.chunks_exact_mut(m).enumerate() {
+            let sample = PreparedSample {
+                x: &x[i * dim..(i + 1) * dim],
+                row: &whitened[i * n_inducing..(i + 1) * n_inducing],
+                variance: variances[i],
+                direction: Some(&directions[i * n_inducing..(i + 1) * n_inducing]),
+                value: values[i],
+                noise_variance,
+            };
+            self.absorb(sample, cross_column)?;
+        }
+        subtract_outer_products(&mut self.covariance, &cross_columns, m);
+        Ok(())
     }
 
     /// [`GridPosterior::posterior_at`] of the sparse back end: `row = [a_x, L_B^-1 a_x]`,
@@ -319,7 +349,7 @@ impl GridPosterior {
         cross_column: &mut [f64],
     ) -> f64 {
         let (whitened, restored) = row.split_at_mut(sparse.n_inducing);
-        self.whiten_inducing(sparse, x, whitened);
+        self.whiten_points(sparse, x, whitened);
         restored.copy_from_slice(whitened);
         solve_lower_vector(sparse.b_factor.as_ref(), restored, self.par);
         // B^-1 a_x - a_x.

@@ -122,39 +122,48 @@ fn inducing_mean(b_factor: MatRef<'_, f64>, information: &[f64], par: Par) -> Ve
     mean
 }
 
+/// What [`GridPosterior::follow_sample_mean`] needs of a sample the back end has absorbed.
+pub(super) struct SampleMeanStep<'a> {
+    /// The grid's `Sigma(G, x) / pivot`.
+    pub(super) cross_column: &'a [f64],
+    /// The unit target's whitened residual `(1 - predicted) / pivot`.
+    pub(super) unit_innovation: f64,
+    /// The value observed (target units, which are GP units here).
+    pub(super) value: f64,
+    /// `pivot^2` is the sample's predictive variance with noise.
+    pub(super) pivot: f64,
+    /// Sparse back end: the direction `t = B^-1 a` of the sample's factor update (`B` before
+    /// it); `None` for the exact one.
+    pub(super) direction: Option<&'a [f64]>,
+}
+
 impl GridPosterior {
-    /// After the back end absorbed the sample `value`: conditions the unit targets on it too
-    /// (`unit_innovation` is the unit target's whitened residual `(1 - predicted) / pivot`,
-    /// `cross_column` the grid's `Sigma(G, x) / pivot`, `pivot^2` the sample's predictive
-    /// variance with noise), then moves the offset to the new sample mean. Does nothing
-    /// unless the offset follows the sample mean.
+    /// After the back end absorbed the sample of `step`: conditions the unit targets on it
+    /// too, then moves the offset to the new sample mean. Does nothing unless the offset
+    /// follows the sample mean.
     ///
     /// The sparse back end moves `E_1[v]` by Sherman-Morrison with the direction `t = B^-1 a`
     /// of its factor update: `E_1' = E_1 + t (1 - a^T E_1) / (noise + q)`, `O(M)`.
-    pub(super) fn follow_sample_mean(
-        &mut self,
-        cross_column: &[f64],
-        unit_innovation: f64,
-        value: f64,
-        pivot: f64,
-    ) {
+    pub(super) fn follow_sample_mean(&mut self, step: SampleMeanStep<'_>) {
         let n_samples = self.n_conditioning();
         let Some(offset) = self.sample_mean.as_mut() else {
             return;
         };
-        for (u, &w) in offset.unit_mean.iter_mut().zip(cross_column) {
+        let unit_innovation = step.unit_innovation;
+        for (u, &w) in offset.unit_mean.iter_mut().zip(step.cross_column) {
             *u += w * unit_innovation;
         }
         match &self.conditioning {
             Conditioning::Exact { .. } => offset.unit_whitened.push(unit_innovation),
-            Conditioning::Sparse(sparse) => {
-                let weight = unit_innovation / pivot;
-                for (mean, &t) in offset.unit_inducing_mean.iter_mut().zip(&sparse.direction) {
+            Conditioning::Sparse(_) => {
+                let weight = unit_innovation / step.pivot;
+                let direction = step.direction.expect("the sparse back end's direction");
+                for (mean, &t) in offset.unit_inducing_mean.iter_mut().zip(direction) {
                     *mean += t * weight;
                 }
             }
         }
-        offset.target_sum += value;
+        offset.target_sum += step.value;
         // The scale is 1 here (no standardisation), so the shift is in GP units too.
         let next = offset.target_sum / n_samples as f64;
         let shift = next - self.y_offset;

@@ -1,13 +1,26 @@
-//! The backward solve `L^T x = b` of one vector against a lower-triangular factor, by
-//! columns: it reads rows `>= j` of column `j` once, as one contiguous stream (a dot product
-//! with the part of `x` already solved), and nothing of the strict upper triangle. The loop
-//! runs on the widest vectors the processor has (`pulp`'s run-time dispatch, fused
-//! multiply-adds where it has them), in a fixed order of operations for a given instruction
-//! set, like faer's kernels. (For the forward solve faer's blocked kernel measured faster on
-//! the sparse back end's factor, so there is none here.)
+//! Triangular solves against a lower-triangular factor by columns, on the widest vectors the
+//! processor has (`pulp`'s run-time dispatch, fused multiply-adds), in a fixed order of
+//! operations for a given instruction set, like faer's kernels:
+//!
+//! - the backward solve `L^T x = b` of one vector: it reads rows `>= j` of column `j` once,
+//!   as one contiguous stream (a dot product with the part of `x` already solved), and
+//!   nothing of the strict upper triangle;
+//! - the forward solve `L X = B` of `k` vectors at once, in one pass over the lower triangle:
+//!   each block of [`FORWARD_BLOCK`] columns is read from memory once and applied to every
+//!   right-hand side while it is in cache. Every entry of every right-hand side goes through
+//!   exactly the operations of the one-vector solve (`x_i <- x_i - L[i, j] x_j` as one fused
+//!   multiply-add for `j = 0, 1, .., i - 1` in that order, then `x_i / L[i, i]`), whatever `k`
+//!   is, so solving `k` vectors together gives the bits of solving each alone.
+//!
+//! For one vector faer's blocked forward kernel measured faster than a plain column loop
+//! (f32f9cb); the blocked column loop here is what the grid's sparse back end uses for the
+//! samples of an update, one vector or several (see `docs/performance.md`).
 
 use faer::MatRef;
 use pulp::{Simd, WithSimd};
+
+/// Columns of the factor the forward solve applies to a right-hand side per pass over it.
+pub(crate) const FORWARD_BLOCK: usize = 8;
 
 /// Rows `from..` of column `j` of `lower` as a slice.
 #[inline]
@@ -47,6 +60,116 @@ impl WithSimd for Backward<'_> {
             let (head, later) = rhs.split_at_mut(j + 1);
             head[j] = (head[j] - dot(simd, below, later)) / pivot;
         }
+    }
+}
+
+/// Solves `L X = B` in place for the `k` right-hand sides in `rhs` (`n x k` column-major,
+/// `k = rhs.len() / n`), by forward substitution by columns, in one pass over `L`'s lower
+/// triangle (see the module docs): every column of `X` gets the bits the solve of that column
+/// alone would give. `O(k n^2)` operations, `O(n^2)` bytes of `L` read.
+///
+/// # Panics
+/// When `lower` is not square, `rhs.len()` is not a multiple of its order, or its columns are
+/// not contiguous.
+pub(crate) fn solve_lower_by_columns(lower: MatRef<'_, f64>, rhs: &mut [f64]) {
+    let n = lower.nrows();
+    assert!(lower.ncols() == n, "an n x n factor");
+    if n == 0 {
+        return;
+    }
+    assert!(rhs.len().is_multiple_of(n), "n values per right-hand side");
+    pulp::Arch::new().dispatch(Forward { lower, rhs });
+}
+
+/// The arguments of [`solve_lower_by_columns`], run once per instruction set.
+struct Forward<'a> {
+    lower: MatRef<'a, f64>,
+    rhs: &'a mut [f64],
+}
+
+impl WithSimd for Forward<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        let Self { lower, rhs } = self;
+        let n = lower.nrows();
+        let mut start = 0;
+        while start < n {
+            let end = (start + FORWARD_BLOCK).min(n);
+            for x in rhs.chunks_exact_mut(n) {
+                solve_block(simd, lower, x, start, end);
+            }
+            start = end;
+        }
+    }
+}
+
+/// One right-hand side `x` (earlier columns applied) through columns `start..end` of `lower`:
+/// solves `x[start..end]` against the block's triangle, one column at a time, then subtracts
+/// those columns' contributions from the rows below, in column order.
+#[inline(always)]
+fn solve_block<S: Simd>(simd: S, lower: MatRef<'_, f64>, x: &mut [f64], start: usize, end: usize) {
+    for j in start..end {
+        let column = column_from(lower, j, j);
+        x[j] /= column[0];
+        let (head, rest) = x.split_at_mut(j + 1);
+        axpy_short(
+            simd,
+            &mut rest[..end - j - 1],
+            -head[j],
+            &column[1..end - j],
+        );
+    }
+    let (solved, below) = x.split_at_mut(end);
+    if end - start == FORWARD_BLOCK {
+        let coefficients: [f64; FORWARD_BLOCK] = core::array::from_fn(|c| -solved[start + c]);
+        let columns: [&[f64]; FORWARD_BLOCK] =
+            core::array::from_fn(|c| column_from(lower, start + c, end));
+        subtract_columns(simd, below, coefficients, columns);
+    } else {
+        for (j, &value) in solved.iter().enumerate().skip(start) {
+            subtract_columns(simd, below, [-value], [column_from(lower, j, end)]);
+        }
+    }
+}
+
+/// `x += coefficient * column` for the few rows (fewer than a block) inside a column block,
+/// by the same fused multiply-add as the rows below it.
+#[inline(always)]
+fn axpy_short<S: Simd>(simd: S, x: &mut [f64], coefficient: f64, column: &[f64]) {
+    subtract_columns(simd, x, [coefficient], [column]);
+}
+
+/// `x = fma(coefficients[c], columns[c], x)` for `c = 0, 1, ..` in that order, entry by entry,
+/// with `x` loaded and stored once per vector (`coefficients` hold the negated solved values).
+#[inline(always)]
+fn subtract_columns<S: Simd, const COLUMNS: usize>(
+    simd: S,
+    x: &mut [f64],
+    coefficients: [f64; COLUMNS],
+    columns: [&[f64]; COLUMNS],
+) {
+    let (x_head, x_tail) = S::as_mut_simd_f64s(x);
+    let splat = coefficients.map(|c| simd.splat_f64s(c));
+    let heads = columns.map(|column| S::as_simd_f64s(column).0);
+    let tails = columns.map(|column| S::as_simd_f64s(column).1);
+    for head in &heads {
+        assert_eq!(head.len(), x_head.len(), "columns as long as x");
+    }
+    for (i, value) in x_head.iter_mut().enumerate() {
+        let mut sum = *value;
+        for c in 0..COLUMNS {
+            sum = simd.mul_add_f64s(splat[c], heads[c][i], sum);
+        }
+        *value = sum;
+    }
+    if !x_tail.is_empty() {
+        let mut sum = simd.partial_load_f64s(x_tail);
+        for c in 0..COLUMNS {
+            sum = simd.mul_add_f64s(splat[c], simd.partial_load_f64s(tails[c]), sum);
+        }
+        simd.partial_store_f64s(x_tail, sum);
     }
 }
 
@@ -90,7 +213,61 @@ mod tests {
     use faer::{Mat, Par};
     use proptest::prelude::*;
 
-    use crate::linalg::solve_lower_transpose_vector;
+    use crate::linalg::{solve_lower_transpose_vector, solve_lower_vector};
+
+    /// A fixed pseudo-random sequence in `[-0.5, 0.5)`.
+    fn values(len: usize, seed: u64) -> Vec<f64> {
+        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        (0..len)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect()
+    }
+
+    /// A lower factor with its diagonal in `[1, 2]` and NaN above it (which must not be read),
+    /// and the same factor with zeros there, for faer.
+    fn factors(n: usize, seed: u64) -> (Mat<f64>, Mat<f64>) {
+        let v = values(n * n, seed);
+        let lower = Mat::from_fn(n, n, |i, j| match i.cmp(&j) {
+            core::cmp::Ordering::Less => f64::NAN,
+            core::cmp::Ordering::Equal => 1.5 + v[i + j * n],
+            core::cmp::Ordering::Greater => v[i + j * n],
+        });
+        let clean = Mat::from_fn(n, n, |i, j| if i >= j { lower[(i, j)] } else { 0.0 });
+        (lower, clean)
+    }
+
+    proptest! {
+        #[test]
+        fn the_forward_solve_of_k_vectors_is_faers_and_each_vectors_alone(
+            n in 1usize..90,
+            k in 1usize..9,
+            seed in 0u64..1000,
+        ) {
+            let (lower, clean) = factors(n, seed);
+            let b: Vec<f64> = values(n * k, seed + 1).iter().map(|v| 4.0 * v).collect();
+            let mut together = b.clone();
+            solve_lower_by_columns(lower.as_ref(), &mut together);
+            for (r, solved) in together.chunks_exact(n).enumerate() {
+                let mut alone = b[r * n..(r + 1) * n].to_vec();
+                solve_lower_by_columns(lower.as_ref(), &mut alone);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                prop_assert_eq!(bits(solved), bits(&alone), "column {} of {}", r, k);
+                let mut faers = b[r * n..(r + 1) * n].to_vec();
+                solve_lower_vector(clean.as_ref(), &mut faers, Par::Seq);
+                let scale = faers.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                let error = solved
+                    .iter()
+                    .zip(&faers)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                prop_assert!(error <= 1e-12 * scale, "column {}: {:e} of {:e}", r, error, scale);
+            }
+        }
+    }
 
     proptest! {
         #[test]

@@ -26,7 +26,7 @@
 //! and the square root of a number `>= 1` is `>= 1`), so the new pivot `gamma_j L[j, j]` is
 //! never smaller than the old one (row `j` of `w_j` is zero: `L` is lower triangular): nothing
 //! is divided by a number smaller than an old pivot, and no square root of a negative number
-//! is taken. The caller keeps the rest finite (`InducingConditioning::check_update` in the
+//! is taken. The caller keeps the rest finite (`InducingConditioning::check_updates` in the
 //! grid's sparse back end bounds every magnitude up front).
 
 use faer::MatMut;
