@@ -34,12 +34,14 @@ mod conditioner;
 mod inducing;
 mod offset;
 mod predictor;
+mod rollback;
 mod row_update;
 
 pub use conditioner::{ConditionerSegment, ConditionerWork, SequentialConditioner};
 use inducing::InducingConditioning;
 use offset::{SampleMeanOffset, SampleMeanStep};
 pub use predictor::PointPredictor;
+use rollback::ExactRollback;
 
 /// The posterior mean and full covariance of a GP over `m` fixed evaluation points (a grid),
 /// kept current as samples arrive by rank-one downdates instead of refits.
@@ -55,6 +57,10 @@ pub use predictor::PointPredictor;
 ///   ([`GridPosterior::from_sparse`]) in `O(m M^2 + m^2 M)`. Each observation, on or off the
 ///   grid, costs `O(M^2 + M m + m^2)`, independent of the number of samples; after observing
 ///   the same samples it equals the sparse GP refitted on them with the same inducing points.
+///
+/// A decision's samples go in one call, [`GridPosterior::observe_points`]: all or nothing, bit
+/// for bit the posterior of observing them one at a time, and for the sparse back end cheaper
+/// per sample (the samples share three of its four large streams).
 ///
 /// Rebuild it when the hyperparameters change. Means and variances are reported in target
 /// units (the GP's output standardisation, fixed when the posterior is built, is undone; a
@@ -449,42 +455,122 @@ impl GridPosterior {
 
     /// Observes `value` at an arbitrary point with noise variance `noise_variance` (GP
     /// units): `O(n^2 + n m + m^2)` exact, `O(M^2 + M m + m^2)` sparse (which needs
-    /// `noise_variance > 0`).
+    /// `noise_variance > 0`). [`GridPosterior::observe_points_with_noise`] with one sample.
     pub fn observe_point_with_noise(
         &mut self,
         x: &[f64],
         value: f64,
         noise_variance: f64,
     ) -> Result<(), GpError> {
-        GpError::check_length(self.dim, x.len())?;
-        check_points(x, self.dim)?;
-        check_noise(noise_variance)?;
-        if !value.is_finite() {
-            return Err(GpError::NonFiniteTarget { index: 0 });
+        self.observe_points_with_noise(x, core::slice::from_ref(&value), noise_variance)
+    }
+
+    /// Observes `values[i]` at point `i` of `x` (row-major, `dim` values each), in that order,
+    /// with the default noise: [`GridPosterior::observe_points_with_noise`].
+    pub fn observe_points(&mut self, x: &[f64], values: &[f64]) -> Result<(), GpError> {
+        self.observe_points_with_noise(x, values, self.noise_variance)
+    }
+
+    /// Observes `values[i]` at point `i` of `x` (row-major, `dim` values each), in that order,
+    /// with noise variance `noise_variance` (GP units; the sparse back end needs it positive):
+    /// a decision's samples in one call.
+    ///
+    /// **Bit for bit the same as one [`GridPosterior::observe_point_with_noise`] per sample in
+    /// order**: means, variances, covariances, the offset and everything later calls read
+    /// (factors, whitened targets) come out with the same bits, so a caller may replay a batch
+    /// one sample at a time, or the other way round.
+    ///
+    /// **All or nothing**: every sample is checked first (lengths, finite points and values,
+    /// the noise, and for the sparse back end the magnitude bound of each factor update, which
+    /// depends only on the samples before it); on an error nothing changes. The exact back end
+    /// takes back the samples before one whose predictive variance plus noise is not
+    /// positive.
+    ///
+    /// **Cost**: the exact back end absorbs the samples one after the other. The sparse back
+    /// end shares the three large streams that do not depend on each other among the `k`
+    /// samples: it whitens all `k` points against `L_uu` in one pass over its triangle
+    /// (`M^2 / 2` values), updates the factor `L_B` of the inducing variables' precision in
+    /// place and solves against it once per sample (in order: each update needs the one
+    /// before), forms the `k` cross-covariances `A_G^T t_i` in one pass over the `M x m`
+    /// whitened grid, and downdates the `m x m` covariance by all `k` samples in one pass.
+    /// In bytes moved that is `O(k M^2 + M^2 + M m + m^2)` (the one-sample update's
+    /// `O(M^2 + M m + m^2)` `k` times over for `L_B` alone), with the per-sample scalars and
+    /// the `O(M + m)` mean updates in sample order.
+    ///
+    /// # Errors
+    /// [`GpError::DimensionMismatch`] unless `x` holds `dim` values per value,
+    /// [`GpError::NonFiniteInput`] / [`GpError::NonFiniteTarget`] naming the first bad sample
+    /// of the batch, [`GpError::InvalidHyperparameter`] for the noise, and
+    /// [`GpError::NotPositiveDefinite`] (its pivot the sample's place among all conditioning
+    /// samples) for a sample the update cannot take.
+    pub fn observe_points_with_noise(
+        &mut self,
+        x: &[f64],
+        values: &[f64],
+        noise_variance: f64,
+    ) -> Result<(), GpError> {
+        self.check_samples(x, values, noise_variance)?;
+        if values.is_empty() {
+            return Ok(());
         }
         match &self.conditioning {
-            Conditioning::Exact { .. } => {
-                let mut whitened_row = vec![0.0; self.n_conditioning()];
-                let mut cross_column = vec![0.0; self.m];
-                let variance = self.posterior_at(x, &mut whitened_row, &mut cross_column);
-                let sample = PreparedSample {
-                    x,
-                    row: &whitened_row,
-                    variance,
-                    direction: None,
-                    value,
-                    noise_variance,
-                };
-                self.absorb(sample, &mut cross_column)?;
-                self.downdate_covariance(&cross_column);
-                Ok(())
-            }
+            Conditioning::Exact { .. } => self.observe_exact_points(x, values, noise_variance),
             Conditioning::Sparse(sparse) => {
-                let mut whitened = vec![0.0; sparse.n_inducing];
+                let mut whitened = vec![0.0; sparse.n_inducing * values.len()];
                 self.whiten_points(sparse, x, &mut whitened);
-                self.observe_inducing(x, &whitened, &[value], noise_variance)
+                self.observe_inducing(x, &whitened, values, noise_variance)
             }
         }
+    }
+
+    /// The checks of [`GridPosterior::observe_points_with_noise`] that need no back end.
+    fn check_samples(&self, x: &[f64], values: &[f64], noise_variance: f64) -> Result<(), GpError> {
+        GpError::check_length(self.dim * values.len(), x.len())?;
+        check_points(x, self.dim)?;
+        check_noise(noise_variance)?;
+        match values.iter().position(|v| !v.is_finite()) {
+            Some(index) => Err(GpError::NonFiniteTarget { index }),
+            None => Ok(()),
+        }
+    }
+
+    /// The exact back end's [`GridPosterior::observe_points_with_noise`]: each sample in turn
+    /// through [`GridPosterior::posterior_at`] and [`GridPosterior::absorb`], then the
+    /// covariance downdates in sample order (nothing in between reads the covariance, so the
+    /// bits are those of one call per sample). A sample that fails takes the ones before it
+    /// back out ([`ExactRollback`]).
+    fn observe_exact_points(
+        &mut self,
+        x: &[f64],
+        values: &[f64],
+        noise_variance: f64,
+    ) -> Result<(), GpError> {
+        let m = self.m;
+        let rollback = (values.len() > 1).then(|| ExactRollback::new(self));
+        let mut cross_columns = vec![0.0; m * values.len()];
+        let samples = x.chunks_exact(self.dim).zip(values);
+        for ((point, &value), cross_column) in samples.zip(cross_columns.chunks_exact_mut(m)) {
+            let mut row = vec![0.0; self.n_conditioning()];
+            let variance = self.posterior_at(point, &mut row, cross_column);
+            let sample = PreparedSample {
+                x: point,
+                row: &row,
+                variance,
+                direction: None,
+                value,
+                noise_variance,
+            };
+            if let Err(error) = self.absorb(sample, cross_column) {
+                if let Some(rollback) = rollback {
+                    rollback.restore(self);
+                }
+                return Err(error);
+            }
+        }
+        for cross_column in cross_columns.chunks_exact(m) {
+            self.downdate_covariance(cross_column);
+        }
+        Ok(())
     }
 
     /// Length of the row [`GridPosterior::posterior_at`] writes: `n` (exact) or `2 M`

@@ -113,6 +113,18 @@ impl GrowableLower {
         self.n = n;
     }
 
+    /// Cuts the order back to `n` (at most the current one), zeroing the rows and columns
+    /// past it: the factor of the first `n` samples again, as before the others were added.
+    pub(crate) fn truncate(&mut self, n: usize) {
+        debug_assert!(n <= self.n);
+        let stride = self.capacity;
+        for j in 0..self.n {
+            let from = if j < n { n } else { 0 };
+            self.data[j * stride + from..j * stride + self.n].fill(0.0);
+        }
+        self.n = n;
+    }
+
     /// The raw column-major storage and its column stride.
     pub(crate) fn raw_mut(&mut self) -> (&mut [f64], usize) {
         (&mut self.data, self.capacity)

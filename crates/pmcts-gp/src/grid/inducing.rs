@@ -7,7 +7,8 @@
 //! `A_G = L_uu^-1 K(Z, G)` (`M x m`, so `C = K(G, Z) L_uu^-T = A_G^T`) and `B` the posterior
 //! precision of `v`, `I + sum_i a_i a_i^T / noise_i`, with Cholesky factor `L_B`.
 //!
-//! **An update** by `k` samples streams four large matrices: `L_uu`'s triangle for the `a_i`
+//! **An update** by `k` samples (one, or a decision's batch: [`GridPosterior::
+//! observe_points_with_noise`]) streams four large matrices: `L_uu`'s triangle for the `a_i`
 //! (one forward solve of all `k`), `L_B`'s for the factor updates (in place, then a backward
 //! solve, once per sample: each update needs the factor the one before left), `A_G` for the
 //! cross-covariances `A_G^T t_i` (all `k` in one pass) and the `m x m` covariance for the
@@ -16,7 +17,8 @@
 //! none of the large matrices but `A_G`'s results. The shared passes are `linalg`'s own
 //! kernels (`linalg/columns`, `linalg/products`), which give every column of a `k`-column
 //! product the bits of a one-column product, so `k` samples together give the posterior of
-//! `k` one-sample updates bit for bit.
+//! `k` one-sample updates bit for bit: a batch may be replayed one sample at a time (a resumed
+//! mission does).
 
 use alloc::vec;
 use alloc::vec::Vec;

@@ -1,8 +1,10 @@
 //! Integration tests of pmcts-gp: golden values from scikit-learn, finite-difference gradient
-//! checks, incremental updates against refits, grid variance reduction, sparse models, the
-//! sparse grid posterior, point predictions for maps and the prior mean.
+//! checks, incremental updates against refits, grid variance reduction, batched grid
+//! observations, sparse models, the sparse grid posterior, point predictions for maps and the
+//! prior mean.
 
 mod abuse;
+mod batch;
 mod exact;
 mod golden;
 mod gradients;
