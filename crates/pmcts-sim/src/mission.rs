@@ -9,9 +9,10 @@
 //!    water ([`crate::safety`]), so no reading is lost; a reading that is not finite would be
 //!    dropped and counted ([`MissionOutcome::dropped_samples`]). When no motion stays on water
 //!    the mission ends there, [`MissionEnd::Stuck`];
-//! 3. each reading updates the GP's posterior over the planning grid incrementally (a rank-one
-//!    update, [`pmcts_gp::GridPosterior::observe_point`]: `O(n^2 + n m + m^2)` for the exact GP,
-//!    `O(M^2 + M m + m^2)` for the sparse one); every `gp.refit_every` decisions the
+//! 3. the decision's readings update the GP's posterior over the planning grid incrementally,
+//!    in one call (rank-one updates, [`pmcts_gp::GridPosterior::observe_points`]:
+//!    `O(n^2 + n m + m^2)` per reading for the exact GP, `O(M^2 + M m + m^2)` for the sparse
+//!    one, whose readings share all of it but the `M^2`); every `gp.refit_every` decisions the
 //!    hyperparameters are refitted by marginal likelihood (bounded L-BFGS with seeded restarts)
 //!    and the posterior is rebuilt from all samples, exact or sparse as `gp.model` says; past
 //!    `gp.refit_max_samples` samples, refits wait for the samples to grow by `gp.refit_growth`,
@@ -467,7 +468,8 @@ impl MissionProgress {
     }
 
     /// Drives `plan` (cut at the sample budget), measures the field at its waypoints and gives
-    /// the finite readings to `online`; counts the others, the distance and the path.
+    /// the finite readings to `online` in one batch; counts the others, the distance and the
+    /// path.
     fn drive(
         &mut self,
         plan: Plan,
@@ -488,18 +490,20 @@ impl MissionProgress {
         } else {
             plan.path
         };
+        let mut readings = Vec::with_capacity(sample_poses.len());
         for at in &sample_poses {
             let value = sensor.measure(world.field(), at.x, at.y, &mut self.sensor_rng);
             if value.is_finite() {
-                online.observe_sample(Sample {
+                readings.push(Sample {
                     x: at.x,
                     y: at.y,
                     value,
-                })?;
+                });
             } else {
                 self.dropped_samples += 1;
             }
         }
+        online.observe_samples(&readings)?;
         self.distance += driven.length();
         append_path(&driven, interval, scratch, &mut self.path);
         let end = driven.end();

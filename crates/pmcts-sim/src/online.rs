@@ -370,8 +370,10 @@ impl OnlinePlanner {
         })
     }
 
-    /// Adds samples: `points[i]` (`[x, y]`, metres) measured `values[i]`. Each updates the
-    /// model at once (a rank-one update, no refit).
+    /// Adds samples: `points[i]` (`[x, y]`, metres) measured `values[i]`. They update the
+    /// model at once, in one call for the whole batch (rank-one updates, no refit; bit for bit
+    /// the model of adding them one at a time, and cheaper per sample for the sparse model:
+    /// [`pmcts_gp::GridPosterior::observe_points`]).
     ///
     /// All or nothing: when any sample is rejected, or the model cannot take the batch, no
     /// sample of it is added and the model is the one from before the call.
@@ -383,16 +385,18 @@ impl OnlinePlanner {
     pub fn observe(&mut self, points: &[[f64; 2]], values: &[f64]) -> Result<(), SimError> {
         self.check_samples(points, values)?;
         let before = self.state.samples.len();
-        for (point, &value) in points.iter().zip(values) {
-            let sample = Sample {
+        let samples: Vec<Sample> = points
+            .iter()
+            .zip(values)
+            .map(|(point, &value)| Sample {
                 x: point[0],
                 y: point[1],
                 value,
-            };
-            if let Err(error) = self.observe_sample(sample) {
-                self.roll_back(before)?;
-                return Err(error);
-            }
+            })
+            .collect();
+        if let Err(error) = self.observe_samples(&samples) {
+            self.roll_back(before)?;
+            return Err(error);
         }
         self.model.posterior.means(&mut self.mean);
         if let Some(cell) = self.mean.iter().position(|m| !m.is_finite()) {
@@ -450,10 +454,11 @@ impl OnlinePlanner {
         Ok(())
     }
 
-    /// Adds one sample (finite by construction of the caller).
-    pub(crate) fn observe_sample(&mut self, sample: Sample) -> Result<(), SimError> {
-        self.model.observe(&sample)?;
-        self.state.samples.push(sample);
+    /// Adds a batch of samples (finite by construction of the caller) in one model update;
+    /// on error neither the model nor the samples change.
+    pub(crate) fn observe_samples(&mut self, samples: &[Sample]) -> Result<(), SimError> {
+        self.model.observe(samples)?;
+        self.state.samples.extend_from_slice(samples);
         Ok(())
     }
 
@@ -1022,7 +1027,8 @@ impl Model {
 
     /// The model `state` describes: rebuilt from its first `model_base` samples, then one
     /// rank-one update per later sample, which gives the numbers of the planner that
-    /// observed them, bit for bit.
+    /// observed them, bit for bit (a batch of samples gives the bits of its samples one by
+    /// one, so it does not matter how the planner's batches fell).
     fn restore(
         config: &GpConfig,
         state: &PlannerState,
@@ -1036,15 +1042,16 @@ impl Model {
             grid_points,
         )?;
         for sample in &state.samples[state.model_base..] {
-            model.observe(sample)?;
+            model.observe(core::slice::from_ref(sample))?;
         }
         Ok(model)
     }
 
-    fn observe(&mut self, sample: &Sample) -> Result<(), SimError> {
-        Ok(self
-            .posterior
-            .observe_point(&[sample.x, sample.y], sample.value)?)
+    /// Conditions the posterior on `samples` in one call: all or nothing.
+    fn observe(&mut self, samples: &[Sample]) -> Result<(), SimError> {
+        let points: Vec<f64> = samples.iter().flat_map(|s| [s.x, s.y]).collect();
+        let values: Vec<f64> = samples.iter().map(|s| s.value).collect();
+        Ok(self.posterior.observe_points(&points, &values)?)
     }
 }
 
