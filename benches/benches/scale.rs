@@ -10,7 +10,8 @@
 //! cargo bench -p pmcts-benches --bench scale                 # the cost tables (~10 min)
 //! cargo bench -p pmcts-benches --bench scale -- mission      # one 10,000-sample mission
 //! cargo bench -p pmcts-benches --bench scale -- quick        # n up to 2,000 only
-//! cargo bench -p pmcts-benches --bench scale -- update       # the per-sample update alone
+//! cargo bench -p pmcts-benches --bench scale -- update       # the per-sample update, alone
+//!                                                            # and in batches of 3, 5 and 7
 //! cargo bench -p pmcts-benches --bench scale -- refit        # the sparse model's refit
 //! cargo bench -p pmcts-benches --bench scale -- accuracy DIR # exact and sparse maps from
 //!                                                            # the samples of DIR's trials
@@ -279,36 +280,96 @@ fn cost_tables(sample_counts: &[usize]) {
     );
 }
 
-/// The per-sample update alone (`GridPosterior::observe_point` on the 30 x 30 planning grid):
-/// sparse at n = 10,000 (M = 1,000) and exact at n = 1,000 and 2,000, each the median of
-/// [`UPDATE_RUNS`] runs of [`update_seconds`] (the spread of the runs alongside).
+/// Seconds per sample when the samples come in batches of `batch` (`GridPosterior::
+/// observe_points`, a decision's samples in one call): `batches` batches along the track's
+/// continuation, after one untimed observation.
+fn batch_update_seconds(posterior: &GridPosterior, batches: usize, batch: usize) -> f64 {
+    let mut posterior = posterior.clone();
+    posterior
+        .observe_point(&[EXTENT / 2.0, EXTENT / 2.0], 0.1)
+        .expect("observe");
+    let count = batches * batch;
+    let points: Vec<f64> = (0..count)
+        .flat_map(|i| {
+            let t = i as f64 / count as f64;
+            [5_000.0 + 8_000.0 * t, 15_000.0 - 6_000.0 * t]
+        })
+        .collect();
+    let values = vec![0.2; batch];
+    let started = Instant::now();
+    for chunk in points.chunks_exact(2 * batch) {
+        posterior.observe_points(chunk, &values).expect("observe");
+    }
+    black_box(&posterior);
+    started.elapsed().as_secs_f64() / count as f64
+}
+
+/// The per-sample update alone on the 30 x 30 planning grid: sparse at n = 10,000 (M =
+/// 1,000) and exact at n = 1,000 and 2,000 one sample at a time (`GridPosterior::
+/// observe_point`, [`update_seconds`]), then sparse with the samples in batches of 3, 5 and 7
+/// (a decision's 600 to 1,400 m at 200 m, [`batch_update_seconds`]); each the median of
+/// [`UPDATE_RUNS`] runs (the spread of the runs alongside).
 fn updates() {
-    const UPDATE_RUNS: usize = 9;
     println!("## Update per sample (30 x 30 planning grid, median of {UPDATE_RUNS} runs)\n");
     println!("| model | n | M | samples per run | median (ms) | fastest (ms) | slowest (ms) |");
     println!("|---|---:|---:|---:|---:|---:|---:|");
     let grid = world(30).planning_grid();
+    let mut sparse_posterior = None;
     for (n, sparse) in [(10_000, true), (1_000, false), (2_000, false)] {
         let (inputs, targets) = samples(n);
         let posterior = posterior(&inputs, &targets, sparse, &grid);
         let count = if sparse { 50 } else { 20 };
-        let mut times: Vec<f64> = (0..UPDATE_RUNS)
-            .map(|_| 1e3 * update_seconds(&posterior, count))
-            .collect();
-        times.sort_by(f64::total_cmp);
+        let times = update_runs(|| update_seconds(&posterior, count));
         let (label, inducing) = if sparse {
             ("sparse", INDUCING.to_string())
         } else {
             ("exact", "-".to_owned())
         };
-        println!(
-            "| {label} | {n} | {inducing} | {count} | {:.3} | {:.3} | {:.3} |",
-            times[UPDATE_RUNS / 2],
-            times[0],
-            times[UPDATE_RUNS - 1]
+        print_update_row(label, n, &inducing, count, &times);
+        if sparse {
+            sparse_posterior = Some(posterior);
+        }
+    }
+    let posterior = sparse_posterior.expect("the sparse posterior");
+    for batch in BATCHES {
+        // About 50 samples per run, as one at a time.
+        let batches = 50usize.div_ceil(batch);
+        let times = update_runs(|| batch_update_seconds(&posterior, batches, batch));
+        let label = format!("sparse, batches of {batch}");
+        print_update_row(
+            &label,
+            10_000,
+            &INDUCING.to_string(),
+            batches * batch,
+            &times,
         );
     }
     update_bound(INDUCING, grid.len());
+}
+
+/// Runs of the per-sample update timed by [`updates`].
+const UPDATE_RUNS: usize = 9;
+
+/// The batch sizes [`updates`] times: a decision's 3 to 7 samples.
+const BATCHES: [usize; 3] = [3, 5, 7];
+
+/// [`UPDATE_RUNS`] runs of `seconds_per_sample`, in milliseconds, sorted.
+fn update_runs(mut seconds_per_sample: impl FnMut() -> f64) -> Vec<f64> {
+    let mut times: Vec<f64> = (0..UPDATE_RUNS)
+        .map(|_| 1e3 * seconds_per_sample())
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times
+}
+
+/// One row of the table of [`updates`]: the median, fastest and slowest of the sorted `times`.
+fn print_update_row(label: &str, n: usize, inducing: &str, count: usize, times: &[f64]) {
+    println!(
+        "| {label} | {n} | {inducing} | {count} | {:.3} | {:.3} | {:.3} |",
+        times[times.len() / 2],
+        times[0],
+        times[times.len() - 1]
+    );
 }
 
 /// The memory-traffic bound of the sparse update with `n_inducing` inducing points on `m` grid
@@ -316,24 +377,41 @@ fn updates() {
 /// `a`; `L_B`'s read and written by the in-place update and read again by the backward
 /// solve; `A_G` read for the grid's cross-covariance; the `m x m` covariance read and
 /// written by the downdate) over this machine's read bandwidth from a buffer of the working
-/// set's size (the four matrices once each) and from one of a sixteenth of it.
+/// set's size (the four matrices once each) and from one of a sixteenth of it. Then the same
+/// per sample for batches of [`BATCHES`] samples, which share every stream but `L_B`'s:
+/// `L_B`'s three triangles per sample, the other streams once per batch.
 fn update_bound(n_inducing: usize, m: usize) {
     let triangle = n_inducing * (n_inducing + 1) / 2 * 8;
     let (cross, covariance) = (n_inducing * m * 8, m * m * 8);
-    let bytes = 4 * triangle + cross + 2 * covariance;
+    let per_sample = 3 * triangle;
+    let shared = triangle + cross + 2 * covariance;
+    let bytes = |batch: usize| per_sample as f64 + shared as f64 / batch as f64;
     let working_set = 2 * triangle + cross + covariance;
-    let megabytes = |b: usize| b as f64 / 1e6;
+    let megabytes = |b: f64| b / 1e6;
     println!(
         "\nsparse update: {:.1} MB read or written per sample, working set {:.1} MB",
-        megabytes(bytes),
-        megabytes(working_set)
+        megabytes(bytes(1)),
+        megabytes(working_set as f64)
     );
+    let mut bandwidths = Vec::new();
     for size in [working_set, working_set / 16] {
         let bandwidth = pmcts_benches::machine::read_bandwidth_gbs(size);
         println!(
             "read bandwidth from {:.1} MB: {bandwidth:.1} GB/s, bound {:.2} ms per sample",
-            megabytes(size),
-            1e3 * bytes as f64 / (bandwidth * 1e9)
+            megabytes(size as f64),
+            1e3 * bytes(1) / (bandwidth * 1e9)
+        );
+        bandwidths.push(bandwidth);
+    }
+    let bandwidth = bandwidths[0];
+    for batch in BATCHES {
+        println!(
+            "batches of {batch}: {:.1} MB per sample ({:.1} MB of L_B, {:.1} MB shared / {batch}), \
+             bound {:.2} ms per sample at {bandwidth:.1} GB/s",
+            megabytes(bytes(batch)),
+            megabytes(per_sample as f64),
+            megabytes(shared as f64),
+            1e3 * bytes(batch) / (bandwidth * 1e9)
         );
     }
 }
