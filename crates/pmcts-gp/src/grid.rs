@@ -34,12 +34,14 @@ mod conditioner;
 mod inducing;
 mod offset;
 mod predictor;
+mod rollback;
 mod row_update;
 
 pub use conditioner::{ConditionerSegment, ConditionerWork, SequentialConditioner};
 use inducing::InducingConditioning;
-use offset::SampleMeanOffset;
+use offset::{SampleMeanOffset, SampleMeanStep};
 pub use predictor::PointPredictor;
+use rollback::ExactRollback;
 
 /// The posterior mean and full covariance of a GP over `m` fixed evaluation points (a grid),
 /// kept current as samples arrive by rank-one downdates instead of refits.
@@ -55,6 +57,10 @@ pub use predictor::PointPredictor;
 ///   ([`GridPosterior::from_sparse`]) in `O(m M^2 + m^2 M)`. Each observation, on or off the
 ///   grid, costs `O(M^2 + M m + m^2)`, independent of the number of samples; after observing
 ///   the same samples it equals the sparse GP refitted on them with the same inducing points.
+///
+/// A decision's samples go in one call, [`GridPosterior::observe_points`]: all or nothing, bit
+/// for bit the posterior of observing them one at a time, and for the sparse back end cheaper
+/// per sample (the samples share three of its four large streams).
 ///
 /// Rebuild it when the hyperparameters change. Means and variances are reported in target
 /// units (the GP's output standardisation, fixed when the posterior is built, is undone; a
@@ -422,20 +428,22 @@ impl GridPosterior {
                 let n = self.n_conditioning();
                 let m = self.m;
                 let whitened_row: Vec<f64> = (0..n).map(|i| cross[index + i * m]).collect();
-                let cross_column = self.column(index).to_vec();
-                let prior_variance = self.covariance_entry(index, index);
-                self.append(
-                    &point,
-                    &whitened_row,
-                    cross_column,
-                    prior_variance,
+                let mut cross_column = self.column(index).to_vec();
+                let sample = PreparedSample {
+                    x: &point,
+                    row: &whitened_row,
+                    variance: self.covariance_entry(index, index),
+                    direction: None,
                     value,
                     noise_variance,
-                )
+                };
+                self.absorb(sample, &mut cross_column)?;
+                self.downdate_covariance(&cross_column);
+                Ok(())
             }
             Conditioning::Sparse(sparse) => {
                 let whitened = sparse.grid_column(index).to_vec();
-                self.observe_inducing(&point, &whitened, value, noise_variance)
+                self.observe_inducing(&point, &whitened, &[value], noise_variance)
             }
         }
     }
@@ -447,39 +455,122 @@ impl GridPosterior {
 
     /// Observes `value` at an arbitrary point with noise variance `noise_variance` (GP
     /// units): `O(n^2 + n m + m^2)` exact, `O(M^2 + M m + m^2)` sparse (which needs
-    /// `noise_variance > 0`).
+    /// `noise_variance > 0`). [`GridPosterior::observe_points_with_noise`] with one sample.
     pub fn observe_point_with_noise(
         &mut self,
         x: &[f64],
         value: f64,
         noise_variance: f64,
     ) -> Result<(), GpError> {
-        GpError::check_length(self.dim, x.len())?;
-        check_points(x, self.dim)?;
-        check_noise(noise_variance)?;
-        if !value.is_finite() {
-            return Err(GpError::NonFiniteTarget { index: 0 });
+        self.observe_points_with_noise(x, core::slice::from_ref(&value), noise_variance)
+    }
+
+    /// Observes `values[i]` at point `i` of `x` (row-major, `dim` values each), in that order,
+    /// with the default noise: [`GridPosterior::observe_points_with_noise`].
+    pub fn observe_points(&mut self, x: &[f64], values: &[f64]) -> Result<(), GpError> {
+        self.observe_points_with_noise(x, values, self.noise_variance)
+    }
+
+    /// Observes `values[i]` at point `i` of `x` (row-major, `dim` values each), in that order,
+    /// with noise variance `noise_variance` (GP units; the sparse back end needs it positive):
+    /// a decision's samples in one call.
+    ///
+    /// **Bit for bit the same as one [`GridPosterior::observe_point_with_noise`] per sample in
+    /// order**: means, variances, covariances, the offset and everything later calls read
+    /// (factors, whitened targets) come out with the same bits, so a caller may replay a batch
+    /// one sample at a time, or the other way round.
+    ///
+    /// **All or nothing**: every sample is checked first (lengths, finite points and values,
+    /// the noise, and for the sparse back end the magnitude bound of each factor update, which
+    /// depends only on the samples before it); on an error nothing changes. The exact back end
+    /// takes back the samples before one whose predictive variance plus noise is not
+    /// positive.
+    ///
+    /// **Cost**: the exact back end absorbs the samples one after the other. The sparse back
+    /// end shares the three large streams that do not depend on each other among the `k`
+    /// samples: it whitens all `k` points against `L_uu` in one pass over its triangle
+    /// (`M^2 / 2` values), updates the factor `L_B` of the inducing variables' precision in
+    /// place and solves against it once per sample (in order: each update needs the one
+    /// before), forms the `k` cross-covariances `A_G^T t_i` in one pass over the `M x m`
+    /// whitened grid, and downdates the `m x m` covariance by all `k` samples in one pass.
+    /// In bytes moved that is `O(k M^2 + M^2 + M m + m^2)` (the one-sample update's
+    /// `O(M^2 + M m + m^2)` `k` times over for `L_B` alone), with the per-sample scalars and
+    /// the `O(M + m)` mean updates in sample order.
+    ///
+    /// # Errors
+    /// [`GpError::DimensionMismatch`] unless `x` holds `dim` values per value,
+    /// [`GpError::NonFiniteInput`] / [`GpError::NonFiniteTarget`] naming the first bad sample
+    /// of the batch, [`GpError::InvalidHyperparameter`] for the noise, and
+    /// [`GpError::NotPositiveDefinite`] (its pivot the sample's place among all conditioning
+    /// samples) for a sample the update cannot take.
+    pub fn observe_points_with_noise(
+        &mut self,
+        x: &[f64],
+        values: &[f64],
+        noise_variance: f64,
+    ) -> Result<(), GpError> {
+        self.check_samples(x, values, noise_variance)?;
+        if values.is_empty() {
+            return Ok(());
         }
         match &self.conditioning {
-            Conditioning::Exact { .. } => {
-                let mut whitened_row = vec![0.0; self.n_conditioning()];
-                let mut cross_column = vec![0.0; self.m];
-                let variance = self.posterior_at(x, &mut whitened_row, &mut cross_column);
-                self.append(
-                    x,
-                    &whitened_row,
-                    cross_column,
-                    variance,
-                    value,
-                    noise_variance,
-                )
-            }
+            Conditioning::Exact { .. } => self.observe_exact_points(x, values, noise_variance),
             Conditioning::Sparse(sparse) => {
-                let mut whitened = vec![0.0; sparse.n_inducing];
-                self.whiten_inducing(sparse, x, &mut whitened);
-                self.observe_inducing(x, &whitened, value, noise_variance)
+                let mut whitened = vec![0.0; sparse.n_inducing * values.len()];
+                self.whiten_points(sparse, x, &mut whitened);
+                self.observe_inducing(x, &whitened, values, noise_variance)
             }
         }
+    }
+
+    /// The checks of [`GridPosterior::observe_points_with_noise`] that need no back end.
+    fn check_samples(&self, x: &[f64], values: &[f64], noise_variance: f64) -> Result<(), GpError> {
+        GpError::check_length(self.dim * values.len(), x.len())?;
+        check_points(x, self.dim)?;
+        check_noise(noise_variance)?;
+        match values.iter().position(|v| !v.is_finite()) {
+            Some(index) => Err(GpError::NonFiniteTarget { index }),
+            None => Ok(()),
+        }
+    }
+
+    /// The exact back end's [`GridPosterior::observe_points_with_noise`]: each sample in turn
+    /// through [`GridPosterior::posterior_at`] and [`GridPosterior::absorb`], then the
+    /// covariance downdates in sample order (nothing in between reads the covariance, so the
+    /// bits are those of one call per sample). A sample that fails takes the ones before it
+    /// back out ([`ExactRollback`]).
+    fn observe_exact_points(
+        &mut self,
+        x: &[f64],
+        values: &[f64],
+        noise_variance: f64,
+    ) -> Result<(), GpError> {
+        let m = self.m;
+        let rollback = (values.len() > 1).then(|| ExactRollback::new(self));
+        let mut cross_columns = vec![0.0; m * values.len()];
+        let samples = x.chunks_exact(self.dim).zip(values);
+        for ((point, &value), cross_column) in samples.zip(cross_columns.chunks_exact_mut(m)) {
+            let mut row = vec![0.0; self.n_conditioning()];
+            let variance = self.posterior_at(point, &mut row, cross_column);
+            let sample = PreparedSample {
+                x: point,
+                row: &row,
+                variance,
+                direction: None,
+                value,
+                noise_variance,
+            };
+            if let Err(error) = self.absorb(sample, cross_column) {
+                if let Some(rollback) = rollback {
+                    rollback.restore(self);
+                }
+                return Err(error);
+            }
+        }
+        for cross_column in cross_columns.chunks_exact(m) {
+            self.downdate_covariance(cross_column);
+        }
+        Ok(())
     }
 
     /// Length of the row [`GridPosterior::posterior_at`] writes: `n` (exact) or `2 M`
@@ -566,37 +657,36 @@ impl GridPosterior {
         self.scale2()
     }
 
-    /// Conditions on `value` at `x`, given the sample's `row` (exact: `L^-1 k(X, x)`; sparse:
-    /// `a = L_uu^-1 k(Z, x)`), `cross_column = cov(f_G, f(x))` as the back end sees it and
-    /// `variance` (the predictive variance of `f(x)` before noise). On error the posterior
-    /// is unchanged. The sparse back end has updated its factor before this
-    /// ([`GridPosterior::observe_inducing`]), having checked what this checks.
-    fn append(
+    /// Conditions everything but the covariance on `sample` (see [`PreparedSample`]), given
+    /// `cross_column = cov(f_G, f(x))` as the back end sees it, which it leaves scaled as the
+    /// covariance downdate needs it (`Sigma(G, x) / pivot`, the downdate being the caller's:
+    /// nothing here reads the covariance). On error nothing changes. The sparse back end has
+    /// updated its factor before this ([`GridPosterior::observe_inducing`]), having checked
+    /// what makes this fail.
+    fn absorb(
         &mut self,
-        x: &[f64],
-        row: &[f64],
-        mut cross_column: Vec<f64>,
-        variance: f64,
-        value: f64,
-        noise_variance: f64,
+        sample: PreparedSample<'_>,
+        cross_column: &mut [f64],
     ) -> Result<(), GpError> {
         let n = self.n_conditioning();
         let m = self.m;
-        let pivot2 = variance + noise_variance;
+        let pivot2 = sample.variance + sample.noise_variance;
         if pivot2.is_nan() || pivot2 <= 0.0 {
             return Err(GpError::NotPositiveDefinite { pivot: n });
         }
         let pivot = crate::math::sqrt(pivot2);
-        let predicted = self.predicted_latent(row);
+        let predicted = self.predicted_latent(sample.row);
         // The unit targets' prediction too, before the back end changes.
-        let predicted_unit =
-            (self.sample_mean.as_ref()).map(|offset| offset.predicted(row, &self.conditioning));
-        let standardised = (value - self.y_offset) / self.y_scale;
+        let predicted_unit = (self.sample_mean.as_ref())
+            .map(|offset| offset.predicted(sample.row, &self.conditioning));
+        let standardised = (sample.value - self.y_offset) / self.y_scale;
         let z = (standardised - predicted) / pivot;
         for c in cross_column.iter_mut() {
             *c /= pivot;
         }
-        self.downdate(&cross_column, z);
+        for (mu, &w) in self.mean.iter_mut().zip(cross_column.iter()) {
+            *mu += w * z;
+        }
         match &mut self.conditioning {
             Conditioning::Exact {
                 points,
@@ -604,17 +694,27 @@ impl GridPosterior {
                 cross,
                 whitened,
             } => {
-                extend_factor(factor, n, row, pivot);
-                push_cross_column(cross, &cross_column, n, m);
+                extend_factor(factor, n, sample.row, pivot);
+                push_cross_column(cross, cross_column, n, m);
                 whitened.push(z);
-                points.extend_from_slice(x);
+                points.extend_from_slice(sample.x);
             }
             // (y~ - a^T E[v]) / (noise + q).
-            Conditioning::Sparse(sparse) => sparse.commit_update(z / pivot),
+            Conditioning::Sparse(sparse) => {
+                let direction = sample.direction.expect("the sparse back end's direction");
+                sparse.commit_update(z / pivot, direction);
+            }
         }
         if let Some(predicted_unit) = predicted_unit {
             let unit_innovation = (1.0 - predicted_unit) / pivot;
-            self.follow_sample_mean(&cross_column, unit_innovation, value, pivot);
+            let step = SampleMeanStep {
+                cross_column,
+                unit_innovation,
+                value: sample.value,
+                pivot,
+                direction: sample.direction,
+            };
+            self.follow_sample_mean(step);
         }
         Ok(())
     }
@@ -630,9 +730,10 @@ impl GridPosterior {
         }
     }
 
-    /// `Sigma -= w w^T` (a rank-one downdate) and `mean += w z`, with `w = Sigma(G, x) / pivot`
-    /// (`cross_column`) and `z` the whitened innovation of the sample.
-    fn downdate(&mut self, cross_column: &[f64], z: f64) {
+    /// `Sigma -= w w^T` (a rank-one downdate, faer's product) with `w = Sigma(G, x) / pivot`
+    /// (`cross_column`): the exact back end's covariance update, after
+    /// [`GridPosterior::absorb`].
+    fn downdate_covariance(&mut self, cross_column: &[f64]) {
         let m = self.m;
         let w = MatRef::from_column_major_slice(cross_column, m, 1);
         matmul(
@@ -643,10 +744,23 @@ impl GridPosterior {
             -1.0,
             self.par,
         );
-        for (mu, &w) in self.mean.iter_mut().zip(cross_column) {
-            *mu += w * z;
-        }
     }
+}
+
+/// One sample as a back end has prepared it for [`GridPosterior::absorb`].
+struct PreparedSample<'a> {
+    /// Its coordinates (`dim` values).
+    x: &'a [f64],
+    /// Its row: exact `L^-1 k(X, x)`; sparse `a = L_uu^-1 k(Z, x)`.
+    row: &'a [f64],
+    /// The predictive variance of `f(x)` before noise (GP units).
+    variance: f64,
+    /// Sparse: `t = B^-1 a`, `B` the precision before the sample; `None` exact.
+    direction: Option<&'a [f64]>,
+    /// The value observed (target units).
+    value: f64,
+    /// Its noise variance (GP units).
+    noise_variance: f64,
 }
 
 /// `covariance -= W^T W` on the lower triangle of the `m x m` column-major `covariance`,

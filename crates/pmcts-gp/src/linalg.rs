@@ -15,9 +15,11 @@ use faer::reborrow::ReborrowMut;
 use faer::{MatMut, MatRef, Par};
 
 mod columns;
+mod products;
 mod rank_one;
 
-pub(crate) use columns::solve_lower_transpose_by_columns;
+pub(crate) use columns::{solve_lower_by_columns, solve_lower_transpose_by_columns};
+pub(crate) use products::{subtract_outer_products, transpose_products};
 pub(crate) use rank_one::update_and_solve;
 
 /// Cholesky factorisation of the lower triangle of `matrix` in place; on failure returns the
@@ -108,6 +110,18 @@ impl GrowableLower {
     /// Sets the order to `n` (within capacity) without touching entries.
     pub(crate) fn set_order(&mut self, n: usize) {
         debug_assert!(n <= self.capacity);
+        self.n = n;
+    }
+
+    /// Cuts the order back to `n` (at most the current one), zeroing the rows and columns
+    /// past it: the factor of the first `n` samples again, as before the others were added.
+    pub(crate) fn truncate(&mut self, n: usize) {
+        debug_assert!(n <= self.n);
+        let stride = self.capacity;
+        for j in 0..self.n {
+            let from = if j < n { n } else { 0 };
+            self.data[j * stride + from..j * stride + self.n].fill(0.0);
+        }
         self.n = n;
     }
 
