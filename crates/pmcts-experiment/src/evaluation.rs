@@ -413,21 +413,24 @@ fn paired_table(text: &mut String, conditions: &[ConditionScores<'_>]) {
     table.write_to(text);
 }
 
-/// The mean of `score` over seeds at each sample count, per condition (all planners pooled
-/// per planner: one line per condition and planner).
+/// The mean of `score` over seeds at each metric point, one line per condition and planner:
+/// the `i`-th point of every trial (the trials' metric points fall a few samples apart, past
+/// the same multiples of `metrics_every`) at the mean of their sample counts.
 fn mean_curves(condition: &ConditionScores<'_>, score: Score) -> Vec<(String, Vec<(f64, f64)>)> {
     planners(&condition.trials)
         .into_iter()
         .map(|planner| {
-            let mut by_samples: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+            let mut by_point: BTreeMap<usize, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
             for trial in condition.trials.iter().filter(|t| t.planner == planner) {
-                for e in &trial.evaluations {
-                    by_samples.entry(e.samples).or_default().push(score.of(e));
+                for (index, e) in trial.evaluations.iter().enumerate() {
+                    let (samples, values) = by_point.entry(index).or_default();
+                    samples.push(e.samples as f64);
+                    values.push(score.of(e));
                 }
             }
-            let points = by_samples
-                .into_iter()
-                .map(|(samples, values)| (samples as f64, Spread::of(&values).mean))
+            let points = by_point
+                .into_values()
+                .map(|(samples, values)| (Spread::of(&samples).mean, Spread::of(&values).mean))
                 .filter(|p| p.1.is_finite())
                 .collect();
             let label = if condition.trials.iter().all(|t| t.planner == planner) {
@@ -588,6 +591,29 @@ mod tests {
         }
         std::fs::write(&path, text.replace("msll", "mlls")).unwrap();
         assert!(read_evaluations(&path).is_err());
+    }
+
+    #[test]
+    fn curves_average_the_trials_metric_points_in_order() {
+        let trial = |seed_index, points: &[(usize, f64)]| TrialEvaluations {
+            planner: "information_mcts".to_owned(),
+            seed_index,
+            evaluations: points.iter().map(|&(n, v)| evaluation(n, v)).collect(),
+        };
+        let condition = ConditionScores {
+            name: "exact",
+            against: None,
+            trials: vec![
+                trial(0, &[(500, 1.0), (1000, 0.5)]),
+                trial(1, &[(503, 3.0), (1004, 1.5)]),
+            ],
+            grid_rmse: BTreeMap::new(),
+        };
+        let curves = mean_curves(&condition, Score::Rmse);
+        assert_eq!(
+            curves,
+            [("exact".to_owned(), vec![(501.5, 2.0), (1002.0, 1.0)])]
+        );
     }
 
     #[test]
