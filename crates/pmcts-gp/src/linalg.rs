@@ -18,6 +18,20 @@ mod columns;
 mod products;
 mod rank_one;
 
+/// A fixed pseudo-random sequence in `[-0.5, 0.5)` (xorshift), for the linear algebra's tests.
+#[cfg(test)]
+pub(crate) fn test_values(len: usize, seed: u64) -> Vec<f64> {
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    (0..len)
+        .map(|_| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        })
+        .collect()
+}
+
 pub(crate) use columns::{solve_lower_by_columns, solve_lower_transpose_by_columns};
 pub(crate) use products::{subtract_outer_products, transpose_products};
 pub(crate) use rank_one::update_and_solve;

@@ -144,7 +144,7 @@ fn axpy_short<S: Simd>(simd: S, x: &mut [f64], coefficient: f64, column: &[f64])
 /// `x = fma(coefficients[c], columns[c], x)` for `c = 0, 1, ..` in that order, entry by entry,
 /// with `x` loaded and stored once per vector (`coefficients` hold the negated solved values).
 #[inline(always)]
-fn subtract_columns<S: Simd, const COLUMNS: usize>(
+pub(crate) fn subtract_columns<S: Simd, const COLUMNS: usize>(
     simd: S,
     x: &mut [f64],
     coefficients: [f64; COLUMNS],
@@ -215,18 +215,7 @@ mod tests {
 
     use crate::linalg::{solve_lower_transpose_vector, solve_lower_vector};
 
-    /// A fixed pseudo-random sequence in `[-0.5, 0.5)`.
-    fn values(len: usize, seed: u64) -> Vec<f64> {
-        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-        (0..len)
-            .map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .collect()
-    }
+    use crate::linalg::test_values as values;
 
     /// A lower factor with its diagonal in `[1, 2]` and NaN above it (which must not be read),
     /// and the same factor with zeros there, for faer.

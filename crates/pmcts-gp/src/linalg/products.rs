@@ -188,27 +188,8 @@ fn downdate_column<S: Simd, const GROUP: usize>(
     r: usize,
 ) {
     let sides: [&[f64]; GROUP] = core::array::from_fn(|s| &w[(r + s) * m..][..m]);
-    let coefficients = sides.map(|side| simd.splat_f64s(-side[b]));
-    let (head, tail) = S::as_mut_simd_f64s(column);
-    let side_heads = sides.map(|side| S::as_simd_f64s(side).0);
-    for side in &side_heads {
-        assert_eq!(side.len(), head.len(), "m rows");
-    }
-    for (i, value) in head.iter_mut().enumerate() {
-        let mut sum = *value;
-        for s in 0..GROUP {
-            sum = simd.mul_add_f64s(coefficients[s], side_heads[s][i], sum);
-        }
-        *value = sum;
-    }
-    if !tail.is_empty() {
-        let mut sum = simd.partial_load_f64s(tail);
-        for s in 0..GROUP {
-            let side = simd.partial_load_f64s(S::as_simd_f64s(sides[s]).1);
-            sum = simd.mul_add_f64s(coefficients[s], side, sum);
-        }
-        simd.partial_store_f64s(tail, sum);
-    }
+    // The same fused multiply-adds, in the same order, as the forward solve's column updates.
+    crate::linalg::columns::subtract_columns(simd, column, sides.map(|side| -side[b]), sides);
 }
 
 #[cfg(test)]
@@ -220,18 +201,7 @@ mod tests {
     use faer::{Accum, MatMut, MatRef, Par};
     use proptest::prelude::*;
 
-    /// A fixed pseudo-random sequence in `[-0.5, 0.5)`.
-    fn values(len: usize, seed: u64) -> Vec<f64> {
-        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-        (0..len)
-            .map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .collect()
-    }
+    use crate::linalg::test_values as values;
 
     fn bits(values: &[f64]) -> Vec<u64> {
         values.iter().map(|v| v.to_bits()).collect()

@@ -161,18 +161,7 @@ mod tests {
         cholesky_lower_in_place, solve_lower_transpose_vector, solve_lower_vector,
     };
 
-    /// A fixed pseudo-random sequence in `[-0.5, 0.5)`.
-    fn values(len: usize, seed: u64) -> Vec<f64> {
-        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-        (0..len)
-            .map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .collect()
-    }
+    use crate::linalg::test_values as values;
 
     /// How the test matrix `B` is made.
     #[derive(Clone, Copy, Debug)]
