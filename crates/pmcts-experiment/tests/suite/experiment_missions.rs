@@ -56,6 +56,7 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
         {
             let text = fs::read_to_string(&path).unwrap();
             let origin = path.display().to_string();
+            let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
             let configs = if StudyConfig::is_study(&text) {
                 // A study: every condition is an experiment of its own (tests/suite/study.rs).
                 let full = StudyConfig::from_toml(&text, &origin, false).unwrap();
@@ -88,12 +89,14 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
                     quick.mission.sample_budget < full.mission.sample_budget,
                     "{origin}: --quick must be shorter"
                 );
-                // The paper's planners, in the paper's order (a study of the model alone, such
-                // as `sparse`, may run Pareto MCTS only).
+                // The paper's planners, in the paper's order; Pareto MCTS in every experiment
+                // but a study of the model alone, which may run one planner (`sparse` runs
+                // Pareto MCTS, `poam` Information MCTS, the closest to POAM's own planner).
                 let labels = full.planner_labels();
                 let paper = ["information_mcts", "ucb_mcts", "pareto_mcts"];
+                let model_study = labels.len() == 1 && ["sparse", "poam"].contains(&stem.as_str());
                 assert!(
-                    labels.iter().any(|label| label == "pareto_mcts"),
+                    model_study || labels.iter().any(|label| label == "pareto_mcts"),
                     "{origin}"
                 );
                 assert!(
@@ -114,6 +117,7 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
             "large",
             "ocean",
             "ocean-worlds",
+            "poam",
             "real",
             "real-worlds",
             "sparse",
