@@ -142,43 +142,16 @@ pub fn evaluations_csv(records: &[TrialRecord]) -> Option<String> {
 /// [`ExperimentError::MissingResults`] naming the file when it cannot be read, has another
 /// header, a malformed row, or a trial whose rows are not consecutive.
 pub fn read_evaluations(path: &Path) -> Result<Vec<TrialEvaluations>, ExperimentError> {
-    let missing = |message: String| ExperimentError::MissingResults {
-        path: path.to_path_buf(),
-        message,
-    };
-    let text = std::fs::read_to_string(path).map_err(|error| missing(error.to_string()))?;
-    let mut lines = text.lines();
-    if lines.next() != Some(EVALUATIONS_HEADER) {
-        return Err(missing(format!(
-            "does not start with `{EVALUATIONS_HEADER}`"
-        )));
-    }
-    let mut trials: Vec<TrialEvaluations> = Vec::new();
-    for (index, line) in lines.enumerate() {
-        let (planner, seed_index, record) = parse_row(line)
-            .ok_or_else(|| missing(format!("row {} is malformed: `{line}`", index + 1)))?;
-        match trials.last_mut() {
-            Some(last) if last.planner == planner && last.seed_index == seed_index => {
-                last.evaluations.push(record);
-            }
-            _ => {
-                if trials
-                    .iter()
-                    .any(|t| t.planner == planner && t.seed_index == seed_index)
-                {
-                    return Err(missing(format!(
-                        "the rows of {planner} seed {seed_index} are not consecutive"
-                    )));
-                }
-                trials.push(TrialEvaluations {
-                    planner: planner.to_owned(),
-                    seed_index,
-                    evaluations: vec![record],
-                });
-            }
-        }
-    }
-    Ok(trials)
+    Ok(
+        crate::tables::read_trial_rows(path, EVALUATIONS_HEADER, parse_row)?
+            .into_iter()
+            .map(|(planner, seed_index, evaluations)| TrialEvaluations {
+                planner,
+                seed_index,
+                evaluations,
+            })
+            .collect(),
+    )
 }
 
 fn parse_row(line: &str) -> Option<(&str, u64, EvaluationRecord)> {

@@ -186,6 +186,30 @@ pub struct TrialDecisions {
 /// [`ExperimentError::MissingResults`] naming the file when it cannot be read, has another
 /// header, a malformed row, or a trial whose rows are not consecutive.
 pub fn read_all_decisions(path: &Path) -> Result<Vec<TrialDecisions>, ExperimentError> {
+    Ok(
+        read_trial_rows(path, ALL_DECISIONS_HEADER, parse_decision_row)?
+            .into_iter()
+            .map(|(planner, seed_index, decisions)| TrialDecisions {
+                planner,
+                seed_index,
+                decisions,
+            })
+            .collect(),
+    )
+}
+
+/// The rows of a per-trial table at `path` (`header`, then rows that `parse` reads into the
+/// planner, the seed index and a record), grouped by trial in file order: `(planner, seed
+/// index, records)`.
+///
+/// # Errors
+/// [`ExperimentError::MissingResults`] naming the file when it cannot be read, has another
+/// header, a malformed row, or a trial whose rows are not consecutive.
+pub(crate) fn read_trial_rows<R>(
+    path: &Path,
+    header: &str,
+    parse: impl Fn(&str) -> Option<(&str, u64, R)>,
+) -> Result<Vec<(String, u64, Vec<R>)>, ExperimentError> {
     let missing = |message: String| ExperimentError::MissingResults {
         path: path.to_path_buf(),
         message,
@@ -193,35 +217,26 @@ pub fn read_all_decisions(path: &Path) -> Result<Vec<TrialDecisions>, Experiment
     let text = std::fs::read_to_string(path)
         .map_err(|error| missing(format!("cannot be read ({error})")))?;
     let mut lines = text.lines();
-    if lines.next() != Some(ALL_DECISIONS_HEADER) {
+    if lines.next() != Some(header) {
         return Err(missing(format!(
-            "does not start with the header `{ALL_DECISIONS_HEADER}`"
+            "does not start with the header `{header}`"
         )));
     }
-    let mut trials: Vec<TrialDecisions> = Vec::new();
+    let mut trials: Vec<(String, u64, Vec<R>)> = Vec::new();
     for (index, line) in lines.enumerate() {
-        let (planner, seed_index, record) = parse_decision_row(line)
+        let (planner, seed_index, record) = parse(line)
             .ok_or_else(|| missing(format!("line {} is malformed: {line}", index + 2)))?;
         match trials.last_mut() {
-            Some(last) if last.planner == planner && last.seed_index == seed_index => {
-                last.decisions.push(record);
-            }
+            Some(last) if last.0 == planner && last.1 == seed_index => last.2.push(record),
             _ => {
-                if trials
-                    .iter()
-                    .any(|t| t.planner == planner && t.seed_index == seed_index)
-                {
+                if trials.iter().any(|t| t.0 == planner && t.1 == seed_index) {
                     return Err(missing(format!(
                         "line {}: the rows of trial {planner} seed {seed_index} are not \
                          consecutive",
                         index + 2
                     )));
                 }
-                trials.push(TrialDecisions {
-                    planner: planner.to_owned(),
-                    seed_index,
-                    decisions: vec![record],
-                });
+                trials.push((planner.to_owned(), seed_index, vec![record]));
             }
         }
     }
