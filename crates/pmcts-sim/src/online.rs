@@ -63,7 +63,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 use crate::config::{
-    GpConfig, LongRefit, Lookahead, MissionConfig, PriorMeanConfig, ValidMission, ValidPlanner,
+    GpConfig, LongRefit, Lookahead, MissionConfig, PriorMeanConfig, RefitObjective, ValidMission,
+    ValidPlanner,
 };
 use crate::planner::{Decider, LawnmowerState, Motion};
 use crate::primitives::PrimitiveTable;
@@ -863,7 +864,8 @@ fn short_refit(
 }
 
 /// A model update under [`LongRefit::Warm`]: the hyperparameters (refitted when `refit_due`:
-/// by [`refit`] up to `refit_max_samples` samples, from the current values alone past them)
+/// by [`refit`] up to `refit_max_samples` samples, from the current values alone past them, on
+/// the objective of [`GpConfig::long_refit_objective`])
 /// and the inducing points of a sparse model (k-means++ at the switch to it, then the current
 /// ones, moved by `pmcts_gp::update_inducing_points` at a refit).
 fn warm_update(
@@ -880,10 +882,7 @@ fn warm_update(
         let (hyperparameters, outcome) = match (refit_due, long) {
             (false, _) => (current, ModelUpdate::Applied),
             (true, false) => short_refit(config, current, samples, refit_rng)?,
-            (true, true) => {
-                let subset = evenly_spaced(samples, config.refit_max_samples);
-                warm_fit(config, &mut exact_gp(config, current, &subset)?, refit_rng)
-            }
+            (true, true) => subset_warm_fit(config, current, samples, refit_rng)?,
         };
         return Ok((hyperparameters, outcome, Vec::new()));
     }
@@ -892,10 +891,13 @@ fn warm_update(
         (false, _) => (current, ModelUpdate::Applied),
         (true, false) => short_refit(config, current, samples, refit_rng)?,
         (true, true) if switch => (current, ModelUpdate::Applied),
-        (true, true) => {
-            let mut gp = sparse_gp(config, current, samples, &state.inducing)?;
-            warm_fit(config, &mut gp, refit_rng)
-        }
+        (true, true) => match config.long_refit_objective {
+            RefitObjective::Subset => subset_warm_fit(config, current, samples, refit_rng)?,
+            RefitObjective::Bound => {
+                let mut gp = sparse_gp(config, current, samples, &state.inducing)?;
+                warm_fit(config, &mut gp, refit_rng)
+            }
+        },
     };
     if switch {
         // The first sparse model: k-means++ with the hyperparameters the exact model had
@@ -927,6 +929,22 @@ fn warm_update(
         .map(|p| [p[0], p[1]])
         .collect();
     Ok((hyperparameters, outcome, inducing))
+}
+
+/// [`warm_fit`] of the exact likelihood on `refit_max_samples` of `samples`, evenly spaced,
+/// from the `current` values.
+fn subset_warm_fit(
+    config: &GpConfig,
+    current: Hyperparameters,
+    samples: &[Sample],
+    rng: &mut ChaCha8Rng,
+) -> Result<(Hyperparameters, ModelUpdate), SimError> {
+    let subset = evenly_spaced(samples, config.refit_max_samples);
+    Ok(warm_fit(
+        config,
+        &mut exact_gp(config, current, &subset)?,
+        rng,
+    ))
 }
 
 /// The hyperparameter search of `config` from `gp`'s current values alone (no random restarts,

@@ -295,6 +295,12 @@ pub struct GpConfig {
     /// optimum from refit to refit, while each step of the sparse model's bound costs
     /// `O(n M^2)` (about a second at n = 10,000 and M = 1,000, docs/performance.md).
     pub long_refit_iterations: usize,
+    /// With `long_refit = "warm"`: what a sparse model's refit past `refit_max_samples`
+    /// samples maximises, `"subset"` (default) or `"bound"`. See [`RefitObjective`]. Left out
+    /// of the serialised configuration when it is the default, so that configurations written
+    /// before it existed keep their hash.
+    #[serde(skip_serializing_if = "RefitObjective::is_default")]
+    pub long_refit_objective: RefitObjective,
 }
 
 /// How a mission refits a model over more than `refit_max_samples` samples (see
@@ -304,12 +310,12 @@ pub struct GpConfig {
 pub enum LongRefit {
     /// A refit changes the map where the data say so and nowhere else. The hyperparameter
     /// search starts from the current values only (no random restarts, which could jump to
-    /// another optimum) and takes at most `long_refit_iterations` steps: the sparse model
-    /// maximises its own evidence bound (VFE, Titsias 2009) over all samples with its current
-    /// inducing points, `O(n M^2)` per evaluation; the exact
-    /// model its likelihood on `refit_max_samples` evenly spaced samples (`O(n^3)` would not
-    /// stay bounded), which along a track 200 m apart with length scales of hundreds of
-    /// metres or more keeps most of the information. The inducing points persist: the
+    /// another optimum) and takes at most `long_refit_iterations` steps, on the exact
+    /// likelihood of `refit_max_samples` evenly spaced samples (`O(n^3)` on all of them would
+    /// not stay bounded; along a track 200 m apart with length scales of hundreds of metres or
+    /// more the subset keeps most of the information), or, for the sparse model with
+    /// `long_refit_objective = "bound"`, on its own evidence bound over all samples
+    /// ([`RefitObjective`]). The inducing points persist: the
     /// k-means++ choice at the switch to the sparse model, then at every refit at most
     /// `inducing_moves` of them move onto the samples taken since the last one, each only where
     /// it explains more prior variance than it leaves and more than the noise variance
@@ -321,6 +327,37 @@ pub enum LongRefit {
     /// chosen afresh by k-means++ at every rebuild (the map can jump at every refit; kept to
     /// reproduce results recorded with it).
     Afresh,
+}
+
+/// What a warm refit of the sparse model past `refit_max_samples` samples maximises (see
+/// [`GpConfig::long_refit_objective`]). Both start from the current values alone and take at
+/// most `long_refit_iterations` steps; the exact model's long refits always use the subset.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RefitObjective {
+    /// The exact log marginal likelihood of `refit_max_samples` samples evenly spaced over the
+    /// mission, `O(refit_max_samples^3)` per evaluation however long the mission. The sparse
+    /// model's bound is a biased objective when its inducing points are too few for the
+    /// field: its trace term `tr(K - Q) / (2 noise)` falls as the noise or the length scale
+    /// grows, so the search explains the field as noise (Bauer, van der Wilk & Rasmussen,
+    /// NeurIPS 2016). On SRTM terrain with 500 inducing points it drove the noise variance to
+    /// its upper bound and the length scale to 2.5 to 6 times the subset's, and the map stopped
+    /// improving (docs/experiments.md, "Warm refits on a subset").
+    #[default]
+    Subset,
+    /// The sparse model's own evidence bound (VFE, Titsias 2009) over all samples with its
+    /// current inducing points, `O(n M^2)` per evaluation with its gradient
+    /// (`pmcts_gp::SparseGp::fit_hyperparameters`): every sample counts, at the cost of the
+    /// bias above when `M` is small for the field.
+    Bound,
+}
+
+impl RefitObjective {
+    /// Whether this is the default ([`RefitObjective::Subset`]).
+    #[must_use]
+    pub fn is_default(&self) -> bool {
+        *self == RefitObjective::Subset
+    }
 }
 
 /// The GP's prior mean (see [`GpConfig::prior_mean`]).
@@ -386,6 +423,7 @@ impl Default for GpConfig {
             long_refit: LongRefit::Warm,
             inducing_moves: 0.05,
             long_refit_iterations: 5,
+            long_refit_objective: RefitObjective::Subset,
         }
     }
 }

@@ -386,10 +386,74 @@ fn long_refit_mission(long_refit: pmcts_sim::config::LongRefit) -> MissionConfig
     mission
 }
 
+/// The exact GP's log marginal likelihood of `samples` under `h`, with the mission's prior mean.
+fn exact_likelihood(
+    samples: &[pmcts_sim::record::Sample],
+    h: pmcts_sim::online::Hyperparameters,
+) -> f64 {
+    let x: Vec<f64> = samples.iter().flat_map(|s| [s.x, s.y]).collect();
+    let y: Vec<f64> = samples.iter().map(|s| s.value).collect();
+    let kernel = Kernel::isotropic(KernelKind::Rbf, h.signal_variance, h.length_scale).unwrap();
+    let options = FitOptions {
+        prior_mean: pmcts_gp::PriorMean::SampleMean,
+        ..FitOptions::default()
+    };
+    ExactGp::fit(kernel, h.noise_variance, &x, 2, &y, options)
+        .unwrap()
+        .log_marginal_likelihood()
+}
+
 #[test]
-fn warm_refits_keep_the_inducing_points_and_climb_the_sparse_bound() {
-    use pmcts_sim::config::LongRefit;
+fn warm_refits_on_a_subset_keep_the_inducing_points_and_climb_the_subsets_likelihood() {
+    use pmcts_sim::config::{LongRefit, RefitObjective};
     let mission = long_refit_mission(LongRefit::Warm);
+    assert_eq!(mission.gp.long_refit_objective, RefitObjective::Subset);
+    let limit = mission.gp.refit_max_samples;
+    let history = model_history(&mission, 45);
+    let sparse: Vec<_> = history.iter().filter(|h| !h.2.is_empty()).collect();
+    let (mut long_refits, mut moved_hyperparameters) = (0, 0);
+    for pair in sparse.windows(2) {
+        let (samples, old, new) = (&pair[1].0, pair[0].1, pair[1].1);
+        if samples.len() <= limit {
+            continue;
+        }
+        long_refits += 1;
+        moved_hyperparameters += usize::from(old != new);
+        let moved = pair[0]
+            .2
+            .iter()
+            .zip(&pair[1].2)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(moved <= 2, "{moved} points moved at one refit");
+        // The search climbed the exact likelihood of `limit` evenly spaced samples from the
+        // previous values: that likelihood does not fall.
+        let n = samples.len();
+        let subset: Vec<_> = (0..limit).map(|i| samples[i * n / limit]).collect();
+        let (before, after) = (
+            exact_likelihood(&subset, old),
+            exact_likelihood(&subset, new),
+        );
+        assert!(
+            after >= before - 1e-9 * before.abs(),
+            "{old:?} -> {new:?}: {before} -> {after}"
+        );
+    }
+    assert!(
+        long_refits >= 10,
+        "{long_refits} refits past {limit} samples"
+    );
+    assert!(
+        moved_hyperparameters > 0,
+        "no long refit changed the hyperparameters"
+    );
+}
+
+#[test]
+fn warm_refits_on_the_bound_keep_the_inducing_points_and_climb_the_sparse_bound() {
+    use pmcts_sim::config::{LongRefit, RefitObjective};
+    let mut mission = long_refit_mission(LongRefit::Warm);
+    mission.gp.long_refit_objective = RefitObjective::Bound;
     let history = model_history(&mission, 45);
     let sparse: Vec<_> = history.iter().filter(|h| !h.2.is_empty()).collect();
     assert!(sparse.len() >= 10, "{} sparse rebuilds", sparse.len());
