@@ -41,15 +41,20 @@ const BUILT_IN: &[(&str, &str)] = &[
     ("large", include_str!("../../experiments/large.toml")),
     ("sparse", include_str!("../../experiments/sparse.toml")),
     ("poam", include_str!("../../experiments/poam.toml")),
+    (
+        "poam-refits",
+        include_str!("../../experiments/poam-refits.toml"),
+    ),
 ];
 
 /// Arguments of `cargo xtask experiment`.
 #[derive(Debug, Args)]
 pub(crate) struct ExperimentArgs {
     /// The experiment: `synthetic`, `real`, `ocean`, `real-worlds`, `ocean-worlds`, `large`,
-    /// `study`, `study-controls`, `study-lookahead`, `horizon`, `sparse` or `poam` (built in), or any
-    /// name with `--config FILE`. A file with a `[study]` table is a study: every condition it
-    /// lists runs as an experiment under `DIR/<study>/<condition>/`, then the study's report.
+    /// `study`, `study-controls`, `study-lookahead`, `horizon`, `sparse`, `poam` or `poam-refits`
+    /// (built in), or any name with `--config FILE`. A file with a `[study]` table is a study:
+    /// every condition it lists runs as an experiment under `DIR/<study>/<condition>/`, then the
+    /// study's report.
     name: String,
     /// Number of seeds (seed indices 0..N).
     #[arg(long, value_name = "N")]

@@ -91,10 +91,11 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
                 );
                 // The paper's planners, in the paper's order; Pareto MCTS in every experiment
                 // but a study of the model alone, which may run one planner (`sparse` runs
-                // Pareto MCTS, `poam` Information MCTS, the closest to POAM's own planner).
+                // Pareto MCTS, `poam` and `poam-refits` Information MCTS, the closest to POAM's own planner).
                 let labels = full.planner_labels();
                 let paper = ["information_mcts", "ucb_mcts", "pareto_mcts"];
-                let model_study = labels.len() == 1 && ["sparse", "poam"].contains(&stem.as_str());
+                let model_study =
+                    labels.len() == 1 && ["sparse", "poam", "poam-refits"].contains(&stem.as_str());
                 assert!(
                     model_study || labels.iter().any(|label| label == "pareto_mcts"),
                     "{origin}"
@@ -118,6 +119,7 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
             "ocean",
             "ocean-worlds",
             "poam",
+            "poam-refits",
             "real",
             "real-worlds",
             "sparse",
