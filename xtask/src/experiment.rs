@@ -302,7 +302,7 @@ pub(crate) fn stability(
     std::fs::write(dir.join("stability.md"), &markdown)?;
     let figures = dir.join("figures");
     std::fs::create_dir_all(&figures)?;
-    draw_stability_curves(&figures.join("stability.png"), &records)?;
+    draw_stability_curves(&figures.join("stability.png"), &records, rule.scores)?;
     print!("{markdown}");
     Ok(())
 }

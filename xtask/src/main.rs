@@ -56,6 +56,10 @@ enum Command {
         /// The mean final RMSE must be below the mean RMSE at this many samples.
         #[arg(long, default_value_t = 5000)]
         midpoint: usize,
+        /// Judge the RMSE at the world's evaluation points (`world.evaluation_points`) instead
+        /// of the map's at the metric points.
+        #[arg(long)]
+        evaluation_points: bool,
     },
 }
 
@@ -75,12 +79,18 @@ fn main() -> Result<()> {
             after,
             tolerance,
             midpoint,
+            evaluation_points,
         } => experiment::stability(
             &dir,
             pmcts_experiment::stability::StabilityRule {
                 after,
                 tolerance,
                 midpoint,
+                scores: if evaluation_points {
+                    pmcts_experiment::stability::StabilityScores::EvaluationPoints
+                } else {
+                    pmcts_experiment::stability::StabilityScores::Map
+                },
             },
         ),
     }

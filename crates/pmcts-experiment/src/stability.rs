@@ -5,7 +5,9 @@
 //! RMSE may exceed the mission's own running minimum (the smallest RMSE at any metric point up
 //! to and including that one) by at most [`StabilityRule::tolerance`]; and for each planner,
 //! the mean final RMSE over its seeds must be below the mean RMSE at the first metric point at
-//! or after [`StabilityRule::midpoint`] samples.
+//! or after [`StabilityRule::midpoint`] samples. The RMSE is the map's at the mission's metric
+//! points, or with [`StabilityScores::EvaluationPoints`] the one at the world's evaluation
+//! points (`world.evaluation_points`, scored when the mission's map is).
 
 use crate::error::ExperimentError;
 use crate::figures::backend::{DrawResult, draw_png, font};
@@ -15,7 +17,7 @@ use crate::figures::figure_error;
 use crate::trials::TrialRecord;
 use plotters::coord::combinators::BindKeyPoints;
 use plotters::prelude::*;
-use pmcts_sim::record::DecisionRecord;
+use pmcts_sim::record::{DecisionRecord, EvaluationRecord};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -28,6 +30,19 @@ pub struct StabilityRule {
     pub tolerance: f64,
     /// The mean final RMSE must be below the mean RMSE at this many samples.
     pub midpoint: usize,
+    /// Which RMSE is judged.
+    pub scores: StabilityScores,
+}
+
+/// Which RMSE a [`StabilityRule`] judges.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum StabilityScores {
+    /// The map's RMSE on the estimation grid at the mission's metric points
+    /// ([`DecisionRecord::rmse`]).
+    #[default]
+    Map,
+    /// The RMSE at the world's evaluation points ([`EvaluationRecord::rmse`]).
+    EvaluationPoints,
 }
 
 /// One mission's part of the criterion.
@@ -94,17 +109,32 @@ fn metric_points(decisions: &[DecisionRecord]) -> Vec<(usize, f64)> {
         .collect()
 }
 
-/// One mission's figures under `rule`.
+/// A trial's `(samples, rmse)` points of the RMSE that `scores` names, where it is finite.
+pub fn scored_points(record: &TrialRecord, scores: StabilityScores) -> Vec<(usize, f64)> {
+    match scores {
+        StabilityScores::Map => metric_points(&record.outcome.decisions),
+        StabilityScores::EvaluationPoints => evaluation_points(&record.outcome.evaluations),
+    }
+}
+
+fn evaluation_points(evaluations: &[EvaluationRecord]) -> Vec<(usize, f64)> {
+    evaluations
+        .iter()
+        .filter(|record| record.rmse.is_finite())
+        .map(|record| (record.samples, record.rmse))
+        .collect()
+}
+
+/// One mission's figures under `rule`, from its `(samples, rmse)` points in order.
 pub fn assess_mission(
     planner: &str,
     seed_index: u64,
-    decisions: &[DecisionRecord],
+    points: &[(usize, f64)],
     rule: &StabilityRule,
 ) -> MissionStability {
-    let points = metric_points(decisions);
     let mut running = f64::INFINITY;
     let mut worst = (0.0_f64, 0);
-    for &(samples, rmse) in &points {
+    for &(samples, rmse) in points {
         running = running.min(rmse);
         let excess = rmse / running - 1.0;
         if samples > rule.after && excess > worst.0 {
@@ -133,7 +163,7 @@ impl StabilityReport {
                 assess_mission(
                     &record.spec.planner,
                     record.spec.seed_index,
-                    &record.outcome.decisions,
+                    &scored_points(record, rule.scores),
                     &rule,
                 )
             })
@@ -177,10 +207,14 @@ impl StabilityReport {
         let held = self.missions.iter().filter(|m| m.holds(rule)).count();
         let _ = writeln!(
             out,
-            "Stability criterion: **{}**. S1 (every metric point after {} samples at most {}% \
-             above the mission's running minimum) holds for {held} of {} missions; S2 (mean \
-             final RMSE below the mean at {} samples) holds for {} of {} planners.\n",
+            "Stability criterion: **{}**, on {}. S1 (every metric point after {} samples at \
+             most {}% above the mission's running minimum) holds for {held} of {} missions; S2 \
+             (mean final RMSE below the mean at {} samples) holds for {} of {} planners.\n",
             if self.met() { "met" } else { "not met" },
+            match rule.scores {
+                StabilityScores::Map => "the map's RMSE at the metric points",
+                StabilityScores::EvaluationPoints => "the RMSE at the evaluation points",
+            },
             rule.after,
             100.0 * rule.tolerance,
             self.missions.len(),
@@ -228,25 +262,29 @@ impl StabilityReport {
     }
 }
 
-/// Draws every mission's RMSE curve (one line per mission, one colour per planner, log axis)
-/// to a PNG at `path`.
+/// Draws every mission's RMSE curve of `scores` (one line per mission, one colour per planner,
+/// log axis) to a PNG at `path`.
 ///
 /// # Errors
 /// [`ExperimentError`] when the figure cannot be drawn or written.
-pub fn draw_stability_curves(path: &Path, records: &[TrialRecord]) -> Result<(), ExperimentError> {
+pub fn draw_stability_curves(
+    path: &Path,
+    records: &[TrialRecord],
+    scores: StabilityScores,
+) -> Result<(), ExperimentError> {
     crate::figures::backend::register_font()?;
-    draw_curves(path, records).map_err(|error| figure_error(path, &*error))
+    draw_curves(path, records, scores).map_err(|error| figure_error(path, &*error))
 }
 
 /// Every mission's `(samples, rmse)` metric points with its planner, and the planners in order
 /// of first appearance.
 type MissionCurves<'a> = (Vec<(&'a str, Vec<(f64, f64)>)>, Vec<&'a str>);
 
-fn mission_curves(records: &[TrialRecord]) -> MissionCurves<'_> {
+fn mission_curves(records: &[TrialRecord], scores: StabilityScores) -> MissionCurves<'_> {
     let curves: Vec<(&str, Vec<(f64, f64)>)> = records
         .iter()
         .map(|record| {
-            let points = metric_points(&record.outcome.decisions)
+            let points = scored_points(record, scores)
                 .into_iter()
                 .map(|(samples, rmse)| (samples as f64, rmse))
                 .collect();
@@ -262,8 +300,14 @@ fn mission_curves(records: &[TrialRecord]) -> MissionCurves<'_> {
     (curves, planners)
 }
 
-fn draw_curves(path: &Path, records: &[TrialRecord]) -> DrawResult {
-    let (curves, planners) = mission_curves(records);
+fn draw_curves(path: &Path, records: &[TrialRecord], scores: StabilityScores) -> DrawResult {
+    let (curves, planners) = mission_curves(records, scores);
+    let caption = match scores {
+        StabilityScores::Map => "global RMSE of every mission along the mission (log scale)",
+        StabilityScores::EvaluationPoints => {
+            "RMSE at the evaluation points of every mission along the mission (log scale)"
+        }
+    };
     let values = || curves.iter().flat_map(|(_, points)| points.iter());
     let right = values().map(|p| p.0).fold(1.0, f64::max);
     let low = values()
@@ -279,10 +323,7 @@ fn draw_curves(path: &Path, records: &[TrialRecord]) -> DrawResult {
     draw_png(path, (1200, 700), |root| {
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(root)
-            .caption(
-                "global RMSE of every mission along the mission (log scale)",
-                font(21),
-            )
+            .caption(caption, font(21))
             .margin(16)
             .margin_right(30)
             .x_label_area_size(42)
@@ -380,6 +421,7 @@ mod tests {
         after: 2_000,
         tolerance: 0.05,
         midpoint: 5_000,
+        scores: StabilityScores::Map,
     };
 
     #[test]
@@ -392,7 +434,7 @@ mod tests {
             (5_000, 0.104),
             (10_000, 0.08),
         ]);
-        let m = assess_mission("p", 0, &steady, &RULE);
+        let m = assess_mission("p", 0, &metric_points(&steady), &RULE);
         assert!(m.holds(&RULE), "{m:?}");
         assert!((m.worst_excess.0 - 0.04).abs() < 1e-12);
         assert_eq!(m.worst_excess.1, 5_000);
@@ -401,15 +443,39 @@ mod tests {
         let mut jumpy = steady.clone();
         jumpy.insert(3, record(9, 4_000, f64::NAN));
         jumpy[4].rmse = 0.106;
-        let m = assess_mission("p", 1, &jumpy, &RULE);
+        let m = assess_mission("p", 1, &metric_points(&jumpy), &RULE);
         assert!(!m.holds(&RULE), "{m:?}");
         assert_eq!(m.worst_excess.1, 5_000);
     }
 
     #[test]
+    fn evaluation_scores_are_judged_like_the_maps() {
+        let evaluation = |samples: usize, rmse: f64| EvaluationRecord {
+            decision: samples / 5,
+            samples,
+            rmse,
+            mae: f64::NAN,
+            smse: f64::NAN,
+            msll: f64::NAN,
+            nlpd: f64::NAN,
+        };
+        let records = [
+            evaluation(1_000, 30.0),
+            evaluation(2_500, f64::NAN),
+            evaluation(3_000, 20.0),
+            evaluation(5_000, 21.5),
+        ];
+        let points = evaluation_points(&records);
+        assert_eq!(points, [(1_000, 30.0), (3_000, 20.0), (5_000, 21.5)]);
+        let m = assess_mission("p", 0, &points, &RULE);
+        assert!(!m.holds(&RULE), "a 7.5% rise after 2,000 samples: {m:?}");
+        assert!((m.worst_excess.0 - 0.075).abs() < 1e-12);
+    }
+
+    #[test]
     fn a_mission_ending_before_the_midpoint_has_no_midpoint_value() {
         let short = decisions(&[(1_000, 0.2), (2_000, 0.1)]);
-        let m = assess_mission("p", 0, &short, &RULE);
+        let m = assess_mission("p", 0, &metric_points(&short), &RULE);
         assert!(m.rmse_at_midpoint.is_nan());
         assert_eq!(m.final_rmse, 0.1);
     }
