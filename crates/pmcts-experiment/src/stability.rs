@@ -102,11 +102,12 @@ pub struct StabilityReport {
 
 /// The scored metric points of a mission: `(samples, rmse)` where the RMSE is finite.
 fn metric_points(decisions: &[DecisionRecord]) -> Vec<(usize, f64)> {
-    decisions
-        .iter()
-        .filter(|record| record.rmse.is_finite())
-        .map(|record| (record.samples, record.rmse))
-        .collect()
+    finite(decisions.iter().map(|record| (record.samples, record.rmse)))
+}
+
+/// The points whose RMSE is finite.
+fn finite(points: impl Iterator<Item = (usize, f64)>) -> Vec<(usize, f64)> {
+    points.filter(|point| point.1.is_finite()).collect()
 }
 
 /// A trial's `(samples, rmse)` points of the RMSE that `scores` names, where it is finite.
@@ -118,11 +119,7 @@ pub fn scored_points(record: &TrialRecord, scores: StabilityScores) -> Vec<(usiz
 }
 
 fn evaluation_points(evaluations: &[EvaluationRecord]) -> Vec<(usize, f64)> {
-    evaluations
-        .iter()
-        .filter(|record| record.rmse.is_finite())
-        .map(|record| (record.samples, record.rmse))
-        .collect()
+    finite(evaluations.iter().map(|record| (record.samples, record.rmse)))
 }
 
 /// One mission's figures under `rule`, from its `(samples, rmse)` points in order.
