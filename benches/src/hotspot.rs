@@ -135,6 +135,25 @@ impl Problem for FixedMapHotspot {
         let [cos_steer, minus_sin_steer, sin_steer] = self.rotations[usize::from(*action)];
         let mut next = *pose;
         let (mut first, mut second) = (0.0, 0.0);
+        if cos_steer == 1.0
+            && sin_steer == 0.0
+            && next.cos_heading != 0.0
+            && next.sin_heading != 0.0
+        {
+            // Straight on: the rotation below by `(1, -0, 0)` gives back the heading's bits
+            // (`c * 1 = c`, and `c + (-0 or +0) = c` for a non-zero `c`; the same for the sine),
+            // so it is skipped, and the position's two sums are the steps' only dependency chain.
+            for _ in 0..STEPS_PER_PRIMITIVE {
+                next.x += next.cos_heading;
+                next.y += next.sin_heading;
+                let [value_first, value_second] = self.values(next.x, next.y);
+                first += value_first;
+                second += value_second;
+            }
+            reward[0] = first;
+            reward[1] = second;
+            return next;
+        }
         for _ in 0..STEPS_PER_PRIMITIVE {
             // `cos * cos_steer - sin * sin_steer`, bit for bit: IEEE 754 defines `a - b` as
             // `a + (-b)`, and `sin * -sin_steer` is exactly `-(sin * sin_steer)`. Written as a sum

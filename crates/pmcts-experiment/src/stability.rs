@@ -119,7 +119,11 @@ pub fn scored_points(record: &TrialRecord, scores: StabilityScores) -> Vec<(usiz
 }
 
 fn evaluation_points(evaluations: &[EvaluationRecord]) -> Vec<(usize, f64)> {
-    finite(evaluations.iter().map(|record| (record.samples, record.rmse)))
+    finite(
+        evaluations
+            .iter()
+            .map(|record| (record.samples, record.rmse)),
+    )
 }
 
 /// One mission's figures under `rule`, from its `(samples, rmse)` points in order.
