@@ -2,9 +2,10 @@
 //! one run (`cargo bench -p pmcts-benches --bench limits`, or `cargo xtask bench limits`):
 //!
 //! - **the core search** on the fixed-map hotspot problem (1000 iterations, as
-//!   `benches/core.rs`): every point of a trajectory needs the heading of the point before, so
-//!   the search takes at least (points stepped) x (the latency of one step of that recurrence,
-//!   measured here alone);
+//!   `benches/core.rs`): every point of a trajectory needs the heading and position of the point
+//!   before, so the search takes at least (points stepped) x (the latency of one step of that
+//!   recurrence, measured here alone: a rotation and an addition on a turning primitive, the
+//!   addition alone on a straight one, which skips the identity rotation);
 //! - **the informative decision** (Pareto MCTS, the default 20-sample horizon, 1000
 //!   iterations, 1000 samples in the GP, 30 x 30 planning grid, as `benches/sim.rs`): the row
 //!   updates of its sequential conditioning read `sum_j j m` values of earlier rows, which live
@@ -25,6 +26,7 @@ use pmcts_benches::hotspot::{
 };
 use pmcts_benches::machine::{
     best_seconds, fma_peak_gflops, print_machine, read_bandwidth_gbs, rotation_step_ns,
+    straight_step_ns,
 };
 use pmcts_core::chooser::Uniform;
 use pmcts_core::search::{NoClock, Problem, Search};
@@ -48,6 +50,7 @@ struct Machine {
     l2_gbs: f64,
     covariance_gbs: f64,
     step_ns: f64,
+    straight_ns: f64,
 }
 
 fn measure_machine() -> Machine {
@@ -58,20 +61,27 @@ fn measure_machine() -> Machine {
         l2_gbs: read_bandwidth_gbs(256 << 10),
         covariance_gbs: read_bandwidth_gbs(900 * 900 * 8),
         step_ns: rotation_step_ns(),
+        straight_ns: straight_step_ns(),
     };
     println!(
         "one core: FMA peak {:.1} GFlop/s; read bandwidth {:.1} GB/s from 256 KiB (L2), \
-         {:.1} GB/s from 6.5 MB (the covariance); hotspot step recurrence {:.2} ns per step",
-        machine.peak_gflops, machine.l2_gbs, machine.covariance_gbs, machine.step_ns
+         {:.1} GB/s from 6.5 MB (the covariance); hotspot step recurrence {:.2} ns per \
+         turning step, {:.2} ns per straight one",
+        machine.peak_gflops,
+        machine.l2_gbs,
+        machine.covariance_gbs,
+        machine.step_ns,
+        machine.straight_ns
     );
     machine
 }
 
-/// The hotspot problem with a count of the primitives it steps (for the bound only: the timed
-/// searches run the problem itself).
+/// The hotspot problem with a count of the primitives it steps, turning and straight on (for
+/// the bound only: the timed searches run the problem itself).
 struct Counting {
     problem: FixedMapHotspot,
-    steps: u64,
+    turning: u64,
+    straight: u64,
 }
 
 impl Problem for Counting {
@@ -87,7 +97,11 @@ impl Problem for Counting {
     }
 
     fn step(&mut self, state: &Pose, action: &u8, reward: &mut [f64]) -> Pose {
-        self.steps += 1;
+        if self.problem.goes_straight_on(state, *action) {
+            self.straight += 1;
+        } else {
+            self.turning += 1;
+        }
         self.problem.step(state, action, reward)
     }
 }
@@ -114,7 +128,8 @@ fn core_search(machine: &Machine) {
     let measured = median(times);
     let mut counting = Counting {
         problem: benchmark_case(1000).0,
-        steps: 0,
+        turning: 0,
+        straight: 0,
     };
     let mut count_search = Search::new(config, 2).expect("valid search");
     let _ = count_search.run_with(
@@ -125,11 +140,16 @@ fn core_search(machine: &Machine) {
         &NoClock,
         &mut ChaCha8Rng::seed_from_u64(4),
     );
-    let points = counting.steps * STEPS_PER_PRIMITIVE as u64;
-    let bound = points as f64 * machine.step_ns * 1e-9;
+    let per_primitive = STEPS_PER_PRIMITIVE as f64;
+    let (turning, straight) = (counting.turning, counting.straight);
+    let points = (turning + straight) * STEPS_PER_PRIMITIVE as u64;
+    let bound = per_primitive
+        * (turning as f64 * machine.step_ns + straight as f64 * machine.straight_ns)
+        * 1e-9;
     println!(
         "core search, fixed-map hotspot, 1000 iterations: {:.3} ms (median of {REPEATS}); \
-         {points} points stepped, bound {:.3} ms: {:.0}% of the bound",
+         {points} points stepped ({turning} turning and {straight} straight primitives), bound \
+         {:.3} ms: {:.0}% of the bound",
         measured * 1e3,
         bound * 1e3,
         100.0 * bound / measured

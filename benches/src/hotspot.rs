@@ -71,6 +71,16 @@ impl FixedMapHotspot {
         Self { cells, rotations }
     }
 
+    /// Whether `action` from `pose` steps without turning: the straight action, whose rotation
+    /// by `(1, -0, 0)` gives back the heading's bits (`c * 1 = c`, and `c + (-0 or +0) = c` for
+    /// a non-zero `c`; the same for the sine) when neither component is zero. Such a step skips
+    /// the rotation, and the position's two sums are its only dependency chain.
+    #[inline]
+    pub fn goes_straight_on(&self, pose: &Pose, action: u8) -> bool {
+        let [cos_steer, _, sin_steer] = self.rotations[usize::from(action)];
+        cos_steer == 1.0 && sin_steer == 0.0 && pose.cos_heading != 0.0 && pose.sin_heading != 0.0
+    }
+
     /// The value of map `map` (0 or 1) at `(x, y)` (the cell containing the point; 0 off the
     /// grid).
     #[inline]
@@ -135,14 +145,7 @@ impl Problem for FixedMapHotspot {
         let [cos_steer, minus_sin_steer, sin_steer] = self.rotations[usize::from(*action)];
         let mut next = *pose;
         let (mut first, mut second) = (0.0, 0.0);
-        if cos_steer == 1.0
-            && sin_steer == 0.0
-            && next.cos_heading != 0.0
-            && next.sin_heading != 0.0
-        {
-            // Straight on: the rotation below by `(1, -0, 0)` gives back the heading's bits
-            // (`c * 1 = c`, and `c + (-0 or +0) = c` for a non-zero `c`; the same for the sine),
-            // so it is skipped, and the position's two sums are the steps' only dependency chain.
+        if self.goes_straight_on(pose, *action) {
             for _ in 0..STEPS_PER_PRIMITIVE {
                 next.x += next.cos_heading;
                 next.y += next.sin_heading;
@@ -317,6 +320,25 @@ mod tests {
             .map(|i| problem.value(0, 10.0 + f64::from(i), 50.0))
             .sum();
         assert!((reward[0] - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn only_the_straight_action_from_a_heading_without_a_zero_component_skips_the_rotation() {
+        let problem = FixedMapHotspot::new(1, 4);
+        let oblique = Pose::new(50.0, 50.0, 0.3);
+        assert!(problem.goes_straight_on(&oblique, STRAIGHT as u8));
+        for action in (0..STEERING.len() as u8).filter(|&a| usize::from(a) != STRAIGHT) {
+            assert!(!problem.goes_straight_on(&oblique, action));
+        }
+        // Heading 0: the sine is +0, and `+0 * 1 + cos * 0` need not keep its sign.
+        let east = Pose::new(50.0, 50.0, 0.0);
+        assert!(!problem.goes_straight_on(&east, STRAIGHT as u8));
+        let negative_zero = Pose {
+            cos_heading: -0.0,
+            sin_heading: -1.0,
+            ..east
+        };
+        assert!(!problem.goes_straight_on(&negative_zero, STRAIGHT as u8));
     }
 
     #[test]

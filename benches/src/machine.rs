@@ -128,6 +128,23 @@ pub fn read_bandwidth_gbs(bytes: usize) -> f64 {
     (passes * values.len() * 8) as f64 / seconds / 1e9
 }
 
+/// Time per step (nanoseconds) of the hotspot problem's recurrence on a straight primitive
+/// alone: the position advanced along a fixed heading, two independent sums whose every step
+/// needs the last one's result.
+pub fn straight_step_ns() -> f64 {
+    let steps = 2_000_000;
+    let (cos_heading, sin_heading) = (black_box(0.8f64), black_box(0.6f64));
+    let seconds = best_seconds(7, || {
+        let (mut x, mut y) = (black_box(0.0f64), black_box(0.0f64));
+        for _ in 0..steps {
+            x += cos_heading;
+            y += sin_heading;
+        }
+        black_box((x, y));
+    });
+    seconds / steps as f64 * 1e9
+}
+
 /// Time per step (nanoseconds) of the hotspot problem's recurrence alone: a heading kept as
 /// its cosine and sine, rotated by the steering every step, and the position advanced along
 /// it. Each step needs the last one's heading, so a trajectory's points cannot be computed
