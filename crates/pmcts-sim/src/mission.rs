@@ -17,10 +17,9 @@
 //!    and the posterior is rebuilt from all samples, exact or sparse as `gp.model` says; past
 //!    `gp.refit_max_samples` samples, refits wait for the samples to grow by `gp.refit_growth`,
 //!    which bounds the rebuilding cost per sample, and follow `gp.long_refit`: by default they
-//!    start from the current values alone (on the exact likelihood of `refit_max_samples`
-//!    evenly spaced samples, or the sparse model's own bound on all of them:
-//!    [`crate::config::RefitObjective`]) and keep the inducing points, moving a few onto the new
-//!    samples ([`crate::config::LongRefit`]);
+//!    fit on `refit_max_samples` evenly spaced samples with restarts and choose the inducing
+//!    points afresh; `"warm"` starts from the current values alone and keeps the inducing
+//!    points, moving a few onto the new samples ([`crate::config::LongRefit`]);
 //! 4. at the metric points (`metrics_every`), the map (the GP mean on the estimation grid,
 //!    [`crate::map`]) is scored against the ground truth: RMSE, MAE, hotspot RMSE, hotspot MAE
 //!    and the hotspot-sample fraction ([`DecisionRecord`]; NaN between metric points);

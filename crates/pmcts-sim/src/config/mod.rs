@@ -281,8 +281,8 @@ pub struct GpConfig {
     /// last rebuild, so that rebuilding from all `n` samples (`O(n M^2)` sparse, `O(n^3)`
     /// exact) costs a bounded amount per sample. Default 1.1; must be >= 1.
     pub refit_growth: f64,
-    /// How a refit treats a model over more than `refit_max_samples` samples: `"warm"`
-    /// (default) or `"afresh"`. See [`LongRefit`].
+    /// How a refit treats a model over more than `refit_max_samples` samples: `"afresh"`
+    /// (default) or `"warm"`. See [`LongRefit`].
     pub long_refit: LongRefit,
     /// With `long_refit = "warm"`: at most this fraction of the inducing points move at a
     /// refit (rounded up; 0 keeps them all). Default 0.05, "a few": 50 of 1,000 points, so
@@ -320,12 +320,20 @@ pub enum LongRefit {
     /// `inducing_moves` of them move onto the samples taken since the last one, each only where
     /// it explains more prior variance than it leaves and more than the noise variance
     /// (`pmcts_gp::update_inducing_points`).
-    #[default]
+    ///
+    /// Refits about twice as fast as [`LongRefit::Afresh`] on the POAM protocol, but its maps
+    /// were no better: with the subset objective they ended level with afresh on two maps and
+    /// 5.4% worse on the third, and rose above their running minimum in 11 of 30 missions
+    /// against afresh's 7; with the bound, 11% to 54% worse (docs/experiments.md, "Warm refits
+    /// on a subset").
     Warm,
-    /// As before this option existed: the search on `refit_max_samples` evenly spaced samples
-    /// with the exact likelihood and `refit_restarts` random restarts, and inducing points
-    /// chosen afresh by k-means++ at every rebuild (the map can jump at every refit; kept to
-    /// reproduce results recorded with it).
+    /// The default: the search on `refit_max_samples` evenly spaced samples with the exact
+    /// likelihood and `refit_restarts` random restarts, and inducing points chosen afresh by
+    /// k-means++ from all samples at every rebuild. The map can move at every refit, but on the
+    /// POAM protocol (5,000 samples on SRTM terrain, 500 inducing points) it matched the exact
+    /// GP's within its interval, and the registered comparison with the warm rule
+    /// (`experiments/poam-refits.toml`) kept it the default.
+    #[default]
     Afresh,
 }
 
@@ -420,7 +428,7 @@ impl Default for GpConfig {
             sparse_above: 2000,
             refit_max_samples: 1000,
             refit_growth: 1.1,
-            long_refit: LongRefit::Warm,
+            long_refit: LongRefit::Afresh,
             inducing_moves: 0.05,
             long_refit_iterations: 5,
             long_refit_objective: RefitObjective::Subset,

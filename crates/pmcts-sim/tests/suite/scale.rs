@@ -505,6 +505,8 @@ fn warm_refits_on_the_bound_keep_the_inducing_points_and_climb_the_sparse_bound(
 #[test]
 fn afresh_refits_choose_new_inducing_points_every_time() {
     use pmcts_sim::config::LongRefit;
+    // The default since the registered comparison of experiments/poam-refits.toml.
+    assert_eq!(MissionConfig::default().gp.long_refit, LongRefit::Afresh);
     let history = model_history(&long_refit_mission(LongRefit::Afresh), 30);
     let sparse: Vec<_> = history.iter().filter(|h| !h.2.is_empty()).collect();
     assert!(sparse.len() >= 5);
