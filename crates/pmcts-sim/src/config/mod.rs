@@ -349,8 +349,11 @@ pub enum RefitObjective {
     /// field: its trace term `tr(K - Q) / (2 noise)` falls as the noise or the length scale
     /// grows, so the search explains the field as noise (Bauer, van der Wilk & Rasmussen,
     /// NeurIPS 2016). On SRTM terrain with 500 inducing points it drove the noise variance to
-    /// its upper bound and the length scale to 2.5 to 6 times the subset's, and the map stopped
-    /// improving (docs/experiments.md, "Warm refits on a subset").
+    /// its upper bound and the length scale to 7.5-8.6 units where the subset gave 1.3-3.4, and
+    /// the map stopped improving. The subset has its own weakness: along a long track its
+    /// samples thin out, and on the `large` world (10,000 samples, 1,000 inducing points) its
+    /// maps stopped improving where the bound's did not (docs/experiments.md, "Warm refits on a
+    /// subset" and the `large` stability runs).
     #[default]
     Subset,
     /// The sparse model's own evidence bound (VFE, Titsias 2009) over all samples with its
