@@ -18,17 +18,26 @@ mod columns;
 mod products;
 mod rank_one;
 
-/// A fixed pseudo-random sequence in `[-0.5, 0.5)` (xorshift), for the linear algebra's tests.
+/// The states of a fixed xorshift sequence from `seed`, each with its value in `[0, 1)`, for
+/// the tests of the linear algebra and of the kernels built on it.
+#[cfg(test)]
+pub(crate) fn test_states(seed: u64) -> impl Iterator<Item = (u64, f64)> {
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    core::iter::from_fn(move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        Some((state, (state >> 11) as f64 / (1u64 << 53) as f64))
+    })
+}
+
+/// A fixed pseudo-random sequence in `[-0.5, 0.5)` ([`test_states`]), for the linear algebra's
+/// tests.
 #[cfg(test)]
 pub(crate) fn test_values(len: usize, seed: u64) -> Vec<f64> {
-    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-    (0..len)
-        .map(|_| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        })
+    test_states(seed)
+        .take(len)
+        .map(|(_, unit)| unit - 0.5)
         .collect()
 }
 

@@ -145,15 +145,9 @@ mod tests {
 
     fn values(len: usize, seed: u64) -> Vec<f64> {
         // A fixed pseudo-random sequence with mixed signs and magnitudes.
-        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-        (0..len)
-            .map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
-                (unit - 0.5) * (1.0 + (state % 7) as f64)
-            })
+        crate::linalg::test_states(seed)
+            .take(len)
+            .map(|(state, unit)| (unit - 0.5) * (1.0 + (state % 7) as f64))
             .collect()
     }
 
