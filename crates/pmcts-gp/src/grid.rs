@@ -33,6 +33,7 @@ use crate::linalg::{GrowableLower, solve_lower_vector};
 mod conditioner;
 mod inducing;
 mod offset;
+mod planned;
 mod predictor;
 mod rollback;
 mod row_update;
@@ -40,6 +41,7 @@ mod row_update;
 pub use conditioner::{ConditionerSegment, ConditionerWork, SequentialConditioner};
 use inducing::InducingConditioning;
 use offset::{SampleMeanOffset, SampleMeanStep};
+pub use planned::ConditionedCovariance;
 pub use predictor::PointPredictor;
 use rollback::ExactRollback;
 

@@ -130,7 +130,8 @@ pub use error::{GpError, Hyperparameter};
 pub(crate) use exact::check_points;
 pub use exact::{ExactGp, FitOptions, Parallelism, PredictiveVariance, PriorMean};
 pub use grid::{
-    ConditionerSegment, ConditionerWork, GridPosterior, PointPredictor, SequentialConditioner,
+    ConditionedCovariance, ConditionerSegment, ConditionerWork, GridPosterior, PointPredictor,
+    SequentialConditioner,
 };
 pub use kernel::{Kernel, KernelKind};
 pub use model::{Model, ModelConfig, Regressor};

@@ -8,8 +8,8 @@ use faer::ColRef;
 
 use crate::error::GpError;
 use crate::exact::{check_noise, check_points};
-use crate::grid::GridPosterior;
 use crate::grid::row_update::condition_row;
+use crate::grid::{ConditionedCovariance, GridPosterior};
 
 /// A candidate of a [`SequentialConditioner`]: a grid index, or the slot of an arbitrary point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,6 +57,11 @@ enum Candidate {
 #[derive(Clone, Debug)]
 pub struct SequentialConditioner<'a> {
     posterior: &'a GridPosterior,
+    /// The covariance the candidates are conditioned on, `m x m` column-major: the
+    /// posterior's own, or a [`ConditionedCovariance`] of it.
+    covariance: &'a [f64],
+    /// The covariance is a [`ConditionedCovariance`] (arbitrary points are then refused).
+    planned: bool,
     noise_variance: f64,
     candidates: Vec<Candidate>,
     /// Packed lower-triangular `R`: row `j` at `j (j + 1) / 2`.
@@ -167,6 +172,8 @@ impl<'a> SequentialConditioner<'a> {
         let m = posterior.n_points();
         SequentialConditioner {
             posterior,
+            covariance: &posterior.covariance,
+            planned: false,
             noise_variance: posterior.noise_variance(),
             candidates: Vec::with_capacity(capacity),
             factor: Vec::with_capacity(capacity * (capacity + 1) / 2),
@@ -181,6 +188,32 @@ impl<'a> SequentialConditioner<'a> {
             gain_points: None,
             work: ConditionerWork::default(),
         }
+    }
+
+    /// A scratch for `posterior` whose candidates are conditioned on `planned` as well (the
+    /// posterior's covariance conditioned on planned observations,
+    /// [`GridPosterior::condition_covariance`]): a candidate's gain is then the variance it
+    /// removes given the samples taken and the ones planned. Only grid candidates
+    /// ([`add_grid_point`](Self::add_grid_point)) can be added.
+    ///
+    /// # Errors
+    /// [`GpError::DimensionMismatch`] when `planned` was not built over a grid of the
+    /// posterior's size.
+    pub fn over_planned(
+        posterior: &'a GridPosterior,
+        planned: &'a ConditionedCovariance,
+        capacity: usize,
+    ) -> Result<Self, GpError> {
+        GpError::check_length(posterior.n_points(), planned.n_points())?;
+        let mut scratch = SequentialConditioner::with_capacity(posterior, capacity);
+        scratch.covariance = planned.values();
+        scratch.planned = true;
+        Ok(scratch)
+    }
+
+    /// The rows `u_j` of the candidates so far, `m` values each (and stale values after them).
+    pub(crate) fn rows(&self) -> &[f64] {
+        &self.rows
     }
 
     /// Counts the variance reduction of the grid points where `points` is true only (`None`:
@@ -352,8 +385,9 @@ impl<'a> SequentialConditioner<'a> {
     /// Variance at grid point `index` given the frozen posterior and the candidates so far
     /// (target units), `O(j)`.
     pub fn conditional_variance(&self, index: usize) -> Result<f64, GpError> {
-        let prior = self.posterior.try_variance(index)?;
+        self.posterior.check_index(index)?;
         let m = self.posterior.n_points();
+        let prior = self.covariance[index * (m + 1)].max(0.0) * self.posterior.output_scale2();
         let removed: f64 = (0..self.len())
             .map(|j| self.rows[j * m + index] * self.rows[j * m + index])
             .sum();
@@ -364,23 +398,35 @@ impl<'a> SequentialConditioner<'a> {
     pub fn add_grid_point(&mut self, index: usize) -> Result<f64, GpError> {
         let posterior = self.posterior;
         posterior.check_index(index)?;
+        let m = posterior.n_points();
         let j = self.len();
         self.solve.clear();
         for candidate in &self.candidates {
             let s = match *candidate {
-                Candidate::Grid(g) => posterior.covariance_entry(g, index),
-                Candidate::Point(slot) => self.point_cross[slot * posterior.n_points() + index],
+                Candidate::Grid(g) => self.covariance[g + index * m],
+                Candidate::Point(slot) => self.point_cross[slot * m + index],
             };
             self.solve.push(s);
         }
-        let variance = posterior.covariance_entry(index, index);
+        let variance = self.covariance[index * (m + 1)];
         self.push(j, variance, Candidate::Grid(index), None)
     }
 
     /// Adds an arbitrary point `x` (`dim` values) as a candidate; returns the grid variance it
     /// removes. Costs `O(n^2 + n m + j (n + m))` (exact) or `O(M^2 + M m + j (M + m))`
     /// (sparse posterior).
+    ///
+    /// # Errors
+    /// [`GpError::InvalidConfig`] (setting `planned`) on a scratch made
+    /// [`over_planned`](Self::over_planned) observations, whose covariance off the grid it does
+    /// not have; [`GpError::DimensionMismatch`], [`GpError::NonFiniteInput`] for a bad point.
     pub fn add_point(&mut self, x: &[f64]) -> Result<f64, GpError> {
+        if self.planned {
+            return Err(GpError::InvalidConfig {
+                setting: "planned",
+                value: 1.0,
+            });
+        }
         let posterior = self.posterior;
         let dim = posterior.dim();
         GpError::check_length(dim, x.len())?;
@@ -454,7 +500,7 @@ impl<'a> SequentialConditioner<'a> {
         let (previous, rest) = self.rows.split_at_mut(start);
         let new_row = &mut rest[..m];
         let column = match candidate {
-            Candidate::Grid(g) => posterior.column(g),
+            Candidate::Grid(g) => &self.covariance[g * m..(g + 1) * m],
             Candidate::Point(_) => {
                 let slot = slot.unwrap_or(0);
                 &self.point_cross[slot * m..(slot + 1) * m]

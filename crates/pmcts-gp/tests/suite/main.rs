@@ -10,6 +10,7 @@ mod golden;
 mod gradients;
 mod grid;
 mod persistent;
+mod planned;
 mod predictor;
 mod prior_mean;
 mod sparse;
