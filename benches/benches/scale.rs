@@ -180,6 +180,7 @@ fn decision_seconds(world: &World, posterior: &GridPosterior, n: usize) -> f64 {
             posterior,
             mean: &mean,
             std_dev: &std_dev,
+            planned: None,
             samples_taken: n,
             sample_budget: mission.sample_budget,
             decision: n / 5,

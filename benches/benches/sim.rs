@@ -1,5 +1,6 @@
 //! Benchmarks of pmcts-sim: one planning decision (1000 iterations, 30 x 30 evaluation grid)
-//! with 100, 500 and 1000 samples in the GP, and the model updates around it.
+//! with 100, 500 and 1000 samples in the GP, the model updates around it, and one robot's
+//! decision alone and with three teammates' announced plans.
 //!
 //! `cargo bench -p pmcts-benches --bench sim`; figures in `docs/performance.md`.
 
@@ -8,10 +9,12 @@ use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, criterion_group};
 use pmcts_benches::decision::fixture;
+use pmcts_core::search::Budget;
 use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
 use pmcts_motion::{Pose2, Workspace};
 use pmcts_sim::GridSpec;
 use pmcts_sim::config::{ParetoChooser, PlannerConfig, PlanningHorizon, ReturnsKind};
+use pmcts_sim::online::{OnlinePlanner, TeamSettings};
 use pmcts_sim::planner::Decider;
 use pmcts_sim::primitives::PrimitiveTable;
 use pmcts_sim::problem::DecisionInputs;
@@ -241,7 +244,80 @@ fn model_updates(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, decision, decision_horizons, model_updates);
+/// One robot's decision (Pareto MCTS, default mission, 1000 iterations, 30 x 30, 300 samples)
+/// alone and holding three teammates' announced plans: issue's target is at most 20% slower.
+fn team_decision(c: &mut Criterion) {
+    let mut group = c.benchmark_group("sim/team_decision");
+    group.sample_size(20);
+    let mission = pmcts_sim::config::MissionConfig::default()
+        .validate()
+        .expect("valid");
+    let planner = PlannerConfig::ParetoMcts {
+        name: None,
+        chooser: ParetoChooser::Uniform,
+    }
+    .validate()
+    .expect("valid");
+    let area = GridSpec::over(30, 30, 10_000.0, 10_000.0);
+    let settings = TeamSettings {
+        plan_lifetime: usize::MAX,
+        ..TeamSettings::default()
+    };
+    let field = |p: &[f64; 2]| (p[0] / 1_500.0).sin() * (p[1] / 2_300.0).cos();
+    let make = |seed: u64| {
+        let mut online = OnlinePlanner::new(&mission, &planner, area, None, seed).expect("planner");
+        // A deadline-bound budget keeps refits out of the timed plans.
+        let budget = Budget::iterations_and_time(1000, Duration::from_secs(3600));
+        online.set_budget(budget).expect("budget");
+        online.join_team(seed as u32, settings).expect("team");
+        online
+    };
+    let points: Vec<[f64; 2]> = (0..300)
+        .map(|i| {
+            let t = i as f64 * 0.37;
+            [
+                5_000.0 + 3_500.0 * t.sin(),
+                5_000.0 + 3_500.0 * (1.3 * t).cos(),
+            ]
+        })
+        .collect();
+    let values: Vec<f64> = points.iter().map(field).collect();
+    let mut lone = make(0);
+    lone.observe(&points, &values).expect("observe");
+    let mut teamed = make(0);
+    teamed.observe(&points, &values).expect("observe");
+    for (robot, start) in [
+        (1, [2_500.0, 2_500.0]),
+        (2, [7_500.0, 2_500.0]),
+        (3, [5_000.0, 7_500.0]),
+    ] {
+        let mut mate = make(robot);
+        let plan = mate
+            .plan(Pose2::new(start[0], start[1], 0.5))
+            .expect("plan");
+        teamed
+            .teammate_plan(&mate.announce(&plan).expect("announce"))
+            .expect("held");
+    }
+    let held: usize = teamed.teammate_plans().map(|p| p.points.len()).sum();
+    println!("team decision: 3 teammates' plans hold {held} points");
+    let pose = Pose2::new(5_000.0, 5_000.0, 0.4);
+    group.bench_function("alone", |bencher| {
+        bencher.iter(|| black_box(lone.plan(pose).expect("decision")))
+    });
+    group.bench_function("with_3_teammates_plans", |bencher| {
+        bencher.iter(|| black_box(teamed.plan(pose).expect("decision")))
+    });
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    decision,
+    decision_horizons,
+    model_updates,
+    team_decision
+);
 /// Names the machine first, then runs the benchmarks as `criterion_main!` would.
 fn main() {
     pmcts_benches::machine::print_machine();

@@ -107,6 +107,7 @@ impl Fixture {
             posterior: &self.posterior,
             mean: &self.mean,
             std_dev: &self.std_dev,
+            planned: None,
             samples_taken: n_samples,
             sample_budget: self.mission.sample_budget,
             decision: n_samples / 7,

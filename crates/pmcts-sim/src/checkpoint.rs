@@ -29,8 +29,8 @@ use crate::SimError;
 /// the mission's progress; 5: the loiter length and how a mission ended; 6: a refit owed by a
 /// deadline-bound plan; 7: the peak metrics and early-ended trajectories of each decision
 /// record; 8: mission checkpoints as journals of frames, with the predictive scores at the
-/// evaluation points).
-pub(crate) const FORMAT_VERSION: u32 = 8;
+/// evaluation points; 9: a team robot's identity, own samples and teammates' plans).
+pub(crate) const FORMAT_VERSION: u32 = 9;
 
 /// Bytes of the checksum after the encoded checkpoint.
 const CHECKSUM_BYTES: usize = 8;

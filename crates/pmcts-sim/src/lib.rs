@@ -79,6 +79,7 @@ pub mod primitives;
 pub mod problem;
 pub mod record;
 pub mod safety;
+pub mod team;
 pub mod world;
 
 pub use error::SimError;

@@ -569,7 +569,7 @@ fn check_start(config: &MissionConfig, world: &World) -> Result<(), SimError> {
 
 /// The sample interval between metric points (0: every decision); see
 /// [`MissionConfig::metrics_every`].
-fn metrics_every(config: &MissionConfig, world: &World) -> usize {
+pub(crate) fn metrics_every(config: &MissionConfig, world: &World) -> usize {
     if config.metrics_every > 0 {
         config.metrics_every
     } else if world.grid() == world.planning_grid() {
@@ -681,7 +681,7 @@ impl MissionProgress {
 /// The record of decision `decision`, with the metrics of the map `mean` on the estimation grid
 /// (NaN without one). `tally` counts `samples[..tally.samples()]` already and is brought up to
 /// all of them before scoring, so a metric point costs `O(new samples)`, not `O(n)`.
-fn record(
+pub(crate) fn record(
     world: &World,
     decision: usize,
     samples: &[Sample],
@@ -773,7 +773,7 @@ fn evaluation_record(
 
 /// Appends the driven path, every half sampling interval, to the mission path (without
 /// repeating its start, which ends the previous path).
-fn append_path(
+pub(crate) fn append_path(
     path: &DubinsPath,
     interval: f64,
     scratch: &mut Vec<Pose2>,
@@ -791,7 +791,7 @@ fn append_path(
 }
 
 /// The angle in `(-pi, pi]`.
-fn wrap_angle(theta: f64) -> f64 {
+pub(crate) fn wrap_angle(theta: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
     let wrapped = theta.rem_euclid(TAU);
     if wrapped > PI { wrapped - TAU } else { wrapped }

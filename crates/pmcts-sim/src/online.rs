@@ -53,8 +53,8 @@ use std::time::{Duration, Instant};
 
 use pmcts_core::search::{Budget, ChildStats};
 use pmcts_gp::{
-    ExactGp, FitOptions, GpError, GridPosterior, HyperparameterSearch, InducingSelection, Kernel,
-    PriorMean, SparseGp, select_inducing_points, update_inducing_points,
+    ConditionedCovariance, ExactGp, FitOptions, GpError, GridPosterior, HyperparameterSearch,
+    InducingSelection, Kernel, PriorMean, SparseGp, select_inducing_points, update_inducing_points,
 };
 use pmcts_motion::{DubinsPath, Pose2, Workspace};
 use rand_chacha::ChaCha8Rng;
@@ -74,6 +74,9 @@ use crate::safety::SafeArea;
 use crate::world::{GridSpec, Mask, Surroundings};
 
 mod saved;
+mod team;
+
+pub use team::{Announcement, TeamSettings, TeammateHotspots};
 
 pub(crate) const PLANNING_STREAM: u64 = 1;
 pub(crate) const REFIT_STREAM: u64 = 3;
@@ -123,6 +126,8 @@ pub struct PlannerState {
     non_finite_returns: u64,
     /// Arc length loitered since the last primitive (see [`crate::safety`]).
     loitered: f64,
+    /// The robot's identity, own samples and teammates' plans, in a team ([`team`]).
+    team: Option<team::TeamState>,
 }
 
 impl PlannerState {
@@ -145,6 +150,7 @@ impl PlannerState {
             lawnmower: None,
             non_finite_returns: 0,
             loitered: 0.0,
+            team: None,
         }
     }
 
@@ -165,6 +171,7 @@ impl PlannerState {
             lawnmower: self.lawnmower,
             non_finite_returns: self.non_finite_returns,
             loitered: self.loitered,
+            team: self.team.clone(),
         }
     }
 
@@ -290,6 +297,9 @@ pub struct OnlinePlanner {
     grid_points: Vec<f64>,
     mean: Vec<f64>,
     std_dev: Vec<f64>,
+    /// Scratch of a team's robot: the held plans' cells, and the covariance given them.
+    held_cells: Vec<usize>,
+    planned: ConditionedCovariance,
 }
 
 impl OnlinePlanner {
@@ -399,6 +409,8 @@ impl OnlinePlanner {
             grid_points,
             mean: vec![0.0; cells],
             std_dev: vec![0.0; cells],
+            held_cells: Vec::new(),
+            planned: ConditionedCovariance::default(),
         })
     }
 
@@ -491,6 +503,7 @@ impl OnlinePlanner {
     pub(crate) fn observe_samples(&mut self, samples: &[Sample]) -> Result<(), SimError> {
         self.model.observe(samples)?;
         self.state.samples.extend_from_slice(samples);
+        self.count_own_samples(samples.len());
         Ok(())
     }
 
@@ -622,7 +635,7 @@ impl OnlinePlanner {
         self.check_pose(pose)?;
         let model_update = self.update_before_plan();
         self.model.posterior.means(&mut self.mean);
-        self.model.posterior.std_devs(&mut self.std_dev);
+        let planned = self.condition_on_held_plans()?;
         let inputs = DecisionInputs {
             table: &self.table,
             planning: self.planning,
@@ -631,7 +644,8 @@ impl OnlinePlanner {
             posterior: &self.model.posterior,
             mean: &self.mean,
             std_dev: &self.std_dev,
-            samples_taken: self.state.samples.len(),
+            planned: planned.then_some(&self.planned),
+            samples_taken: self.own_samples(),
             sample_budget: self.config.sample_budget,
             decision: self.state.decision,
             started,
@@ -675,6 +689,40 @@ impl OnlinePlanner {
             model_update,
             elapsed: started.elapsed(),
         })
+    }
+
+    /// The standard deviations the search sees, into `self.std_dev`: the model's, or for a
+    /// team's robot holding teammates' plans, the ones given those plans too (with the
+    /// covariance in `self.planned`, and the means discounted if the settings say so: see
+    /// [`team`]). Returns whether plans are held.
+    fn condition_on_held_plans(&mut self) -> Result<bool, SimError> {
+        let mut cells = std::mem::take(&mut self.held_cells);
+        self.held_cells(&mut cells);
+        self.held_cells = cells;
+        let posterior = &self.model.posterior;
+        posterior.std_devs(&mut self.std_dev);
+        if self.held_cells.is_empty() {
+            return Ok(false);
+        }
+        posterior.condition_covariance(
+            &self.held_cells,
+            posterior.noise_variance(),
+            &mut self.planned,
+        )?;
+        if self.discounts_hotspots() {
+            let lowest = self.mean.iter().copied().fold(f64::INFINITY, f64::min);
+            for (cell, mean) in self.mean.iter_mut().enumerate() {
+                let (before, after) = (self.std_dev[cell], self.planned.variance(cell).sqrt());
+                let kept = if before > 0.0 {
+                    (after / before).min(1.0)
+                } else {
+                    1.0
+                };
+                *mean = lowest + kept * (*mean - lowest);
+            }
+        }
+        self.planned.std_devs(&mut self.std_dev);
+        Ok(true)
     }
 
     /// An error naming `pose` unless it is finite, in the area and, with a mask, allowed.

@@ -83,6 +83,10 @@ pub struct DecisionInputs<'a> {
     pub mean: &'a [f64],
     /// Its predictive standard deviation per cell.
     pub std_dev: &'a [f64],
+    /// The GP's covariance conditioned on teammates' planned samples (a team's robot holding
+    /// their plans, [`crate::online`]'s team part), which the information objective then
+    /// scores against; `std_dev` is then its standard deviation.
+    pub planned: Option<&'a pmcts_gp::ConditionedCovariance>,
     /// Samples taken so far.
     pub samples_taken: usize,
     /// The mission's sample budget.
@@ -204,6 +208,7 @@ impl<'a> InformativePlanning<'a> {
             posterior,
             mean,
             std_dev,
+            planned,
             ..
         } = *inputs;
         let grid = planning;
@@ -218,7 +223,11 @@ impl<'a> InformativePlanning<'a> {
             reward,
             mean,
             std_dev,
-            conditioner: SequentialConditioner::with_capacity(posterior, capacity),
+            conditioner: planned
+                .and_then(|planned| {
+                    SequentialConditioner::over_planned(posterior, planned, capacity).ok()
+                })
+                .unwrap_or_else(|| SequentialConditioner::with_capacity(posterior, capacity)),
             noise_variance: posterior.noise_variance(),
             step_cells: Vec::with_capacity(table.max_samples_per_primitive()),
             samples_remaining: u32::try_from(samples_remaining).unwrap_or(u32::MAX),

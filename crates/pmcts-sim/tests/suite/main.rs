@@ -12,5 +12,6 @@ mod online_golden;
 mod problem;
 mod robot;
 mod scale;
+mod team;
 mod world;
 mod world_controls;

@@ -88,6 +88,7 @@ impl Fixture {
             posterior: &self.posterior,
             mean: &self.mean,
             std_dev: &self.std_dev,
+            planned: None,
             samples_taken: 0,
             sample_budget: remaining,
             decision: 0,
