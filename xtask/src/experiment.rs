@@ -6,6 +6,7 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use pmcts_experiment::team::{TeamExperimentConfig, run_team_experiment};
 use pmcts_experiment::{
     ExperimentConfig, ExperimentError, Overrides, RunOptions, Shard, StudyConfig, redraw,
     run_experiment, run_study_conditions,
@@ -41,6 +42,7 @@ const BUILT_IN: &[(&str, &str)] = &[
     ("large", include_str!("../../experiments/large.toml")),
     ("sparse", include_str!("../../experiments/sparse.toml")),
     ("poam", include_str!("../../experiments/poam.toml")),
+    ("team", include_str!("../../experiments/team.toml")),
     (
         "poam-refits",
         include_str!("../../experiments/poam-refits.toml"),
@@ -51,8 +53,9 @@ const BUILT_IN: &[(&str, &str)] = &[
 #[derive(Debug, Args)]
 pub(crate) struct ExperimentArgs {
     /// The experiment: `synthetic`, `real`, `ocean`, `real-worlds`, `ocean-worlds`, `large`,
-    /// `study`, `study-controls`, `study-lookahead`, `horizon`, `sparse`, `poam` or `poam-refits`
-    /// (built in), or any name with `--config FILE`. A file with a `[study]` table is a study:
+    /// `study`, `study-controls`, `study-lookahead`, `horizon`, `sparse`, `poam`, `poam-refits` or
+    /// `team` (built in), or any name with `--config FILE`. A file with `[[worlds]]` and
+    /// `[[conditions]]` is a team experiment (`pmcts_experiment::team`). A file with a `[study]` table is a study:
     /// every condition it lists runs as an experiment under `DIR/<study>/<condition>/`, then the
     /// study's report.
     name: String,
@@ -101,6 +104,9 @@ pub(crate) struct ExperimentArgs {
 /// Runs `cargo xtask experiment`.
 pub(crate) fn run(root: &Path, args: ExperimentArgs) -> Result<()> {
     let (text, origin) = experiment_text(&args)?;
+    if TeamExperimentConfig::is_team(&text) {
+        return run_team_command(root, &args, &text, &origin);
+    }
     if StudyConfig::is_study(&text) {
         return run_study_command(root, &args, &text, &origin);
     }
@@ -195,6 +201,55 @@ fn run_experiment_command(
     );
     if args.shard.is_some() {
         eprintln!("shard done: join the shards with `cargo xtask merge <dir>...`");
+    } else {
+        eprintln!("see {}", summary.experiment_dir.join("report.md").display());
+    }
+    Ok(())
+}
+
+/// Runs a team experiment file (see `pmcts_experiment::team`).
+fn run_team_command(root: &Path, args: &ExperimentArgs, text: &str, origin: &str) -> Result<()> {
+    if args.field.is_some() || args.array.is_some() || !args.select.is_empty() {
+        bail!(
+            "--field, --array and --select do not apply to a team experiment: it lists its worlds"
+        );
+    }
+    if args.samples.is_some() || !args.condition.is_empty() {
+        bail!("--samples and --condition do not apply to a team experiment: edit its file");
+    }
+    let mut config = TeamExperimentConfig::from_toml(text, origin, args.quick)?;
+    if let Some(seeds) = args.seeds {
+        if seeds == 0 {
+            bail!("option `--seeds`: must be at least 1, got 0");
+        }
+        config.experiment.seeds = seeds;
+    }
+    if args.config.is_some() {
+        config.experiment.name.clone_from(&args.name);
+    }
+    let options = run_options(root, args);
+    let trials = config.trials().len();
+    eprintln!(
+        "team experiment {}: {} worlds x {} seeds, {trials} trials of {} samples{}",
+        config.experiment.name,
+        config.worlds.len(),
+        config.experiment.seeds,
+        config.mission.sample_budget,
+        args.shard
+            .map(|shard| format!(", shard {shard}"))
+            .unwrap_or_default(),
+    );
+    let started = std::time::Instant::now();
+    let summary = run_team_experiment(&config, root, &options.out_dir, args.jobs, args.shard)?;
+    eprintln!(
+        "{} trials run, {} already finished, {:.1} s; results in {}",
+        summary.trials_run,
+        summary.trials_skipped,
+        started.elapsed().as_secs_f64(),
+        summary.experiment_dir.display()
+    );
+    if summary.outputs.is_empty() {
+        eprintln!("trials are missing (a shard ran): run again without --shard once all are in");
     } else {
         eprintln!("see {}", summary.experiment_dir.join("report.md").display());
     }

@@ -73,6 +73,7 @@ pub mod stability;
 pub mod stats;
 mod study;
 mod tables;
+pub mod team;
 #[cfg(test)]
 mod test_support;
 mod trials;

@@ -34,7 +34,8 @@
 //! the mission's exact GP, its hyperparameters refitted by the mission's own rule
 //! ([`crate::online::refit`]) on the pooled samples at every metric point. A sample is taken
 //! at the arc length its robot has driven when it reaches it; the metric points are every
-//! `metrics_every` samples of the team in that order (and the last), so the records give the
+//! `mission.metrics_every` samples of the team in that order (every fiftieth of the budget when
+//! it is 0), and the last, so the records give the
 //! map against the team's samples and against mission time alike. Every team size and sharing
 //! is scored the same way, whatever each robot believed.
 //!
@@ -322,7 +323,11 @@ pub fn run_team_mission(
     let mut members = start_members(mission, team, planner, world, seed)?;
     let mut link = stream(seed, LINK_STREAM);
     let mut scorer = TeamScorer::new(mission, world, seed);
-    let metrics_every = crate::mission::metrics_every(mission, world).max(1);
+    let metrics_every = if mission.metrics_every > 0 {
+        mission.metrics_every
+    } else {
+        (mission.sample_budget / 50).max(1)
+    };
     while let Some(next) = next_member(&members) {
         let member = &mut members[next];
         let now = member.distance;

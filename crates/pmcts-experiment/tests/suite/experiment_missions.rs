@@ -5,6 +5,7 @@
 use crate::common;
 use crate::common::{files_without_manifests, options};
 use pmcts_experiment::checkpoint_path;
+use pmcts_experiment::team::TeamExperimentConfig;
 use pmcts_experiment::{
     ExperimentConfig, ExperimentError, MissionTrials, Overrides, SUMMARY_HEADER, StudyConfig,
     TrialProgress, TrialRunner, TrialSpec, redraw, run_experiment,
@@ -57,6 +58,23 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
             let text = fs::read_to_string(&path).unwrap();
             let origin = path.display().to_string();
             let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+            if TeamExperimentConfig::is_team(&text) {
+                // A team experiment (tests/suite/team.rs): Pareto MCTS among its planners, a
+                // shorter quick run.
+                let full = TeamExperimentConfig::from_toml(&text, &origin, false).unwrap();
+                let quick = TeamExperimentConfig::from_toml(&text, &origin, true).unwrap();
+                assert_eq!(full.experiment.name, stem, "{origin}");
+                assert!(
+                    quick.mission.sample_budget < full.mission.sample_budget,
+                    "{origin}"
+                );
+                assert!(
+                    full.planners.iter().any(|p| p.label() == "pareto_mcts"),
+                    "{origin}"
+                );
+                names.push(full.experiment.name.clone());
+                continue;
+            }
             let configs = if StudyConfig::is_study(&text) {
                 // A study: every condition is an experiment of its own (tests/suite/study.rs).
                 let full = StudyConfig::from_toml(&text, &origin, false).unwrap();
@@ -126,7 +144,8 @@ fn the_checked_in_experiments_parse_and_validate_with_and_without_quick() {
             "study",
             "study-controls",
             "study-lookahead",
-            "synthetic"
+            "synthetic",
+            "team"
         ]
     );
 }
