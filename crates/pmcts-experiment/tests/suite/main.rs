@@ -10,3 +10,4 @@ mod experiment_runner;
 mod ocean;
 mod rescore;
 mod study;
+mod team;
