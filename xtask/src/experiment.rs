@@ -248,7 +248,7 @@ fn run_team_command(root: &Path, args: &ExperimentArgs, text: &str, origin: &str
         started.elapsed().as_secs_f64(),
         summary.experiment_dir.display()
     );
-    if summary.outputs.is_empty() {
+    if summary.outputs.len() <= 1 {
         eprintln!("trials are missing (a shard ran): run again without --shard once all are in");
     } else {
         eprintln!("see {}", summary.experiment_dir.join("report.md").display());

@@ -19,6 +19,7 @@
 //! | `comparisons.csv` | paired differences of each condition against its baseline, and of the planners, per world |
 //! | `figures/*.png` | the paths of the figure seed on the ground truth (one colour per robot), and mean RMSE against samples and against time |
 //! | `report.md` | the predictions as registered, the tables and the figures |
+//! | `manifest.json` | git revision and dirty flag, configuration and its hash, host, start, wall time (`manifest-shard-<i>-of-<n>.json` for a shard) |
 //!
 //! A run skips the trials already stored (checked against the configuration hash and their
 //! checksums), runs the rest on `jobs` threads, and writes the tables, figures and report once
@@ -37,7 +38,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::ExperimentError;
 use crate::figures::backend::{draw_png, font};
 use crate::figures::colours::{field_colour, planner_colour};
-use crate::manifest::fnv1a64;
+use crate::manifest::{self, Host, MANIFEST_FILE, Manifest, fnv1a64};
 use crate::runner::Shard;
 use crate::seeding::{trial_seed, world_seed};
 use crate::stats::{PairedComparison, Spread};
@@ -551,7 +552,8 @@ pub struct TeamRunSummary {
     pub trials_run: usize,
     /// Trials found stored.
     pub trials_skipped: usize,
-    /// Tables, figures and report written (none for a shard, or while trials are missing).
+    /// Tables, figures and report written (none for a shard, or while trials are missing),
+    /// and the manifest (a shard's own).
     pub outputs: Vec<PathBuf>,
 }
 
@@ -573,6 +575,10 @@ pub fn run_team_experiment(
 ) -> Result<TeamRunSummary, ExperimentError> {
     let dir = out_dir.join(&config.experiment.name);
     let hash = config.config_hash()?;
+    // Asked before any trial runs: a run can take hours, and the tree can move meanwhile.
+    let started = std::time::Instant::now();
+    let started_at = manifest::utc_timestamp(manifest::unix_seconds_now());
+    let (git_revision, git_dirty) = manifest::git_revision(root);
     let mut stored = Vec::new();
     let mut pending = Vec::new();
     for spec in config.trials() {
@@ -630,11 +636,45 @@ pub fn run_team_experiment(
     }
     stored.sort_by_key(|record| record.spec.trial_index);
     let complete = shard.is_none() && stored.len() == config.trials().len();
-    let outputs = if complete {
+    let mut outputs = if complete {
         pool.install(|| write_team_outputs(config, root, &dir, &stored))?
     } else {
         Vec::new()
     };
+    let manifest = Manifest {
+        format: manifest::MANIFEST_FORMAT,
+        experiment: config.experiment.name.clone(),
+        crate_version: env!("CARGO_PKG_VERSION").to_owned(),
+        git_revision,
+        git_dirty,
+        config_hash: hash.clone(),
+        config: serde_json::to_value(config).map_err(|source| ExperimentError::Json {
+            path: dir.join(MANIFEST_FILE),
+            source,
+        })?,
+        planners: config
+            .planners
+            .iter()
+            .map(|p| p.label().to_owned())
+            .collect(),
+        seeds: (0..config.experiment.seeds).collect(),
+        summary_samples: Vec::new(),
+        figure_seed: config.experiment.figure_seed,
+        shard: shard.map(|shard| shard.to_string()),
+        merged_from: Vec::new(),
+        trials_run,
+        trials_skipped: stored.len() - trials_run,
+        jobs: threads,
+        host: Host::current(),
+        started_at,
+        wall_time_seconds: started.elapsed().as_secs_f64(),
+    };
+    let path = dir.join(match shard {
+        Some(shard) => manifest::shard_manifest_file(shard.index, shard.count),
+        None => MANIFEST_FILE.to_owned(),
+    });
+    write_atomically(&path, &manifest.to_json(&path)?)?;
+    outputs.push(path);
     Ok(TeamRunSummary {
         experiment_dir: dir,
         trials_run,

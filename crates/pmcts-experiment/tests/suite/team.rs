@@ -72,6 +72,8 @@ fn a_team_experiment_reruns_byte_for_byte_and_resumes_what_is_stored() {
     for name in ["summary.csv", "curves.csv", "comparisons.csv", "report.md"] {
         assert!(files.contains_key(name), "{name}");
     }
+    let manifest = fs::read_to_string(dir.join("manifest.json")).unwrap();
+    assert!(manifest.contains("\"trials_run\": 10") && manifest.contains("\"git_revision\""));
     let figure = fs::read(dir.join("figures/paths_synthetic_k2-plans_pareto_mcts.png")).unwrap();
     assert_eq!(&figure[1..4], b"PNG");
     let report = String::from_utf8(files["report.md"].clone()).unwrap();
@@ -105,7 +107,13 @@ fn shards_fill_one_directory_and_the_last_run_writes_the_outputs() {
         let shard = Shard { index, count: 3 };
         let summary =
             run_team_experiment(&config, &root(), &sharded, Some(1), Some(shard)).unwrap();
-        assert!(summary.outputs.is_empty());
+        // Only the shard's manifest: the outputs wait for every trial.
+        let names: Vec<String> = summary
+            .outputs
+            .iter()
+            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, [format!("manifest-shard-{index}-of-3.json")]);
     }
     let last = run_team_experiment(&config, &root(), &sharded, Some(1), None).unwrap();
     assert_eq!(last.trials_run, 0);
