@@ -242,49 +242,62 @@ impl TeamExperimentConfig {
             }
         }
         for (index, condition) in self.conditions.iter().enumerate() {
-            if condition.robots == 0 {
-                return Err(value(
-                    &format!("conditions[{index}].robots"),
-                    "must be at least 1, got 0".into(),
-                ));
-            }
-            if condition.robots > self.mission.sample_budget {
-                return Err(value(
-                    &format!("conditions[{index}].robots"),
-                    format!(
-                        "{} robots cannot split {} samples",
-                        condition.robots, self.mission.sample_budget
-                    ),
-                ));
-            }
-            if let Some(baseline) = condition
-                .baselines
-                .iter()
-                .find(|b| !self.conditions.iter().any(|c| &c.name == *b))
-            {
-                return Err(value(
-                    &format!("conditions[{index}].baselines"),
-                    format!("names no condition: {baseline:?}"),
-                ));
-            }
-            let labels: Vec<&str> = self.planners.iter().map(PlannerConfig::label).collect();
-            if let Some(planner) = condition
-                .planners
-                .iter()
-                .find(|p| !labels.contains(&p.as_str()))
-            {
-                return Err(value(
-                    &format!("conditions[{index}].planners"),
-                    format!("names no planner of the experiment: {planner:?}"),
-                ));
-            }
-            let loss = condition.communication.loss;
-            if !(0.0..=1.0).contains(&loss) {
-                return Err(value(
-                    &format!("conditions[{index}].communication.loss"),
-                    format!("must be a probability in [0, 1], got {loss}"),
-                ));
-            }
+            self.check_condition(index, condition, origin)?;
+        }
+        Ok(())
+    }
+
+    /// Checks condition number `index` against the rest of the experiment.
+    fn check_condition(
+        &self,
+        index: usize,
+        condition: &TeamCondition,
+        origin: &str,
+    ) -> Result<(), ExperimentError> {
+        let value =
+            |key: &str, message: String| ExperimentError::config_value(origin, key, message);
+        if condition.robots == 0 {
+            return Err(value(
+                &format!("conditions[{index}].robots"),
+                "must be at least 1, got 0".into(),
+            ));
+        }
+        if condition.robots > self.mission.sample_budget {
+            return Err(value(
+                &format!("conditions[{index}].robots"),
+                format!(
+                    "{} robots cannot split {} samples",
+                    condition.robots, self.mission.sample_budget
+                ),
+            ));
+        }
+        if let Some(baseline) = condition
+            .baselines
+            .iter()
+            .find(|b| !self.conditions.iter().any(|c| &c.name == *b))
+        {
+            return Err(value(
+                &format!("conditions[{index}].baselines"),
+                format!("names no condition: {baseline:?}"),
+            ));
+        }
+        let labels: Vec<&str> = self.planners.iter().map(PlannerConfig::label).collect();
+        if let Some(planner) = condition
+            .planners
+            .iter()
+            .find(|p| !labels.contains(&p.as_str()))
+        {
+            return Err(value(
+                &format!("conditions[{index}].planners"),
+                format!("names no planner of the experiment: {planner:?}"),
+            ));
+        }
+        let loss = condition.communication.loss;
+        if !(0.0..=1.0).contains(&loss) {
+            return Err(value(
+                &format!("conditions[{index}].communication.loss"),
+                format!("must be a probability in [0, 1], got {loss}"),
+            ));
         }
         Ok(())
     }
@@ -577,46 +590,10 @@ pub fn run_team_experiment(
     let hash = config.config_hash()?;
     // Asked before any trial runs: a run can take hours, and the tree can move meanwhile.
     let started = std::time::Instant::now();
-    let started_at = manifest::utc_timestamp(manifest::unix_seconds_now());
-    let (git_revision, git_dirty) = manifest::git_revision(root);
-    let mut stored = Vec::new();
-    let mut pending = Vec::new();
-    for spec in config.trials() {
-        if shard.is_some_and(|shard| !shard.contains(spec.trial_index)) {
-            continue;
-        }
-        let path = spec.path(&dir);
-        if path.exists() {
-            let record = TeamTrialRecord::read(&path)?;
-            if record.config_hash != hash {
-                return Err(ExperimentError::ConfigMismatch {
-                    path,
-                    stored: record.config_hash,
-                    expected: hash,
-                });
-            }
-            stored.push(record);
-        } else {
-            pending.push(spec);
-        }
-    }
+    let start = RunStart::now(root);
+    let (mut stored, pending) = stored_and_pending(config, &hash, &dir, shard)?;
     std::fs::create_dir_all(&dir).map_err(|source| ExperimentError::io(&dir, source))?;
-    let threads = match jobs {
-        Some(0) => {
-            return Err(ExperimentError::Option {
-                option: "--jobs".into(),
-                message: "must be at least 1".into(),
-            });
-        }
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|error| ExperimentError::ThreadPool {
-            message: error.to_string(),
-        })?;
+    let (threads, pool) = thread_pool(jobs)?;
     let results: Vec<Result<TeamTrialRecord, ExperimentError>> = pool.install(|| {
         pending
             .par_iter()
@@ -642,32 +619,11 @@ pub fn run_team_experiment(
         Vec::new()
     };
     let manifest = Manifest {
-        format: manifest::MANIFEST_FORMAT,
-        experiment: config.experiment.name.clone(),
-        crate_version: env!("CARGO_PKG_VERSION").to_owned(),
-        git_revision,
-        git_dirty,
-        config_hash: hash.clone(),
-        config: serde_json::to_value(config).map_err(|source| ExperimentError::Json {
-            path: dir.join(MANIFEST_FILE),
-            source,
-        })?,
-        planners: config
-            .planners
-            .iter()
-            .map(|p| p.label().to_owned())
-            .collect(),
-        seeds: (0..config.experiment.seeds).collect(),
-        summary_samples: Vec::new(),
-        figure_seed: config.experiment.figure_seed,
-        shard: shard.map(|shard| shard.to_string()),
-        merged_from: Vec::new(),
         trials_run,
         trials_skipped: stored.len() - trials_run,
         jobs: threads,
-        host: Host::current(),
-        started_at,
         wall_time_seconds: started.elapsed().as_secs_f64(),
+        ..start.manifest(config, &hash, shard, &dir)?
     };
     let path = dir.join(match shard {
         Some(shard) => manifest::shard_manifest_file(shard.index, shard.count),
@@ -681,6 +637,115 @@ pub fn run_team_experiment(
         trials_skipped: stored.len() - trials_run,
         outputs,
     })
+}
+
+/// When and from which revision a run started.
+struct RunStart {
+    started_at: String,
+    git_revision: String,
+    git_dirty: Option<bool>,
+}
+
+impl RunStart {
+    fn now(root: &Path) -> RunStart {
+        let (git_revision, git_dirty) = manifest::git_revision(root);
+        RunStart {
+            started_at: manifest::utc_timestamp(manifest::unix_seconds_now()),
+            git_revision,
+            git_dirty,
+        }
+    }
+
+    /// The run's manifest, its counts and wall time still 0.
+    fn manifest(
+        self,
+        config: &TeamExperimentConfig,
+        hash: &str,
+        shard: Option<Shard>,
+        dir: &Path,
+    ) -> Result<Manifest, ExperimentError> {
+        Ok(Manifest {
+            format: manifest::MANIFEST_FORMAT,
+            experiment: config.experiment.name.clone(),
+            crate_version: env!("CARGO_PKG_VERSION").to_owned(),
+            git_revision: self.git_revision,
+            git_dirty: self.git_dirty,
+            config_hash: hash.to_owned(),
+            config: serde_json::to_value(config).map_err(|source| ExperimentError::Json {
+                path: dir.join(MANIFEST_FILE),
+                source,
+            })?,
+            planners: config
+                .planners
+                .iter()
+                .map(|p| p.label().to_owned())
+                .collect(),
+            seeds: (0..config.experiment.seeds).collect(),
+            summary_samples: Vec::new(),
+            figure_seed: config.experiment.figure_seed,
+            shard: shard.map(|shard| shard.to_string()),
+            merged_from: Vec::new(),
+            trials_run: 0,
+            trials_skipped: 0,
+            jobs: 0,
+            host: Host::current(),
+            started_at: self.started_at,
+            wall_time_seconds: 0.0,
+        })
+    }
+}
+
+/// The trials of `shard` (all without one) already stored under `dir`, checked against the
+/// configuration hash and their checksums, and those still to run.
+fn stored_and_pending(
+    config: &TeamExperimentConfig,
+    hash: &str,
+    dir: &Path,
+    shard: Option<Shard>,
+) -> Result<(Vec<TeamTrialRecord>, Vec<TeamTrialSpec>), ExperimentError> {
+    let mut stored = Vec::new();
+    let mut pending = Vec::new();
+    for spec in config.trials() {
+        if shard.is_some_and(|shard| !shard.contains(spec.trial_index)) {
+            continue;
+        }
+        let path = spec.path(dir);
+        if path.exists() {
+            let record = TeamTrialRecord::read(&path)?;
+            if record.config_hash != hash {
+                return Err(ExperimentError::ConfigMismatch {
+                    path,
+                    stored: record.config_hash,
+                    expected: hash.to_owned(),
+                });
+            }
+            stored.push(record);
+        } else {
+            pending.push(spec);
+        }
+    }
+    Ok((stored, pending))
+}
+
+/// The worker threads of `jobs` (`None`: one per core) and their pool.
+fn thread_pool(jobs: Option<usize>) -> Result<(usize, rayon::ThreadPool), ExperimentError> {
+    let threads = match jobs {
+        Some(0) => {
+            return Err(ExperimentError::Option {
+                option: "--jobs".into(),
+                message: "must be at least 1".into(),
+            });
+        }
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|error| ExperimentError::ThreadPool {
+            message: error.to_string(),
+        })?;
+    Ok((threads, pool))
 }
 
 /// The team of `condition` on `world`: its first `robots` starts, identities `0..robots`.
@@ -858,91 +923,91 @@ fn write_team_outputs(
     Ok(outputs)
 }
 
-/// `comparisons.csv` and the report's Markdown tables of the same comparisons.
+/// `comparisons.csv` and the report's Markdown table of the same comparisons, built row by row.
+struct ComparisonTables {
+    csv: String,
+    md: String,
+}
+
+impl ComparisonTables {
+    fn new() -> ComparisonTables {
+        ComparisonTables {
+            csv: String::from(
+                "world,planner,comparison,metric,pairs,mean_difference,ci95_low,ci95_high,t_p_value,b_less,b_greater\n",
+            ),
+            md: String::from(
+                "| world | planner | comparison (b - a) | metric | mean difference [95% CI] | paired t p | b lower / pairs |\n|---|---|---|---|---|---|---|\n",
+            ),
+        }
+    }
+
+    /// The rows of `b - a` (trials indexed by seed) for the final RMSE and hotspot RMSE.
+    fn compare(
+        &mut self,
+        world: &str,
+        planner: &str,
+        what: &str,
+        a: &[&TeamTrialRecord],
+        b: &[&TeamTrialRecord],
+    ) {
+        if a.is_empty() || b.is_empty() {
+            return;
+        }
+        let metrics: [(&str, MetricOf); 2] = [("rmse", rmse), ("hotspot_rmse", hotspot_rmse)];
+        for (metric, get) in metrics {
+            let va: Vec<f64> = a.iter().map(|r| final_value(r, get)).collect();
+            let vb: Vec<f64> = b.iter().map(|r| final_value(r, get)).collect();
+            let c = PairedComparison::of(&va, &vb);
+            let d = c.difference;
+            let (low, high) = (d.mean - d.ci95_half_width, d.mean + d.ci95_half_width);
+            let _ = writeln!(
+                self.csv,
+                "{world},{planner},{what},{metric},{},{},{low},{high},{},{},{}",
+                c.pairs, d.mean, c.t_p_value, c.b_less, c.b_greater
+            );
+            let _ = writeln!(
+                self.md,
+                "| {world} | {planner} | {what} | {metric} | {:+.4} [{low:+.4}, {high:+.4}] | {:.3} | {} / {} |",
+                d.mean, c.t_p_value, c.b_less, c.pairs
+            );
+        }
+    }
+}
+
+/// `comparisons.csv` and the report's Markdown table of the same comparisons: every condition
+/// against each of its baselines, and the planners against each other, per world.
 fn comparison_tables(
     config: &TeamExperimentConfig,
     records: &[TeamTrialRecord],
 ) -> (String, String) {
-    let mut csv = String::from(
-        "world,planner,comparison,metric,pairs,mean_difference,ci95_low,ci95_high,t_p_value,b_less,b_greater\n",
-    );
-    let mut md = String::new();
+    let mut tables = ComparisonTables::new();
     let labels: Vec<&str> = config.planners.iter().map(PlannerConfig::label).collect();
-    let metrics: [(&str, MetricOf); 2] = [("rmse", rmse), ("hotspot_rmse", hotspot_rmse)];
-    let mut row = |world: &str,
-                   planner: &str,
-                   what: &str,
-                   metric: &str,
-                   a: &[f64],
-                   b: &[f64],
-                   md: &mut String| {
-        let c = PairedComparison::of(a, b);
-        let d = c.difference;
-        let _ = writeln!(
-            csv,
-            "{world},{planner},{what},{metric},{},{},{},{},{},{},{}",
-            c.pairs,
-            d.mean,
-            d.mean - d.ci95_half_width,
-            d.mean + d.ci95_half_width,
-            c.t_p_value,
-            c.b_less,
-            c.b_greater
-        );
-        let _ = writeln!(
-            md,
-            "| {world} | {planner} | {what} | {metric} | {:+.4} [{:+.4}, {:+.4}] | {:.3} | {} / {} |",
-            d.mean,
-            d.mean - d.ci95_half_width,
-            d.mean + d.ci95_half_width,
-            c.t_p_value,
-            c.b_less,
-            c.pairs
-        );
-    };
-    md.push_str("| world | planner | comparison (b - a) | metric | mean difference [95% CI] | paired t p | b lower / pairs |\n|---|---|---|---|---|---|---|\n");
     for world in &config.worlds {
+        let world = world.name.as_str();
         for condition in &config.conditions {
-            for (planner, baseline) in labels
-                .iter()
-                .flat_map(|p| condition.baselines.iter().map(move |b| (p, b)))
-            {
-                let a = cell(records, &world.name, baseline, planner);
-                let b = cell(records, &world.name, &condition.name, planner);
-                if a.is_empty() || b.is_empty() {
-                    continue;
-                }
-                for (metric, get) in metrics {
-                    let va: Vec<f64> = a.iter().map(|r| final_value(r, get)).collect();
-                    let vb: Vec<f64> = b.iter().map(|r| final_value(r, get)).collect();
-                    row(
-                        &world.name,
+            for &planner in &labels {
+                for baseline in &condition.baselines {
+                    tables.compare(
+                        world,
                         planner,
                         &format!("{} - {baseline}", condition.name),
-                        metric,
-                        &va,
-                        &vb,
-                        &mut md,
+                        &cell(records, world, baseline, planner),
+                        &cell(records, world, &condition.name, planner),
                     );
                 }
             }
-            // The planners against each other in every condition.
             for pair in labels.windows(2) {
-                let a = cell(records, &world.name, &condition.name, pair[0]);
-                let b = cell(records, &world.name, &condition.name, pair[1]);
-                if a.is_empty() || b.is_empty() {
-                    continue;
-                }
-                for (metric, get) in metrics {
-                    let va: Vec<f64> = a.iter().map(|r| final_value(r, get)).collect();
-                    let vb: Vec<f64> = b.iter().map(|r| final_value(r, get)).collect();
-                    let what = format!("{} - {} in {}", pair[1], pair[0], condition.name);
-                    row(&world.name, "both", &what, metric, &va, &vb, &mut md);
-                }
+                tables.compare(
+                    world,
+                    "both",
+                    &format!("{} - {} in {}", pair[1], pair[0], condition.name),
+                    &cell(records, world, &condition.name, pair[0]),
+                    &cell(records, world, &condition.name, pair[1]),
+                );
             }
         }
     }
-    (csv, md)
+    (tables.csv, tables.md)
 }
 
 fn report(
@@ -975,58 +1040,13 @@ fn report(
         .conditions
         .iter()
         .find(|c| c.robots == 1)
-        .map(|c| c.name.clone());
+        .map(|c| c.name.as_str());
     for world in &config.worlds {
         for condition in &config.conditions {
             for planner in config.planners.iter().map(PlannerConfig::label) {
-                let trials = cell(records, &world.name, &condition.name, planner);
-                if trials.is_empty() {
-                    continue;
+                if let Some(row) = final_row(records, &world.name, condition, planner, single) {
+                    md.push_str(&row);
                 }
-                let spread = |get: fn(&StoredRecord) -> Option<f64>| {
-                    let values: Vec<f64> = trials.iter().map(|r| final_value(r, get)).collect();
-                    let s = Spread::of(&values);
-                    format!("{:.4} ± {:.4}", s.mean, s.ci95_half_width)
-                };
-                let fraction = spread(|r| r.hotspot_fraction);
-                let time =
-                    Spread::of(&trials.iter().map(|r| r.mission_time()).collect::<Vec<_>>()).mean;
-                let overlap =
-                    Spread::of(&trials.iter().map(|r| r.mean_overlap()).collect::<Vec<_>>()).mean;
-                let reach = single.as_ref().map_or_else(String::new, |single| {
-                    let base = cell(records, &world.name, single, planner);
-                    let mut ratios: Vec<f64> = trials
-                        .iter()
-                        .zip(&base)
-                        .map(|(r, b)| time_to_reach(r, final_value(b, rmse), b.mission_time()))
-                        .collect();
-                    ratios.sort_by(f64::total_cmp);
-                    match ratios.get(ratios.len() / 2) {
-                        Some(median) if median.is_finite() => format!("{median:.2}"),
-                        _ => "never".to_owned(),
-                    }
-                });
-                let lost: usize = trials.iter().flat_map(|r| &r.robots).map(|r| r.lost).sum();
-                let received: usize = trials
-                    .iter()
-                    .flat_map(|r| &r.robots)
-                    .map(|r| r.received)
-                    .sum();
-                let stuck = trials
-                    .iter()
-                    .flat_map(|r| &r.robots)
-                    .filter(|r| r.end == "stuck")
-                    .count();
-                let _ = writeln!(
-                    md,
-                    "| {} | {} | {planner} | {} | {} | {} | {fraction} | {time:.0} | {overlap:.3} | {reach} | {lost} / {} | {stuck} |",
-                    world.name,
-                    condition.name,
-                    condition.robots,
-                    spread(rmse),
-                    spread(hotspot_rmse),
-                    lost + received,
-                );
             }
         }
     }
@@ -1042,6 +1062,62 @@ fn report(
         let _ = writeln!(md, "![{name}]({name})\n");
     }
     md
+}
+
+/// The final-metrics row of one world, condition and planner (`None` when it did not run);
+/// `single` names the one-robot condition the time to reach is measured against.
+fn final_row(
+    records: &[TeamTrialRecord],
+    world: &str,
+    condition: &TeamCondition,
+    planner: &str,
+    single: Option<&str>,
+) -> Option<String> {
+    let trials = cell(records, world, &condition.name, planner);
+    if trials.is_empty() {
+        return None;
+    }
+    let spread = |get: fn(&StoredRecord) -> Option<f64>| {
+        let values: Vec<f64> = trials.iter().map(|r| final_value(r, get)).collect();
+        let s = Spread::of(&values);
+        format!("{:.4} ± {:.4}", s.mean, s.ci95_half_width)
+    };
+    let fraction = spread(|r| r.hotspot_fraction);
+    let time = Spread::of(&trials.iter().map(|r| r.mission_time()).collect::<Vec<_>>()).mean;
+    let overlap = Spread::of(&trials.iter().map(|r| r.mean_overlap()).collect::<Vec<_>>()).mean;
+    let reach = single.map_or_else(String::new, |single| {
+        let base = cell(records, world, single, planner);
+        let mut ratios: Vec<f64> = trials
+            .iter()
+            .zip(&base)
+            .map(|(r, b)| time_to_reach(r, final_value(b, rmse), b.mission_time()))
+            .collect();
+        ratios.sort_by(f64::total_cmp);
+        match ratios.get(ratios.len() / 2) {
+            Some(median) if median.is_finite() => format!("{median:.2}"),
+            _ => "never".to_owned(),
+        }
+    });
+    let lost: usize = trials.iter().flat_map(|r| &r.robots).map(|r| r.lost).sum();
+    let received: usize = trials
+        .iter()
+        .flat_map(|r| &r.robots)
+        .map(|r| r.received)
+        .sum();
+    let stuck = trials
+        .iter()
+        .flat_map(|r| &r.robots)
+        .filter(|r| r.end == "stuck")
+        .count();
+    Some(format!(
+        "| {} | {} | {planner} | {} | {} | {} | {fraction} | {time:.0} | {overlap:.3} | {reach} | {lost} / {} | {stuck} |\n",
+        world,
+        condition.name,
+        condition.robots,
+        spread(rmse),
+        spread(hotspot_rmse),
+        lost + received,
+    ))
 }
 
 fn draw_figures(
@@ -1088,6 +1164,28 @@ fn draw_figures(
     Ok(outputs)
 }
 
+/// The ground truth's cells on the field scale over `[low, high]` (km coordinates).
+fn truth_cells(
+    grid: pmcts_sim::GridSpec,
+    truth: &[f64],
+    low: f64,
+    high: f64,
+) -> impl Iterator<Item = Rectangle<(f64, f64)>> + '_ {
+    let w = (grid.x_max - grid.x_min) / grid.cols as f64 / 1000.0;
+    let h = (grid.y_max - grid.y_min) / grid.rows as f64 / 1000.0;
+    (0..grid.len()).map(move |cell| {
+        let (row, col) = (cell / grid.cols, cell % grid.cols);
+        let corner = (
+            grid.x_min / 1000.0 + col as f64 * w,
+            grid.y_min / 1000.0 + row as f64 * h,
+        );
+        Rectangle::new(
+            [corner, (corner.0 + w, corner.1 + h)],
+            field_colour(truth[cell], low, high).filled(),
+        )
+    })
+}
+
 /// The figure seed's paths on the ground truth, one colour per robot.
 fn draw_team_paths(
     path: &Path,
@@ -1130,21 +1228,7 @@ fn draw_team_paths(
             .label_style(font(14))
             .axis_desc_style(font(16))
             .draw()?;
-        let (w, h) = (
-            (grid.x_max - grid.x_min) / grid.cols as f64 / 1000.0,
-            (grid.y_max - grid.y_min) / grid.rows as f64 / 1000.0,
-        );
-        chart.draw_series((0..grid.len()).map(|cell| {
-            let (row, col) = (cell / grid.cols, cell % grid.cols);
-            let corner = (
-                grid.x_min / 1000.0 + col as f64 * w,
-                grid.y_min / 1000.0 + row as f64 * h,
-            );
-            Rectangle::new(
-                [corner, (corner.0 + w, corner.1 + h)],
-                field_colour(truth[cell], low, high).filled(),
-            )
-        }))?;
+        chart.draw_series(truth_cells(grid, truth, low, high))?;
         for (index, robot) in trial.robots.iter().enumerate() {
             let colour = planner_colour(index);
             let track: Vec<(f64, f64)> = robot
@@ -1176,14 +1260,13 @@ fn draw_team_paths(
     })
 }
 
-/// Mean team RMSE against team samples (left) and against mission time (right), one line per
-/// condition and planner.
-fn draw_team_curves(
-    path: &Path,
+/// Per condition and planner of `world`: its label, and the mean team RMSE over seeds at
+/// each metric point against team samples and against time (km).
+fn mean_curves(
     config: &TeamExperimentConfig,
     world: &str,
     records: &[TeamTrialRecord],
-) -> crate::figures::backend::DrawResult {
+) -> Vec<(String, Curve, Curve)> {
     let mut lines: Vec<(String, Curve, Curve)> = Vec::new();
     for condition in &config.conditions {
         for planner in config.planners.iter().map(PlannerConfig::label) {
@@ -1221,6 +1304,18 @@ fn draw_team_curves(
             lines.push((format!("{} {planner}", condition.name), by_samples, by_time));
         }
     }
+    lines
+}
+
+/// Mean team RMSE against team samples (left) and against mission time (right), one line per
+/// condition and planner.
+fn draw_team_curves(
+    path: &Path,
+    config: &TeamExperimentConfig,
+    world: &str,
+    records: &[TeamTrialRecord],
+) -> crate::figures::backend::DrawResult {
+    let lines = mean_curves(config, world, records);
     let top = lines
         .iter()
         .flat_map(|(_, a, b)| a.iter().chain(b))
