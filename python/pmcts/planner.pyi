@@ -150,6 +150,30 @@ class Planner:
     @staticmethod
     def load(path: Union[str, "os.PathLike[str]"]) -> "Planner":
         """The planner saved at ``path``; it plans bit for bit as the saved one."""
+    def join_team(
+        self,
+        robot: int,
+        plan_lifetime: int = 4,
+        teammate_hotspots: Literal["kept", "discounted"] = "kept",
+    ) -> None:
+        """Make this planner robot ``robot`` of a team."""
+    def announce(self, plan: Plan) -> Dict[str, Any]:
+        """The message announcing ``plan``: ``{"robot", "decision", "points"}``."""
+    def teammate_plan(self, robot: int, decision: int, points: ArrayLike) -> bool:
+        """Hold a teammate's announced plan; False if it is stale."""
+    def observe_teammate(
+        self, robot: int, decision: int, points: ArrayLike, values: ArrayLike
+    ) -> None:
+        """Add a teammate's samples of its decision ``decision``."""
+    @property
+    def robot(self) -> Optional[int]:
+        """This robot's identity in its team, or None."""
+    @property
+    def n_own_samples(self) -> int:
+        """Samples this robot took itself."""
+    @property
+    def teammate_plans(self) -> List[Tuple[int, int, NDArray[np.float64]]]:
+        """The teammates' plans the next plan uses: ``(robot, decision, points)``."""
     @property
     def samples(self) -> NDArray[np.float64]:
         """Every sample so far, shape (n, 3): ``x, y, value``."""

@@ -25,7 +25,10 @@ use pmcts_sim::GridSpec;
 use pmcts_sim::config::{
     MAX_ESTIMATION_CELLS, MissionConfig, PlannerConfig, ValidMission, ValidPlanner,
 };
-use pmcts_sim::online::{Estimate, ModelUpdate, OnlinePlanner, Plan as OnlinePlan};
+use pmcts_sim::online::{
+    Announcement, Estimate, ModelUpdate, OnlinePlanner, Plan as OnlinePlan, TeamSettings,
+    TeammateHotspots,
+};
 use pmcts_sim::world::{CellMask, Mask};
 use pyo3::IntoPyObjectExt;
 use pyo3::exceptions::PyTypeError;
@@ -707,6 +710,198 @@ impl Planner {
         })
     }
 
+    /// Make this planner robot ``robot`` of a team: its plans then score their information
+    /// given its teammates' announced plans too (:meth:`teammate_plan`), and
+    /// :meth:`observe_teammate` adds their samples. Samples observed before count as its own.
+    ///
+    /// Parameters
+    /// ----------
+    /// robot : int
+    ///     Its identity in the team, in ``[0, 2**32)``.
+    /// plan_lifetime : int, default 4
+    ///     A teammate's plan is used for at most this many of this robot's decisions (>= 1),
+    ///     fewer if the teammate's samples of that decision arrive sooner; so a teammate whose
+    ///     messages stop no longer shapes this robot's plans.
+    /// teammate_hotspots : {"kept", "discounted"}, default "kept"
+    ///     Whether a teammate's plan also lowers the hotspot value of the cells it will sample.
+    ///
+    /// Raises
+    /// ------
+    /// ValueError
+    ///     If it already is a robot of a team, or for a setting out of range.
+    #[pyo3(signature = (robot, plan_lifetime = 4, teammate_hotspots = "kept"))]
+    fn join_team(
+        &self,
+        py: Python<'_>,
+        robot: i64,
+        plan_lifetime: i64,
+        teammate_hotspots: &str,
+    ) -> PyResult<()> {
+        let robot = robot_id(robot)?;
+        let plan_lifetime = usize::try_from(plan_lifetime)
+            .map_err(|_| value_error(format!("plan_lifetime must be >= 1, got {plan_lifetime}")))?;
+        let teammate_hotspots = match teammate_hotspots {
+            "kept" => TeammateHotspots::Kept,
+            "discounted" => TeammateHotspots::Discounted,
+            other => {
+                return Err(value_error(format!(
+                    "teammate_hotspots must be \"kept\" or \"discounted\", got {other:?}"
+                )));
+            }
+        };
+        let settings = TeamSettings {
+            plan_lifetime,
+            teammate_hotspots,
+        };
+        self.locked(py, move |online| online.join_team(robot, settings))?
+            .into_py_result()
+    }
+
+    /// The message announcing ``plan``, the plan of this robot's latest decision, to its
+    /// teammates. Send it however the robots talk; the receiver passes it to
+    /// :meth:`teammate_plan`.
+    ///
+    /// Parameters
+    /// ----------
+    /// plan : Plan
+    ///     What the latest :meth:`plan` returned.
+    ///
+    /// Returns
+    /// -------
+    /// dict
+    ///     ``robot`` (int), ``decision`` (int) and ``points`` (float64 array of shape (k, 2),
+    ///     where it will sample).
+    ///
+    /// Raises
+    /// ------
+    /// ValueError
+    ///     If this planner is not a robot of a team, or has not planned yet.
+    fn announce<'py>(&self, py: Python<'py>, plan: &Plan) -> PyResult<Bound<'py, PyDict>> {
+        let (robot, decisions) =
+            self.locked(py, |online| (online.robot(), online.state().decisions()))?;
+        let robot = robot.ok_or_else(|| {
+            value_error("only a robot of a team announces plans (join_team first)")
+        })?;
+        let decision = decisions
+            .checked_sub(1)
+            .ok_or_else(|| value_error("nothing to announce before a plan"))?;
+        let points: Vec<f64> = plan.waypoints.iter().flat_map(|p| [p.x, p.y]).collect();
+        let k = points.len() / 2;
+        let message = PyDict::new(py);
+        message.set_item("robot", robot)?;
+        message.set_item("decision", decision)?;
+        message.set_item("points", PyArray1::from_vec(py, points).reshape([k, 2])?)?;
+        Ok(message)
+    }
+
+    /// Hold a teammate's announced plan: the next plans score their information given its
+    /// points too (as observations whose values are not known: exact for the variance, the
+    /// mean untouched).
+    ///
+    /// Parameters
+    /// ----------
+    /// robot : int
+    ///     The teammate.
+    /// decision : int
+    ///     Its decision that chose the plan.
+    /// points : array_like of shape (k, 2)
+    ///     Where it will sample.
+    ///
+    /// Returns
+    /// -------
+    /// bool
+    ///     True if held; False for a stale plan, of a decision whose samples already arrived.
+    ///
+    /// Raises
+    /// ------
+    /// ValueError
+    ///     Nothing changed: this planner is not in a team, the plan is this robot's own, or a
+    ///     point is not finite or lies outside the area.
+    #[pyo3(signature = (robot, decision, points))]
+    fn teammate_plan(
+        &self,
+        py: Python<'_>,
+        robot: i64,
+        decision: i64,
+        points: &Bound<'_, PyAny>,
+    ) -> PyResult<bool> {
+        let plan = Announcement {
+            robot: robot_id(robot)?,
+            decision: decision_index(decision)?,
+            points: pairs(points)?,
+        };
+        self.locked(py, move |online| online.teammate_plan(&plan))?
+            .into_py_result()
+    }
+
+    /// Add a teammate's samples of its decision ``decision`` (all or nothing, as
+    /// :meth:`observe`), and let go of its plans up to that decision. They do not count as
+    /// this robot's own samples.
+    ///
+    /// Parameters
+    /// ----------
+    /// robot : int
+    ///     The teammate.
+    /// decision : int
+    ///     Its decision whose samples these are.
+    /// points : array_like of shape (n, 2)
+    ///     Sample positions ``(x, y)`` in metres.
+    /// values : array_like of shape (n,)
+    ///     The measured values.
+    ///
+    /// Raises
+    /// ------
+    /// ValueError
+    ///     Nothing changed: as :meth:`observe`, or this planner is not in a team, or the
+    ///     samples are this robot's own.
+    #[pyo3(signature = (robot, decision, points, values))]
+    fn observe_teammate(
+        &self,
+        py: Python<'_>,
+        robot: i64,
+        decision: i64,
+        points: &Bound<'_, PyAny>,
+        values: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let robot = robot_id(robot)?;
+        let decision = decision_index(decision)?;
+        let points = pairs(points)?;
+        let expected = format!("(n,) with n = points.shape[0] = {}", points.len());
+        let values = vector(values, "values", &expected, Some(points.len()))?;
+        self.locked(py, move |online| {
+            online.observe_teammate(robot, decision, &points, &values)
+        })?
+        .into_py_result()
+    }
+
+    /// This robot's identity in its team, or None for a lone planner.
+    #[getter]
+    fn robot(&self, py: Python<'_>) -> PyResult<Option<u32>> {
+        self.locked(py, |online| online.robot())
+    }
+
+    /// Samples this robot took itself (all of them for a lone planner).
+    #[getter]
+    fn n_own_samples(&self, py: Python<'_>) -> PyResult<usize> {
+        self.locked(py, |online| online.own_samples())
+    }
+
+    /// The teammates' plans the next plan uses: a list of ``(robot, decision, points)``.
+    #[getter]
+    fn teammate_plans<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        let plans: Vec<Announcement> =
+            self.locked(py, |online| online.teammate_plans().cloned().collect())?;
+        plans
+            .into_iter()
+            .map(|plan| {
+                let k = plan.points.len();
+                let points: Vec<f64> = plan.points.into_iter().flatten().collect();
+                let points = PyArray1::from_vec(py, points).reshape([k, 2])?;
+                (plan.robot, plan.decision, points).into_bound_py_any(py)
+            })
+            .collect()
+    }
+
     /// Every sample observed so far, in order: a float64 array of shape (n, 3) with columns
     /// ``x, y, value``.
     #[getter]
@@ -779,6 +974,28 @@ impl Planner {
             self.planning.cols,
         ))
     }
+}
+
+/// A robot's identity from Python.
+fn robot_id(robot: i64) -> PyResult<u32> {
+    u32::try_from(robot)
+        .map_err(|_| value_error(format!("robot must be in [0, 2**32), got {robot}")))
+}
+
+/// A decision index from Python.
+fn decision_index(decision: i64) -> PyResult<usize> {
+    usize::try_from(decision)
+        .map_err(|_| value_error(format!("decision must be >= 0, got {decision}")))
+}
+
+/// An (n, 2) array of points.
+fn pairs(points: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 2]>> {
+    let points = matrix(points, "points", "(n, 2)", Some(2))?;
+    Ok(points
+        .values
+        .chunks_exact(2)
+        .map(|p| [p[0], p[1]])
+        .collect())
 }
 
 /// What :meth:`Planner.plan` chose (read-only).

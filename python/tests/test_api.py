@@ -19,9 +19,10 @@ PROPERTIES = ["n_samples", "input_dim", "kernel", "signal_variance", "length_sca
 
 # The public methods and properties of the classes of pmcts.planner.
 PLANNER_CLASSES = {
-    "Planner": (["observe", "plan", "estimate", "update_model", "save", "load"],
+    "Planner": (["observe", "plan", "estimate", "update_model", "save", "load", "join_team",
+                 "announce", "teammate_plan", "observe_teammate"],
                 ["samples", "n_samples", "n_decisions", "n_primitives", "area", "planning_shape",
-                 "mission", "planner"]),
+                 "mission", "planner", "robot", "n_own_samples", "teammate_plans"]),
     "Plan": ([], ["primitive", "motion", "waypoints", "path_end", "path_length", "pareto_set",
                   "root", "iterations", "non_finite_returns", "model_update",
                   "model_update_error", "elapsed"]),
@@ -63,7 +64,7 @@ def test_planner_methods_have_numpydoc_docstrings(name):
     sections = ["Raises\n------"]
     if name != "update_model":
         sections.append("Parameters\n----------")
-    if name in ("plan", "estimate", "update_model", "load"):
+    if name in ("plan", "estimate", "update_model", "load", "announce", "teammate_plan"):
         sections.append("Returns\n-------")
     for section in sections:
         assert section in doc, (name, section)

@@ -38,6 +38,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::ExperimentError;
 use crate::figures::backend::{draw_png, font};
 use crate::figures::colours::{field_colour, planner_colour};
+use crate::figures::paths::field_chart;
 use crate::manifest::{self, Host, MANIFEST_FILE, Manifest, fnv1a64};
 use crate::runner::Shard;
 use crate::seeding::{trial_seed, world_seed};
@@ -1211,23 +1212,7 @@ fn draw_team_paths(
             trial.spec.seed_index,
             trial.robots.len()
         );
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, font(18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(48)
-            .build_cartesian_2d(
-                grid.x_min / 1000.0..grid.x_max / 1000.0,
-                grid.y_min / 1000.0..grid.y_max / 1000.0,
-            )?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("x (km)")
-            .y_desc("y (km)")
-            .label_style(font(14))
-            .axis_desc_style(font(16))
-            .draw()?;
+        let mut chart = field_chart(root, grid, &title)?;
         chart.draw_series(truth_cells(grid, truth, low, high))?;
         for (index, robot) in trial.robots.iter().enumerate() {
             let colour = planner_colour(index);

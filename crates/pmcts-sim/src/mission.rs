@@ -646,16 +646,8 @@ impl MissionProgress {
         scratch: &mut Vec<Pose2>,
     ) -> Result<(), SimError> {
         let interval = online.primitives().library().robot().sampling_interval();
-        let mut sample_poses = plan.waypoints;
         let remaining = budget.saturating_sub(online.samples().len());
-        let driven = if sample_poses.len() > remaining {
-            sample_poses.truncate(remaining);
-            plan.path
-                .truncate(remaining as f64 * interval)
-                .unwrap_or(plan.path)
-        } else {
-            plan.path
-        };
+        let (sample_poses, driven) = cut_at_budget(plan, remaining, interval);
         let mut readings = Vec::with_capacity(sample_poses.len());
         for at in &sample_poses {
             let value = sensor.measure(world.field(), at.x, at.y, &mut self.sensor_rng);
@@ -676,6 +668,25 @@ impl MissionProgress {
         self.position = [end.x, end.y, wrap_angle(end.theta)];
         Ok(())
     }
+}
+
+/// The waypoints and path of `plan` as driven with `remaining` samples left: all of it, or cut
+/// after its `remaining`-th waypoint (`interval` metres apart).
+pub(crate) fn cut_at_budget(
+    plan: Plan,
+    remaining: usize,
+    interval: f64,
+) -> (Vec<Pose2>, DubinsPath) {
+    let mut poses = plan.waypoints;
+    if poses.len() <= remaining {
+        return (poses, plan.path);
+    }
+    poses.truncate(remaining);
+    let driven = plan
+        .path
+        .truncate(remaining as f64 * interval)
+        .unwrap_or(plan.path);
+    (poses, driven)
 }
 
 /// The record of decision `decision`, with the metrics of the map `mean` on the estimation grid

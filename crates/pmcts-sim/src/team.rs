@@ -544,16 +544,8 @@ impl Member {
             .library()
             .robot()
             .sampling_interval();
-        let mut poses = plan.waypoints;
         let remaining = self.share.saturating_sub(self.samples.len());
-        let driven = if poses.len() > remaining {
-            poses.truncate(remaining);
-            plan.path
-                .truncate(remaining as f64 * interval)
-                .unwrap_or(plan.path)
-        } else {
-            plan.path
-        };
+        let (poses, driven) = crate::mission::cut_at_budget(plan, remaining, interval);
         let mut readings = Vec::with_capacity(poses.len());
         for (index, at) in poses.iter().enumerate() {
             let value = sensor.measure(world.field(), at.x, at.y, &mut self.sensor_rng);

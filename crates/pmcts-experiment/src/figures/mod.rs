@@ -14,7 +14,7 @@
 pub(crate) mod backend;
 pub(crate) mod colours;
 pub(crate) mod curves;
-mod paths;
+pub(crate) mod paths;
 
 use crate::curves::Metric;
 use crate::error::ExperimentError;

@@ -39,7 +39,7 @@ pub(crate) fn draw_paths(
         });
         let (low, high) = if low <= high { (low, high) } else { (0.0, 1.0) };
 
-        let mut truth = field_chart(&left, outcome, "ground truth and path")?;
+        let mut truth = field_chart(&left, outcome.grid, "ground truth and path")?;
         draw_field(&mut truth, outcome, &outcome.ground_truth, low, high)?;
         let track: Vec<(f64, f64)> = outcome
             .path
@@ -58,7 +58,7 @@ pub(crate) fn draw_paths(
             truth.draw_series(std::iter::once(arrow(*end, 0.035 * extent, colour)))?;
         }
 
-        let mut estimate = field_chart(&right, outcome, "samples and final estimate")?;
+        let mut estimate = field_chart(&right, outcome.grid, "samples and final estimate")?;
         draw_field(&mut estimate, outcome, &outcome.final_mean, low, high)?;
         estimate.draw_series(
             outcome
@@ -72,18 +72,18 @@ pub(crate) fn draw_paths(
     })
 }
 
-type FieldChart<'a> = ChartContext<
+pub(crate) type FieldChart<'a> = ChartContext<
     'a,
     PngBackend,
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
 >;
 
-fn field_chart<'a>(
+/// A chart over `grid`'s extent in km, captioned, with its axes.
+pub(crate) fn field_chart<'a>(
     area: &'a DrawingArea<PngBackend, Shift>,
-    outcome: &MissionOutcome,
+    grid: pmcts_sim::GridSpec,
     caption: &str,
 ) -> Result<FieldChart<'a>, Box<dyn Error>> {
-    let grid = outcome.grid;
     let mut chart = ChartBuilder::on(area)
         .caption(caption, font(19))
         .margin(12)
