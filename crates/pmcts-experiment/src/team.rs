@@ -762,6 +762,7 @@ fn team_of(world: &TeamWorld, condition: &TeamCondition) -> TeamConfig {
             .collect(),
         communication: condition.communication,
         planning: condition.planning,
+        min_separation: None,
     }
 }
 

@@ -699,6 +699,7 @@ impl OnlinePlanner {
         let mut cells = std::mem::take(&mut self.held_cells);
         self.held_cells(&mut cells);
         self.held_cells = cells;
+        self.keep_apart();
         let posterior = &self.model.posterior;
         posterior.std_devs(&mut self.std_dev);
         if self.held_cells.is_empty() {

@@ -129,6 +129,11 @@ pub struct SafeArea {
     reach: Vec<[f64; 2]>,
     /// Whether primitives need a safe loiter circle at their end on an unmasked world too.
     lookahead_always: bool,
+    /// Points a motion must keep `separation` metres from (a team's robot: its teammates'
+    /// planned samples and last known positions; see [`SafeArea::set_keep_out`]).
+    keep_out: Vec<[f64; 2]>,
+    /// The separation, squared.
+    separation2: f64,
 }
 
 impl SafeArea {
@@ -195,6 +200,29 @@ impl SafeArea {
             circles,
             reach,
             lookahead_always: true,
+            keep_out: Vec::new(),
+            separation2: 0.0,
+        })
+    }
+
+    /// Makes every check point of a motion but its start (the robot's own pose) keep at least
+    /// `separation` metres from each of `points`: a minimum separation from teammates, the
+    /// optional admissibility check of a team (see `crate::online`'s team part). With no
+    /// points (the default) nothing changes. The check is at the check points (every
+    /// sampling interval without a mask, finer with one), so the path between two of them
+    /// may come up to half their spacing closer.
+    pub fn set_keep_out(&mut self, points: &[[f64; 2]], separation: f64) {
+        self.keep_out.clear();
+        self.keep_out.extend_from_slice(points);
+        self.separation2 = separation * separation;
+    }
+
+    /// Whether `(x, y)` keeps the separation from every keep-out point.
+    #[inline]
+    fn clear_of_keep_out(&self, x: f64, y: f64) -> bool {
+        self.keep_out.iter().all(|p| {
+            let (dx, dy) = (p[0] - x, p[1] - y);
+            dx * dx + dy * dy >= self.separation2
         })
     }
 
@@ -277,15 +305,28 @@ impl SafeArea {
                 Some(_) => return false,
                 None => return true,
             }
+        } else if !self.keep_out.is_empty() {
+            // The first point is the start, the robot's own pose: clear of the mask only.
+            match points.next() {
+                Some((x, y)) if self.is_clear_by(x, y, h) => {}
+                Some(_) => return false,
+                None => return true,
+            }
         }
-        points.all(|(x, y)| self.is_clear_by(x, y, h))
+        if self.keep_out.is_empty() {
+            return points.all(|(x, y)| self.is_clear_by(x, y, h));
+        }
+        points.all(|(x, y)| self.is_clear_by(x, y, h) && self.clear_of_keep_out(x, y))
     }
 
     /// Whether primitive `index` is admissible from `pose` (with a mask, the lookahead
     /// included).
     pub fn is_admissible(&self, pose: Pose2, index: usize) -> bool {
         let masked = self.is_masked();
-        if !masked && self.surely_inside(pose, self.reach[index][usize::from(self.looks_ahead())]) {
+        if !masked
+            && self.keep_out.is_empty()
+            && self.surely_inside(pose, self.reach[index][usize::from(self.looks_ahead())])
+        {
             return true;
         }
         self.points_safe(pose, &self.checks[index], masked, self.clearance)

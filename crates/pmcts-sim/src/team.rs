@@ -44,7 +44,7 @@
 //! single-robot mission ([`crate::run_mission`]) sample for sample.
 //!
 //! Robots are assumed not to collide (they run at different depths or altitudes): paths may
-//! cross.
+//! cross, unless [`TeamConfig::min_separation`] asks each robot to keep apart.
 
 use pmcts_env::Sensor;
 use pmcts_eval::SampleTally;
@@ -122,6 +122,12 @@ pub struct TeamConfig {
     pub communication: CommunicationConfig,
     /// Plan lifetime and what plans do to the hotspot objective ([`TeamSettings`]).
     pub planning: TeamSettings,
+    /// A minimum separation (metres) every robot keeps from its teammates' announced plans
+    /// and last known positions, an optional admissibility check
+    /// ([`OnlinePlanner::set_min_separation`]); `None` (the default): robots are assumed not
+    /// to collide.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_separation: Option<f64>,
 }
 
 impl Default for TeamConfig {
@@ -133,6 +139,7 @@ impl Default for TeamConfig {
             }],
             communication: CommunicationConfig::default(),
             planning: TeamSettings::default(),
+            min_separation: None,
         }
     }
 }
@@ -191,6 +198,14 @@ impl TeamConfig {
             return Err(SimError::config(
                 "team.communication.loss",
                 format!("must be a probability in [0, 1], got {loss}"),
+            ));
+        }
+        if let Some(separation) = self.min_separation
+            && !(separation.is_finite() && separation > 0.0)
+        {
+            return Err(SimError::config(
+                "team.min_separation",
+                format!("must be positive and finite, got {separation}"),
             ));
         }
         if self.planning.plan_lifetime == 0 {
@@ -435,6 +450,7 @@ fn start_members(
             let mut online =
                 OnlinePlanner::in_surroundings(&config, planner, world.surroundings(), seed)?;
             online.join_team(robot.id, team.planning)?;
+            online.set_min_separation(team.min_separation)?;
             let start = robot.start;
             let theta = crate::mission::wrap_angle(start.theta);
             Ok(Member {

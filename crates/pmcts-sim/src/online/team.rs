@@ -123,6 +123,10 @@ pub(crate) struct TeamState {
     held: Vec<HeldPlan>,
     /// Per teammate, the latest decision whose samples arrived.
     heard: Vec<(u32, usize)>,
+    /// Per teammate, where its latest sample that arrived was taken.
+    last_seen: Vec<(u32, [f64; 2])>,
+    /// The minimum separation from teammates, if kept ([`OnlinePlanner::set_min_separation`]).
+    min_separation: Option<f64>,
 }
 
 impl TeamState {
@@ -160,7 +164,38 @@ impl OnlinePlanner {
             own_samples: self.state.samples.len(),
             held: Vec::new(),
             heard: Vec::new(),
+            last_seen: Vec::new(),
+            min_separation: None,
         });
+        Ok(())
+    }
+
+    /// Keeps every motion's check points (its start aside) at least `separation` metres from
+    /// the teammates' held plans' points and from where each teammate's latest sample that
+    /// arrived was taken (`None`: no such check, the default). An optional admissibility check
+    /// ([`crate::safety::SafeArea::set_keep_out`]): where it leaves no motion, the plan is a
+    /// loiter, an escape or [`SimError::Stuck`], as near a coast. Robots are otherwise assumed
+    /// not to collide (different depths or altitudes).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] (key `team.min_separation`) for a planner not in a team or
+    /// a separation that is not positive and finite.
+    pub fn set_min_separation(&mut self, separation: Option<f64>) -> Result<(), SimError> {
+        if let Some(value) = separation
+            && !(value.is_finite() && value > 0.0)
+        {
+            return Err(SimError::config(
+                "team.min_separation",
+                format!("must be positive and finite, got {value}"),
+            ));
+        }
+        let team = self.state.team.as_mut().ok_or_else(|| {
+            SimError::config(
+                "team.min_separation",
+                "this planner is not a robot of a team",
+            )
+        })?;
+        team.min_separation = separation;
         Ok(())
     }
 
@@ -254,6 +289,12 @@ impl OnlinePlanner {
             Some((_, heard)) => *heard = (*heard).max(decision),
             None => team.heard.push((robot, decision)),
         }
+        if let Some(&last) = points.last() {
+            match team.last_seen.iter_mut().find(|(who, _)| *who == robot) {
+                Some((_, seen)) => *seen = last,
+                None => team.last_seen.push((robot, last)),
+            }
+        }
         Ok(())
     }
 
@@ -309,6 +350,25 @@ impl OnlinePlanner {
                 cells.push(self.planning.cell_of(point[0], point[1]));
             }
         }
+    }
+
+    /// Sets the safe area's keep-out points for the next plan from the held plans and the
+    /// teammates' last known positions, when a minimum separation is kept (call after
+    /// [`OnlinePlanner::held_cells`] has let lapsed plans go).
+    pub(crate) fn keep_apart(&mut self) {
+        let Some(team) = &self.state.team else {
+            return;
+        };
+        let Some(separation) = team.min_separation else {
+            return;
+        };
+        let mut points: Vec<[f64; 2]> = team
+            .held
+            .iter()
+            .flat_map(|held| held.plan.points.iter().copied())
+            .collect();
+        points.extend(team.last_seen.iter().map(|&(_, point)| point));
+        self.area.set_keep_out(&points, separation);
     }
 
     /// Whether held plans discount the hotspot objective.

@@ -41,6 +41,7 @@ fn team(starts: &[StartPose], share: Sharing) -> TeamConfig {
             ..CommunicationConfig::default()
         },
         planning: TeamSettings::default(),
+        min_separation: None,
     }
 }
 
@@ -302,9 +303,14 @@ fn bad_teams_are_errors_naming_the_key() {
         lossy.communication.loss = loss;
         check(&lossy, "team.communication.loss");
     }
-    let mut lapsing = good;
+    let mut lapsing = good.clone();
     lapsing.planning.plan_lifetime = 0;
     check(&lapsing, "team.planning.plan_lifetime");
+    for separation in [0.0, -3.0, f64::NAN] {
+        let mut apart = good.clone();
+        apart.min_separation = Some(separation);
+        check(&apart, "team.min_separation");
+    }
 }
 
 #[test]
@@ -350,4 +356,78 @@ fn a_start_on_land_is_an_error_naming_the_robot() {
     )
     .unwrap_err();
     assert!(matches!(&error, SimError::InvalidConfig { key, .. } if key == "team.robots[1].start"));
+}
+
+#[test]
+fn a_minimum_separation_keeps_plans_off_a_teammates_plan_and_position() {
+    let pose = Pose2::new(5_000.0, 5_000.0, 0.0);
+    let mut a = planner(4, 0);
+    let plan = a.plan(pose).unwrap();
+    let announced = a.announce(&plan).unwrap();
+    // Robot 1, 700 m north-west of robot 0 and heading east, with robot 0's plan (to the
+    // south-east) and the last sample of robot 2, taken where robot 0 is.
+    let near = Pose2::new(4_400.0, 5_400.0, 0.0);
+    let separation = 350.0;
+    let mut b = planner(5, 1);
+    let mut free = planner(5, 1);
+    for robot in [&mut b, &mut free] {
+        robot.teammate_plan(&announced).unwrap();
+        robot
+            .observe_teammate(2, 0, &[[5_000.0, 5_000.0]], &[0.2])
+            .unwrap();
+        assert_eq!(robot.teammate_plans().count(), 1);
+    }
+    b.set_min_separation(Some(separation)).unwrap();
+    let kept = b.plan(near).unwrap();
+    let mut keep_out = announced.points.clone();
+    keep_out.push([5_000.0, 5_000.0]);
+    let distance = |p: &Pose2| {
+        keep_out
+            .iter()
+            .map(|q| (q[0] - p.x).hypot(q[1] - p.y))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let nearest: Vec<f64> = kept.waypoints.iter().map(distance).collect();
+    assert!(
+        nearest.iter().all(|&d| d >= separation),
+        "{:?} {nearest:?}",
+        kept.motion
+    );
+    // Not vacuous: some primitives from that pose pass nearer, and the planner without the
+    // check may take them.
+    let admissible = |robot: &OnlinePlanner| {
+        (0..robot.primitives().len())
+            .filter(|&i| robot.safe_area().is_admissible(near, i))
+            .count()
+    };
+    free.plan(near).unwrap();
+    assert!(
+        admissible(&b) < admissible(&free),
+        "{} {}",
+        admissible(&b),
+        admissible(&free)
+    );
+    assert!(b.set_min_separation(Some(-1.0)).is_err());
+    let mut lone = OnlinePlanner::new(
+        &mission(200).validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        None,
+        1,
+    )
+    .unwrap();
+    assert!(lone.set_min_separation(Some(100.0)).is_err());
+}
+
+#[test]
+fn a_team_keeping_apart_still_spends_its_budget() {
+    let world = world();
+    let mission = mission(60);
+    let mut apart = team(
+        &[start(3_000.0, 5_000.0, 0.0), start(7_000.0, 5_000.0, 3.1)],
+        Sharing::PlansAndSamples,
+    );
+    apart.min_separation = Some(400.0);
+    let outcome = run(&mission, &apart, &world, 2);
+    assert!(outcome.robots.iter().all(|r| r.samples.len() == 30));
 }
