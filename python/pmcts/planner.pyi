@@ -165,6 +165,8 @@ class Planner:
         self, robot: int, decision: int, points: ArrayLike, values: ArrayLike
     ) -> None:
         """Add a teammate's samples of its decision ``decision``."""
+    def set_min_separation(self, separation: Optional[float]) -> None:
+        """Keep motions ``separation`` metres from teammates' plans and positions (None: off)."""
     @property
     def robot(self) -> Optional[int]:
         """This robot's identity in its team, or None."""

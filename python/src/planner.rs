@@ -874,6 +874,27 @@ impl Planner {
         .into_py_result()
     }
 
+    /// Keep every motion at least ``separation`` metres from the teammates' held plans and
+    /// from where each teammate's latest sample that arrived was taken (None: no such check,
+    /// the default). An optional admissibility check: where it leaves no motion, :meth:`plan`
+    /// loiters, escapes or raises :class:`StuckError`, as near a coast.
+    ///
+    /// Parameters
+    /// ----------
+    /// separation : float or None
+    ///     Metres (> 0), or None to drop the check.
+    ///
+    /// Raises
+    /// ------
+    /// ValueError
+    ///     If this planner is not a robot of a team, or for a separation that is not positive
+    ///     and finite.
+    #[pyo3(signature = (separation))]
+    fn set_min_separation(&self, py: Python<'_>, separation: Option<f64>) -> PyResult<()> {
+        self.locked(py, move |online| online.set_min_separation(separation))?
+            .into_py_result()
+    }
+
     /// This robot's identity in its team, or None for a lone planner.
     #[getter]
     fn robot(&self, py: Python<'_>) -> PyResult<Option<u32>> {

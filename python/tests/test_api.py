@@ -20,7 +20,7 @@ PROPERTIES = ["n_samples", "input_dim", "kernel", "signal_variance", "length_sca
 # The public methods and properties of the classes of pmcts.planner.
 PLANNER_CLASSES = {
     "Planner": (["observe", "plan", "estimate", "update_model", "save", "load", "join_team",
-                 "announce", "teammate_plan", "observe_teammate"],
+                 "announce", "teammate_plan", "observe_teammate", "set_min_separation"],
                 ["samples", "n_samples", "n_decisions", "n_primitives", "area", "planning_shape",
                  "mission", "planner", "robot", "n_own_samples", "teammate_plans"]),
     "Plan": ([], ["primitive", "motion", "waypoints", "path_end", "path_length", "pareto_set",

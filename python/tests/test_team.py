@@ -85,3 +85,23 @@ def test_bad_messages_are_refused_and_change_nothing():
         Planner(mission=MISSION).join_team(0, plan_lifetime=0)
     with pytest.raises(ValueError):
         Planner(mission=MISSION).join_team(0, teammate_hotspots="ignored")
+
+
+def test_a_minimum_separation_keeps_plans_off_a_teammates_plan():
+    a = robot(0)
+    first = a.plan(POSE)
+    message = a.announce(first)
+    b = robot(1, seed=5)
+    b.teammate_plan(message["robot"], message["decision"], message["points"])
+    b.set_min_separation(350.0)
+    pose = (4400.0, 5400.0, 0.0)
+    kept = b.plan(pose)
+    distances = np.linalg.norm(
+        kept.waypoints[:, None, :2] - message["points"][None, :, :], axis=2)
+    assert distances.min() >= 350.0
+    b.set_min_separation(None)
+    for bad in [0.0, -1.0, float("nan")]:
+        with pytest.raises(ValueError):
+            b.set_min_separation(bad)
+    with pytest.raises(ValueError):
+        Planner(mission=MISSION).set_min_separation(100.0)
