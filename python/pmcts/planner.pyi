@@ -142,6 +142,19 @@ class Planner:
         self, shape: Optional[Sequence[int]] = None, return_std: bool = False
     ) -> Union[NDArray[np.float64], Tuple[NDArray[np.float64], NDArray[np.float64]]]:
         """The map (mean, and std with ``return_std``) on a (rows, cols) grid, row 0 south."""
+    @overload
+    def predict(
+        self, points: ArrayLike, return_std: Literal[False] = False, include_noise: bool = False
+    ) -> NDArray[np.float64]: ...
+    @overload
+    def predict(
+        self, points: ArrayLike, return_std: Literal[True], include_noise: bool = False
+    ) -> Tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+    @overload
+    def predict(
+        self, points: ArrayLike, return_std: bool = False, include_noise: bool = False
+    ) -> Union[NDArray[np.float64], Tuple[NDArray[np.float64], NDArray[np.float64]]]:
+        """The model's mean (and std with ``return_std``) at ``points`` (n, 2)."""
     def update_model(self) -> str:
         """Refit the model now if a refit is due: ``"not_due"``, ``"applied"`` or
         ``"refit_failed"``."""

@@ -634,6 +634,55 @@ impl Planner {
         }
     }
 
+    /// The model's prediction at arbitrary points: the posterior mean, and on request its
+    /// standard deviation (latent, or of a noisy reading with ``include_noise``, as predictive
+    /// scores such as NLPD use it).
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like of shape (n, 2)
+    ///     Positions ``(x, y)`` in metres (outside the area too).
+    /// return_std : bool, default False
+    ///     Also return the standard deviation.
+    /// include_noise : bool, default False
+    ///     With ``return_std``, the standard deviation of a noisy reading (the model's noise
+    ///     variance added).
+    ///
+    /// Returns
+    /// -------
+    /// mean : numpy.ndarray of shape (n,)
+    /// std : numpy.ndarray of shape (n,)
+    ///     Returned only when ``return_std`` is true.
+    ///
+    /// Raises
+    /// ------
+    /// ValueError
+    ///     For a wrong shape or a point that is not finite.
+    /// PmctsError
+    ///     If a prediction fails.
+    #[pyo3(signature = (points, return_std = false, include_noise = false))]
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'_, PyAny>,
+        return_std: bool,
+        include_noise: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let points = pairs(points)?;
+        let (mean, std_dev) = self
+            .locked(py, move |online| {
+                online.predict(&points, return_std, include_noise && return_std)
+            })?
+            .into_py_result()?;
+        let mean = PyArray1::from_vec(py, mean);
+        match std_dev {
+            Some(std_dev) if return_std => {
+                (mean, PyArray1::from_vec(py, std_dev)).into_bound_py_any(py)
+            }
+            _ => Ok(mean.into_any()),
+        }
+    }
+
     /// Refit the model now if a refit is due after the last decision.
     ///
     /// :meth:`plan` does it first unless it has a ``time_limit``; call this between decisions

@@ -19,7 +19,7 @@ PROPERTIES = ["n_samples", "input_dim", "kernel", "signal_variance", "length_sca
 
 # The public methods and properties of the classes of pmcts.planner.
 PLANNER_CLASSES = {
-    "Planner": (["observe", "plan", "estimate", "update_model", "save", "load", "join_team",
+    "Planner": (["observe", "plan", "estimate", "predict", "update_model", "save", "load", "join_team",
                  "announce", "teammate_plan", "observe_teammate", "set_min_separation"],
                 ["samples", "n_samples", "n_decisions", "n_primitives", "area", "planning_shape",
                  "mission", "planner", "robot", "n_own_samples", "teammate_plans"]),
@@ -64,7 +64,8 @@ def test_planner_methods_have_numpydoc_docstrings(name):
     sections = ["Raises\n------"]
     if name != "update_model":
         sections.append("Parameters\n----------")
-    if name in ("plan", "estimate", "update_model", "load", "announce", "teammate_plan"):
+    if name in ("plan", "estimate", "predict", "update_model", "load", "announce",
+                "teammate_plan"):
         sections.append("Returns\n-------")
     for section in sections:
         assert section in doc, (name, section)

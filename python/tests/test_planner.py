@@ -345,3 +345,23 @@ def test_a_spent_sample_budget_gives_a_fallback_plan():
     assert plan.root == [] and plan.pareto_set == []
     assert 0 <= plan.primitive < planner.n_primitives and len(plan.waypoints) > 0
     assert plan.motion == "primitive"
+
+
+def test_predict_at_points_matches_the_estimate_and_adds_the_noise():
+    planner = pmcts.Planner(mission={"search": {"iterations": 40}}, seed=2)
+    points = np.array([[500.0 + 230.0 * i, 9000.0 - 200.0 * i] for i in range(30)])
+    planner.observe(points, np.sin(points[:, 0] / 2000.0))
+    mean, std = planner.estimate(shape=(6, 8), return_std=True)
+    xs = (np.arange(8) + 0.5) * 10_000.0 / 8
+    ys = (np.arange(6) + 0.5) * 10_000.0 / 6
+    centres = np.array([[x, y] for y in ys for x in xs])
+    got_mean, got_std = planner.predict(centres, return_std=True)
+    np.testing.assert_allclose(got_mean, mean.ravel(), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got_std, std.ravel(), rtol=0, atol=1e-12)
+    _, noisy = planner.predict(centres, return_std=True, include_noise=True)
+    assert np.all(noisy > got_std)
+    assert planner.predict(centres).shape == (48,)
+    with pytest.raises(ValueError):
+        planner.predict([[np.nan, 1.0]])
+    with pytest.raises(ValueError):
+        planner.predict([1.0, 2.0, 3.0])

@@ -784,6 +784,49 @@ impl OnlinePlanner {
         })
     }
 
+    /// The model's prediction at arbitrary `points` (`[x, y]`, metres; outside the area too):
+    /// the posterior mean, and with `with_std_dev` the latent standard deviation, or with
+    /// `include_noise` as well that of a noisy reading (the model's noise variance added), as
+    /// predictive scores such as NLPD use it. `O(n)` or `O(M)` per point for the mean,
+    /// `O(n^2)` or `O(M^2)` for the deviation, like [`OnlinePlanner::estimate`].
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] (key `points`) for a point that is not finite;
+    /// [`SimError::Model`] on a failed prediction.
+    pub fn predict(
+        &self,
+        points: &[[f64; 2]],
+        with_std_dev: bool,
+        include_noise: bool,
+    ) -> Result<(Vec<f64>, Option<Vec<f64>>), SimError> {
+        if let Some(index) = points
+            .iter()
+            .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+        {
+            return Err(SimError::config(
+                "points",
+                format!("point {index}, {:?}, is not finite", points[index]),
+            ));
+        }
+        let flat: Vec<f64> = points.iter().flatten().copied().collect();
+        let mut mean = vec![0.0; points.len()];
+        let mut std_dev = (with_std_dev || include_noise).then(|| vec![0.0; points.len()]);
+        crate::map::posterior_map(
+            &self.model.posterior,
+            &flat,
+            &mut mean,
+            std_dev.as_deref_mut(),
+        )?;
+        if include_noise && let Some(std_dev) = &mut std_dev {
+            let (_, scale) = self.model.posterior.output_transform();
+            let noise = self.model.posterior.noise_variance() * scale * scale;
+            for s in std_dev.iter_mut() {
+                *s = (*s * *s + noise).sqrt();
+            }
+        }
+        Ok((mean, std_dev))
+    }
+
     /// The mission configuration the planner was built with.
     pub fn mission(&self) -> &ValidMission {
         &self.config

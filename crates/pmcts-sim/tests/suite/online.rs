@@ -543,3 +543,37 @@ fn a_whole_loiter_circle_without_a_primitive_ends_in_stuck() {
     // The robot went round its circle: it is back within one check interval of its start.
     assert!(pose.distance(start) < unit + 1e-6);
 }
+
+#[test]
+fn predictions_at_points_match_the_map_and_add_the_noise_when_asked() {
+    let mut online = pareto_planner(3);
+    let points: Vec<[f64; 2]> = (0..40)
+        .map(|i| [500.0 + 230.0 * i as f64, 9_000.0 - 200.0 * i as f64])
+        .collect();
+    let values: Vec<f64> = points.iter().map(|p| (p[0] / 2_000.0).sin()).collect();
+    online.observe(&points, &values).unwrap();
+    // At the cell centres of a grid, the map's numbers.
+    let grid = GridSpec::over(7, 9, 10_000.0, 10_000.0);
+    let centres: Vec<[f64; 2]> = grid.centres().chunks(2).map(|c| [c[0], c[1]]).collect();
+    let map = online.estimate(grid, true).unwrap();
+    let (mean, std) = online.predict(&centres, true, false).unwrap();
+    assert_eq!(mean, map.mean);
+    assert_eq!(std.as_ref(), map.std_dev.as_ref());
+    // The noise of a reading added: larger everywhere, by the model's noise.
+    let (_, noisy) = online.predict(&centres, false, true).unwrap();
+    let (std, noisy) = (std.unwrap(), noisy.unwrap());
+    assert!(std.iter().zip(&noisy).all(|(s, n)| n > s));
+    let gap = noisy[0] * noisy[0] - std[0] * std[0];
+    assert!(
+        noisy
+            .iter()
+            .zip(&std)
+            .all(|(n, s)| ((n * n - s * s) - gap).abs() < 1e-9 * gap.max(1.0))
+    );
+    let (_, none) = online.predict(&centres, false, false).unwrap();
+    assert!(none.is_none());
+    assert!(matches!(
+        online.predict(&[[f64::NAN, 1.0]], false, false),
+        Err(SimError::InvalidConfig { key, .. }) if key == "points"
+    ));
+}
