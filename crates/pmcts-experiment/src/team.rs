@@ -423,7 +423,7 @@ pub struct StoredRecord {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TeamTrialRecord {
-    /// [`TEAM_TRIAL_FORMAT`].
+    /// The layout version of team trial files (1).
     pub format: u32,
     /// The experiment's name.
     pub experiment: String,

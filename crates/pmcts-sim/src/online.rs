@@ -74,7 +74,7 @@ use crate::safety::SafeArea;
 use crate::world::{GridSpec, Mask, Surroundings};
 
 mod saved;
-mod team;
+pub mod team;
 
 pub use team::{Announcement, TeamSettings, TeammateHotspots};
 

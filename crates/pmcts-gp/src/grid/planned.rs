@@ -19,8 +19,9 @@ use crate::exact::check_noise;
 use crate::grid::{GridPosterior, SequentialConditioner};
 
 /// The covariance of a [`GridPosterior`] over its `m` grid points, conditioned on planned
-/// observations at some of them (see the [module docs](self)), built by
-/// [`GridPosterior::condition_covariance`].
+/// observations at some of them, built by [`GridPosterior::condition_covariance`]: places known,
+/// values not (a teammate's announced samples). A GP's posterior covariance depends only on
+/// where it was observed, so this is exact for the variance and leaves the mean alone.
 ///
 /// It keeps its `m x m` storage between builds, so a planner that rebuilds it every decision
 /// allocates once.
