@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Create one virtual environment per Python peer (PyPolo 0.0.3, SGP-Tools 2.0.7) under
 # target/peers/<peer>/venv and install the pinned requirements of
-# benchmarks/peers/<peer>/requirements.txt into it.
+# benchmarks/peers/<peer>/requirements.txt into it; `pmcts` makes the environment of pmcts's
+# own harness and of the report: its requirements, then the Python package built from this
+# checkout (a release build of the extension through pip and maturin).
 #
-# Usage:  bash benchmarks/peers/setup.sh [peer ...]      (default: pypolo sgptools)
+# Usage:  bash benchmarks/peers/setup.sh [peer ...]      (default: pypolo sgptools pmcts)
 # Env:    PYTHON=python3   interpreter used to create the venvs
 #         FRESH=1          delete an existing venv first
 #         NICE=10          niceness of the installs (the machine is shared)
@@ -19,7 +21,7 @@ root="$(cd "$here/../.." && pwd)"
 PYTHON="${PYTHON:-python3}"
 NICE="${NICE:-10}"
 peers=("$@")
-[ ${#peers[@]} -eq 0 ] && peers=(pypolo sgptools)
+[ ${#peers[@]} -eq 0 ] && peers=(pypolo sgptools pmcts)
 
 echo "host python: $("$PYTHON" --version 2>&1) ($(command -v "$PYTHON"))"
 echo "pip: $("$PYTHON" -m pip --version 2>&1)"
@@ -32,6 +34,8 @@ import_check() {
             "$py" -c "import pypolo, torch, numpy; print('pypolo', pypolo.__version__, '| torch', torch.__version__, '| cuda available', torch.cuda.is_available(), '| numpy', numpy.__version__)" ;;
         sgptools)
             TF_CPP_MIN_LOG_LEVEL=2 TF_ENABLE_ONEDNN_OPTS=0 "$py" -c "import sgptools, tensorflow as tf, gpflow, tensorflow_probability as tfp, numpy; print('sgptools', sgptools.__version__, '| tensorflow', tf.__version__, '| gpflow', gpflow.__version__, '| tfp', tfp.__version__, '| numpy', numpy.__version__)" ;;
+        pmcts)
+            "$py" -c "import pmcts, numpy, matplotlib; print('pmcts', pmcts.__version__, '| numpy', numpy.__version__, '| matplotlib', matplotlib.__version__)" ;;
         *)  echo "no import check for $peer"; return 1 ;;
     esac
 }
@@ -55,7 +59,10 @@ for peer in "${peers[@]}"; do
     {
         echo "# $(date -u +%FT%TZ) setup.sh $peer"
         nice -n "$NICE" "$PYTHON" -m venv "$venv" &&
-        nice -n "$NICE" "$venv/bin/python" -m pip install --no-input --progress-bar off -r "$req"
+        nice -n "$NICE" "$venv/bin/python" -m pip install --no-input --progress-bar off -r "$req" &&
+        if [ "$peer" = pmcts ]; then
+            nice -n "$NICE" "$venv/bin/python" -m pip install --no-input --progress-bar off "$root/python"
+        fi
     } >"$log" 2>&1 || ok=0
     t1=$(date +%s.%N)
     secs=$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.0f", b-a}')

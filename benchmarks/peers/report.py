@@ -1,0 +1,248 @@
+"""The peer comparison's tables and figures, from the run files of the harnesses.
+
+    target/peers/pmcts/venv/bin/python benchmarks/peers/report.py \\
+        --results target/peers/results --out target/peers/report
+
+Writes ``report.md`` (the tables of docs/peers.md: final scores with 95% intervals over the
+seeds, paired differences against Pareto MCTS, planning time per decision and per mission),
+``final.csv``, ``curves.csv`` and the figures ``rmse_samples.png`` and ``rmse_distance.png``
+(RMSE against samples and against distance driven, one panel per map). Only runs of the common
+protocol enter the tables; SGP-Tools' published runs (its own protocol) get their own table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from collections import defaultdict
+from pathlib import Path
+from typing import Any, Dict, List, Tuple
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+# Student t quantiles t_{0.975, df} for the 95% intervals (df 1..30; beyond, the normal's).
+T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+        2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
+METRICS = ("rmse", "smse", "nlpd", "msll", "mae")
+REFERENCE = "pmcts/pareto_mcts"
+
+
+def interval(values: List[float]) -> Tuple[float, float, int]:
+    """Mean and half-width of the 95% t interval."""
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    n = len(v)
+    if n == 0:
+        return float("nan"), float("nan"), 0
+    if n == 1:
+        return float(v[0]), float("nan"), 1
+    t = T975[n - 2] if n - 1 <= len(T975) else 1.96
+    return float(v.mean()), float(t * v.std(ddof=1) / math.sqrt(n)), n
+
+
+def load(results: Path, protocol: str) -> Dict[Tuple[str, str], Dict[int, Dict[str, Any]]]:
+    """``{(map, "peer/method"): {seed: run}}`` of one protocol."""
+    runs: Dict[Tuple[str, str], Dict[int, Dict[str, Any]]] = defaultdict(dict)
+    for path in sorted(results.glob(f"*/{protocol}/*/*.json")):
+        with open(path) as f:
+            run = json.load(f)
+        runs[(run["map"], f"{run['peer']}/{run['method']}")][run["seed"]] = run
+    return runs
+
+
+def row_at(run: Dict[str, Any], samples: int) -> Dict[str, Any] | None:
+    for row in run["curve"]:
+        if row["samples"] == samples:
+            return row
+    return None
+
+
+def fmt(mean: float, half: float, digits: int = 2) -> str:
+    if not math.isfinite(mean):
+        return "-"
+    if not math.isfinite(half):
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} ± {half:.{digits}f}"
+
+
+def final_table(runs, maps, methods, samples: int) -> Tuple[List[str], List[List[Any]]]:
+    lines = [f"| map | method | seeds | RMSE | SMSE | NLPD | MSLL | distance |",
+             "|---|---|---|---|---|---|---|---|"]
+    rows = []
+    for m in maps:
+        for method in methods:
+            by_seed = runs.get((m, method), {})
+            finals = [row_at(r, samples) for r in by_seed.values()]
+            finals = [f for f in finals if f is not None]
+            if not finals:
+                continue
+            cells = [interval([f.get(k) for f in finals]) for k in ("rmse", "smse", "nlpd", "msll")]
+            dist = interval([f.get("distance") for f in finals])
+            lines.append(f"| {m} | {method} | {len(finals)} | " + " | ".join(
+                fmt(mu, h, 3 if k == 1 else 2) for k, (mu, h, _) in enumerate(cells))
+                + f" | {fmt(dist[0], dist[1], 0)} |")
+            rows.append([m, method, len(finals)] + [c[0] for c in cells] + [c[1] for c in cells]
+                        + [dist[0]])
+    return lines, rows
+
+
+def paired_table(runs, maps, methods, samples: int) -> List[str]:
+    """Differences of final RMSE, method minus Pareto MCTS, paired by seed."""
+    lines = ["| map | method | pairs | RMSE − Pareto MCTS's | method better in |",
+             "|---|---|---|---|---|"]
+    for m in maps:
+        ref = runs.get((m, REFERENCE), {})
+        for method in methods:
+            if method == REFERENCE:
+                continue
+            other = runs.get((m, method), {})
+            diffs = []
+            for seed in sorted(set(ref) & set(other)):
+                a, b = row_at(ref[seed], samples), row_at(other[seed], samples)
+                if a is not None and b is not None:
+                    diffs.append(b["rmse"] - a["rmse"])
+            if not diffs:
+                continue
+            mu, h, n = interval(diffs)
+            wins = sum(d < 0 for d in diffs)
+            lines.append(f"| {m} | {method} | {n} | {fmt(mu, h)} | {wins} of {n} |")
+    return lines
+
+
+def timing_table(runs, methods) -> List[str]:
+    lines = ["| method | missions | decisions a mission | per decision, median (s) | "
+             "per decision, mean (s) | per mission (s) |", "|---|---|---|---|---|---|"]
+    for method in methods:
+        per_decision: List[float] = []
+        missions: List[float] = []
+        counts: List[int] = []
+        for (m, meth), by_seed in runs.items():
+            if meth != method:
+                continue
+            for r in by_seed.values():
+                per_decision.extend(r["decision_seconds"])
+                missions.append(r["mission_seconds"])
+                counts.append(len(r["decision_seconds"]))
+        if not missions:
+            continue
+        mu, h, _ = interval(missions)
+        lines.append(f"| {method} | {len(missions)} | {np.mean(counts):.0f} | "
+                     f"{np.median(per_decision):.4g} | {np.mean(per_decision):.4g} | "
+                     f"{fmt(mu, h, 1)} |")
+    return lines
+
+
+def curves(runs, maps, methods, key: str) -> Dict[Tuple[str, str], Tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Mean RMSE and its 95% half-width against samples (``key="samples"``) or against the
+    distance (the mean distance at each sample count)."""
+    out = {}
+    for m in maps:
+        for method in methods:
+            by_seed = runs.get((m, method), {})
+            per_k: Dict[int, List[Tuple[float, float]]] = defaultdict(list)
+            for r in by_seed.values():
+                for row in r["curve"]:
+                    per_k[row["samples"]].append((row["rmse"], row.get("distance")))
+            if not per_k:
+                continue
+            ks = sorted(per_k)
+            x = np.array([k if key == "samples" else
+                          np.mean([d for _, d in per_k[k] if d is not None] or [np.nan])
+                          for k in ks], dtype=float)
+            stats = [interval([e for e, _ in per_k[k]]) for k in ks]
+            out[(m, method)] = (x, np.array([s[0] for s in stats]), np.array([s[1] for s in stats]))
+    return out
+
+
+def figure(data, maps, methods, key: str, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(maps), figsize=(4.2 * len(maps), 3.8), squeeze=False)
+    for ax, m in zip(axes[0], maps):
+        for method in methods:
+            if (m, method) not in data:
+                continue
+            x, mu, h = data[(m, method)]
+            ok = np.isfinite(x)
+            if not ok.any():
+                continue
+            ax.plot(x[ok], mu[ok], label=method, lw=1.2)
+            ax.fill_between(x[ok], (mu - np.nan_to_num(h))[ok], (mu + np.nan_to_num(h))[ok], alpha=0.2)
+        ax.set_title(m)
+        ax.set_xlabel("samples" if key == "samples" else "distance driven after the pilot")
+        ax.set_ylabel("RMSE (grey levels)")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def published_sgptools(results: Path) -> List[str]:
+    """SGP-Tools under its own protocol: RMSE (grey levels) and planning time per waypoint count."""
+    runs = load(results, "published")
+    lines = ["| map | method | waypoints | repeats | RMSE (grey levels) | planning time (s) |",
+             "|---|---|---|---|---|---|"]
+    for (m, method), by_seed in sorted(runs.items()):
+        per_n: Dict[int, List[Dict[str, Any]]] = defaultdict(list)
+        for r in by_seed.values():
+            for row in r["curve"]:
+                per_n[row.get("waypoints", row["samples"])].append(row)
+        for n in sorted(per_n):
+            rm = interval([row["rmse"] for row in per_n[n]])
+            tm = interval([row.get("ipp_seconds") for row in per_n[n]])
+            lines.append(f"| {m} | {method} | {n} | {rm[2]} | {fmt(rm[0], rm[1])} | {fmt(tm[0], tm[1], 1)} |")
+    return lines
+
+
+def main(argv: List[str] | None = None) -> int:
+    protocol = common.load_protocol()
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--results", type=Path, default=common.ROOT / "target/peers/results")
+    ap.add_argument("--out", type=Path, default=common.ROOT / "target/peers/report")
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    runs = load(args.results, "common")
+    maps = [m for m in protocol["common"]["maps"] if any(k[0] == m for k in runs)]
+    methods = sorted({k[1] for k in runs}, key=lambda s: (not s.startswith("pmcts"), s))
+    samples = protocol["common"]["samples"]
+    final_lines, final_rows = final_table(runs, maps, methods, samples)
+    with open(args.out / "final.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["map", "method", "seeds"] + [f"{k}_mean" for k in ("rmse", "smse", "nlpd", "msll")]
+                   + [f"{k}_ci95" for k in ("rmse", "smse", "nlpd", "msll")] + ["distance_mean"])
+        w.writerows(final_rows)
+    by_samples = curves(runs, maps, methods, "samples")
+    by_distance = curves(runs, maps, methods, "distance")
+    with open(args.out / "curves.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["map", "method", "samples", "distance_mean", "rmse_mean", "rmse_ci95"])
+        for key, (x, mu, h) in by_samples.items():
+            dist = by_distance[key][0]
+            for i in range(len(x)):
+                w.writerow([key[0], key[1], int(x[i]), dist[i], mu[i], h[i]])
+    figure(by_samples, maps, methods, "samples", args.out / "rmse_samples.png")
+    figure(by_distance, maps, methods, "distance", args.out / "rmse_distance.png")
+    cpus = sorted({r.get("cpu", "?") for by_seed in runs.values() for r in by_seed.values()})
+    report = ["# Peer comparison: tables", "",
+              f"Runs of the common protocol from `{args.results}`; CPU: {', '.join(cpus)}.", "",
+              f"## Final scores at {samples} samples (mean ± 95% interval over seeds)", "",
+              *final_lines, "", "## Paired by seed: final RMSE against Pareto MCTS's", "",
+              *paired_table(runs, maps, methods, samples), "", "## Planning time", "",
+              *timing_table(runs, methods), "", "## SGP-Tools under its own protocol", "",
+              *published_sgptools(args.results), ""]
+    (args.out / "report.md").write_text("\n".join(report))
+    print(f"wrote {args.out}/report.md, final.csv, curves.csv, rmse_samples.png, rmse_distance.png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
