@@ -428,7 +428,7 @@ impl OnlinePlanner {
     /// [`SimError::Model`] if the update fails (the model stays as it was).
     pub fn observe(&mut self, points: &[[f64; 2]], values: &[f64]) -> Result<(), SimError> {
         self.check_samples(points, values)?;
-        let before = self.state.samples.len();
+        let (before, base) = (self.state.samples.len(), self.state.model_base);
         let samples: Vec<Sample> = points
             .iter()
             .zip(values)
@@ -439,12 +439,12 @@ impl OnlinePlanner {
             })
             .collect();
         if let Err(error) = self.observe_samples(&samples) {
-            self.roll_back(before)?;
+            self.roll_back(before, base)?;
             return Err(error);
         }
         self.model.posterior.means(&mut self.mean);
         if let Some(cell) = self.mean.iter().position(|m| !m.is_finite()) {
-            self.roll_back(before)?;
+            self.roll_back(before, base)?;
             return Err(SimError::config(
                 "observe",
                 format!(
@@ -492,8 +492,9 @@ impl OnlinePlanner {
 
     /// Forgets the samples from `len` on and rebuilds the model the state describes: exactly
     /// the one before they were observed.
-    fn roll_back(&mut self, len: usize) -> Result<(), SimError> {
+    fn roll_back(&mut self, len: usize, model_base: usize) -> Result<(), SimError> {
         self.state.samples.truncate(len);
+        self.state.model_base = model_base.min(len);
         self.model = Model::restore(&self.config.gp, &self.state, &self.grid_points)?;
         Ok(())
     }
@@ -501,10 +502,38 @@ impl OnlinePlanner {
     /// Adds a batch of samples (finite by construction of the caller) in one model update;
     /// on error neither the model nor the samples change.
     pub(crate) fn observe_samples(&mut self, samples: &[Sample]) -> Result<(), SimError> {
-        self.model.observe(samples)?;
-        self.state.samples.extend_from_slice(samples);
+        if self.restandardise_due() {
+            let mut all = self.state.samples.clone();
+            all.extend_from_slice(samples);
+            self.model = Model::rebuild(
+                &self.config.gp,
+                self.state.hyperparameters,
+                &all,
+                &self.state.inducing,
+                &self.grid_points,
+            )?;
+            self.state.model_base = all.len();
+            self.state.samples = all;
+        } else {
+            self.model.observe(samples)?;
+            self.state.samples.extend_from_slice(samples);
+        }
         self.count_own_samples(samples.len());
         Ok(())
+    }
+
+    /// Whether new samples rebuild the model instead of conditioning it. With
+    /// `normalize_output` the standardisation (the samples' mean and standard deviation) is
+    /// fixed when the model is built, and the hyperparameters refer to standardised values; a
+    /// model built from fewer than `refit_min_samples` samples (from none, at the start) would
+    /// apply them to raw values until the first refit. Such a model is rebuilt on every
+    /// observation instead (`O(n^3)` for `n < refit_min_samples`), so that its map and its
+    /// standard deviations are in the field's units from the first sample on.
+    fn restandardise_due(&self) -> bool {
+        let gp = &self.config.gp;
+        gp.normalize_output
+            && self.state.inducing.is_empty()
+            && self.state.model_base < gp.refit_min_samples.max(2)
     }
 
     /// Sets the search budget of the next plans (see [`Decider::set_budget`]).

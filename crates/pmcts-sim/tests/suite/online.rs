@@ -577,3 +577,60 @@ fn predictions_at_points_match_the_map_and_add_the_noise_when_asked() {
         Err(SimError::InvalidConfig { key, .. }) if key == "points"
     ));
 }
+
+/// A planner over [`area`] whose GP standardises the readings (`normalize_output`).
+fn standardising_planner() -> OnlinePlanner {
+    let mut mission = mission();
+    mission.gp.normalize_output = true;
+    OnlinePlanner::new(
+        &mission.validate().unwrap(),
+        &pareto().validate().unwrap(),
+        area(),
+        None,
+        5,
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_standardising_model_maps_readings_in_any_units_from_the_first_sample() {
+    // With `normalize_output` the hyperparameters refer to standardised readings, so the map
+    // of readings `c y + b` must be `c` times the map of `y`, plus `b`, and its standard
+    // deviations `c` times as large, before any refit too: grey levels (0-255) and a field
+    // in [0, 1] give the same picture.
+    let points: Vec<[f64; 2]> = (0..12)
+        .map(|i| [800.0 + 700.0 * i as f64, 1_200.0 + 500.0 * i as f64])
+        .collect();
+    let values: Vec<f64> = points.iter().map(|p| field(p[0], p[1])).collect();
+    let (c, b) = (255.0, 40.0);
+    let scaled: Vec<f64> = values.iter().map(|v| c * v + b).collect();
+    let probe: Vec<[f64; 2]> = vec![[500.0, 9_500.0], [5_000.0, 5_000.0], [9_000.0, 1_000.0]];
+    let mut unit = standardising_planner();
+    let mut grey = standardising_planner();
+    // In two batches: the second one too must see the standardisation of all samples so far.
+    for (lo, hi) in [(0, 5), (5, 12)] {
+        unit.observe(&points[lo..hi], &values[lo..hi]).unwrap();
+        grey.observe(&points[lo..hi], &scaled[lo..hi]).unwrap();
+        let (m1, s1) = unit.predict(&probe, true, true).unwrap();
+        let (m2, s2) = grey.predict(&probe, true, true).unwrap();
+        for ((m1, m2), (s1, s2)) in m1.iter().zip(&m2).zip(s1.unwrap().iter().zip(&s2.unwrap())) {
+            assert!((c * m1 + b - m2).abs() < 1e-6 * c, "mean {m2} is not {c} x {m1} + {b}");
+            assert!((c * s1 - s2).abs() < 1e-6 * c * s1, "std {s2} is not {c} x {s1}");
+        }
+    }
+    // A restored state rebuilds the same model.
+    let restored = OnlinePlanner::resume(
+        grey.mission(),
+        &pareto().validate().unwrap(),
+        pmcts_sim::world::Surroundings {
+            planning: area(),
+            mask: None,
+        },
+        grey.state().clone(),
+    )
+    .unwrap();
+    assert_eq!(
+        restored.predict(&probe, true, true).unwrap(),
+        grey.predict(&probe, true, true).unwrap()
+    );
+}
