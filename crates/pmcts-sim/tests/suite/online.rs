@@ -614,8 +614,14 @@ fn a_standardising_model_maps_readings_in_any_units_from_the_first_sample() {
         let (m1, s1) = unit.predict(&probe, true, true).unwrap();
         let (m2, s2) = grey.predict(&probe, true, true).unwrap();
         for ((m1, m2), (s1, s2)) in m1.iter().zip(&m2).zip(s1.unwrap().iter().zip(&s2.unwrap())) {
-            assert!((c * m1 + b - m2).abs() < 1e-6 * c, "mean {m2} is not {c} x {m1} + {b}");
-            assert!((c * s1 - s2).abs() < 1e-6 * c * s1, "std {s2} is not {c} x {s1}");
+            assert!(
+                (c * m1 + b - m2).abs() < 1e-6 * c,
+                "mean {m2} is not {c} x {m1} + {b}"
+            );
+            assert!(
+                (c * s1 - s2).abs() < 1e-6 * c * s1,
+                "std {s2} is not {c} x {s1}"
+            );
         }
     }
     // A restored state rebuilds the same model.
