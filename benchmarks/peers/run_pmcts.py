@@ -162,8 +162,9 @@ def main(argv: List[str] | None = None) -> int:
                     help="search iterations a decision (default: the mission's default)")
     args = ap.parse_args(argv)
     common.pin_to_one_core()
-    for map_name in args.maps:
-        for seed in args.seeds:
+    # Seed by seed over the maps, so that a run cut short still covers every map.
+    for seed in args.seeds:
+        for map_name in args.maps:
             for planner in args.planners:
                 if common.done(args.out, "pmcts", "common", map_name, planner, seed):
                     continue
