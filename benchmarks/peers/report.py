@@ -203,6 +203,31 @@ def published_sgptools(results: Path) -> List[str]:
     return lines
 
 
+def crossfit_table(results: Path, maps: List[str]) -> List[str]:
+    """Final RMSE of each method's samples under each model (crossfit.py), mean ± 95% interval."""
+    cells: Dict[Tuple[str, str, str], List[float]] = defaultdict(list)
+    own: Dict[Tuple[str, str], List[float]] = defaultdict(list)
+    for path in sorted(results.glob("crossfit/*/*/*.json")):
+        with open(path) as f:
+            d = json.load(f)
+        cells[(d["map"], d["source"], d["model"])].append(d["rmse"])
+        if d["model"] == "pmcts-rbf":
+            own[(d["map"], d["source"])].append(d["source_rmse"])
+    models = sorted({k[2] for k in cells})
+    if not models:
+        return ["(no cross-fitted runs)"]
+    lines = ["| map | samples of | the mission's own map | " + " | ".join(models) + " |",
+             "|---|---|---|" + "---|" * len(models)]
+    for m in maps:
+        for source in sorted({k[1] for k in cells if k[0] == m}):
+            row = [fmt(*interval(own.get((m, source), []))[:2])]
+            for model in models:
+                mu, h, n = interval(cells.get((m, source, model), []))
+                row.append(f"{fmt(mu, h)} ({n})" if n else "-")
+            lines.append(f"| {m} | {source} | " + " | ".join(row) + " |")
+    return lines
+
+
 def main(argv: List[str] | None = None) -> int:
     protocol = common.load_protocol()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -237,7 +262,9 @@ def main(argv: List[str] | None = None) -> int:
               f"## Final scores at {samples} samples (mean ± 95% interval over seeds)", "",
               *final_lines, "", "## Paired by seed: final RMSE against Pareto MCTS's", "",
               *paired_table(runs, maps, methods, samples), "", "## Planning time", "",
-              *timing_table(runs, methods), "", "## SGP-Tools under its own protocol", "",
+              *timing_table(runs, methods), "",
+              "## Cross-fitting: each method's samples under each model (RMSE, seeds in brackets)", "",
+              *crossfit_table(args.results, maps), "", "## SGP-Tools under its own protocol", "",
               *published_sgptools(args.results), ""]
     (args.out / "report.md").write_text("\n".join(report))
     print(f"wrote {args.out}/report.md, final.csv, curves.csv, rmse_samples.png, rmse_distance.png")
