@@ -1,0 +1,144 @@
+"""Where a method's advantage comes from: its samples, or its model? Cross-fitting.
+
+Takes the samples of finished missions (the pilot and the positions a method sampled, from its
+run files) and maps them with another method's model, so that "where the samples are" (the
+planner) and "what the model makes of them" (the kernel and its training) separate:
+
+    # pmcts's model (RBF, marginal-likelihood refit as the planner's) on every method's samples
+    target/peers/pmcts/venv/bin/python benchmarks/peers/crossfit.py --model pmcts-rbf
+    # PyPolo's attentive kernel (or RBF), trained as PyPolo trains it, on every method's samples
+    target/peers/pypolo/venv/bin/python benchmarks/peers/crossfit.py --model pypolo-ak
+
+Readings: the truth at the sampled positions plus the common noise, drawn from
+``RandomState(seed)`` pilot first and then the path in its order. For pmcts's missions these
+are the readings the robot took, value for value; PyPolo's robot drew candidates from the same
+stream between readings, so for its missions the noise is a fresh draw of the same law.
+
+``pmcts-rbf``: ``pmcts.GaussianProcess`` with the planner's GP settings (run_pmcts.py) and one
+hyperparameter fit of the planner's refit rule on all samples. ``pypolo-<kernel>``: PyPolo's
+``GPR`` built by the attentive-kernels ``main.py`` from the pilot (50 Adam iterations), then fed
+the path in batches, one Adam iteration per sample (main.py's loop): a PyPolo mission's own
+batches, or batches of 5 for a pmcts mission (its decisions read 3, 5 or 7 samples). Scored on
+the AK grid with common.metrics. Output: ``<out>/crossfit/<model>/<map>/<peer>-<method>-seed<s>.json``
+(skipped when present); report.py tabulates them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any, Dict, List, Tuple
+
+for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+SOURCES = ("pmcts/pareto_mcts", "pmcts/information_mcts", "pypolo/myopic-ak", "pypolo/myopic-rbf")
+
+
+def samples_of(protocol: Dict[str, Any], run: Dict[str, Any]) -> Tuple[np.ndarray, np.ndarray, List[int]]:
+    """Positions, readings and the batches (sizes after the pilot) of a finished mission."""
+    c = protocol["common"]
+    terrain = common.Terrain.load(protocol, run["map"])
+    pilot = common.bezier_pilot(c["task_extent"], c["pilot_samples"])
+    path = np.asarray(run["path"], dtype=float).reshape(-1, 2)[: c["samples"] - len(pilot)]
+    rng = np.random.RandomState(run["seed"])
+    readings = np.concatenate([terrain.sense(pilot, rng, c["noise_std"]),
+                               terrain.sense(path, rng, c["noise_std"])])
+    rows = run.get("notes", {}).get("all_rows")
+    if rows:
+        counts = [r["samples"] for r in rows if r["samples"] <= len(pilot) + len(path)]
+        batches = [b - a for a, b in zip(counts, counts[1:]) if b > a]
+    else:
+        batches = [5] * (len(path) // 5) + ([len(path) % 5] if len(path) % 5 else [])
+    return np.vstack([pilot, path]), readings, batches
+
+
+def fit_pmcts(protocol: Dict[str, Any], x: np.ndarray, y: np.ndarray, batches: List[int],
+              seed: int) -> Tuple[np.ndarray, np.ndarray]:
+    import pmcts
+    import run_pmcts
+
+    gp = run_pmcts.mission_settings(protocol, protocol["common"]["samples"])["gp"]
+    defaults = pmcts.Planner().mission["gp"]
+    model = pmcts.GaussianProcess("rbf", defaults["signal_variance"], gp["length_scale"],
+                                  defaults["noise_variance"], normalize_output=True).fit(x, y)
+    model.fit_hyperparameters(
+        restarts=defaults["refit_restarts"], seed=seed,
+        max_iterations=defaults["refit_max_iterations"],
+        bounds={"length_scale": tuple(gp["length_scale_bounds"]),
+                "signal_variance": tuple(defaults["signal_variance_bounds"]),
+                "noise_variance": tuple(defaults["noise_variance_bounds"])})
+    grid = common.evaluation_grid(protocol)
+    return model.predict(grid, return_std=True, include_noise=True)
+
+
+def fit_pypolo(protocol: Dict[str, Any], kernel: str, x: np.ndarray, y: np.ndarray,
+               batches: List[int], seed: int, map_name: str) -> Tuple[np.ndarray, np.ndarray]:
+    import pypolo
+    import run_pypolo
+
+    ak_dir = run_pypolo.DEFAULT_AK_DIR
+    with run_pypolo.working_dir(ak_dir / "experiments"):
+        main_mod = run_pypolo.load_main(ak_dir)
+        args = run_pypolo.parse_pypolo_args(run_pypolo.pypolo_argv("myopic", kernel, map_name, seed, None))
+        pypolo.experiments.utilities.seed_everything(seed)
+        n0 = protocol["common"]["pilot_samples"]
+        model = main_mod.get_model(args, x[:n0], y[:n0].reshape(-1, 1))
+        start = n0
+        for size in batches:
+            model.add_data(x[start:start + size], y[start:start + size].reshape(-1, 1))
+            model.optimize(num_iter=size, verbose=False)
+            start += size
+        mean, std = model(common.evaluation_grid(protocol))
+    return np.asarray(mean).ravel(), np.asarray(std).ravel()
+
+
+def main(argv: List[str] | None = None) -> int:
+    protocol = common.load_protocol()
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--model", required=True, choices=["pmcts-rbf", "pypolo-ak", "pypolo-rbf"])
+    ap.add_argument("--results", type=Path, default=common.ROOT / "target/peers/results")
+    ap.add_argument("--sources", nargs="+", default=list(SOURCES))
+    ap.add_argument("--maps", nargs="+", default=protocol["common"]["maps"])
+    ap.add_argument("--seeds", type=int, nargs="+", default=protocol["common"]["seeds"])
+    args = ap.parse_args(argv)
+    common.pin_to_one_core()
+    for seed in args.seeds:
+        for map_name in args.maps:
+            for source in args.sources:
+                peer, method = source.split("/")
+                src = args.results / peer / "common" / map_name / f"{method}-seed{seed}.json"
+                out = (args.results / "crossfit" / args.model / map_name
+                       / f"{peer}-{method}-seed{seed}.json")
+                if out.exists() or not src.exists():
+                    continue
+                with open(src) as f:
+                    run = json.load(f)
+                x, y, batches = samples_of(protocol, run)
+                if args.model == "pmcts-rbf":
+                    mean, std = fit_pmcts(protocol, x, y, batches, seed)
+                else:
+                    mean, std = fit_pypolo(protocol, args.model.split("-")[1], x, y, batches,
+                                           seed, map_name)
+                truth = common.Terrain.load(protocol, map_name).truth(common.evaluation_grid(protocol))
+                scores = common.metrics(mean, std, truth, y)
+                out.parent.mkdir(parents=True, exist_ok=True)
+                doc = {"model": args.model, "source": source, "map": map_name, "seed": seed,
+                       "samples": len(y), "batches": len(batches), **scores,
+                       "source_rmse": run["curve"][-1]["rmse"]}
+                out.write_text(json.dumps(doc, indent=1))
+                print(f"{args.model} on {source} {map_name} seed {seed}: rmse {scores['rmse']:.2f} "
+                      f"(the mission's own map {doc['source_rmse']:.2f})", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
