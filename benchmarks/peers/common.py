@@ -23,7 +23,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
-import numpy as np
+# One thread for the BLAS, OpenMP, TensorFlow and rayon pools (protocol.toml: timing on one
+# core). Set at import, before NumPy is loaded, because the pools read these when they load:
+# every harness imports this module before NumPy, torch, TensorFlow or pmcts.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+                    "TF_NUM_INTRAOP_THREADS", "TF_NUM_INTEROP_THREADS", "RAYON_NUM_THREADS")
+for _var in THREAD_VARIABLES:
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
@@ -199,13 +207,11 @@ def done(out: Path, peer: str, protocol: str, map_name: str, method: str, seed: 
 
 def pin_to_one_core() -> None:
     """Pin this process to one core (protocol.toml: timing on one core), when the OS allows:
-    core ``$PEERS_CORE`` if set (two harnesses at once take one core each), else the last."""
+    core ``$PEERS_CORE`` if set (two harnesses at once take one core each), else the last.
+    The pools' thread counts are set when this module is imported (``THREAD_VARIABLES``)."""
     if hasattr(os, "sched_setaffinity"):
         cores = sorted(os.sched_getaffinity(0))
         core = int(os.environ.get("PEERS_CORE", cores[-1]))
         if core not in cores:
             raise ValueError(f"PEERS_CORE={core} is not one of this process's cores {cores}")
         os.sched_setaffinity(0, {core})
-    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-                "TF_NUM_INTRAOP_THREADS", "TF_NUM_INTEROP_THREADS", "RAYON_NUM_THREADS"):
-        os.environ.setdefault(var, "1")

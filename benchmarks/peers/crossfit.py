@@ -26,27 +26,25 @@ the AK grid with common.metrics. Output: ``<out>/crossfit/<model>/<map>/<peer>-<
 from __future__ import annotations
 
 import argparse
+import functools
 import json
-import os
 import sys
 from pathlib import Path
 from typing import Any, Dict, List, Tuple
 
-for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
-
-import numpy as np  # noqa: E402
-
+# common first: it sets the pools to one thread before NumPy loads.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 SOURCES = ("pmcts/pareto_mcts", "pmcts/information_mcts", "pypolo/myopic-ak", "pypolo/myopic-rbf")
 
 
-def samples_of(protocol: Dict[str, Any], run: Dict[str, Any]) -> Tuple[np.ndarray, np.ndarray, List[int]]:
+def samples_of(protocol: Dict[str, Any], terrain: common.Terrain,
+               run: Dict[str, Any]) -> Tuple[np.ndarray, np.ndarray, List[int]]:
     """Positions, readings and the batches (sizes after the pilot) of a finished mission."""
     c = protocol["common"]
-    terrain = common.Terrain.load(protocol, run["map"])
     pilot = common.bezier_pilot(c["task_extent"], c["pilot_samples"])
     path = np.asarray(run["path"], dtype=float).reshape(-1, 2)[: c["samples"] - len(pilot)]
     rng = np.random.RandomState(run["seed"])
@@ -61,7 +59,7 @@ def samples_of(protocol: Dict[str, Any], run: Dict[str, Any]) -> Tuple[np.ndarra
     return np.vstack([pilot, path]), readings, batches
 
 
-def fit_pmcts(protocol: Dict[str, Any], x: np.ndarray, y: np.ndarray, batches: List[int],
+def fit_pmcts(protocol: Dict[str, Any], x: np.ndarray, y: np.ndarray,
               seed: int) -> Tuple[np.ndarray, np.ndarray]:
     import pmcts
     import run_pmcts
@@ -76,8 +74,15 @@ def fit_pmcts(protocol: Dict[str, Any], x: np.ndarray, y: np.ndarray, batches: L
         bounds={"length_scale": tuple(gp["length_scale_bounds"]),
                 "signal_variance": tuple(defaults["signal_variance_bounds"]),
                 "noise_variance": tuple(defaults["noise_variance_bounds"])})
-    grid = common.evaluation_grid(protocol)
-    return model.predict(grid, return_std=True, include_noise=True)
+    return model.predict(common.evaluation_grid(protocol), return_std=True, include_noise=True)
+
+
+@functools.lru_cache(maxsize=None)
+def ak_main() -> Any:
+    """The attentive-kernels main.py module, loaded once (run_pypolo.load_main checks it)."""
+    import run_pypolo
+
+    return run_pypolo.load_main(run_pypolo.DEFAULT_AK_DIR)
 
 
 def fit_pypolo(protocol: Dict[str, Any], kernel: str, x: np.ndarray, y: np.ndarray,
@@ -87,7 +92,7 @@ def fit_pypolo(protocol: Dict[str, Any], kernel: str, x: np.ndarray, y: np.ndarr
 
     ak_dir = run_pypolo.DEFAULT_AK_DIR
     with run_pypolo.working_dir(ak_dir / "experiments"):
-        main_mod = run_pypolo.load_main(ak_dir)
+        main_mod = ak_main()
         args = run_pypolo.parse_pypolo_args(run_pypolo.pypolo_argv("myopic", kernel, map_name, seed, None))
         pypolo.experiments.utilities.seed_everything(seed)
         n0 = protocol["common"]["pilot_samples"]
@@ -111,8 +116,11 @@ def main(argv: List[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=protocol["common"]["seeds"])
     args = ap.parse_args(argv)
     common.pin_to_one_core()
+    terrains = {m: common.Terrain.load(protocol, m) for m in args.maps}
+    grid = common.evaluation_grid(protocol)
     for seed in args.seeds:
         for map_name in args.maps:
+            truth = terrains[map_name].truth(grid)
             for source in args.sources:
                 peer, method = source.split("/")
                 src = args.results / peer / "common" / map_name / f"{method}-seed{seed}.json"
@@ -122,13 +130,12 @@ def main(argv: List[str] | None = None) -> int:
                     continue
                 with open(src) as f:
                     run = json.load(f)
-                x, y, batches = samples_of(protocol, run)
+                x, y, batches = samples_of(protocol, terrains[map_name], run)
                 if args.model == "pmcts-rbf":
-                    mean, std = fit_pmcts(protocol, x, y, batches, seed)
+                    mean, std = fit_pmcts(protocol, x, y, seed)
                 else:
                     mean, std = fit_pypolo(protocol, args.model.split("-")[1], x, y, batches,
                                            seed, map_name)
-                truth = common.Terrain.load(protocol, map_name).truth(common.evaluation_grid(protocol))
                 scores = common.metrics(mean, std, truth, y)
                 out.parent.mkdir(parents=True, exist_ok=True)
                 doc = {"model": args.model, "source": source, "map": map_name, "seed": seed,

@@ -30,7 +30,6 @@ import common  # noqa: E402
 T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
         2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
-METRICS = ("rmse", "smse", "nlpd", "msll", "mae")
 REFERENCE = "pmcts/pareto_mcts"
 
 
@@ -72,7 +71,7 @@ def fmt(mean: float, half: float, digits: int = 2) -> str:
 
 
 def final_table(runs, maps, methods, samples: int) -> Tuple[List[str], List[List[Any]]]:
-    lines = [f"| map | method | seeds | RMSE | SMSE | NLPD | MSLL | distance |",
+    lines = ["| map | method | seeds | RMSE | SMSE | NLPD | MSLL | distance |",
              "|---|---|---|---|---|---|---|---|"]
     rows = []
     for m in maps:

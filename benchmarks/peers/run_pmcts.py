@@ -22,11 +22,11 @@ import time
 from pathlib import Path
 from typing import Any, Dict, List
 
-import numpy as np
-
+# common first: it sets the pools (rayon's too) to one thread before NumPy and pmcts load.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
 
+import numpy as np  # noqa: E402
 import pmcts  # noqa: E402
 
 

@@ -55,15 +55,11 @@ import time
 from pathlib import Path
 from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple
 
-# One thread for the BLAS and OpenMP pools, set before NumPy and torch load them (they read
-# these at load time; common.pin_to_one_core sets the same later, too late for NumPy's pool).
-for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
-
-import numpy as np  # noqa: E402
-
+# common first: it sets the pools to one thread before NumPy loads.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 PEER = "pypolo"
 PROTOCOL = "common"

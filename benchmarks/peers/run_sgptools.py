@@ -58,17 +58,14 @@ from copy import deepcopy
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-# One thread for BLAS/OpenMP/TF, set before NumPy and TF load their pools.
-for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-             "TF_NUM_INTRAOP_THREADS", "TF_NUM_INTEROP_THREADS"):
-    os.environ.setdefault(_var, "1")
 os.environ.setdefault("TF_ENABLE_ONEDNN_OPTS", "0")  # as IPP.py:3
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")
 
-import numpy as np  # noqa: E402
-
+# common first: it sets the BLAS, OpenMP and TF pools to one thread before NumPy and TF load.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 PEER = "sgptools"
 # IPP.py:242-249, the method list of the single-robot point-sensing no-budget benchmark, in
