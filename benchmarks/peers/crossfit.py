@@ -60,7 +60,8 @@ def samples_of(protocol: Dict[str, Any], terrain: common.Terrain,
 
 
 def fit_pmcts(protocol: Dict[str, Any], x: np.ndarray, y: np.ndarray,
-              seed: int) -> Tuple[np.ndarray, np.ndarray]:
+              seed: int) -> Tuple[np.ndarray, np.ndarray, Dict[str, float]]:
+    """The map, predictive std and the refit's hyperparameters (in standardised units)."""
     import pmcts
     import run_pmcts
 
@@ -74,7 +75,13 @@ def fit_pmcts(protocol: Dict[str, Any], x: np.ndarray, y: np.ndarray,
         bounds={"length_scale": tuple(gp["length_scale_bounds"]),
                 "signal_variance": tuple(defaults["signal_variance_bounds"]),
                 "noise_variance": tuple(defaults["noise_variance_bounds"])})
-    return model.predict(common.evaluation_grid(protocol), return_std=True, include_noise=True)
+    mean, std = model.predict(common.evaluation_grid(protocol), return_std=True,
+                              include_noise=True)
+    fitted = {"length_scale": float(model.length_scale),
+              "signal_variance": float(model.signal_variance),
+              "noise_variance": float(model.noise_variance),
+              "length_scale_bounds": list(gp["length_scale_bounds"])}
+    return mean, std, fitted
 
 
 @functools.lru_cache(maxsize=None)
@@ -110,7 +117,7 @@ def main(argv: List[str] | None = None) -> int:
     protocol = common.load_protocol()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--model", required=True, choices=["pmcts-rbf", "pypolo-ak", "pypolo-rbf"])
-    ap.add_argument("--results", type=Path, default=common.ROOT / "target/peers/results")
+    ap.add_argument("--results", type=Path, default=common.ROOT / "results/peers")
     ap.add_argument("--sources", nargs="+", default=list(SOURCES))
     ap.add_argument("--maps", nargs="+", default=protocol["common"]["maps"])
     ap.add_argument("--seeds", type=int, nargs="+", default=protocol["common"]["seeds"])
@@ -132,15 +139,16 @@ def main(argv: List[str] | None = None) -> int:
                     run = json.load(f)
                 x, y, batches = samples_of(protocol, terrains[map_name], run)
                 if args.model == "pmcts-rbf":
-                    mean, std = fit_pmcts(protocol, x, y, seed)
+                    mean, std, fitted = fit_pmcts(protocol, x, y, seed)
                 else:
+                    fitted = {}
                     mean, std = fit_pypolo(protocol, args.model.split("-")[1], x, y, batches,
                                            seed, map_name)
                 scores = common.metrics(mean, std, truth, y)
                 out.parent.mkdir(parents=True, exist_ok=True)
                 doc = {"model": args.model, "source": source, "map": map_name, "seed": seed,
                        "samples": len(y), "batches": len(batches), **scores,
-                       "source_rmse": run["curve"][-1]["rmse"]}
+                       "source_rmse": run["curve"][-1]["rmse"], "hyperparameters": fitted}
                 out.write_text(json.dumps(doc, indent=1))
                 print(f"{args.model} on {source} {map_name} seed {seed}: rmse {scores['rmse']:.2f} "
                       f"(the mission's own map {doc['source_rmse']:.2f})", flush=True)

@@ -1,10 +1,11 @@
 """The peer comparison's tables and figures, from the run files of the harnesses.
 
     target/peers/pmcts/venv/bin/python benchmarks/peers/report.py \\
-        --results target/peers/results --out target/peers/report
+        --results results/peers --timing results/peers/timing --out target/peers/report
 
 Writes ``report.md`` (the tables of docs/peers.md: final scores with 95% intervals over the
-seeds, paired differences against Pareto MCTS, planning time per decision and per mission),
+seeds, paired differences against Pareto MCTS, planning time per decision and per mission from the
+separate timing pass in ``--timing``, protocol amendment 5),
 ``final.csv``, ``curves.csv`` and the figures ``rmse_samples.png`` and ``rmse_distance.png``
 (RMSE against samples and against distance driven, one panel per map). Only runs of the common
 protocol enter the tables; SGP-Tools' published runs (its own protocol) get their own table.
@@ -137,6 +138,19 @@ def timing_table(runs, methods) -> List[str]:
     return lines
 
 
+def timing_section(timing: Path) -> List[str]:
+    """The timing table of the separate timing pass (protocol amendment 5), with its CPU."""
+    runs = load(timing, "common")
+    if not runs:
+        return [f"(no timing pass in `{timing}`)"]
+    methods = sorted({k[1] for k in runs}, key=lambda s: (not s.startswith("pmcts"), s))
+    cpus = sorted({r.get("cpu", "?") for by_seed in runs.values() for r in by_seed.values()})
+    keys = sorted({(k[0], s) for k, by_seed in runs.items() for s in by_seed})
+    return [f"From `{timing}`: {', '.join(cpus)}; missions {keys[0][0]} seeds "
+            f"{', '.join(str(s) for s in sorted({k[1] for k in keys}))}.", "",
+            *timing_table(runs, methods)]
+
+
 def curves(runs, maps, methods, key: str) -> Dict[Tuple[str, str], Tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Mean RMSE and its 95% half-width against samples (``key="samples"``) or against the
     distance (the mean distance at each sample count)."""
@@ -206,23 +220,29 @@ def crossfit_table(results: Path, maps: List[str]) -> List[str]:
     """Final RMSE of each method's samples under each model (crossfit.py), mean ± 95% interval."""
     cells: Dict[Tuple[str, str, str], List[float]] = defaultdict(list)
     own: Dict[Tuple[str, str], List[float]] = defaultdict(list)
+    scales: Dict[Tuple[str, str], List[float]] = defaultdict(list)
     for path in sorted(results.glob("crossfit/*/*/*.json")):
         with open(path) as f:
             d = json.load(f)
         cells[(d["map"], d["source"], d["model"])].append(d["rmse"])
         if d["model"] == "pmcts-rbf":
             own[(d["map"], d["source"])].append(d["source_rmse"])
+            if d.get("hyperparameters"):
+                scales[(d["map"], d["source"])].append(d["hyperparameters"]["length_scale"])
     models = sorted({k[2] for k in cells})
     if not models:
         return ["(no cross-fitted runs)"]
-    lines = ["| map | samples of | the mission's own map | " + " | ".join(models) + " |",
-             "|---|---|---|" + "---|" * len(models)]
+    lines = ["| map | samples of | the mission's own map | " + " | ".join(models)
+             + " | pmcts-rbf's length scale (median, range) |",
+             "|---|---|---|" + "---|" * len(models) + "---|"]
     for m in maps:
         for source in sorted({k[1] for k in cells if k[0] == m}):
             row = [fmt(*interval(own.get((m, source), []))[:2])]
             for model in models:
                 mu, h, n = interval(cells.get((m, source, model), []))
                 row.append(f"{fmt(mu, h)} ({n})" if n else "-")
+            ls = scales.get((m, source), [])
+            row.append(f"{np.median(ls):.2f} ({min(ls):.2f}-{max(ls):.2f})" if ls else "-")
             lines.append(f"| {m} | {source} | " + " | ".join(row) + " |")
     return lines
 
@@ -230,7 +250,9 @@ def crossfit_table(results: Path, maps: List[str]) -> List[str]:
 def main(argv: List[str] | None = None) -> int:
     protocol = common.load_protocol()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--results", type=Path, default=common.ROOT / "target/peers/results")
+    ap.add_argument("--results", type=Path, default=common.ROOT / "results/peers")
+    ap.add_argument("--timing", type=Path, default=common.ROOT / "results/peers/timing",
+                    help="run files of the timing pass (one at a time, one core, quiet machine)")
     ap.add_argument("--out", type=Path, default=common.ROOT / "target/peers/report")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -260,8 +282,8 @@ def main(argv: List[str] | None = None) -> int:
               f"Runs of the common protocol from `{args.results}`; CPU: {', '.join(cpus)}.", "",
               f"## Final scores at {samples} samples (mean ± 95% interval over seeds)", "",
               *final_lines, "", "## Paired by seed: final RMSE against Pareto MCTS's", "",
-              *paired_table(runs, maps, methods, samples), "", "## Planning time", "",
-              *timing_table(runs, methods), "",
+              *paired_table(runs, maps, methods, samples), "",
+              "## Planning time (the timing pass)", "", *timing_section(args.timing), "",
               "## Cross-fitting: each method's samples under each model (RMSE, seeds in brackets)", "",
               *crossfit_table(args.results, maps), "", "## SGP-Tools under its own protocol", "",
               *published_sgptools(args.results), ""]

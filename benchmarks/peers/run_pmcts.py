@@ -4,7 +4,7 @@ Run with the Python package built from this checkout (``bash benchmarks/peers/se
 installs it into ``target/peers/pmcts/venv``)::
 
     target/peers/pmcts/venv/bin/python benchmarks/peers/run_pmcts.py \\
-        --out target/peers/results --maps N17E073 N43W080 N45W123 N47W124 --seeds 0-9
+        --out results/peers --maps N17E073 N43W080 N45W123 N47W124 --seeds 0-9
 
 One mission per map, seed and planner: the 50 pilot readings of the AK protocol (the first
 draws of ``RandomState(seed)``, as in every harness), then the online planner drives from the
@@ -152,7 +152,7 @@ def parse_seeds(text: str) -> List[int]:
 def main(argv: List[str] | None = None) -> int:
     protocol = common.load_protocol()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", type=Path, default=common.ROOT / "target/peers/results")
+    ap.add_argument("--out", type=Path, default=common.ROOT / "results/peers")
     ap.add_argument("--maps", nargs="+", default=protocol["common"]["maps"])
     ap.add_argument("--seeds", type=parse_seeds, default=protocol["common"]["seeds"])
     ap.add_argument("--planners", nargs="+", default=protocol["pmcts"]["planners"])

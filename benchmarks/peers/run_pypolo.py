@@ -3,7 +3,7 @@
 Run with the PyPolo venv's interpreter from the project root, e.g.::
 
     target/peers/pypolo/venv/bin/python benchmarks/peers/run_pypolo.py \\
-        --out target/peers/results --maps N17E073 N43W080 N45W123 N47W124 \\
+        --out results/peers --maps N17E073 N43W080 N45W123 N47W124 \\
         --seeds 0-9 --runs myopic-rbf myopic-ak
 
 Each run is one mission of ``experiments/main.py`` of the fetched copy of

@@ -3,9 +3,9 @@
 Run with the SGP-Tools venv's interpreter from the project root, e.g.::
 
     target/peers/sgptools/venv/bin/python benchmarks/peers/run_sgptools.py published \\
-        --out target/peers/results --maps N17E073 --methods ContinuousSGP
+        --out results/peers --maps N17E073 --methods ContinuousSGP
     target/peers/sgptools/venv/bin/python benchmarks/peers/run_sgptools.py common \\
-        --out target/peers/results --maps N17E073 N43W080 N45W123 N47W124 --seeds 0-9 \\
+        --out results/peers --maps N17E073 N43W080 N45W123 N47W124 --seeds 0-9 \\
         --methods ContinuousSGP
 
 Mode ``published`` (protocol.toml [sgptools]) is IPP.py's single-robot, point-sensing
@@ -507,8 +507,8 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
                                 epilog="Modes: 'published' (protocol.toml [sgptools]) and "
                                        "'common' ([sgptools.at_common_budget]).")
     p.add_argument("mode", choices=("published", "common"))
-    p.add_argument("--out", type=Path, default=common.ROOT / "target" / "peers" / "results",
-                   help="results root (default target/peers/results)")
+    p.add_argument("--out", type=Path, default=common.ROOT / "results" / "peers",
+                   help="results root (default results/peers)")
     p.add_argument("--maps", nargs="+", default=protocol["common"]["maps"])
     p.add_argument("--methods", nargs="+", default=None,
                    help=f"published: any of {', '.join(IPP_METHODS)} (default "
