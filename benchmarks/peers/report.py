@@ -7,7 +7,8 @@ Writes ``report.md`` (the tables of docs/peers.md: final scores with 95% interva
 seeds, paired differences against Pareto MCTS, planning time per decision and per mission from the
 separate timing pass in ``--timing``, protocol amendment 5),
 ``final.csv``, ``curves.csv`` and the figures ``rmse_samples.png`` and ``rmse_distance.png``
-(RMSE against samples and against distance driven, one panel per map). Only runs of the common
+(RMSE against samples and against distance driven, one panel per map) and ``paths_seed0.png``
+(every method's path on seed 0 over each map). Only runs of the common
 protocol enter the tables; SGP-Tools' published runs (its own protocol) get their own table.
 """
 
@@ -90,6 +91,46 @@ def final_table(runs, maps, methods, samples: int) -> Tuple[List[str], List[List
             rows.append([m, method, len(finals)] + [c[0] for c in cells] + [c[1] for c in cells]
                         + [dist[0]])
     return lines, rows
+
+
+def rmse_at_distance(run: Dict[str, Any], distance: float) -> float | None:
+    """RMSE at ``distance`` driven, linear between the curve's rows (None if not reached)."""
+    rows = [r for r in run["curve"] if r.get("distance") is not None]
+    for a, b in zip(rows, rows[1:]):
+        if a["distance"] <= distance <= b["distance"]:
+            if b["distance"] == a["distance"]:
+                return float(b["rmse"])
+            t = (distance - a["distance"]) / (b["distance"] - a["distance"])
+            return float(a["rmse"] + t * (b["rmse"] - a["rmse"]))
+    return None
+
+
+def distance_table(runs, maps, methods, step: float = 50.0) -> List[str]:
+    """RMSE at the same distance driven: per map, the largest multiple of ``step`` that every
+    run of every method reaches (fixed by the runs' lengths, not by their scores)."""
+    lines = ["| map | distance | method | seeds | RMSE | samples then (mean) |",
+             "|---|---|---|---|---|---|"]
+    for m in maps:
+        ends = [max((r["distance"] for r in run["curve"] if r.get("distance") is not None),
+                    default=0.0)
+                for method in methods for run in runs.get((m, method), {}).values()]
+        if not ends:
+            continue
+        d = math.floor(min(ends) / step) * step
+        if d <= 0:
+            continue
+        for method in methods:
+            by_seed = runs.get((m, method), {})
+            vals = [rmse_at_distance(r, d) for r in by_seed.values()]
+            vals = [v for v in vals if v is not None]
+            if not vals:
+                continue
+            counts = [np.interp(d, [r["distance"] for r in run["curve"] if r.get("distance") is not None],
+                                [r["samples"] for r in run["curve"] if r.get("distance") is not None])
+                      for run in by_seed.values()]
+            mu, h, n = interval(vals)
+            lines.append(f"| {m} | {d:.0f} | {method} | {n} | {fmt(mu, h)} | {np.mean(counts):.0f} |")
+    return lines
 
 
 def paired_table(runs, maps, methods, samples: int) -> List[str]:
@@ -199,6 +240,44 @@ def figure(data, maps, methods, key: str, path: Path) -> None:
     plt.close(fig)
 
 
+def paths_figure(runs, protocol: Dict[str, Any], maps, methods, seed: int, path: Path) -> None:
+    """Every method's driven path on seed ``seed`` over each map's truth (rows: methods)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    shown = [meth for meth in methods if any((m, meth) in runs and seed in runs[(m, meth)]
+                                             for m in maps)]
+    if not shown:
+        return
+    pilot = common.bezier_pilot(protocol["common"]["task_extent"],
+                                protocol["common"]["pilot_samples"])
+    fig, axes = plt.subplots(len(shown), len(maps), figsize=(2.6 * len(maps), 2.6 * len(shown)),
+                             squeeze=False)
+    for j, m in enumerate(maps):
+        terrain = common.Terrain.load(protocol, m)
+        for i, meth in enumerate(shown):
+            ax = axes[i][j]
+            ax.imshow(terrain.matrix, origin="lower", extent=terrain.extent, cmap="gray")
+            run = runs.get((m, meth), {}).get(seed)
+            if run is not None and run["path"]:
+                pts = np.asarray(run["path"], dtype=float).reshape(-1, 2)
+                pts = pts[: protocol["common"]["samples"] - len(pilot)]
+                ax.plot(pts[:, 0], pts[:, 1], ".-", ms=1.5, lw=0.5, color="tab:orange")
+            ax.plot(pilot[:, 0], pilot[:, 1], ".", ms=1.5, color="tab:cyan")
+            ax.set_xlim(terrain.extent[0], terrain.extent[1])
+            ax.set_ylim(terrain.extent[2], terrain.extent[3])
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if i == 0:
+                ax.set_title(m, fontsize=9)
+            if j == 0:
+                ax.set_ylabel(meth, fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def published_sgptools(results: Path) -> List[str]:
     """SGP-Tools under its own protocol: RMSE (grey levels) and planning time per waypoint count."""
     runs = load(results, "published")
@@ -277,18 +356,22 @@ def main(argv: List[str] | None = None) -> int:
                 w.writerow([key[0], key[1], int(x[i]), dist[i], mu[i], h[i]])
     figure(by_samples, maps, methods, "samples", args.out / "rmse_samples.png")
     figure(by_distance, maps, methods, "distance", args.out / "rmse_distance.png")
+    paths_figure(runs, protocol, maps, methods, 0, args.out / "paths_seed0.png")
     cpus = sorted({r.get("cpu", "?") for by_seed in runs.values() for r in by_seed.values()})
     report = ["# Peer comparison: tables", "",
               f"Runs of the common protocol from `{args.results}`; CPU: {', '.join(cpus)}.", "",
               f"## Final scores at {samples} samples (mean ± 95% interval over seeds)", "",
               *final_lines, "", "## Paired by seed: final RMSE against Pareto MCTS's", "",
               *paired_table(runs, maps, methods, samples), "",
+              "## At the same distance driven (RMSE, mean ± 95% interval)", "",
+              *distance_table(runs, maps, methods), "",
               "## Planning time (the timing pass)", "", *timing_section(args.timing), "",
               "## Cross-fitting: each method's samples under each model (RMSE, seeds in brackets)", "",
               *crossfit_table(args.results, maps), "", "## SGP-Tools under its own protocol", "",
               *published_sgptools(args.results), ""]
     (args.out / "report.md").write_text("\n".join(report))
-    print(f"wrote {args.out}/report.md, final.csv, curves.csv, rmse_samples.png, rmse_distance.png")
+    print(f"wrote {args.out}/report.md, final.csv, curves.csv, rmse_samples.png, rmse_distance.png, "
+          "paths_seed0.png")
     return 0
 
 
