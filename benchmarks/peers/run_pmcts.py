@@ -73,7 +73,7 @@ class Mission:
     """One pmcts mission: the planner, the terrain, the readings and the scores so far."""
 
     def __init__(self, protocol: Dict[str, Any], map_name: str, seed: int, planner: str,
-                 samples: int, iterations: int | None):
+                 samples: int, iterations: int | None, variant: Dict[str, Any] | None = None):
         c = protocol["common"]
         self.terrain = common.Terrain.load(protocol, map_name)
         self.grid = common.evaluation_grid(protocol)
@@ -87,6 +87,11 @@ class Mission:
         mission = mission_settings(protocol, samples)
         if iterations is not None:
             mission["search"] = {"iterations": iterations}
+        variant = variant or {}
+        if variant.get("kernel") is not None:
+            mission["gp"]["kernel"] = variant["kernel"]
+        if variant.get("sampling_interval") is not None:
+            mission["robot"]["sampling_interval"] = variant["sampling_interval"]
         rows, cols = protocol["pmcts"]["planning_grid"]
         self.planner = pmcts.Planner(mission=mission, planner=planner_settings(protocol, planner),
                                      area=tuple(c["task_extent"]), planning_shape=(rows, cols),
@@ -96,9 +101,9 @@ class Mission:
         self.path: List[List[float]] = [list(pilot[-1])]
         self.driven = 0.0
         self.scoring = 0.0
-        self.run = common.Run("pmcts", planner, map_name, seed, "common")
+        self.run = common.Run("pmcts", method_name(planner, variant), map_name, seed, "common")
         self.run.notes = {"mission": self.planner.mission, "planner": self.planner.planner,
-                          "samples": samples, "motions": {}}
+                          "samples": samples, "motions": {}, "variant": variant}
         self.score()
 
     def score(self) -> None:
@@ -141,6 +146,18 @@ class Mission:
         self.run.path = self.path[1:]
 
 
+def method_name(planner: str, variant: Dict[str, Any] | None) -> str:
+    """The run's method: the planner, and the isolation variant if any (protocol amendment 8),
+    e.g. ``pareto_mcts-matern32`` or ``pareto_mcts-interval0.55``."""
+    variant = variant or {}
+    name = planner
+    if variant.get("kernel") is not None:
+        name += f"-{variant['kernel']}"
+    if variant.get("sampling_interval") is not None:
+        name += f"-interval{variant['sampling_interval']:g}"
+    return name
+
+
 def parse_seeds(text: str) -> List[int]:
     """``"0-9"`` or ``"0,3,5"``."""
     if "-" in text:
@@ -160,19 +177,28 @@ def main(argv: List[str] | None = None) -> int:
                     help="samples of a mission, pilot included (smoke runs only; default 700)")
     ap.add_argument("--iterations", type=int, default=None,
                     help="search iterations a decision (default: the mission's default)")
+    ap.add_argument("--kernel", choices=["rbf", "matern12", "matern32", "matern52"],
+                    default=None, help="isolation variant: the GP's kernel (amendment 8)")
+    ap.add_argument("--sampling-interval", type=float, default=None,
+                    help="isolation variant: units between readings (amendment 8; default 1.1)")
     args = ap.parse_args(argv)
+    variant = {"kernel": args.kernel, "sampling_interval": args.sampling_interval}
+    if all(v is None for v in variant.values()):
+        variant = None
     common.pin_to_one_core()
     # Seed by seed over the maps, so that a run cut short still covers every map.
     for seed in args.seeds:
         for map_name in args.maps:
             for planner in args.planners:
-                if common.done(args.out, "pmcts", "common", map_name, planner, seed):
+                method = method_name(planner, variant)
+                if common.done(args.out, "pmcts", "common", map_name, method, seed):
                     continue
-                m = Mission(protocol, map_name, seed, planner, args.samples, args.iterations)
+                m = Mission(protocol, map_name, seed, planner, args.samples, args.iterations,
+                            variant)
                 m.drive()
                 path = common.write_run(args.out, m.run)
                 last = m.run.curve[-1]
-                print(f"{map_name} seed {seed} {planner}: rmse {last['rmse']:.2f} at "
+                print(f"{map_name} seed {seed} {method}: rmse {last['rmse']:.2f} at "
                       f"{last['samples']} samples, {last['distance']:.1f} units, "
                       f"{m.run.mission_seconds:.1f} s -> {path}", flush=True)
     return 0
