@@ -10,8 +10,9 @@ planner) and "what the model makes of them" (the kernel and its training) separa
     target/peers/pypolo/venv/bin/python benchmarks/peers/crossfit.py --model pypolo-ak
 
 Readings: the truth at the sampled positions plus the common noise, drawn from
-``RandomState(seed)`` pilot first and then the path in its order. For pmcts's missions these
-are the readings the robot took, value for value; PyPolo's robot drew candidates from the same
+``RandomState(seed)`` pilot first and then the path in its order. For pmcts's and SGP-Tools'
+missions these are the readings the robot took, value for value (an SGP-Tools run file holds
+its waypoints; its samples are rebuilt from them, ``sgptools_samples``); PyPolo's robot drew candidates from the same
 stream between readings, so for its missions the noise is a fresh draw of the same law.
 
 ``pmcts-rbf``: ``pmcts.GaussianProcess`` with the planner's GP settings (run_pmcts.py) and one
@@ -41,12 +42,36 @@ import numpy as np  # noqa: E402
 SOURCES = ("pmcts/pareto_mcts", "pmcts/information_mcts", "pypolo/myopic-ak", "pypolo/myopic-rbf")
 
 
+def sgptools_samples(run: Dict[str, Any], task_extent) -> np.ndarray:
+    """The sample positions of an SGP-Tools common-budget run, whose file holds its waypoints:
+    ``IPPTransform.expand`` at the run's sampling rate (points evenly spaced along each segment,
+    its ends included; checked against SGP-Tools' own to 4e-15), each joint once and the start
+    dropped, as run_sgptools.py takes them, read at the nearest point of the task extent."""
+    waypoints = np.asarray(run["path"], dtype=float).reshape(-1, 2)
+    rate = int(run["notes"]["settings"]["sampling_rate"])
+    a, b = waypoints[:-1], waypoints[1:]
+    if np.any(np.all(a == b, axis=1)):
+        raise ValueError(f"{run['map']} seed {run['seed']}: a segment of length 0 (the harness "
+                         "samples its joint once); not reconstructed")
+    k = np.arange(1, rate)[None, :, None] / (rate - 1)
+    samples = (a[:, None, :] + (b - a)[:, None, :] * k).reshape(-1, 2)
+    if len(samples) != run["notes"]["path_samples"]:
+        raise ValueError(f"{len(samples)} samples reconstructed, the run took "
+                         f"{run['notes']['path_samples']}")
+    xmin, xmax, ymin, ymax = task_extent
+    return np.column_stack((np.clip(samples[:, 0], xmin, xmax), np.clip(samples[:, 1], ymin, ymax)))
+
+
 def samples_of(protocol: Dict[str, Any], terrain: common.Terrain,
                run: Dict[str, Any]) -> Tuple[np.ndarray, np.ndarray, List[int]]:
     """Positions, readings and the batches (sizes after the pilot) of a finished mission."""
     c = protocol["common"]
     pilot = common.bezier_pilot(c["task_extent"], c["pilot_samples"])
-    path = np.asarray(run["path"], dtype=float).reshape(-1, 2)[: c["samples"] - len(pilot)]
+    if run["peer"] == "sgptools":
+        path = sgptools_samples(run, c["task_extent"])
+    else:
+        path = np.asarray(run["path"], dtype=float).reshape(-1, 2)
+    path = path[: c["samples"] - len(pilot)]
     rng = np.random.RandomState(run["seed"])
     readings = np.concatenate([terrain.sense(pilot, rng, c["noise_std"]),
                                terrain.sense(path, rng, c["noise_std"])])
