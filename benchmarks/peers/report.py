@@ -33,6 +33,7 @@ T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2
         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
         2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
 REFERENCE = "pmcts/pareto_mcts"
+AK = "pypolo/myopic-ak"
 
 
 def interval(values: List[float]) -> Tuple[float, float, int]:
@@ -105,20 +106,28 @@ def rmse_at_distance(run: Dict[str, Any], distance: float) -> float | None:
     return None
 
 
-def distance_table(runs, maps, methods, step: float = 50.0) -> List[str]:
-    """RMSE at the same distance driven: per map, the largest multiple of ``step`` that every
-    run of every method reaches (fixed by the runs' lengths, not by their scores)."""
-    lines = ["| map | distance | method | seeds | RMSE | samples then (mean) |",
-             "|---|---|---|---|---|---|"]
+def common_distances(runs, maps, methods, step: float = 50.0) -> Dict[str, float]:
+    """Per map, the largest multiple of ``step`` that every run of every method in ``methods``
+    reaches: the distance at which the report compares them (fixed by the runs' lengths, not by
+    their scores)."""
+    out = {}
     for m in maps:
         ends = [max((r["distance"] for r in run["curve"] if r.get("distance") is not None),
                     default=0.0)
                 for method in methods for run in runs.get((m, method), {}).values()]
-        if not ends:
+        if ends and math.floor(min(ends) / step) * step > 0:
+            out[m] = math.floor(min(ends) / step) * step
+    return out
+
+
+def distance_table(runs, maps, methods, distances: Dict[str, float]) -> List[str]:
+    """RMSE at the same distance driven, ``distances[map]`` (``common_distances``)."""
+    lines = ["| map | distance | method | seeds | RMSE | samples then (mean) |",
+             "|---|---|---|---|---|---|"]
+    for m in maps:
+        if m not in distances:
             continue
-        d = math.floor(min(ends) / step) * step
-        if d <= 0:
-            continue
+        d = distances[m]
         for method in methods:
             by_seed = runs.get((m, method), {})
             vals = [rmse_at_distance(r, d) for r in by_seed.values()]
@@ -133,15 +142,26 @@ def distance_table(runs, maps, methods, step: float = 50.0) -> List[str]:
     return lines
 
 
-def paired_table(runs, maps, methods, samples: int) -> List[str]:
-    """Differences of final RMSE, method minus Pareto MCTS, paired by seed."""
-    lines = ["| map | method | pairs | RMSE − Pareto MCTS's | method better in |",
+def variant_of(method: str) -> str | None:
+    """The base planner of an isolation run (protocol amendment 8: ``pmcts/<planner>-<variant>``),
+    or None for a method of the comparison itself."""
+    peer, name = method.split("/", 1)
+    if peer != "pmcts" or "-" not in name:
+        return None
+    return f"pmcts/{name.split('-', 1)[0]}"
+
+
+def paired_table(runs, maps, methods, samples: int, reference=None) -> List[str]:
+    """Differences of final RMSE, method minus the reference's (Pareto MCTS, or for each
+    isolation run its base planner when ``reference`` is ``variant_of``), paired by seed."""
+    lines = ["| map | method | pairs | RMSE − the reference's | method better in |",
              "|---|---|---|---|---|"]
     for m in maps:
-        ref = runs.get((m, REFERENCE), {})
         for method in methods:
-            if method == REFERENCE:
+            ref_name = REFERENCE if reference is None else reference(method)
+            if method == ref_name or ref_name is None:
                 continue
+            ref = runs.get((m, ref_name), {})
             other = runs.get((m, method), {})
             diffs = []
             for seed in sorted(set(ref) & set(other)):
@@ -337,8 +357,12 @@ def main(argv: List[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     runs = load(args.results, "common")
     maps = [m for m in protocol["common"]["maps"] if any(k[0] == m for k in runs)]
-    methods = sorted({k[1] for k in runs}, key=lambda s: (not s.startswith("pmcts"), s))
+    every = sorted({k[1] for k in runs}, key=lambda s: (not s.startswith("pmcts"), s))
+    methods = [meth for meth in every if variant_of(meth) is None]
+    variants = [meth for meth in every if variant_of(meth) is not None]
+    bases = sorted({variant_of(v) for v in variants})
     samples = protocol["common"]["samples"]
+    distances = common_distances(runs, maps, every)
     final_lines, final_rows = final_table(runs, maps, methods, samples)
     with open(args.out / "final.csv", "w", newline="") as f:
         w = csv.writer(f)
@@ -364,7 +388,17 @@ def main(argv: List[str] | None = None) -> int:
               *final_lines, "", "## Paired by seed: final RMSE against Pareto MCTS's", "",
               *paired_table(runs, maps, methods, samples), "",
               "## At the same distance driven (RMSE, mean ± 95% interval)", "",
-              *distance_table(runs, maps, methods), "",
+              "Per map, the largest multiple of 50 units that every run of every method, the "
+              "isolation runs' included, reaches.", "",
+              *distance_table(runs, maps, methods, distances), "",
+              "## Isolation runs in pmcts's loop (protocol amendment 8)", "",
+              "Final scores:", "", *final_table(runs, maps, bases + variants, samples)[0], "",
+              "Paired by seed against the same planner with the defaults:", "",
+              *paired_table(runs, maps, variants, samples, variant_of), "",
+              "Against PyPolo's AK robot, paired by seed:", "",
+              *paired_table(runs, maps, variants, samples, lambda _: AK), "",
+              "At the same distance driven (as above):", "",
+              *distance_table(runs, maps, bases + variants + [AK], distances), "",
               "## Planning time (the timing pass)", "", *timing_section(args.timing), "",
               "## Cross-fitting: each method's samples under each model (RMSE, seeds in brackets)", "",
               *crossfit_table(args.results, maps), "", "## SGP-Tools under its own protocol", "",
