@@ -315,11 +315,56 @@ def published_sgptools(results: Path) -> List[str]:
     return lines
 
 
+def crossfit_paired(results: Path, runs, maps: List[str], samples: int) -> List[str]:
+    """PyPolo's AK model on another method's samples minus PyPolo's AK robot's own final RMSE,
+    paired by seed: the part of AK's lead that where its samples are explains."""
+    lines = ["| map | AK model on the samples of | pairs | RMSE − the AK robot's own | "
+             "lower in |", "|---|---|---|---|---|"]
+    for m in maps:
+        own = runs.get((m, AK), {})
+        per_source: Dict[str, List[float]] = defaultdict(list)
+        for path in sorted(results.glob(f"crossfit/pypolo-ak/{m}/*.json")):
+            with open(path) as f:
+                d = json.load(f)
+            row = row_at(own[d["seed"]], samples) if d["seed"] in own else None
+            if row is not None:
+                per_source[d["source"]].append(d["rmse"] - row["rmse"])
+        for source, diffs in sorted(per_source.items()):
+            mu, h, n = interval(diffs)
+            lines.append(f"| {m} | {source} | {n} | {fmt(mu, h)} | {sum(x < 0 for x in diffs)} of {n} |")
+    return lines
+
+
+def published_compact(results: Path, counts=(10, 20, 50, 100)) -> List[str]:
+    """SGP-Tools' two required methods side by side at GreedySGP's waypoint counts."""
+    runs = load(results, "published")
+    cell: Dict[Tuple[str, str, int], List[Dict[str, Any]]] = defaultdict(list)
+    for (m, method), by_seed in runs.items():
+        for r in by_seed.values():
+            for row in r["curve"]:
+                cell[(m, method, row.get("waypoints", row["samples"]))].append(row)
+    maps = sorted({k[0] for k in cell})
+    lines = ["| map | waypoints | ContinuousSGP RMSE | its planning (s) | GreedySGP RMSE | "
+             "its planning (s) |", "|---|---|---|---|---|---|"]
+    for m in maps:
+        for n in counts:
+            row = [m, str(n)]
+            for method in ("sgptools/ContinuousSGP", "sgptools/GreedySGP"):
+                rows = cell.get((m, method, n), [])
+                rm = interval([r["rmse"] for r in rows])
+                tm = interval([r.get("ipp_seconds") for r in rows])
+                row += [f"{fmt(rm[0], rm[1])} ({rm[2]})" if rows else "-",
+                        fmt(tm[0], tm[1], 1) if rows else "-"]
+            lines.append("| " + " | ".join(row) + " |")
+    return lines
+
+
 def crossfit_table(results: Path, maps: List[str]) -> List[str]:
     """Final RMSE of each method's samples under each model (crossfit.py), mean ± 95% interval."""
     cells: Dict[Tuple[str, str, str], List[float]] = defaultdict(list)
     own: Dict[Tuple[str, str], List[float]] = defaultdict(list)
     scales: Dict[Tuple[str, str], List[float]] = defaultdict(list)
+    hyper: Dict[Tuple[str, str], List[Dict[str, Any]]] = defaultdict(list)
     for path in sorted(results.glob("crossfit/*/*/*.json")):
         with open(path) as f:
             d = json.load(f)
@@ -328,12 +373,17 @@ def crossfit_table(results: Path, maps: List[str]) -> List[str]:
             own[(d["map"], d["source"])].append(d["source_rmse"])
             if d.get("hyperparameters"):
                 scales[(d["map"], d["source"])].append(d["hyperparameters"]["length_scale"])
+                hyper[(d["map"], d["source"])].append(d["hyperparameters"])
     models = sorted({k[2] for k in cells})
     if not models:
         return ["(no cross-fitted runs)"]
+    import pmcts  # the noise variance's upper bound that crossfit.py keeps: the mission default's
+
+    noise_upper = pmcts.Planner().mission["gp"]["noise_variance_bounds"][1]
     lines = ["| map | samples of | the mission's own map | " + " | ".join(models)
-             + " | pmcts-rbf's length scale (median, range) |",
-             "|---|---|---|" + "---|" * len(models) + "---|"]
+             + " | pmcts-rbf's length scale (median, range) | its refits at a bound: length "
+             "scale at the lower, noise at the upper |",
+             "|---|---|---|" + "---|" * len(models) + "---|---|"]
     for m in maps:
         for source in sorted({k[1] for k in cells if k[0] == m}):
             row = [fmt(*interval(own.get((m, source), []))[:2])]
@@ -342,6 +392,10 @@ def crossfit_table(results: Path, maps: List[str]) -> List[str]:
                 row.append(f"{fmt(mu, h)} ({n})" if n else "-")
             ls = scales.get((m, source), [])
             row.append(f"{np.median(ls):.2f} ({min(ls):.2f}-{max(ls):.2f})" if ls else "-")
+            hs = hyper.get((m, source), [])
+            low = sum(h["length_scale"] <= h["length_scale_bounds"][0] * (1 + 1e-3) for h in hs)
+            high = sum(h["noise_variance"] >= noise_upper * (1 - 1e-3) for h in hs)
+            row.append(f"{low} / {high} of {len(hs)}" if hs else "-")
             lines.append(f"| {m} | {source} | " + " | ".join(row) + " |")
     return lines
 
@@ -401,7 +455,11 @@ def main(argv: List[str] | None = None) -> int:
               *distance_table(runs, maps, bases + variants + [AK], distances), "",
               "## Planning time (the timing pass)", "", *timing_section(args.timing), "",
               "## Cross-fitting: each method's samples under each model (RMSE, seeds in brackets)", "",
-              *crossfit_table(args.results, maps), "", "## SGP-Tools under its own protocol", "",
+              *crossfit_table(args.results, maps), "",
+              "PyPolo's AK model on other methods' samples against PyPolo's AK robot, paired by seed:",
+              "", *crossfit_paired(args.results, runs, maps, samples), "", "## SGP-Tools under its own protocol", "",
+              "At GreedySGP's waypoint counts (RMSE in grey levels, repeats in brackets):", "",
+              *published_compact(args.results), "", "Every waypoint count:", "",
               *published_sgptools(args.results), ""]
     (args.out / "report.md").write_text("\n".join(report))
     print(f"wrote {args.out}/report.md, final.csv, curves.csv, rmse_samples.png, rmse_distance.png, "
