@@ -36,6 +36,14 @@ REFERENCE = "pmcts/pareto_mcts"
 AK = "pypolo/myopic-ak"
 
 
+def shown(path: Path) -> str:
+    """``path`` relative to the project root when it lies inside it (the report's text)."""
+    try:
+        return str(path.resolve().relative_to(common.ROOT))
+    except ValueError:
+        return str(path)
+
+
 def interval(values: List[float]) -> Tuple[float, float, int]:
     """Mean and half-width of the 95% t interval."""
     v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
@@ -74,8 +82,8 @@ def fmt(mean: float, half: float, digits: int = 2) -> str:
 
 
 def final_table(runs, maps, methods, samples: int) -> Tuple[List[str], List[List[Any]]]:
-    lines = ["| map | method | seeds | RMSE | SMSE | NLPD | MSLL | distance |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| map | method | seeds | RMSE | SMSE | NLPD | MSLL | distance | planning a mission "
+             "(s; scoring runs, two at a time) |", "|---|---|---|---|---|---|---|---|---|"]
     rows = []
     for m in maps:
         for method in methods:
@@ -86,9 +94,10 @@ def final_table(runs, maps, methods, samples: int) -> Tuple[List[str], List[List
                 continue
             cells = [interval([f.get(k) for f in finals]) for k in ("rmse", "smse", "nlpd", "msll")]
             dist = interval([f.get("distance") for f in finals])
+            plan = float(np.mean([planning_seconds(r) for r in by_seed.values()]))
             lines.append(f"| {m} | {method} | {len(finals)} | " + " | ".join(
                 fmt(mu, h, 3 if k == 1 else 2) for k, (mu, h, _) in enumerate(cells))
-                + f" | {fmt(dist[0], dist[1], 0)} |")
+                + f" | {fmt(dist[0], dist[1], 0)} | {plan:.1f} |")
             rows.append([m, method, len(finals)] + [c[0] for c in cells] + [c[1] for c in cells]
                         + [dist[0]])
     return lines, rows
@@ -176,12 +185,27 @@ def paired_table(runs, maps, methods, samples: int, reference=None) -> List[str]
     return lines
 
 
+def planning_seconds(run: Dict[str, Any]) -> float:
+    """A mission's time without the scoring on the evaluation grid: pmcts's harness leaves the
+    scoring out of ``mission_seconds``; PyPolo's main.py evaluates inside its loop, so its
+    harness records the loop without it in the notes; SGP-Tools' common mode plans once, and its
+    ``mission_seconds`` adds the map fits that score it."""
+    notes = run.get("notes", {})
+    if "mission_seconds_without_eval" in notes:
+        return float(notes["mission_seconds_without_eval"])
+    if run["peer"] == "sgptools":
+        return float(sum(run["decision_seconds"]))
+    return float(run["mission_seconds"])
+
+
 def timing_table(runs, methods) -> List[str]:
     lines = ["| method | missions | decisions a mission | per decision, median (s) | "
-             "per decision, mean (s) | per mission (s) |", "|---|---|---|---|---|---|"]
+             "per decision, mean (s) | per mission, without the scoring (s) | "
+             "per mission, as recorded (s) |", "|---|---|---|---|---|---|---|"]
     for method in methods:
         per_decision: List[float] = []
         missions: List[float] = []
+        planning: List[float] = []
         counts: List[int] = []
         for (m, meth), by_seed in runs.items():
             if meth != method:
@@ -189,13 +213,15 @@ def timing_table(runs, methods) -> List[str]:
             for r in by_seed.values():
                 per_decision.extend(r["decision_seconds"])
                 missions.append(r["mission_seconds"])
+                planning.append(planning_seconds(r))
                 counts.append(len(r["decision_seconds"]))
         if not missions:
             continue
         mu, h, _ = interval(missions)
+        pu, ph, _ = interval(planning)
         lines.append(f"| {method} | {len(missions)} | {np.mean(counts):.0f} | "
                      f"{np.median(per_decision):.4g} | {np.mean(per_decision):.4g} | "
-                     f"{fmt(mu, h, 1)} |")
+                     f"{fmt(pu, ph, 1)} | {fmt(mu, h, 1)} |")
     return lines
 
 
@@ -203,11 +229,11 @@ def timing_section(timing: Path) -> List[str]:
     """The timing table of the separate timing pass (protocol amendment 5), with its CPU."""
     runs = load(timing, "common")
     if not runs:
-        return [f"(no timing pass in `{timing}`)"]
+        return [f"(no timing pass in `{shown(timing)}`)"]
     methods = sorted({k[1] for k in runs}, key=lambda s: (not s.startswith("pmcts"), s))
     cpus = sorted({r.get("cpu", "?") for by_seed in runs.values() for r in by_seed.values()})
     keys = sorted({(k[0], s) for k, by_seed in runs.items() for s in by_seed})
-    return [f"From `{timing}`: {', '.join(cpus)}; missions {keys[0][0]} seeds "
+    return [f"From `{shown(timing)}`: {', '.join(cpus)}; missions {keys[0][0]} seeds "
             f"{', '.join(str(s) for s in sorted({k[1] for k in keys}))}.", "",
             *timing_table(runs, methods)]
 
@@ -278,7 +304,9 @@ def paths_figure(runs, protocol: Dict[str, Any], maps, methods, seed: int, path:
         terrain = common.Terrain.load(protocol, m)
         for i, meth in enumerate(shown):
             ax = axes[i][j]
-            ax.imshow(terrain.matrix, origin="lower", extent=terrain.extent, cmap="gray")
+            # Every third cell: the figure is for the paths, and stays small in the docs.
+            ax.imshow(terrain.matrix[::3, ::3], origin="lower", extent=terrain.extent,
+                      cmap="gray")
             run = runs.get((m, meth), {}).get(seed)
             if run is not None and run["path"]:
                 pts = np.asarray(run["path"], dtype=float).reshape(-1, 2)
@@ -294,8 +322,12 @@ def paths_figure(runs, protocol: Dict[str, Any], maps, methods, seed: int, path:
             if j == 0:
                 ax.set_ylabel(meth, fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
+    # 28 terrain panels in true colour come to about 2 MB; 64 colours keep it readable at 0.6 MB.
+    from PIL import Image  # matplotlib's own dependency
+
+    Image.open(path).convert("RGB").quantize(colors=64).save(path, optimize=True)
 
 
 def published_sgptools(results: Path) -> List[str]:
@@ -437,13 +469,13 @@ def main(argv: List[str] | None = None) -> int:
     paths_figure(runs, protocol, maps, methods, 0, args.out / "paths_seed0.png")
     cpus = sorted({r.get("cpu", "?") for by_seed in runs.values() for r in by_seed.values()})
     report = ["# Peer comparison: tables", "",
-              f"Runs of the common protocol from `{args.results}`; CPU: {', '.join(cpus)}.", "",
+              f"Runs of the common protocol from `{shown(args.results)}`; CPU: {', '.join(cpus)}.", "",
               f"## Final scores at {samples} samples (mean ± 95% interval over seeds)", "",
               *final_lines, "", "## Paired by seed: final RMSE against Pareto MCTS's", "",
               *paired_table(runs, maps, methods, samples), "",
               "## At the same distance driven (RMSE, mean ± 95% interval)", "",
-              "Per map, the largest multiple of 50 units that every run of every method, the "
-              "isolation runs' included, reaches.", "",
+              "Per map, the largest multiple of 50 units that every run of every method",
+              "(the isolation runs' included) reaches.", "",
               *distance_table(runs, maps, methods, distances), "",
               "## Isolation runs in pmcts's loop (protocol amendment 8)", "",
               "Final scores:", "", *final_table(runs, maps, bases + variants, samples)[0], "",

@@ -225,7 +225,9 @@ pub use pmcts_gp::KernelKind;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GpConfig {
-    /// Covariance function.
+    /// Covariance function. The default, the RBF, models a smooth field; for a rough one, such
+    /// as terrain or bathymetry, `Matern12` gave clearly better maps in the comparison with
+    /// PyPolo and SGP-Tools on four terrain maps (`docs/peers.md`, "What the winners do").
     pub kernel: KernelKind,
     /// Initial signal variance.
     pub signal_variance: f64,
