@@ -225,9 +225,11 @@ pub use pmcts_gp::KernelKind;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GpConfig {
-    /// Covariance function. The default, the RBF, models a smooth field; for a rough one, such
-    /// as terrain or bathymetry, `Matern12` gave clearly better maps in the comparison with
-    /// PyPolo and SGP-Tools on four terrain maps (`docs/peers.md`, "What the winners do").
+    /// Covariance function.
+    ///
+    /// The default, the RBF, models a smooth field. For a rough one, such as terrain, `Matern12`
+    /// gave a lower RMSE on each of four terrain maps (by 0.9 to 3.7 grey levels, as good as
+    /// PyPolo's attentive kernel) in the comparison with PyPolo and SGP-Tools (`docs/peers.md`).
     pub kernel: KernelKind,
     /// Initial signal variance.
     pub signal_variance: f64,
