@@ -12,8 +12,9 @@ planner) and "what the model makes of them" (the kernel and its training) separa
 Readings: the truth at the sampled positions plus the common noise, drawn from
 ``RandomState(seed)`` pilot first and then the path in its order. For pmcts's and SGP-Tools'
 missions these are the readings the robot took, value for value (an SGP-Tools run file holds
-its waypoints; its samples are rebuilt from them, ``sgptools_samples``); PyPolo's robot drew candidates from the same
-stream between readings, so for its missions the noise is a fresh draw of the same law.
+its waypoints; its samples are rebuilt from them, ``sgptools_samples``); PyPolo's robot drew
+candidates from the same stream between readings, so for its missions the noise is a fresh draw
+of the same law.
 
 ``pmcts-rbf``: ``pmcts.GaussianProcess`` with the planner's GP settings (run_pmcts.py) and one
 hyperparameter fit of the planner's refit rule on all samples. ``pypolo-<kernel>``: PyPolo's

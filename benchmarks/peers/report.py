@@ -103,15 +103,16 @@ def final_table(runs, maps, methods, samples: int) -> Tuple[List[str], List[List
     return lines, rows
 
 
-def rmse_at_distance(run: Dict[str, Any], distance: float) -> float | None:
-    """RMSE at ``distance`` driven, linear between the curve's rows (None if not reached)."""
+def at_distance(run: Dict[str, Any], distance: float, key: str = "rmse") -> float | None:
+    """The curve's ``key`` at ``distance`` driven, linear between its rows (None if the run
+    does not get that far)."""
     rows = [r for r in run["curve"] if r.get("distance") is not None]
     for a, b in zip(rows, rows[1:]):
         if a["distance"] <= distance <= b["distance"]:
             if b["distance"] == a["distance"]:
-                return float(b["rmse"])
+                return float(b[key])
             t = (distance - a["distance"]) / (b["distance"] - a["distance"])
-            return float(a["rmse"] + t * (b["rmse"] - a["rmse"]))
+            return float(a[key] + t * (b[key] - a[key]))
     return None
 
 
@@ -139,13 +140,11 @@ def distance_table(runs, maps, methods, distances: Dict[str, float]) -> List[str
         d = distances[m]
         for method in methods:
             by_seed = runs.get((m, method), {})
-            vals = [rmse_at_distance(r, d) for r in by_seed.values()]
-            vals = [v for v in vals if v is not None]
-            if not vals:
+            reached = [r for r in by_seed.values() if at_distance(r, d) is not None]
+            if not reached:
                 continue
-            counts = [np.interp(d, [r["distance"] for r in run["curve"] if r.get("distance") is not None],
-                                [r["samples"] for r in run["curve"] if r.get("distance") is not None])
-                      for run in by_seed.values()]
+            vals = [at_distance(r, d) for r in reached]
+            counts = [at_distance(r, d, "samples") for r in reached]
             mu, h, n = interval(vals)
             lines.append(f"| {m} | {d:.0f} | {method} | {n} | {fmt(mu, h)} | {np.mean(counts):.0f} |")
     return lines
