@@ -66,6 +66,11 @@ def load(results: Path, protocol: str) -> Dict[Tuple[str, str], Dict[int, Dict[s
     return runs
 
 
+def method_order(runs) -> List[str]:
+    """The methods of ``load``'s runs, pmcts's first, then by name."""
+    return sorted({k[1] for k in runs}, key=lambda s: (not s.startswith("pmcts"), s))
+
+
 def row_at(run: Dict[str, Any], samples: int) -> Dict[str, Any] | None:
     for row in run["curve"]:
         if row["samples"] == samples:
@@ -140,12 +145,12 @@ def distance_table(runs, maps, methods, distances: Dict[str, float]) -> List[str
         d = distances[m]
         for method in methods:
             by_seed = runs.get((m, method), {})
-            reached = [r for r in by_seed.values() if at_distance(r, d) is not None]
+            reached = [(at_distance(r, d), at_distance(r, d, "samples")) for r in by_seed.values()]
+            reached = [pair for pair in reached if pair[0] is not None]
             if not reached:
                 continue
-            vals = [at_distance(r, d) for r in reached]
-            counts = [at_distance(r, d, "samples") for r in reached]
-            mu, h, n = interval(vals)
+            mu, h, n = interval([rmse for rmse, _ in reached])
+            counts = [count for _, count in reached]
             lines.append(f"| {m} | {d:.0f} | {method} | {n} | {fmt(mu, h)} | {np.mean(counts):.0f} |")
     return lines
 
@@ -229,7 +234,7 @@ def timing_section(timing: Path) -> List[str]:
     runs = load(timing, "common")
     if not runs:
         return [f"(no timing pass in `{shown(timing)}`)"]
-    methods = sorted({k[1] for k in runs}, key=lambda s: (not s.startswith("pmcts"), s))
+    methods = method_order(runs)
     cpus = sorted({r.get("cpu", "?") for by_seed in runs.values() for r in by_seed.values()})
     keys = sorted({(k[0], s) for k, by_seed in runs.items() for s in by_seed})
     return [f"From `{shown(timing)}`: {', '.join(cpus)}; missions {keys[0][0]} seeds "
@@ -291,17 +296,17 @@ def paths_figure(runs, protocol: Dict[str, Any], maps, methods, seed: int, path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    shown = [meth for meth in methods if any((m, meth) in runs and seed in runs[(m, meth)]
-                                             for m in maps)]
-    if not shown:
+    rows = [meth for meth in methods if any((m, meth) in runs and seed in runs[(m, meth)]
+                                            for m in maps)]
+    if not rows:
         return
     pilot = common.bezier_pilot(protocol["common"]["task_extent"],
                                 protocol["common"]["pilot_samples"])
-    fig, axes = plt.subplots(len(shown), len(maps), figsize=(2.6 * len(maps), 2.6 * len(shown)),
+    fig, axes = plt.subplots(len(rows), len(maps), figsize=(2.6 * len(maps), 2.6 * len(rows)),
                              squeeze=False)
     for j, m in enumerate(maps):
         terrain = common.Terrain.load(protocol, m)
-        for i, meth in enumerate(shown):
+        for i, meth in enumerate(rows):
             ax = axes[i][j]
             # Every third cell: the figure is for the paths, and stays small in the docs.
             ax.imshow(terrain.matrix[::3, ::3], origin="lower", extent=terrain.extent,
@@ -394,7 +399,6 @@ def crossfit_table(results: Path, maps: List[str]) -> List[str]:
     """Final RMSE of each method's samples under each model (crossfit.py), mean ± 95% interval."""
     cells: Dict[Tuple[str, str, str], List[float]] = defaultdict(list)
     own: Dict[Tuple[str, str], List[float]] = defaultdict(list)
-    scales: Dict[Tuple[str, str], List[float]] = defaultdict(list)
     hyper: Dict[Tuple[str, str], List[Dict[str, Any]]] = defaultdict(list)
     for path in sorted(results.glob("crossfit/*/*/*.json")):
         with open(path) as f:
@@ -403,7 +407,6 @@ def crossfit_table(results: Path, maps: List[str]) -> List[str]:
         if d["model"] == "pmcts-rbf":
             own[(d["map"], d["source"])].append(d["source_rmse"])
             if d.get("hyperparameters"):
-                scales[(d["map"], d["source"])].append(d["hyperparameters"]["length_scale"])
                 hyper[(d["map"], d["source"])].append(d["hyperparameters"])
     models = sorted({k[2] for k in cells})
     if not models:
@@ -421,9 +424,9 @@ def crossfit_table(results: Path, maps: List[str]) -> List[str]:
             for model in models:
                 mu, h, n = interval(cells.get((m, source, model), []))
                 row.append(f"{fmt(mu, h)} ({n})" if n else "-")
-            ls = scales.get((m, source), [])
-            row.append(f"{np.median(ls):.2f} ({min(ls):.2f}-{max(ls):.2f})" if ls else "-")
             hs = hyper.get((m, source), [])
+            ls = [h["length_scale"] for h in hs]
+            row.append(f"{np.median(ls):.2f} ({min(ls):.2f}-{max(ls):.2f})" if ls else "-")
             low = sum(h["length_scale"] <= h["length_scale_bounds"][0] * (1 + 1e-3) for h in hs)
             high = sum(h["noise_variance"] >= noise_upper * (1 - 1e-3) for h in hs)
             row.append(f"{low} / {high} of {len(hs)}" if hs else "-")
@@ -442,7 +445,7 @@ def main(argv: List[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     runs = load(args.results, "common")
     maps = [m for m in protocol["common"]["maps"] if any(k[0] == m for k in runs)]
-    every = sorted({k[1] for k in runs}, key=lambda s: (not s.startswith("pmcts"), s))
+    every = method_order(runs)
     methods = [meth for meth in every if variant_of(meth) is None]
     variants = [meth for meth in every if variant_of(meth) is not None]
     bases = sorted({variant_of(v) for v in variants})
