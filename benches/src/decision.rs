@@ -116,3 +116,104 @@ impl Fixture {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::machine::instruction_set;
+    use pmcts_motion::Pose2;
+    use pmcts_sim::config::{ParetoChooser, PlannerConfig};
+    use pmcts_sim::planner::Decider;
+    use pmcts_test_support::Digest;
+
+    /// The digests of the decisions below as first committed, on the instruction set they were
+    /// recorded on: `(all the bits, the discrete parts only)`. faer and the conditioner pick
+    /// their vector kernels at run time, and the width of a reduction can change the last bits
+    /// of a gain (docs/architecture.md, "Randomness and determinism"), so the full digest is
+    /// compared where it was recorded and the discrete one everywhere.
+    const RECORDED_ON: &str = "AVX-512";
+    const EXPECTED: (u64, u64) = (0xbe0f_5678_b344_919d, 0x41ed_b020_a10f_3e38);
+
+    /// Three decisions of each MCTS planner on the benchmark fixture (1000 samples in the GP,
+    /// the default 20-sample horizon, 1000 iterations), their choices folded into two digests:
+    /// one of every bit (primitive, iterations, the root children's visits and mean returns,
+    /// the Pareto set, the conditioning work) and one of the discrete parts.
+    fn decision_digests() -> (u64, u64) {
+        let fixture = fixture(1000);
+        let planners = [
+            PlannerConfig::ParetoMcts {
+                name: None,
+                chooser: ParetoChooser::Uniform,
+            },
+            PlannerConfig::InformationMcts { name: None },
+            PlannerConfig::UcbMcts {
+                name: None,
+                delta: 0.1,
+                beta_scale: 1.0,
+            },
+        ];
+        let poses = [
+            Pose2::new(5_000.0, 5_000.0, 0.4),
+            Pose2::new(1_500.0, 8_000.0, -1.2),
+            Pose2::new(8_500.0, 2_000.0, 2.9),
+        ];
+        let (mut bits, mut discrete) = (Digest::new(), Digest::new());
+        for planner_config in &planners {
+            let mut decider = Decider::new(
+                &planner_config.validate().expect("valid"),
+                &fixture.mission.validate().expect("valid"),
+                fixture.world.grid(),
+            )
+            .expect("planner");
+            let mut rng = ChaCha8Rng::seed_from_u64(3);
+            for (index, &pose) in poses.iter().enumerate() {
+                let inputs = fixture.inputs(1000 + 7 * index);
+                let choice = decider.decide(&inputs, pose, &mut rng).expect("decision");
+                for digest in [&mut bits, &mut discrete] {
+                    digest.word(choice.primitive.map_or(u64::MAX, |p| p as u64));
+                    digest.word(choice.iterations);
+                    digest.word(choice.early_ends);
+                    digest.word(choice.conditioning.candidates);
+                    digest.word(choice.conditioning.row_multiply_adds);
+                    for child in &choice.root {
+                        digest.word(child.action as u64);
+                        digest.word(child.n_visits);
+                    }
+                    for &member in &choice.pareto_front {
+                        digest.word(member as u64);
+                    }
+                }
+                for child in &choice.root {
+                    for &value in &child.mean_return {
+                        bits.float(value);
+                    }
+                }
+            }
+        }
+        (bits.value(), discrete.value())
+    }
+
+    /// The decisions keep their results: a change of the planner's or the conditioner's code
+    /// that is meant to be faster must give the same bits. If results are meant to change,
+    /// replace [`EXPECTED`] by the values the failure prints, in the commit that explains why.
+    #[test]
+    fn decisions_keep_their_bits() {
+        let (bits, discrete) = decision_digests();
+        assert_eq!(
+            discrete, EXPECTED.1,
+            "the decisions' discrete parts changed: {discrete:#018x}"
+        );
+        if instruction_set() == RECORDED_ON {
+            assert_eq!(
+                bits, EXPECTED.0,
+                "the decisions' bits changed: {bits:#018x}"
+            );
+        } else {
+            eprintln!(
+                "notice: the full digest was recorded on {RECORDED_ON}, this machine has {}; \
+                 compared the discrete parts only",
+                instruction_set()
+            );
+        }
+    }
+}
