@@ -6,17 +6,31 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-/// The CPU's model name (`/proc/cpuinfo` on Linux), or "unknown CPU".
+/// The CPU's model name with its family and model numbers (`/proc/cpuinfo` on Linux), e.g.
+/// "AMD EPYC (family 26, model 2)", or "unknown CPU". The numbers tell apart the CPUs a bare
+/// name does not: a virtual machine's "AMD EPYC" is a Zen 3 (family 25) on one host and a
+/// Zen 5 (family 26) on another.
 pub fn cpu_model() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|info| {
-            info.lines()
-                .find(|line| line.starts_with("model name"))
-                .and_then(|line| line.split_once(':'))
-                .map(|(_, name)| name.trim().to_owned())
-        })
+        .and_then(|info| describe_cpu(&info))
         .unwrap_or_else(|| "unknown CPU".to_owned())
+}
+
+/// The model name, family and model of the first processor of a `/proc/cpuinfo` text.
+fn describe_cpu(info: &str) -> Option<String> {
+    let field = |key: &str| {
+        info.lines()
+            .take_while(|line| !line.trim().is_empty())
+            .filter_map(|line| line.split_once(':'))
+            .find(|(name, _)| name.trim() == key)
+            .map(|(_, value)| value.trim().to_owned())
+    };
+    let name = field("model name")?;
+    Some(match (field("cpu family"), field("model")) {
+        (Some(family), Some(model)) => format!("{name} (family {family}, model {model})"),
+        _ => name,
+    })
 }
 
 /// The widest vector instruction set the floating-point kernels dispatch to here.
@@ -166,4 +180,24 @@ pub fn rotation_step_ns() -> f64 {
         black_box((x, y));
     });
     seconds / steps as f64 * 1e9
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cpu_is_named_with_its_family_and_model() {
+        let info = "processor\t: 0\nvendor_id\t: AuthenticAMD\ncpu family\t: 26\nmodel\t\t: 2\n\
+                    model name\t: AMD EPYC\nstepping\t: 1\n\nprocessor\t: 1\ncpu family\t: 25\n";
+        assert_eq!(
+            describe_cpu(info).as_deref(),
+            Some("AMD EPYC (family 26, model 2)")
+        );
+        assert_eq!(
+            describe_cpu("model name\t: Some CPU\n").as_deref(),
+            Some("Some CPU")
+        );
+        assert_eq!(describe_cpu("processor\t: 0\n"), None);
+    }
 }

@@ -4,11 +4,9 @@
 
 use alloc::vec::Vec;
 
-use faer::ColRef;
-
 use crate::error::GpError;
 use crate::exact::{check_noise, check_points};
-use crate::grid::row_update::condition_row;
+use crate::grid::row_update::{condition_row, condition_row_squared_norm};
 use crate::grid::{ConditionedCovariance, GridPosterior};
 
 /// A candidate of a [`SequentialConditioner`]: a grid index, or the slot of an arbitrary point.
@@ -79,6 +77,8 @@ pub struct SequentialConditioner<'a> {
     point_coords: Vec<f64>,
     n_points: usize,
     solve: Vec<f64>,
+    /// Scratch of the row update: the sums of squares of the new row's leaves.
+    leaves: Vec<f64>,
     total: f64,
     /// `totals[k]`: the total reduction after candidate `k` (so that a truncation restores the
     /// running total bit for bit).
@@ -183,6 +183,7 @@ impl<'a> SequentialConditioner<'a> {
             point_coords: Vec::new(),
             n_points: 0,
             solve: Vec::with_capacity(capacity),
+            leaves: Vec::new(),
             total: 0.0,
             totals: Vec::with_capacity(capacity),
             gain_points: None,
@@ -506,19 +507,31 @@ impl<'a> SequentialConditioner<'a> {
                 &self.point_cross[slot * m..(slot + 1) * m]
             }
         };
-        // u_j = (Sigma(G, c_j) - U^T r) / pivot, with U^T the m x j matrix of earlier rows.
-        condition_row(column, previous, &self.solve, 1.0 / pivot, new_row);
+        // u_j = (Sigma(G, c_j) - U^T r) / pivot, with U^T the m x j matrix of earlier rows;
+        // the gain is the squared norm of u_j (over the gain points, when they are set), as
+        // faer's `squared_norm_l2` sums it.
+        let inverse = 1.0 / pivot;
+        let norm2 = match self.gain_points {
+            None => condition_row_squared_norm(
+                column,
+                previous,
+                &self.solve,
+                inverse,
+                new_row,
+                &mut self.leaves,
+            ),
+            Some(points) => {
+                condition_row(column, previous, &self.solve, inverse, new_row);
+                new_row
+                    .iter()
+                    .zip(points)
+                    .filter(|&(_, &counted)| counted)
+                    .map(|(u, _)| u * u)
+                    .sum()
+            }
+        };
         self.work.candidates += 1;
         self.work.row_multiply_adds += (j * m) as u64;
-        let norm2 = match self.gain_points {
-            None => ColRef::from_slice(new_row).squared_norm_l2(),
-            Some(points) => new_row
-                .iter()
-                .zip(points)
-                .filter(|&(_, &counted)| counted)
-                .map(|(u, _)| u * u)
-                .sum(),
-        };
         self.factor.extend_from_slice(&self.solve);
         self.factor.push(pivot);
         self.candidates.push(candidate);

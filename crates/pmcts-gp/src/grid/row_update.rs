@@ -7,6 +7,8 @@
 //! fused multiply-adds, then `y * (1 / pivot)`), which is what faer's `matmul` does for this
 //! shape: the rows are bit for bit the ones it gives, on every instruction set.
 
+use alloc::vec::Vec;
+
 use pulp::{Simd, WithSimd};
 
 /// Writes `out[i] = (column[i] - sum_k rows[k m + i] r[k]) * inverse` for every `i < m`, the
@@ -23,32 +25,133 @@ pub(crate) fn condition_row(
     inverse: f64,
     out: &mut [f64],
 ) {
-    assert_eq!(column.len(), out.len(), "one output per grid point");
-    assert_eq!(
-        rows.len(),
-        coefficients.len() * out.len(),
-        "one row per coefficient"
-    );
+    check_lengths(column, rows, coefficients, out);
     pulp::Arch::new().dispatch(ConditionRow {
         column,
         rows,
         coefficients,
         inverse,
         out,
+        leaves: None,
     });
 }
 
-/// The arguments of [`condition_row`], run once per instruction set by `pulp`.
+/// [`condition_row`], returning the sum of the squares of the new row as well, with the bits
+/// of faer's `squared_norm_l2` of it: the squares are summed while the row is still in
+/// registers instead of in a second pass over it. `leaves` is scratch (its values on entry
+/// are not read).
+///
+/// faer sums a column in leaves of [`LEAF`] values (a pairwise recursion whose split points
+/// are powers of two, so every leaf but the last starts at a multiple of [`LEAF`] and is full);
+/// in a leaf, vector `i` of the instruction set's width goes into accumulator `i mod 4` by a
+/// multiply-add of itself, the four accumulators are added as `(a0 + a1) + (a2 + a3)` and the
+/// lanes by the instruction set's horizontal sum; the leaves' sums are then added back up the
+/// recursion. The row blocks of this kernel are 8 vectors, which divides a leaf on every
+/// instruction set, so the same additions happen in the same order.
+///
+/// # Panics
+/// When the lengths do not agree.
+pub(crate) fn condition_row_squared_norm(
+    column: &[f64],
+    rows: &[f64],
+    coefficients: &[f64],
+    inverse: f64,
+    out: &mut [f64],
+    leaves: &mut Vec<f64>,
+) -> f64 {
+    check_lengths(column, rows, coefficients, out);
+    leaves.clear();
+    pulp::Arch::new().dispatch(ConditionRow {
+        column,
+        rows,
+        coefficients,
+        inverse,
+        out,
+        leaves: Some(&mut *leaves),
+    });
+    if out.is_empty() {
+        0.0
+    } else {
+        pairwise(leaves, 0, out.len())
+    }
+}
+
+fn check_lengths(column: &[f64], rows: &[f64], coefficients: &[f64], out: &[f64]) {
+    assert_eq!(column.len(), out.len(), "one output per grid point");
+    assert_eq!(
+        rows.len(),
+        coefficients.len() * out.len(),
+        "one row per coefficient"
+    );
+}
+
+/// The length at or below which faer sums a column in one pass (its `LINEAR_IMPL_THRESHOLD`).
+pub(crate) const LEAF: usize = 128;
+
+/// The sum of the values `start..start + len` from the sums of their leaves, as faer's
+/// pairwise recursion adds them: a range longer than a leaf splits at the power of two at or
+/// above half its length, head plus tail.
+fn pairwise(leaves: &[f64], start: usize, len: usize) -> f64 {
+    if len <= LEAF {
+        leaves[start / LEAF]
+    } else {
+        let split = len.div_ceil(2).next_power_of_two();
+        pairwise(leaves, start, split) + pairwise(leaves, start + split, len - split)
+    }
+}
+
+/// The arguments of [`condition_row`], run once per instruction set by `pulp`; with `leaves`,
+/// the sums of squares of the row's leaves are pushed there.
 struct ConditionRow<'a> {
     column: &'a [f64],
     rows: &'a [f64],
     coefficients: &'a [f64],
     inverse: f64,
     out: &'a mut [f64],
+    leaves: Option<&'a mut Vec<f64>>,
 }
 
 /// Vectors of grid points a block keeps in registers while it runs down the earlier rows.
 const BLOCK: usize = 8;
+
+/// The running sums of squares of one leaf: vector `i` of the leaf into accumulator `i mod 4`.
+struct Squares<S: Simd> {
+    acc: [S::f64s; 4],
+    /// Vectors added to the current leaf.
+    in_leaf: usize,
+    /// Vectors in a full leaf.
+    per_leaf: usize,
+}
+
+impl<S: Simd> Squares<S> {
+    #[inline(always)]
+    fn new(simd: S, lanes: usize) -> Self {
+        Self {
+            acc: [simd.splat_f64s(0.0); 4],
+            in_leaf: 0,
+            per_leaf: LEAF / lanes,
+        }
+    }
+
+    #[inline(always)]
+    fn add(&mut self, simd: S, vector: S::f64s, leaves: &mut Vec<f64>) {
+        let slot = self.in_leaf % 4;
+        self.acc[slot] = simd.mul_add_e_f64s(vector, vector, self.acc[slot]);
+        self.in_leaf += 1;
+        if self.in_leaf == self.per_leaf {
+            self.end_leaf(simd, leaves);
+        }
+    }
+
+    #[inline(always)]
+    fn end_leaf(&mut self, simd: S, leaves: &mut Vec<f64>) {
+        let [a0, a1, a2, a3] = self.acc;
+        let sum = simd.add_f64s(simd.add_f64s(a0, a1), simd.add_f64s(a2, a3));
+        leaves.push(simd.reduce_sum_f64s(sum));
+        self.acc = [simd.splat_f64s(0.0); 4];
+        self.in_leaf = 0;
+    }
+}
 
 impl WithSimd for ConditionRow<'_> {
     type Output = ();
@@ -61,12 +164,14 @@ impl WithSimd for ConditionRow<'_> {
             coefficients,
             inverse,
             out,
+            mut leaves,
         } = self;
         let m = out.len();
         if m == 0 {
             return;
         }
         let lanes = size_of::<S::f64s>() / size_of::<f64>();
+        let mut squares = Squares::<S>::new(simd, lanes);
         let inverse = simd.splat_f64s(inverse);
         let (column_head, column_tail) = S::as_simd_f64s(column);
         let (head, tail) = S::as_mut_simd_f64s(out);
@@ -92,6 +197,11 @@ impl WithSimd for ConditionRow<'_> {
             for b in 0..BLOCK {
                 block[b] = simd.mul_f64s(acc[b], inverse);
             }
+            if let Some(leaves) = leaves.as_deref_mut() {
+                for &vector in block.iter() {
+                    squares.add(simd, vector, leaves);
+                }
+            }
         }
         for (offset, vector) in rest.iter_mut().enumerate() {
             let start = (n_blocks * BLOCK + offset) * lanes;
@@ -101,6 +211,9 @@ impl WithSimd for ConditionRow<'_> {
                 acc = simd.mul_add_f64s(value, simd.splat_f64s(-coefficient), acc);
             }
             *vector = simd.mul_f64s(acc, inverse);
+            if let Some(leaves) = leaves.as_deref_mut() {
+                squares.add(simd, *vector, leaves);
+            }
         }
         if !tail.is_empty() {
             let head_len = n_vectors * lanes;
@@ -110,6 +223,15 @@ impl WithSimd for ConditionRow<'_> {
                 acc = simd.mul_add_f64s(values, simd.splat_f64s(-coefficient), acc);
             }
             simd.partial_store_f64s(tail, simd.mul_f64s(acc, inverse));
+            if let Some(leaves) = leaves.as_deref_mut() {
+                // Read back as faer reads a column's tail: the lanes past the end are zero.
+                squares.add(simd, simd.partial_load_f64s(tail), leaves);
+            }
+        }
+        if let Some(leaves) = leaves
+            && squares.in_leaf > 0
+        {
+            squares.end_leaf(simd, leaves);
         }
     }
 }
@@ -180,6 +302,56 @@ mod tests {
                     .zip(&expected)
                     .all(|(a, b)| a.to_bits() == b.to_bits()),
                 "j = {j}"
+            );
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn squared_norms_are_bit_for_bit_faers(
+            m in 0usize..1200,
+            j in 0usize..6,
+            seed in 0u64..1000,
+        ) {
+            let column = values(m, seed);
+            let rows = values(j * m, seed + 1);
+            let coefficients = values(j, seed + 2);
+            let inverse = 1.0 / (0.5 + values(1, seed + 3)[0].abs());
+            let (mut out, mut expected) = (alloc::vec![f64::NAN; m], alloc::vec![f64::NAN; m]);
+            let mut leaves = Vec::new();
+            let norm = condition_row_squared_norm(
+                &column, &rows, &coefficients, inverse, &mut out, &mut leaves,
+            );
+            condition_row(&column, &rows, &coefficients, inverse, &mut expected);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&out), bits(&expected));
+            let faer = faer::ColRef::from_slice(&expected).squared_norm_l2();
+            prop_assert_eq!(norm.to_bits(), faer.to_bits(), "{} against {}", norm, faer);
+        }
+    }
+
+    #[test]
+    fn squared_norms_of_long_rows_are_bit_for_bit_faers() {
+        // The default grid, the sizes around leaf and split boundaries, and a 100 x 100 grid.
+        for m in [
+            900, 127, 128, 129, 255, 256, 257, 511, 512, 513, 1023, 1025, 3000, 10_000,
+        ] {
+            let (column, rows, coefficients) = (values(m, 8), values(3 * m, 9), values(3, 10));
+            let mut out = alloc::vec![f64::NAN; m];
+            let mut leaves = Vec::new();
+            let norm = condition_row_squared_norm(
+                &column,
+                &rows,
+                &coefficients,
+                0.61,
+                &mut out,
+                &mut leaves,
+            );
+            let faer = faer::ColRef::from_slice(&out).squared_norm_l2();
+            assert_eq!(
+                norm.to_bits(),
+                faer.to_bits(),
+                "m = {m}: {norm} against {faer}"
             );
         }
     }
