@@ -182,6 +182,9 @@ pub struct InformativePlanning<'a> {
     noise_variance: f64,
     /// Scratch: the distinct cells of one step's samples and how many samples fell in each.
     step_cells: Vec<(usize, u32)>,
+    /// Scratch: the step's cells with their noise variances, and their gains.
+    step_noise: Vec<(usize, f64)>,
+    step_gains: Vec<f64>,
     samples_remaining: u32,
     /// The tree stops below a path of this many samples (`u32::MAX`: no limit).
     max_tree_samples: u32,
@@ -230,6 +233,8 @@ impl<'a> InformativePlanning<'a> {
                 .unwrap_or_else(|| SequentialConditioner::with_capacity(posterior, capacity)),
             noise_variance: posterior.noise_variance(),
             step_cells: Vec::with_capacity(table.max_samples_per_primitive()),
+            step_noise: Vec::with_capacity(table.max_samples_per_primitive()),
+            step_gains: Vec::with_capacity(table.max_samples_per_primitive()),
             samples_remaining: u32::try_from(samples_remaining).unwrap_or(u32::MAX),
             max_tree_samples: u32::MAX,
         }
@@ -342,14 +347,27 @@ impl<'a> InformativePlanning<'a> {
             let mu = self.mean[cell];
             hotspot += weight * mu;
             ucb += weight * (mu + beta_sqrt * self.std_dev[cell]);
-            if information {
-                // A failure means a non-positive pivot, impossible with positive noise; the
-                // engine turns the NaN into the worst return seen and counts it.
-                let gain = self
-                    .conditioner
-                    .set_noise_variance(self.noise_variance / weight)
-                    .and_then(|()| self.conditioner.add_grid_point(cell));
-                reduction += gain.unwrap_or(f64::NAN);
+        }
+        if information {
+            // The step's cells in one call (their rows share one pass over the earlier rows),
+            // each with the noise of its repeats; the gains are summed in the cells' order.
+            self.step_noise.clear();
+            self.step_noise.extend(
+                self.step_cells
+                    .iter()
+                    .map(|&(cell, repeats)| (cell, self.noise_variance / f64::from(repeats))),
+            );
+            self.step_gains.clear();
+            self.step_gains.resize(self.step_cells.len(), 0.0);
+            // A NaN gain means a non-positive pivot, impossible with positive noise; the engine
+            // turns the NaN into the worst return seen and counts it. An error (a noise
+            // variance the GP refuses) makes the whole step's reduction NaN.
+            match self
+                .conditioner
+                .add_grid_points(&self.step_noise, &mut self.step_gains)
+            {
+                Ok(()) => reduction = self.step_gains.iter().fold(0.0, |sum, gain| sum + gain),
+                Err(_) => reduction = f64::NAN,
             }
         }
         (reduction, hotspot, ucb)

@@ -6,7 +6,9 @@ use alloc::vec::Vec;
 
 use crate::error::GpError;
 use crate::exact::{check_noise, check_points};
-use crate::grid::row_update::{condition_row, condition_row_squared_norm};
+use crate::grid::row_update::{
+    MAX_CHUNK, NewRow, condition_row, condition_row_squared_norm, condition_rows_squared_norms,
+};
 use crate::grid::{ConditionedCovariance, GridPosterior};
 
 /// A candidate of a [`SequentialConditioner`]: a grid index, or the slot of an arbitrary point.
@@ -77,8 +79,11 @@ pub struct SequentialConditioner<'a> {
     point_coords: Vec<f64>,
     n_points: usize,
     solve: Vec<f64>,
-    /// Scratch of the row update: the sums of squares of the new row's leaves.
+    /// Scratch of the row update: the sums of squares of the new rows' leaves.
     leaves: Vec<f64>,
+    /// Scratch of [`add_grid_points`](Self::add_grid_points): the grid index, pivot and
+    /// position in the call of each candidate it adds.
+    accepted: Vec<(usize, f64, usize)>,
     total: f64,
     /// `totals[k]`: the total reduction after candidate `k` (so that a truncation restores the
     /// running total bit for bit).
@@ -184,6 +189,7 @@ impl<'a> SequentialConditioner<'a> {
             n_points: 0,
             solve: Vec::with_capacity(capacity),
             leaves: Vec::new(),
+            accepted: Vec::new(),
             total: 0.0,
             totals: Vec::with_capacity(capacity),
             gain_points: None,
@@ -401,14 +407,7 @@ impl<'a> SequentialConditioner<'a> {
         posterior.check_index(index)?;
         let m = posterior.n_points();
         let j = self.len();
-        self.solve.clear();
-        for candidate in &self.candidates {
-            let s = match *candidate {
-                Candidate::Grid(g) => self.covariance[g + index * m],
-                Candidate::Point(slot) => self.point_cross[slot * m + index],
-            };
-            self.solve.push(s);
-        }
+        self.gather_grid_covariances(index);
         let variance = self.covariance[index * (m + 1)];
         self.push(j, variance, Candidate::Grid(index), None)
     }
@@ -469,17 +468,10 @@ impl<'a> SequentialConditioner<'a> {
         result
     }
 
-    /// Shared tail of the two adds: `self.solve` holds `Sigma(C, c_j)`.
-    fn push(
-        &mut self,
-        j: usize,
-        variance: f64,
-        candidate: Candidate,
-        slot: Option<usize>,
-    ) -> Result<f64, GpError> {
-        let posterior = self.posterior;
-        let m = posterior.n_points();
-        // r = R^-1 s by forward substitution on the packed rows.
+    /// `self.solve <- r = R^-1 s` for `s = Sigma(C, c_j)` in `self.solve` (forward
+    /// substitution on the packed rows), and the pivot of candidate `j` of prior variance
+    /// `variance` under the current noise variance.
+    fn pivot(&mut self, j: usize, variance: f64) -> Result<f64, GpError> {
         for i in 0..j {
             let row = &self.factor[i * (i + 1) / 2..i * (i + 1) / 2 + i + 1];
             let mut value = self.solve[i];
@@ -493,7 +485,121 @@ impl<'a> SequentialConditioner<'a> {
         if pivot2.is_nan() || pivot2 <= 0.0 {
             return Err(GpError::NotPositiveDefinite { pivot: j });
         }
-        let pivot = crate::math::sqrt(pivot2);
+        Ok(crate::math::sqrt(pivot2))
+    }
+
+    /// `self.solve <- Sigma(C, index)` over the candidates so far.
+    fn gather_grid_covariances(&mut self, index: usize) {
+        let m = self.posterior.n_points();
+        self.solve.clear();
+        for candidate in &self.candidates {
+            let s = match *candidate {
+                Candidate::Grid(g) => self.covariance[g + index * m],
+                Candidate::Point(slot) => self.point_cross[slot * m + index],
+            };
+            self.solve.push(s);
+        }
+    }
+
+    /// Adds evaluation points as candidates, each with its own noise variance (GP units), as
+    /// [`set_noise_variance`](Self::set_noise_variance) and
+    /// [`add_grid_point`](Self::add_grid_point) for each in turn would, bit for bit, and writes
+    /// the grid variance each removes into `gains`: NaN for a candidate whose pivot is not
+    /// positive, which is then left out (as `add_grid_point` leaves it out with its error). The
+    /// noise variance of the candidates that follow is then the last one's.
+    ///
+    /// The rows of two candidates at a time are computed in one pass over the earlier rows,
+    /// each loaded once for both: a tree search adds a step's cells this way, and the loads
+    /// of the earlier rows are the bound of its cost (`docs/performance.md`).
+    ///
+    /// # Errors
+    /// [`GpError::DimensionMismatch`] when `gains` and `points` differ in length,
+    /// [`GpError::IndexOutOfRange`] for an index and [`GpError::InvalidConfig`] for a noise
+    /// variance that [`add_grid_point`](Self::add_grid_point) and
+    /// [`set_noise_variance`](Self::set_noise_variance) refuse; nothing is added then.
+    pub fn add_grid_points(
+        &mut self,
+        points: &[(usize, f64)],
+        gains: &mut [f64],
+    ) -> Result<(), GpError> {
+        GpError::check_length(points.len(), gains.len())?;
+        for &(index, noise_variance) in points {
+            self.posterior.check_index(index)?;
+            check_noise(noise_variance)?;
+        }
+        if self.gain_points.is_some() {
+            // Gains over a subset of the grid: one candidate at a time.
+            for (&(index, noise_variance), gain) in points.iter().zip(gains.iter_mut()) {
+                self.noise_variance = noise_variance;
+                *gain = self.add_grid_point(index).unwrap_or(f64::NAN);
+            }
+            return Ok(());
+        }
+        let m = self.posterior.n_points();
+        let first = self.len();
+        self.accepted.clear();
+        for (position, &(index, noise_variance)) in points.iter().enumerate() {
+            self.noise_variance = noise_variance;
+            let j = self.len();
+            self.gather_grid_covariances(index);
+            match self.pivot(j, self.covariance[index * (m + 1)]) {
+                Ok(pivot) => {
+                    self.factor.extend_from_slice(&self.solve);
+                    self.factor.push(pivot);
+                    self.candidates.push(Candidate::Grid(index));
+                    self.accepted.push((index, pivot, position));
+                }
+                Err(_) => gains[position] = f64::NAN,
+            }
+        }
+        let added = self.accepted.len();
+        if self.rows.len() < (first + added) * m {
+            self.rows.resize((first + added) * m, 0.0);
+        }
+        let mut norms = [0.0; MAX_CHUNK];
+        for (chunk_index, chunk) in self.accepted.chunks(norms.len()).enumerate() {
+            let before = first + chunk_index * norms.len();
+            let new: [NewRow<'_>; MAX_CHUNK] = core::array::from_fn(|t| {
+                let (index, pivot, _) = chunk[t.min(chunk.len() - 1)];
+                let j = before + t.min(chunk.len() - 1);
+                NewRow {
+                    column: &self.covariance[index * m..(index + 1) * m],
+                    coefficients: &self.factor[j * (j + 1) / 2..j * (j + 1) / 2 + j],
+                    inverse: 1.0 / pivot,
+                }
+            });
+            let size = chunk.len();
+            condition_rows_squared_norms(
+                &mut self.rows,
+                m,
+                before,
+                &new[..size],
+                &mut norms[..size],
+                &mut self.leaves,
+            );
+            for (t, &(_, _, position)) in chunk.iter().enumerate() {
+                self.work.candidates += 1;
+                self.work.row_multiply_adds += ((before + t) * m) as u64;
+                let gain = norms[t] * self.posterior.output_scale2();
+                self.total += gain;
+                self.totals.push(self.total);
+                gains[position] = gain;
+            }
+        }
+        Ok(())
+    }
+
+    /// Shared tail of the two adds: `self.solve` holds `Sigma(C, c_j)`.
+    fn push(
+        &mut self,
+        j: usize,
+        variance: f64,
+        candidate: Candidate,
+        slot: Option<usize>,
+    ) -> Result<f64, GpError> {
+        let posterior = self.posterior;
+        let m = posterior.n_points();
+        let pivot = self.pivot(j, variance)?;
         let start = j * m;
         if self.rows.len() < start + m {
             self.rows.resize(start + m, 0.0);

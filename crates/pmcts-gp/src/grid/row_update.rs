@@ -1,11 +1,15 @@
 //! The inner loop of [`SequentialConditioner`](crate::SequentialConditioner): a new row
-//! `u_j = (Sigma(G, c_j) - U^T r) / pivot`, computed in one pass over the earlier rows.
+//! `u_j = (Sigma(G, c_j) - U^T r) / pivot`, computed in one pass over the earlier rows, and the
+//! sum of its squares (the candidate's gain) taken in the same pass.
 //!
 //! A block of grid points stays in registers while it runs down the `j` earlier rows, so that
-//! the covariance column is read once, every earlier row once, and the result written once. Every grid point gets the same operations in the same order as a column-major
+//! the covariance column is read once, every earlier row once, and the result written once.
+//! Every grid point gets the same operations in the same order as a column-major
 //! matrix-vector product done one column at a time (`y <- fma(u_k, -r_k, y)` for `k = 0..j`,
 //! fused multiply-adds, then `y * (1 / pivot)`), which is what faer's `matmul` does for this
-//! shape: the rows are bit for bit the ones it gives, on every instruction set.
+//! shape: the rows are bit for bit the ones it gives, on every instruction set. The squares are
+//! added in the order of faer's `squared_norm_l2` at the instruction set's width (see
+//! [`condition_row_squared_norm`]), so the gain has its bits too.
 
 use alloc::vec::Vec;
 
@@ -26,12 +30,17 @@ pub(crate) fn condition_row(
     out: &mut [f64],
 ) {
     check_lengths(column, rows, coefficients, out);
-    pulp::Arch::new().dispatch(ConditionRow {
+    let m = out.len();
+    let new = [NewRow {
         column,
-        rows,
         coefficients,
         inverse,
+    }];
+    pulp::Arch::new().dispatch(Chunk {
+        earlier: rows,
         out,
+        m,
+        new: &new,
         leaves: None,
     });
 }
@@ -46,7 +55,7 @@ pub(crate) fn condition_row(
 /// in a leaf, vector `i` of the instruction set's width goes into accumulator `i mod 4` by a
 /// multiply-add of itself, the four accumulators are added as `(a0 + a1) + (a2 + a3)` and the
 /// lanes by the instruction set's horizontal sum; the leaves' sums are then added back up the
-/// recursion. The row blocks of this kernel are 8 vectors, which divides a leaf on every
+/// recursion. A block of this kernel is 1, 2, 4 or 8 vectors, which divides a leaf on every
 /// instruction set, so the same additions happen in the same order.
 ///
 /// # Panics
@@ -60,19 +69,103 @@ pub(crate) fn condition_row_squared_norm(
     leaves: &mut Vec<f64>,
 ) -> f64 {
     check_lengths(column, rows, coefficients, out);
-    leaves.clear();
-    pulp::Arch::new().dispatch(ConditionRow {
+    let m = out.len();
+    let new = [NewRow {
         column,
-        rows,
         coefficients,
         inverse,
+    }];
+    let mut norms = [0.0];
+    condition_chunk(rows, out, m, &new, &mut norms, leaves);
+    norms[0]
+}
+
+/// A new row of a batch ([`condition_rows_squared_norms`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct NewRow<'a> {
+    /// `Sigma(G, c)`, `m` values.
+    pub(crate) column: &'a [f64],
+    /// `r`: a coefficient per earlier row, the rows before the batch and then the batch's rows
+    /// before this one.
+    pub(crate) coefficients: &'a [f64],
+    /// `1 / pivot`.
+    pub(crate) inverse: f64,
+}
+
+/// The rows that a batch's candidates would get from [`condition_row_squared_norm`] one after
+/// the other, bit for bit, and their squared norms (`norms`, one per row), with one pass over
+/// the earlier rows per [`MAX_CHUNK`] new rows: `rows` holds `earlier` rows of `m` values and then room
+/// for `new.len()` more, which are written. A row loaded once serves [`MAX_CHUNK`] new rows,
+/// so the loads from the cache (the bound of the decision) fall by as much.
+///
+/// # Panics
+/// When the lengths do not agree.
+pub(crate) fn condition_rows_squared_norms(
+    rows: &mut [f64],
+    m: usize,
+    earlier: usize,
+    new: &[NewRow<'_>],
+    norms: &mut [f64],
+    leaves: &mut Vec<f64>,
+) {
+    assert_eq!(norms.len(), new.len(), "one norm per new row");
+    assert!(
+        rows.len() >= (earlier + new.len()) * m,
+        "room for the new rows"
+    );
+    let mut done = 0;
+    while done < new.len() {
+        let size = (new.len() - done).min(MAX_CHUNK);
+        let chunk = &new[done..done + size];
+        let before = earlier + done;
+        for row in chunk {
+            assert_eq!(row.column.len(), m, "one column value per grid point");
+        }
+        for (t, row) in chunk.iter().enumerate() {
+            assert_eq!(
+                row.coefficients.len(),
+                before + t,
+                "one coefficient per earlier row"
+            );
+        }
+        let (previous, rest) = rows.split_at_mut(before * m);
+        condition_chunk(
+            previous,
+            &mut rest[..size * m],
+            m,
+            chunk,
+            &mut norms[done..done + size],
+            leaves,
+        );
+        done += size;
+    }
+}
+
+/// One chunk of at most [`MAX_CHUNK`] new rows, with their squared norms.
+fn condition_chunk(
+    earlier: &[f64],
+    out: &mut [f64],
+    m: usize,
+    new: &[NewRow<'_>],
+    norms: &mut [f64],
+    leaves: &mut Vec<f64>,
+) {
+    let n_leaves = m.div_ceil(LEAF);
+    leaves.clear();
+    leaves.resize(new.len() * n_leaves, 0.0);
+    pulp::Arch::new().dispatch(Chunk {
+        earlier,
         out,
-        leaves: Some(&mut *leaves),
+        m,
+        new,
+        leaves: Some(&mut leaves[..]),
     });
-    if out.is_empty() {
-        0.0
-    } else {
-        pairwise(leaves, 0, out.len())
+    for (t, norm) in norms.iter_mut().enumerate() {
+        *norm = if m == 0 {
+            0.0
+        } else {
+            pairwise(&mut leaves[t * n_leaves..(t + 1) * n_leaves], m)
+        };
     }
 }
 
@@ -88,39 +181,64 @@ fn check_lengths(column: &[f64], rows: &[f64], coefficients: &[f64], out: &[f64]
 /// The length at or below which faer sums a column in one pass (its `LINEAR_IMPL_THRESHOLD`).
 pub(crate) const LEAF: usize = 128;
 
-/// The sum of the values `start..start + len` from the sums of their leaves, as faer's
+/// New rows computed in one pass over the earlier rows. Two, with 4 vectors of grid points a
+/// block, keep every accumulator in registers (2 x 4 rows, their squares' 2 x 4); four (2
+/// vectors a block) spilled them on AVX-512 and made the default decision 30% slower than one
+/// row at a time, where two made it 20% faster (`docs/performance.md`).
+pub(crate) const MAX_CHUNK: usize = 2;
+
+/// The sum of `len` values from the sums of their leaves (`leaves`, overwritten), as faer's
 /// pairwise recursion adds them: a range longer than a leaf splits at the power of two at or
-/// above half its length, head plus tail.
-fn pairwise(leaves: &[f64], start: usize, len: usize) -> f64 {
-    if len <= LEAF {
-        leaves[start / LEAF]
-    } else {
-        let split = len.div_ceil(2).next_power_of_two();
-        pairwise(leaves, start, split) + pairwise(leaves, start + split, len - split)
+/// above half its length, head plus tail. So the head is a power of two of leaves, added in
+/// balanced pairs, and the tail splits again: the sum is `h_1 + (h_2 + (.. + last))`. Done
+/// without recursion, since it runs once per candidate.
+fn pairwise(leaves: &mut [f64], len: usize) -> f64 {
+    // Heads as (first leaf, leaves); fewer than 64 for any length that fits in memory.
+    let mut heads = [(0usize, 0usize); 64];
+    let (mut n_heads, mut start, mut remaining) = (0, 0, len);
+    while remaining > LEAF {
+        let split = remaining.div_ceil(2).next_power_of_two();
+        heads[n_heads] = (start / LEAF, split / LEAF);
+        n_heads += 1;
+        start += split;
+        remaining -= split;
     }
+    let mut total = leaves[start / LEAF];
+    for &(first, count) in heads[..n_heads].iter().rev() {
+        let head = &mut leaves[first..first + count];
+        let mut width = 1;
+        while width < count {
+            for i in (0..count).step_by(2 * width) {
+                head[i] += head[i + width];
+            }
+            width *= 2;
+        }
+        total += head[0];
+    }
+    total
 }
 
-/// The arguments of [`condition_row`], run once per instruction set by `pulp`; with `leaves`,
-/// the sums of squares of the row's leaves are pushed there.
-struct ConditionRow<'a> {
-    column: &'a [f64],
-    rows: &'a [f64],
-    coefficients: &'a [f64],
-    inverse: f64,
+/// The arguments of a chunk's kernel, run once per instruction set by `pulp`: `new.len()` rows
+/// into `out` (`m` values each) from the `earlier` rows; with `leaves`, the sums of squares of
+/// new row `t`'s leaves are written at `leaves[t n_leaves..]`.
+struct Chunk<'a> {
+    earlier: &'a [f64],
     out: &'a mut [f64],
-    leaves: Option<&'a mut Vec<f64>>,
+    m: usize,
+    new: &'a [NewRow<'a>],
+    leaves: Option<&'a mut [f64]>,
 }
-
-/// Vectors of grid points a block keeps in registers while it runs down the earlier rows.
-const BLOCK: usize = 8;
 
 /// The running sums of squares of one leaf: vector `i` of the leaf into accumulator `i mod 4`.
+#[derive(Clone, Copy)]
 struct Squares<S: Simd> {
     acc: [S::f64s; 4],
     /// Vectors added to the current leaf.
     in_leaf: usize,
     /// Vectors in a full leaf.
     per_leaf: usize,
+    /// Leaves finished.
+    leaf: usize,
 }
 
 impl<S: Simd> Squares<S> {
@@ -130,108 +248,220 @@ impl<S: Simd> Squares<S> {
             acc: [simd.splat_f64s(0.0); 4],
             in_leaf: 0,
             per_leaf: LEAF / lanes,
+            leaf: 0,
         }
     }
 
+    /// Adds the `V` vectors of a block into the leaf (a leaf is a whole number of blocks, so
+    /// a block never straddles two) and writes the leaf's sum at `leaves[leaf]` when the block
+    /// ends it. For `V` a multiple of 4 the block starts at a multiple of 4 vectors, and every
+    /// accumulator is known at compile time; otherwise it is picked by a `match`, not an
+    /// index, so that the four stay in registers.
     #[inline(always)]
-    fn add(&mut self, simd: S, vector: S::f64s, leaves: &mut Vec<f64>) {
-        let slot = self.in_leaf % 4;
-        self.acc[slot] = simd.mul_add_e_f64s(vector, vector, self.acc[slot]);
-        self.in_leaf += 1;
+    fn add<const V: usize>(&mut self, simd: S, block: &[S::f64s; V], leaves: &mut [f64]) {
+        if V.is_multiple_of(4) {
+            debug_assert_eq!(self.in_leaf % 4, 0);
+            for (b, &vector) in block.iter().enumerate() {
+                self.acc[b % 4] = simd.mul_add_e_f64s(vector, vector, self.acc[b % 4]);
+            }
+        } else {
+            for (b, &vector) in block.iter().enumerate() {
+                let slot = (self.in_leaf + b) % 4;
+                let acc = match slot {
+                    0 => self.acc[0],
+                    1 => self.acc[1],
+                    2 => self.acc[2],
+                    _ => self.acc[3],
+                };
+                let acc = simd.mul_add_e_f64s(vector, vector, acc);
+                match slot {
+                    0 => self.acc[0] = acc,
+                    1 => self.acc[1] = acc,
+                    2 => self.acc[2] = acc,
+                    _ => self.acc[3] = acc,
+                }
+            }
+        }
+        self.in_leaf += V;
         if self.in_leaf == self.per_leaf {
             self.end_leaf(simd, leaves);
         }
     }
 
     #[inline(always)]
-    fn end_leaf(&mut self, simd: S, leaves: &mut Vec<f64>) {
+    fn end_leaf(&mut self, simd: S, leaves: &mut [f64]) {
         let [a0, a1, a2, a3] = self.acc;
         let sum = simd.add_f64s(simd.add_f64s(a0, a1), simd.add_f64s(a2, a3));
-        leaves.push(simd.reduce_sum_f64s(sum));
+        leaves[self.leaf] = simd.reduce_sum_f64s(sum);
+        self.leaf += 1;
         self.acc = [simd.splat_f64s(0.0); 4];
         self.in_leaf = 0;
     }
 }
 
-impl WithSimd for ConditionRow<'_> {
+impl WithSimd for Chunk<'_> {
     type Output = ();
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) {
-        let Self {
-            column,
-            rows,
-            coefficients,
-            inverse,
-            out,
-            mut leaves,
-        } = self;
-        let m = out.len();
-        if m == 0 {
-            return;
+        // Vectors per block: the accumulators (new rows x vectors) stay at 8 or fewer.
+        match self.new.len() {
+            0 => {}
+            1 => chunk::<S, 1, 8>(simd, self),
+            2 => chunk::<S, 2, 4>(simd, self),
+            _ => unreachable!("a chunk has at most {MAX_CHUNK} new rows"),
         }
-        let lanes = size_of::<S::f64s>() / size_of::<f64>();
-        let mut squares = Squares::<S>::new(simd, lanes);
-        let inverse = simd.splat_f64s(inverse);
-        let (column_head, column_tail) = S::as_simd_f64s(column);
-        let (head, tail) = S::as_mut_simd_f64s(out);
-        let n_vectors = head.len();
-        let n_blocks = n_vectors / BLOCK;
-        let (blocks, rest) = head.split_at_mut(n_blocks * BLOCK);
-        for (index, block) in blocks.chunks_exact_mut(BLOCK).enumerate() {
-            let block: &mut [S::f64s; BLOCK] = block.try_into().expect("a full block");
-            let mut acc: [S::f64s; BLOCK] = column_head[index * BLOCK..(index + 1) * BLOCK]
-                .try_into()
-                .expect("a full block");
-            let span = index * BLOCK * lanes..(index + 1) * BLOCK * lanes;
-            for (row, &coefficient) in rows.chunks_exact(m).zip(coefficients) {
-                let negated = simd.splat_f64s(-coefficient);
-                let values: &[S::f64s; BLOCK] = S::as_simd_f64s(&row[span.clone()])
+    }
+}
+
+/// `B` new rows, `V` vectors of grid points at a time: the accumulators of a block start at
+/// the rows' columns, run down the earlier rows (each loaded once for the `B` rows), then down
+/// the chunk's rows before theirs (still in registers), and are scaled, stored and squared.
+/// Every grid point of row `t` gets its multiply-adds in the order of its coefficients.
+///
+/// Written without closures: a closure does not inherit the instruction set `pulp` compiles
+/// this function for, and its vector operations would become calls.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // Index loops over the const sizes, as in `block`.
+fn chunk<S: Simd, const B: usize, const V: usize>(simd: S, chunk: Chunk<'_>) {
+    let Chunk {
+        earlier,
+        out,
+        m,
+        new,
+        mut leaves,
+    } = chunk;
+    if m == 0 {
+        return;
+    }
+    let new: &[NewRow<'_>; B] = new.try_into().expect("B new rows");
+    let lanes = size_of::<S::f64s>() / size_of::<f64>();
+    let mut kernel = Kernel {
+        simd,
+        earlier,
+        m,
+        new,
+        before: new[0].coefficients.len(),
+        lanes,
+        n_leaves: m.div_ceil(LEAF),
+        inverses: [simd.splat_f64s(0.0); B],
+        squares: [Squares::new(simd, lanes); B],
+    };
+    for t in 0..B {
+        kernel.inverses[t] = simd.splat_f64s(new[t].inverse);
+    }
+    let n_vectors = m / lanes;
+    let n_blocks = n_vectors / V;
+    for index in 0..n_blocks {
+        kernel.block::<V>(index * V * lanes, 0, out, leaves.as_deref_mut());
+    }
+    // The vectors after the last full block, one at a time (a partial vector of `lanes`
+    // values pads nothing, so these are the same bits as full ones).
+    for vector in n_blocks * V..n_vectors {
+        kernel.block::<1>(vector * lanes, lanes, out, leaves.as_deref_mut());
+    }
+    let tail = m % lanes;
+    if tail > 0 {
+        kernel.block::<1>(n_vectors * lanes, tail, out, leaves.as_deref_mut());
+    }
+    if let Some(leaves) = leaves {
+        for t in 0..B {
+            if kernel.squares[t].in_leaf > 0 {
+                let n_leaves = kernel.n_leaves;
+                kernel.squares[t].end_leaf(simd, &mut leaves[t * n_leaves..(t + 1) * n_leaves]);
+            }
+        }
+    }
+}
+
+/// What every block of a chunk shares.
+struct Kernel<'a, S: Simd, const B: usize> {
+    simd: S,
+    earlier: &'a [f64],
+    m: usize,
+    new: &'a [NewRow<'a>; B],
+    /// Rows before the chunk.
+    before: usize,
+    lanes: usize,
+    n_leaves: usize,
+    inverses: [S::f64s; B],
+    squares: [Squares<S>; B],
+}
+
+impl<S: Simd, const B: usize> Kernel<'_, S, B> {
+    /// The vector at `values[0..]`: a full load, or (`partial` > 0) the first `partial` values
+    /// and zeros.
+    #[inline(always)]
+    fn load(&self, values: &[f64], partial: usize) -> S::f64s {
+        if partial == 0 {
+            S::as_simd_f64s(&values[..self.lanes]).0[0]
+        } else {
+            self.simd.partial_load_f64s(&values[..partial])
+        }
+    }
+
+    /// The block of `W` vectors of grid points at value `start` of every new row (`W = 1` and
+    /// `partial` values when `partial > 0`).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // Loops over the const sizes `B` and `W`, unrolled.
+    fn block<const W: usize>(
+        &mut self,
+        start: usize,
+        partial: usize,
+        out: &mut [f64],
+        mut leaves: Option<&mut [f64]>,
+    ) {
+        let simd = self.simd;
+        let (m, lanes) = (self.m, self.lanes);
+        let mut acc = [[simd.splat_f64s(0.0); W]; B];
+        for t in 0..B {
+            for v in 0..W {
+                acc[t][v] = self.load(&self.new[t].column[start + v * lanes..], partial);
+            }
+        }
+        for (k, row) in self.earlier.chunks_exact(m).enumerate().take(self.before) {
+            let mut values = [simd.splat_f64s(0.0); W];
+            if partial == 0 {
+                values.copy_from_slice(S::as_simd_f64s(&row[start..start + W * lanes]).0);
+            } else {
+                values[0] = self.load(&row[start..], partial);
+            }
+            for t in 0..B {
+                let negated = simd.splat_f64s(-self.new[t].coefficients[k]);
+                for v in 0..W {
+                    acc[t][v] = simd.mul_add_f64s(values[v], negated, acc[t][v]);
+                }
+            }
+        }
+        let mut done = [[simd.splat_f64s(0.0); W]; B];
+        for t in 0..B {
+            for s in 0..t {
+                let negated = simd.splat_f64s(-self.new[t].coefficients[self.before + s]);
+                for v in 0..W {
+                    acc[t][v] = simd.mul_add_f64s(done[s][v], negated, acc[t][v]);
+                }
+            }
+            for v in 0..W {
+                done[t][v] = simd.mul_f64s(acc[t][v], self.inverses[t]);
+            }
+            let target = &mut out[t * m + start..];
+            if partial == 0 {
+                S::as_mut_simd_f64s(&mut target[..W * lanes])
                     .0
-                    .try_into()
-                    .expect("a full block");
-                for b in 0..BLOCK {
-                    acc[b] = simd.mul_add_f64s(values[b], negated, acc[b]);
-                }
-            }
-            for b in 0..BLOCK {
-                block[b] = simd.mul_f64s(acc[b], inverse);
-            }
-            if let Some(leaves) = leaves.as_deref_mut() {
-                for &vector in block.iter() {
-                    squares.add(simd, vector, leaves);
-                }
-            }
-        }
-        for (offset, vector) in rest.iter_mut().enumerate() {
-            let start = (n_blocks * BLOCK + offset) * lanes;
-            let mut acc = column_head[n_blocks * BLOCK + offset];
-            for (row, &coefficient) in rows.chunks_exact(m).zip(coefficients) {
-                let value = S::as_simd_f64s(&row[start..start + lanes]).0[0];
-                acc = simd.mul_add_f64s(value, simd.splat_f64s(-coefficient), acc);
-            }
-            *vector = simd.mul_f64s(acc, inverse);
-            if let Some(leaves) = leaves.as_deref_mut() {
-                squares.add(simd, *vector, leaves);
-            }
-        }
-        if !tail.is_empty() {
-            let head_len = n_vectors * lanes;
-            let mut acc = simd.partial_load_f64s(column_tail);
-            for (row, &coefficient) in rows.chunks_exact(m).zip(coefficients) {
-                let values = simd.partial_load_f64s(&row[head_len..]);
-                acc = simd.mul_add_f64s(values, simd.splat_f64s(-coefficient), acc);
-            }
-            simd.partial_store_f64s(tail, simd.mul_f64s(acc, inverse));
-            if let Some(leaves) = leaves.as_deref_mut() {
+                    .copy_from_slice(&done[t]);
+            } else {
+                simd.partial_store_f64s(&mut target[..partial], done[t][0]);
                 // Read back as faer reads a column's tail: the lanes past the end are zero.
-                squares.add(simd, simd.partial_load_f64s(tail), leaves);
+                done[t][0] = simd.partial_load_f64s(&target[..partial]);
             }
-        }
-        if let Some(leaves) = leaves
-            && squares.in_leaf > 0
-        {
-            squares.end_leaf(simd, leaves);
+            if let Some(leaves) = leaves.as_deref_mut() {
+                let n_leaves = self.n_leaves;
+                self.squares[t].add::<W>(
+                    simd,
+                    &done[t],
+                    &mut leaves[t * n_leaves..(t + 1) * n_leaves],
+                );
+            }
         }
     }
 }
@@ -330,6 +560,55 @@ mod tests {
         }
     }
 
+    proptest! {
+        /// A batch's rows and norms against the same rows added one at a time, for batches
+        /// of one to nine rows (chunks of two, and one left over) after up to five earlier rows.
+        #[test]
+        fn batches_are_bit_for_bit_rows_added_one_at_a_time(
+            m in 1usize..300,
+            earlier in 0usize..6,
+            size in 1usize..10,
+            seed in 0u64..1000,
+        ) {
+            let total = earlier + size;
+            let mut sequential = values(earlier * m, seed);
+            sequential.resize(total * m, f64::NAN);
+            let columns = values(size * m, seed + 1);
+            let coefficients: Vec<Vec<f64>> = (0..size)
+                .map(|t| values(earlier + t, seed + 2 + t as u64))
+                .collect();
+            let inverses: Vec<f64> =
+                (0..size).map(|t| 1.0 / (0.5 + values(1, seed + 20 + t as u64)[0].abs())).collect();
+            let mut batch = sequential.clone();
+            let mut leaves = Vec::new();
+            let mut expected_norms = Vec::new();
+            for t in 0..size {
+                let j = earlier + t;
+                let (previous, rest) = sequential.split_at_mut(j * m);
+                expected_norms.push(condition_row_squared_norm(
+                    &columns[t * m..(t + 1) * m],
+                    previous,
+                    &coefficients[t],
+                    inverses[t],
+                    &mut rest[..m],
+                    &mut leaves,
+                ));
+            }
+            let new: Vec<NewRow<'_>> = (0..size)
+                .map(|t| NewRow {
+                    column: &columns[t * m..(t + 1) * m],
+                    coefficients: &coefficients[t],
+                    inverse: inverses[t],
+                })
+                .collect();
+            let mut norms = alloc::vec![f64::NAN; size];
+            condition_rows_squared_norms(&mut batch, m, earlier, &new, &mut norms, &mut leaves);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&batch), bits(&sequential));
+            prop_assert_eq!(bits(&norms), bits(&expected_norms));
+        }
+    }
+
     #[test]
     fn squared_norms_of_long_rows_are_bit_for_bit_faers() {
         // The default grid, the sizes around leaf and split boundaries, and a 100 x 100 grid.
@@ -352,6 +631,116 @@ mod tests {
                 norm.to_bits(),
                 faer.to_bits(),
                 "m = {m}: {norm} against {faer}"
+            );
+        }
+    }
+
+    /// faer's `squared_norm_l2` of `values` as if its vectors were `lanes` wide, written out
+    /// in scalars: per leaf, vector `i` into accumulator `i mod 4` by multiply-adds lane by
+    /// lane, `(a0 + a1) + (a2 + a3)`, then the lanes as x86's horizontal sums add them
+    /// (halves first: `(l0 + l2) + (l1 + l3)` for 4 lanes, and the 256-bit halves before that
+    /// for 8), then the leaves up faer's recursion.
+    fn emulated(values: &[f64], lanes: usize) -> f64 {
+        fn lanes_sum(lanes: &[f64]) -> f64 {
+            match lanes.len() {
+                1 => lanes[0],
+                2 => lanes[0] + lanes[1],
+                n => {
+                    let half: Vec<f64> = (0..n / 2).map(|k| lanes[k] + lanes[k + n / 2]).collect();
+                    lanes_sum(&half)
+                }
+            }
+        }
+        fn recurse(values: &[f64], lanes: usize) -> f64 {
+            if values.len() > LEAF {
+                let split = values.len().div_ceil(2).next_power_of_two();
+                return recurse(&values[..split], lanes) + recurse(&values[split..], lanes);
+            }
+            let mut acc = alloc::vec![0.0; 4 * lanes];
+            for (i, vector) in values.chunks(lanes).enumerate() {
+                for (lane, &x) in vector.iter().enumerate() {
+                    let a = &mut acc[(i % 4) * lanes + lane];
+                    // pulp's scalar fallback multiplies and adds apart; its vectors fuse.
+                    *a = if lanes == 1 {
+                        x * x + *a
+                    } else {
+                        x.mul_add(x, *a)
+                    };
+                }
+            }
+            let sum: Vec<f64> = (0..lanes)
+                .map(|l| (acc[l] + acc[lanes + l]) + (acc[2 * lanes + l] + acc[3 * lanes + l]))
+                .collect();
+            lanes_sum(&sum)
+        }
+        if values.is_empty() {
+            0.0
+        } else {
+            recurse(values, lanes)
+        }
+    }
+
+    /// The kernel on each x86 instruction set this machine has (not only the one `pulp` picks),
+    /// against the emulation of faer's order at that width; and the emulation against faer
+    /// itself at the width faer picks. So a machine with AVX-512 checks the AVX2 path too.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn squared_norms_keep_faers_order_on_every_x86_instruction_set() {
+        let best = if pulp::x86::V4::try_new().is_some() {
+            8
+        } else {
+            4
+        };
+        for m in [1, 5, 8, 37, 128, 130, 900, 1025, 4099] {
+            let (column, rows, coefficients) = (values(m, 11), values(2 * m, 12), values(2, 13));
+            let mut out = alloc::vec![f64::NAN; m];
+            condition_row(&column, &rows, &coefficients, 0.83, &mut out);
+            if pulp::x86::V3::try_new().is_some() {
+                let faer = faer::ColRef::from_slice(&out).squared_norm_l2();
+                assert_eq!(emulated(&out, best).to_bits(), faer.to_bits(), "m = {m}");
+            }
+            let check = |simd_lanes: usize, norm: Option<f64>| {
+                if let Some(norm) = norm {
+                    assert_eq!(
+                        norm.to_bits(),
+                        emulated(&out, simd_lanes).to_bits(),
+                        "m = {m}"
+                    );
+                }
+            };
+            let kernel = |arch: &dyn Fn(Chunk<'_>)| {
+                let mut row = alloc::vec![f64::NAN; m];
+                let mut leaves = alloc::vec![0.0; m.div_ceil(LEAF)];
+                let new = [NewRow {
+                    column: &column,
+                    coefficients: &coefficients,
+                    inverse: 0.83,
+                }];
+                arch(Chunk {
+                    earlier: &rows,
+                    out: &mut row,
+                    m,
+                    new: &new,
+                    leaves: Some(&mut leaves),
+                });
+                assert!(
+                    row.iter()
+                        .zip(&out)
+                        .all(|(a, b)| a.to_bits() == b.to_bits())
+                );
+                pairwise(&mut leaves, m)
+            };
+            check(
+                4,
+                pulp::x86::V3::try_new().map(|simd| kernel(&|op| Simd::vectorize(simd, op))),
+            );
+            check(
+                8,
+                pulp::x86::V4::try_new().map(|simd| kernel(&|op| Simd::vectorize(simd, op))),
+            );
+            check(
+                1,
+                Some(kernel(&|op| Simd::vectorize(pulp::Scalar::new(), op))),
             );
         }
     }

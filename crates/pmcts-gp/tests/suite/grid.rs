@@ -387,3 +387,87 @@ fn a_segment_replays_only_on_its_own_prefix() {
     assert!(scratch.is_empty());
     assert_eq!(scratch.total_reduction(), 0.0);
 }
+
+/// `add_grid_points` gives the gains, running total, state and work of the same candidates
+/// added one at a time, bit for bit: after an arbitrary point, in batches of 1 to 9 cells
+/// (chunks of two rows), with repeated cells, and with a cell whose pivot is not
+/// positive (NaN, left out). Bad input adds nothing.
+#[test]
+fn batches_of_grid_points_are_bit_for_bit_one_at_a_time() {
+    let points = grid(8);
+    let gp = fitted(KernelKind::Matern52, 43, 25, 0.02);
+    let posterior = GridPosterior::new(&gp, &points).unwrap();
+    let noise = posterior.noise_variance();
+    let batches: [&[(usize, f64)]; 4] = [
+        &[(5, noise)],
+        &[
+            (12, noise / 2.0),
+            (13, noise),
+            (20, noise / 3.0),
+            (12, noise),
+        ],
+        &[
+            (1, noise),
+            (60, noise / 4.0),
+            (33, noise),
+            (34, noise / 2.0),
+            (35, noise),
+            (36, noise),
+            (44, noise / 5.0),
+            (45, noise),
+            (2, noise),
+        ],
+        &[(7, noise), (7, 1e-300), (9, noise)],
+    ];
+    let mut one = SequentialConditioner::with_capacity(&posterior, 4);
+    let mut many = SequentialConditioner::with_capacity(&posterior, 4);
+    for scratch in [&mut one, &mut many] {
+        add(scratch, Pick::Point([2.5, 3.25]));
+    }
+    for batch in batches {
+        let expected: Vec<f64> = batch
+            .iter()
+            .map(|&(cell, noise)| {
+                one.set_noise_variance(noise).unwrap();
+                one.add_grid_point(cell).unwrap_or(f64::NAN)
+            })
+            .collect();
+        let mut gains = vec![0.0; batch.len()];
+        many.add_grid_points(batch, &mut gains).unwrap();
+        assert_eq!(bits(&gains), bits(&expected));
+        assert_eq!(many.len(), one.len());
+        assert_eq!(
+            many.total_reduction().to_bits(),
+            one.total_reduction().to_bits()
+        );
+        assert_eq!(many.work(), one.work());
+        for cell in [0, 12, 33, 63] {
+            assert_eq!(
+                many.conditional_variance(cell).unwrap().to_bits(),
+                one.conditional_variance(cell).unwrap().to_bits()
+            );
+        }
+    }
+    // The repeated cell with almost no noise has no positive pivot: NaN, and left out.
+    let mut gains = vec![0.0; 3];
+    let before = many.len();
+    many.add_grid_points(batches[3], &mut gains).unwrap();
+    assert!(gains[1].is_nan() && gains[0].is_finite() && gains[2].is_finite());
+    assert_eq!(many.len(), before + 2);
+    // Bad input: nothing is added.
+    let len = many.len();
+    let mut two = vec![0.0; 2];
+    assert!(matches!(
+        many.add_grid_points(&[(0, noise), (64, noise)], &mut two),
+        Err(GpError::IndexOutOfRange { .. })
+    ));
+    assert!(
+        many.add_grid_points(&[(0, noise), (1, -1.0)], &mut two)
+            .is_err()
+    );
+    assert!(matches!(
+        many.add_grid_points(&[(0, noise)], &mut two),
+        Err(GpError::DimensionMismatch { .. })
+    ));
+    assert_eq!(many.len(), len);
+}
