@@ -8,11 +8,13 @@
 //!   addition alone on a straight one, which skips the identity rotation);
 //! - **the informative decision** (Pareto MCTS, the default 20-sample horizon, 1000
 //!   iterations, 1000 samples in the GP, 30 x 30 planning grid, as `benches/sim.rs`): the row
-//!   updates of its sequential conditioning read `sum_j j m` values of earlier rows, which live
-//!   in the L2 cache (a 20-sample trajectory's rows are about 144 KB), do as many fused
-//!   multiply-adds, and read one covariance column of `m` values from the 6.5 MB covariance
-//!   per candidate; the bound is the largest of the times those take at the measured FMA peak
-//!   and read bandwidths.
+//!   updates of its sequential conditioning do `sum_j j m` fused multiply-adds, and must read
+//!   the earlier rows of each step's candidates at least once per step (a step's cells are
+//!   added together, and the rows among them can stay in registers: `shared_row_reads` of
+//!   `Choice::conditioning`), from the L2 cache (a 20-sample trajectory's rows are about
+//!   144 KB), and one covariance column of `m` values from the 6.5 MB covariance per
+//!   candidate; the bound is the largest of the times those take at the measured FMA peak and
+//!   read bandwidths.
 //!
 //! Each figure is printed with its percent of the bound (bound / measured time): the figure of
 //! merit, comparable across CPUs where milliseconds are not. See `docs/performance.md`.
@@ -187,16 +189,19 @@ fn informative_decision(machine: &Machine) {
     let m = fixture.posterior.n_points() as f64;
     let multiply_adds = work.row_multiply_adds as f64;
     let flops = multiply_adds * 2.0 / (machine.peak_gflops * 1e9);
-    let loads = multiply_adds * 8.0 / (machine.l2_gbs * 1e9)
+    let row_reads = work.shared_row_reads as f64;
+    let loads = row_reads * 8.0 / (machine.l2_gbs * 1e9)
         + work.candidates as f64 * m * 8.0 / (machine.covariance_gbs * 1e9);
     let bound = flops.max(loads);
     println!(
         "informative decision, Pareto MCTS, 20-sample horizon, 1000 iterations, n = 1000, \
-         {m} cells: {:.2} ms (median of {REPEATS}); {} candidates, {:.1} M row multiply-adds; \
-         bound {:.2} ms ({} bound; arithmetic {:.2} ms, loads {:.2} ms): {:.0}% of the bound",
+         {m} cells: {:.2} ms (median of {REPEATS}); {} candidates, {:.1} M row multiply-adds, \
+         {:.1} M row values read at least (once per step); bound {:.2} ms ({} bound; \
+         arithmetic {:.2} ms, loads {:.2} ms): {:.0}% of the bound",
         measured * 1e3,
         work.candidates,
         multiply_adds / 1e6,
+        row_reads / 1e6,
         bound * 1e3,
         if loads >= flops { "load" } else { "arithmetic" },
         flops * 1e3,

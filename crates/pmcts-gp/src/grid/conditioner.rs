@@ -99,6 +99,9 @@ pub struct SequentialConditioner<'a> {
 /// of candidate `j` (0-based, after `j` others) over `m` grid points reads `j m` values of the
 /// earlier rows and does `j m` fused multiply-adds, the part of its cost that grows with the
 /// trajectory (the rest, `O(m + j^2)`, is the column, the scaling, the norm and the solve).
+/// Candidates added together ([`SequentialConditioner::add_grid_points`]) can share the reads:
+/// the earlier rows are needed once for all of them, and the rows among them need not leave the
+/// registers.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ConditionerWork {
     /// Candidates added (grid indices and arbitrary points), including any whose update failed
@@ -106,6 +109,12 @@ pub struct ConditionerWork {
     pub candidates: u64,
     /// Multiply-adds of the row updates, `sum_j j m`.
     pub row_multiply_adds: u64,
+    /// The values of earlier rows the row updates must read at least: `j m` for a candidate
+    /// added alone after `j` others, and `j m` once for a call of
+    /// [`add_grid_points`](SequentialConditioner::add_grid_points) that starts after `j`
+    /// candidates, whatever their number (the lower bound of the loads; the kernel reads the
+    /// earlier rows once per two of the call's candidates).
+    pub shared_row_reads: u64,
 }
 
 /// The candidates a [`SequentialConditioner`] added after a given prefix, saved so that the same
@@ -537,6 +546,7 @@ impl<'a> SequentialConditioner<'a> {
         }
         let m = self.posterior.n_points();
         let first = self.len();
+        self.work.shared_row_reads += (first * m) as u64;
         self.accepted.clear();
         for (position, &(index, noise_variance)) in points.iter().enumerate() {
             self.noise_variance = noise_variance;
@@ -638,6 +648,7 @@ impl<'a> SequentialConditioner<'a> {
         };
         self.work.candidates += 1;
         self.work.row_multiply_adds += (j * m) as u64;
+        self.work.shared_row_reads += (j * m) as u64;
         self.factor.extend_from_slice(&self.solve);
         self.factor.push(pivot);
         self.candidates.push(candidate);

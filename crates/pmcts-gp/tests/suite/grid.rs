@@ -433,6 +433,7 @@ fn batches_of_grid_points_are_bit_for_bit_one_at_a_time() {
             })
             .collect();
         let mut gains = vec![0.0; batch.len()];
+        let (len_before, reads_before) = (many.len(), many.work().shared_row_reads);
         many.add_grid_points(batch, &mut gains).unwrap();
         assert_eq!(bits(&gains), bits(&expected));
         assert_eq!(many.len(), one.len());
@@ -440,7 +441,15 @@ fn batches_of_grid_points_are_bit_for_bit_one_at_a_time() {
             many.total_reduction().to_bits(),
             one.total_reduction().to_bits()
         );
-        assert_eq!(many.work(), one.work());
+        let (work, alone) = (many.work(), one.work());
+        assert_eq!(work.candidates, alone.candidates);
+        assert_eq!(work.row_multiply_adds, alone.row_multiply_adds);
+        // The batch must read the earlier rows once; one at a time reads them per candidate.
+        assert_eq!(
+            work.shared_row_reads - reads_before,
+            (len_before * posterior.n_points()) as u64
+        );
+        assert_eq!(alone.shared_row_reads, alone.row_multiply_adds);
         for cell in [0, 12, 33, 63] {
             assert_eq!(
                 many.conditional_variance(cell).unwrap().to_bits(),
