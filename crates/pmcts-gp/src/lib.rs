@@ -66,6 +66,11 @@
 //! let first = scratch.add_grid_point(33).unwrap();
 //! let second = scratch.add_grid_point(34).unwrap();
 //! assert!(first > 0.0 && second > 0.0 && second < first);
+//! // A step's cells at once, each with its noise variance: the same bits, fewer row reads.
+//! let noise = posterior.noise_variance();
+//! let mut gains = [0.0; 2];
+//! scratch.add_grid_points(&[(43, noise), (44, noise / 2.0)], &mut gains).unwrap();
+//! assert!(gains.iter().all(|&gain| gain > 0.0) && scratch.len() == 4);
 //!
 //! // After driving: the new samples extend the Cholesky factor, no refit.
 //! gp.add_samples(&[3.0, 3.0, 4.0, 3.0], &[0.1, 0.0]).unwrap();

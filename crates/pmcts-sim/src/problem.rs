@@ -24,7 +24,8 @@
 //!
 //! * variance reduction: the step's reward is the variance its samples remove **given the
 //!   samples of the earlier steps of the same trajectory** (sequential conditioning, one
-//!   rank-one step per sample with [`SequentialConditioner::add_grid_point`]). The increments
+//!   rank-one step per cell, a step's cells in one [`SequentialConditioner::add_grid_points`]
+//!   call, which gives the bits of one `add_grid_point` after another). The increments
 //!   telescope: their sum is exactly the reduction of the trajectory's whole sample set, so a
 //!   place observed earlier on the path is worth less later, and revisiting it is not rewarded
 //!   twice. The scratch is reset in [`Problem::begin_trajectory`]. The alternative, rewarding
@@ -50,9 +51,9 @@
 //! which is exact and removes about half of the conditioning work.
 //!
 //! **Every iteration conditions its trajectory from the start.** The conditioner's row
-//! update is one pass over the earlier rows, so conditioning a tree path's cells again costs
-//! less than keeping every tree edge's rows and copying them back (measured in
-//! `docs/performance.md`).
+//! update is one pass over the earlier rows (for two of a step's cells at a time), so
+//! conditioning a tree path's cells again costs less than keeping every tree edge's rows and
+//! copying them back (measured in `docs/performance.md`).
 
 use std::time::Instant;
 
