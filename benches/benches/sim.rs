@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, criterion_group};
-use pmcts_benches::decision::fixture;
+use pmcts_benches::decision::{fixture, mcts_planners};
 use pmcts_core::search::Budget;
 use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
 use pmcts_motion::{Pose2, Workspace};
@@ -28,18 +28,7 @@ const SAMPLE_COUNTS: [usize; 3] = [100, 500, 1000];
 fn decision(c: &mut Criterion) {
     let mut group = c.benchmark_group("sim/decision_1000_iterations");
     group.sample_size(20);
-    let planners = [
-        PlannerConfig::ParetoMcts {
-            name: None,
-            chooser: ParetoChooser::Uniform,
-        },
-        PlannerConfig::InformationMcts { name: None },
-        PlannerConfig::UcbMcts {
-            name: None,
-            delta: 0.1,
-            beta_scale: 1.0,
-        },
-    ];
+    let planners = mcts_planners();
     for n_samples in SAMPLE_COUNTS {
         let fixture = fixture(n_samples);
         for planner_config in &planners {

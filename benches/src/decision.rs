@@ -6,7 +6,7 @@ use std::time::Instant;
 use pmcts_gp::{ExactGp, FitOptions, GridPosterior, Kernel, KernelKind};
 use pmcts_motion::Workspace;
 use pmcts_sim::World;
-use pmcts_sim::config::{MissionConfig, WorldConfig};
+use pmcts_sim::config::{MissionConfig, ParetoChooser, PlannerConfig, WorldConfig};
 use pmcts_sim::primitives::PrimitiveTable;
 use pmcts_sim::problem::DecisionInputs;
 use pmcts_sim::safety::SafeArea;
@@ -35,6 +35,23 @@ pub struct Fixture {
     pub inputs: Vec<f64>,
     /// The samples' noisy values.
     pub targets: Vec<f64>,
+}
+
+/// The three MCTS planners the decision benchmarks time: Pareto MCTS (uniform chooser),
+/// Information MCTS and UCB MCTS (`delta` 0.1, `beta_scale` 1).
+pub fn mcts_planners() -> [PlannerConfig; 3] {
+    [
+        PlannerConfig::ParetoMcts {
+            name: None,
+            chooser: ParetoChooser::Uniform,
+        },
+        PlannerConfig::InformationMcts { name: None },
+        PlannerConfig::UcbMcts {
+            name: None,
+            delta: 0.1,
+            beta_scale: 1.0,
+        },
+    ]
 }
 
 /// A uniform value in [0, 1) from 53 random bits.
@@ -122,7 +139,6 @@ mod tests {
     use super::*;
     use crate::machine::instruction_set;
     use pmcts_motion::Pose2;
-    use pmcts_sim::config::{ParetoChooser, PlannerConfig};
     use pmcts_sim::planner::Decider;
     use pmcts_test_support::Digest;
 
@@ -140,18 +156,7 @@ mod tests {
     /// the Pareto set, the conditioning work) and one of the discrete parts.
     fn decision_digests() -> (u64, u64) {
         let fixture = fixture(1000);
-        let planners = [
-            PlannerConfig::ParetoMcts {
-                name: None,
-                chooser: ParetoChooser::Uniform,
-            },
-            PlannerConfig::InformationMcts { name: None },
-            PlannerConfig::UcbMcts {
-                name: None,
-                delta: 0.1,
-                beta_scale: 1.0,
-            },
-        ];
+        let planners = mcts_planners();
         let poses = [
             Pose2::new(5_000.0, 5_000.0, 0.4),
             Pose2::new(1_500.0, 8_000.0, -1.2),

@@ -29,13 +29,8 @@ pub(crate) fn condition_row(
     inverse: f64,
     out: &mut [f64],
 ) {
-    check_lengths(column, rows, coefficients, out);
+    let new = [one_row(column, rows, coefficients, inverse, out)];
     let m = out.len();
-    let new = [NewRow {
-        column,
-        coefficients,
-        inverse,
-    }];
     pulp::Arch::new().dispatch(Chunk {
         earlier: rows,
         out,
@@ -68,13 +63,8 @@ pub(crate) fn condition_row_squared_norm(
     out: &mut [f64],
     leaves: &mut Vec<f64>,
 ) -> f64 {
-    check_lengths(column, rows, coefficients, out);
+    let new = [one_row(column, rows, coefficients, inverse, out)];
     let m = out.len();
-    let new = [NewRow {
-        column,
-        coefficients,
-        inverse,
-    }];
     let mut norms = [0.0];
     condition_chunk(rows, out, m, &new, &mut norms, leaves);
     norms[0]
@@ -169,13 +159,25 @@ fn condition_chunk(
     }
 }
 
-fn check_lengths(column: &[f64], rows: &[f64], coefficients: &[f64], out: &[f64]) {
+/// The one new row of [`condition_row`] and [`condition_row_squared_norm`], its lengths checked.
+fn one_row<'a>(
+    column: &'a [f64],
+    rows: &[f64],
+    coefficients: &'a [f64],
+    inverse: f64,
+    out: &[f64],
+) -> NewRow<'a> {
     assert_eq!(column.len(), out.len(), "one output per grid point");
     assert_eq!(
         rows.len(),
         coefficients.len() * out.len(),
         "one row per coefficient"
     );
+    NewRow {
+        column,
+        coefficients,
+        inverse,
+    }
 }
 
 /// The length at or below which faer sums a column in one pass (its `LINEAR_IMPL_THRESHOLD`).
