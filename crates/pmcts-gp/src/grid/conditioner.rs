@@ -523,9 +523,9 @@ impl<'a> SequentialConditioner<'a> {
     ///
     /// # Errors
     /// [`GpError::DimensionMismatch`] when `gains` and `points` differ in length,
-    /// [`GpError::IndexOutOfRange`] for an index and [`GpError::InvalidConfig`] for a noise
-    /// variance that [`add_grid_point`](Self::add_grid_point) and
-    /// [`set_noise_variance`](Self::set_noise_variance) refuse; nothing is added then.
+    /// [`GpError::IndexOutOfRange`] for an index that [`add_grid_point`](Self::add_grid_point)
+    /// refuses and [`GpError::InvalidHyperparameter`] for a noise variance that
+    /// [`set_noise_variance`](Self::set_noise_variance) refuses; nothing is added then.
     pub fn add_grid_points(
         &mut self,
         points: &[(usize, f64)],

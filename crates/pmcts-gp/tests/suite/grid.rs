@@ -470,10 +470,10 @@ fn batches_of_grid_points_are_bit_for_bit_one_at_a_time() {
         many.add_grid_points(&[(0, noise), (64, noise)], &mut two),
         Err(GpError::IndexOutOfRange { .. })
     ));
-    assert!(
-        many.add_grid_points(&[(0, noise), (1, -1.0)], &mut two)
-            .is_err()
-    );
+    assert!(matches!(
+        many.add_grid_points(&[(0, noise), (1, -1.0)], &mut two),
+        Err(GpError::InvalidHyperparameter { .. })
+    ));
     assert!(matches!(
         many.add_grid_points(&[(0, noise)], &mut two),
         Err(GpError::DimensionMismatch { .. })
