@@ -183,10 +183,10 @@ fn one_row<'a>(
 /// The length at or below which faer sums a column in one pass (its `LINEAR_IMPL_THRESHOLD`).
 pub(crate) const LEAF: usize = 128;
 
-/// New rows computed in one pass over the earlier rows. Two, with 4 vectors of grid points a
-/// block, keep every accumulator in registers (2 x 4 rows, their squares' 2 x 4); four (2
-/// vectors a block) spilled them on AVX-512 and made the default decision 30% slower than one
-/// row at a time, where two made it 20% faster (`docs/performance.md`).
+/// New rows computed in one pass over the earlier rows. Two keep their accumulators in
+/// registers (see [`Chunk`]'s blocks); four, with 2 vectors a block, spilled them on AVX-512
+/// and made the default decision 30% slower than one row at a time, where two made it 15-20%
+/// faster (`docs/performance.md`).
 pub(crate) const MAX_CHUNK: usize = 2;
 
 /// The sum of `len` values from the sums of their leaves (`leaves`, overwritten), as faer's
@@ -306,10 +306,12 @@ impl WithSimd for Chunk<'_> {
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) {
-        // Vectors per block: the accumulators (new rows x vectors) stay at 8 or fewer.
+        // Vectors per block: 8 for one row; for two, 8 where there are 32 vector registers
+        // (AVX-512: 16 accumulators and 8 loaded vectors) and 4 elsewhere (AVX2 has 16).
         match self.new.len() {
             0 => {}
             1 => chunk::<S, 1, 8>(simd, self),
+            2 if size_of::<S::f64s>() >= 64 => chunk::<S, 2, 8>(simd, self),
             2 => chunk::<S, 2, 4>(simd, self),
             _ => unreachable!("a chunk has at most {MAX_CHUNK} new rows"),
         }
