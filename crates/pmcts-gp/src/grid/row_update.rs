@@ -43,7 +43,7 @@ pub(crate) fn condition_row(
 /// [`condition_row`], returning the sum of the squares of the new row as well, with the bits
 /// of faer's `squared_norm_l2` of it: the squares are summed while the row is still in
 /// registers instead of in a second pass over it. `leaves` is scratch (its values on entry
-/// are not read).
+/// are not read, and it is never shortened).
 ///
 /// faer sums a column in leaves of [`LEAF`] values (a pairwise recursion whose split points
 /// are powers of two, so every leaf but the last starts at a multiple of [`LEAF`] and is full);
@@ -141,14 +141,18 @@ fn condition_chunk(
     leaves: &mut Vec<f64>,
 ) {
     let n_leaves = m.div_ceil(LEAF);
-    leaves.clear();
-    leaves.resize(new.len() * n_leaves, 0.0);
+    // Every leaf's sum is written by the kernel, so the scratch only grows, never refilled.
+    let needed = new.len() * n_leaves;
+    if leaves.len() < needed {
+        leaves.resize(needed, 0.0);
+    }
+    let leaves = &mut leaves[..needed];
     pulp::Arch::new().dispatch(Chunk {
         earlier,
         out,
         m,
         new,
-        leaves: Some(&mut leaves[..]),
+        leaves: Some(&mut *leaves),
     });
     for (t, norm) in norms.iter_mut().enumerate() {
         *norm = if m == 0 {
