@@ -1,13 +1,14 @@
 //! Benchmarks of pmcts-core: non-dominated sets, one Pareto UCB selection, and search
 //! iterations per second on the fixed-map hotspot problem.
 
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
-use pmcts_benches::hotspot::{StraightRollout, benchmark_case};
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, BenchmarkId, Criterion, Throughput, criterion_group};
+use pmcts_benches::hotspot::{Pose, StraightRollout, benchmark_case};
 use pmcts_core::bandit::ParetoUcb;
 use pmcts_core::chooser::Uniform;
 use pmcts_core::pareto::{non_dominated, non_dominated_pairwise, non_dominated_sweep_2d};
 use pmcts_core::random::unit_f64;
-use pmcts_core::search::{NoClock, Search};
+use pmcts_core::search::{NoClock, Search, StateStore, StateStoreFor};
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 use std::hint::black_box;
@@ -61,10 +62,32 @@ fn search(c: &mut Criterion) {
     let mut group = c.benchmark_group("search_fixed_map_hotspot");
     let iterations = 1000;
     group.throughput(Throughput::Elements(iterations));
-    let (mut problem, root, config) = benchmark_case(iterations);
-    let mut search = Search::new(config, 2).unwrap();
+    let (_, _, config) = benchmark_case(iterations);
+    search_case(
+        &mut group,
+        "1000_iterations",
+        Search::new(config, 2).unwrap(),
+    );
+    // The same search keeping every tree node's pose, as the authors' demo does: the same bits
+    // (the problem's steps depend on the pose and the action alone), with no step repeated along
+    // the tree path.
+    search_case(
+        &mut group,
+        "1000_iterations_closed_loop",
+        Search::closed_loop(config, 2).unwrap(),
+    );
+    group.finish();
+}
+
+/// Benchmarks `search` on the hotspot benchmark's case, from an empty tree each time.
+fn search_case<N: StateStore + StateStoreFor<Pose>>(
+    group: &mut BenchmarkGroup<'_, WallTime>,
+    name: &str,
+    mut search: Search<u8, N>,
+) {
+    let (mut problem, root, _) = benchmark_case(search.config().budget.max_iterations);
     let mut rng = ChaCha8Rng::seed_from_u64(4);
-    group.bench_function("1000_iterations", |b| {
+    group.bench_function(name, |b| {
         b.iter(|| {
             search.reset();
             search.run_with(
@@ -77,7 +100,6 @@ fn search(c: &mut Criterion) {
             )
         })
     });
-    group.finish();
 }
 
 criterion_group!(benches, pareto, bandit, search);

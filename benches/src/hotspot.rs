@@ -210,7 +210,7 @@ impl<P: Problem<State = Pose, Action = u8>> RolloutPolicy<P> for StraightRollout
 mod tests {
     use super::*;
     use pmcts_core::chooser::Uniform;
-    use pmcts_core::search::{NoClock, NodeId, Search};
+    use pmcts_core::search::{NoClock, NodeId, Search, StateStore, StateStoreFor};
     use pmcts_test_support::Digest;
 
     /// Adds a pose's bits to `digest`.
@@ -273,8 +273,27 @@ mod tests {
     /// as bits, the chosen child and the Pareto set, against the digest as first committed.
     #[test]
     fn the_benchmark_search_keeps_its_bits() {
-        let (mut problem, root, config) = benchmark_case(1000);
-        let mut search = Search::new(config, 2).unwrap();
+        let (_, _, config) = benchmark_case(1000);
+        assert_eq!(
+            benchmark_digest(Search::new(config, 2).unwrap()),
+            0x6869_a75d_6787_41b4
+        );
+    }
+
+    /// The problem's steps depend on the pose and the action alone, so the closed-loop search
+    /// (each tree node's pose kept) gives the open-loop bits.
+    #[test]
+    fn the_closed_loop_benchmark_search_keeps_the_open_loop_bits() {
+        let (_, _, config) = benchmark_case(1000);
+        assert_eq!(
+            benchmark_digest(Search::closed_loop(config, 2).unwrap()),
+            0x6869_a75d_6787_41b4
+        );
+    }
+
+    /// The digest of [`the_benchmark_search_keeps_its_bits`]'s two searches with `search`.
+    fn benchmark_digest<N: StateStore + StateStoreFor<Pose>>(mut search: Search<u8, N>) -> u64 {
+        let (mut problem, root, _) = benchmark_case(1000);
         let mut rng = ChaCha8Rng::seed_from_u64(4);
         let mut digest = Digest::new();
         for _ in 0..2 {
@@ -301,12 +320,7 @@ mod tests {
                 digest.word(search.n_visits(NodeId(node as u32)).unwrap_or(u64::MAX));
             }
         }
-        assert_eq!(
-            digest.value(),
-            0x6869_a75d_6787_41b4,
-            "new digest: {:#018x}",
-            digest.value()
-        );
+        digest.value()
     }
 
     #[test]

@@ -11,7 +11,7 @@ use crate::chooser::{Candidates, ChildChooser};
 use crate::pareto::non_dominated_into;
 use crate::random::uniform_index;
 use crate::search::tree::{Node, NodeId, add_assign};
-use crate::search::{Problem, ReturnScaling, RolloutPolicy, Search};
+use crate::search::{Problem, ReturnScaling, RolloutPolicy, Search, StateStore, StateStoreFor};
 use alloc::vec;
 use alloc::vec::Vec;
 use rand_core::RngCore;
@@ -32,6 +32,8 @@ struct Trajectory {
     total_return: Vec<f64>,
     /// The sum of the step costs so far (kept with [`ReturnScaling::PerCost`] only).
     total_cost: f64,
+    /// The cost of the last step (kept with [`ReturnScaling::PerCost`] only, else 0).
+    step_cost: f64,
     /// Whether the trajectory ended at a state without actions before its horizon.
     ended_early: bool,
 }
@@ -51,11 +53,30 @@ impl Trajectory {
         let step_reward = &mut self.step_reward[..d];
         step_reward.fill(0.0);
         if per_cost {
-            self.total_cost += problem.step_cost(state, action);
+            self.step_cost = problem.step_cost(state, action);
+            self.total_cost += self.step_cost;
         }
         let next = problem.step(state, action, step_reward);
         add_assign(&mut self.total_return[..d], step_reward);
         next
+    }
+
+    /// Adds the rewards and the cost of a step kept from an earlier iteration to the totals,
+    /// as [`step`](Self::step) added them (the same operations, so the same bits).
+    #[inline]
+    fn replay<const D: usize>(&mut self, reward: &[f64], cost: f64, per_cost: bool) {
+        let d = objectives::<D>(self.step_reward.len());
+        if per_cost {
+            self.total_cost += cost;
+        }
+        add_assign(&mut self.total_return[..d], &reward[..d]);
+    }
+
+    /// The rewards and the cost of the last step of [`step`](Self::step).
+    #[inline]
+    fn last_step<const D: usize>(&self) -> (&[f64], f64) {
+        let d = objectives::<D>(self.step_reward.len());
+        (&self.step_reward[..d], self.step_cost)
     }
 }
 
@@ -126,6 +147,7 @@ impl<A> Scratch<A> {
                 step_reward: vec![0.0; n_objectives],
                 total_return: vec![0.0; n_objectives],
                 total_cost: 0.0,
+                step_cost: 0.0,
                 ended_early: false,
             },
             norm_offset: vec![0.0; n_objectives],
@@ -156,7 +178,7 @@ impl<A> Scratch<A> {
     }
 }
 
-impl<A: Clone> Search<A> {
+impl<A: Clone, N: StateStore> Search<A, N> {
     /// One iteration, compiled for `D` objectives (see [`objectives`]); returns false if the
     /// trajectory's return was not finite.
     #[inline]
@@ -170,6 +192,7 @@ impl<A: Clone> Search<A> {
     ) -> bool
     where
         P: Problem<Action = A>,
+        N: StateStoreFor<P::State>,
         C: ChildChooser,
         Ro: RolloutPolicy<P>,
         R: RngCore,
@@ -191,7 +214,8 @@ impl<A: Clone> Search<A> {
 
     /// Selection and expansion: from the root, descends by the chooser through fully expanded
     /// nodes and tries one untried child of the first node that has one, stepping the problem
-    /// along; returns the state the tree path reached and its depth.
+    /// along (or, for a node whose step the state store kept, adding up what it kept); returns
+    /// the state the tree path reached and its depth.
     #[inline]
     fn select_expand<const D: usize, P, C, R>(
         &mut self,
@@ -202,6 +226,7 @@ impl<A: Clone> Search<A> {
     ) -> (P::State, u32)
     where
         P: Problem<Action = A>,
+        N: StateStoreFor<P::State>,
         C: ChildChooser,
         R: RngCore,
     {
@@ -218,11 +243,18 @@ impl<A: Clone> Search<A> {
             else {
                 break;
             };
-            let action = self.tree.incoming(child);
-            state = self
-                .scratch
-                .trajectory
-                .step::<D, _>(problem, &state, action, per_cost);
+            let trajectory = &mut self.scratch.trajectory;
+            let d = objectives::<D>(self.tree.n_objectives());
+            state = if let Some((kept, reward, cost)) = self.states.kept(child, d) {
+                trajectory.replay::<D>(reward, cost, per_cost);
+                kept.clone()
+            } else {
+                let action = self.tree.incoming(child);
+                let next = trajectory.step::<D, _>(problem, &state, action, per_cost);
+                let (reward, cost) = trajectory.last_step::<D>();
+                self.states.keep(child, &next, reward, cost);
+                next
+            };
             self.scratch.path.push(child);
             node = child;
             depth += 1;

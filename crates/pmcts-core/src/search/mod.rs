@@ -21,6 +21,10 @@
 //!   iteration re-simulates [`Problem::step`] from the root along the tree path. This lets a
 //!   problem's rewards depend on the whole trajectory (information gain does: a place observed
 //!   earlier on the path is worth less later), at the cost of repeating the steps along the path.
+//!   A problem whose steps depend on the state and the action alone can use
+//!   [`Search::closed_loop`] instead, which keeps each tried node's state and step rewards and
+//!   steps the problem only into new nodes and along the rollout: the same results, bit for
+//!   bit, with fewer steps.
 //! - **Whole-trajectory returns.** Every node on the path is credited with the return of the
 //!   trajectory from the root (tree path plus rollout). Siblings share the path to their parent, so
 //!   comparing them on whole returns or on returns from their own step onward is equivalent for
@@ -58,8 +62,9 @@
 //!
 //! [`Search`] (this file) holds a search's state and runs the loop of iterations. Beside it:
 //! `problem` (the traits a problem implements), `config` (the parameters and their
-//! validation), `clock` (injected time), `tree` (the arena), `iteration` (the steps of one
-//! iteration), `normalize` (the range of returns seen) and `result` (what a search reports).
+//! validation), `clock` (injected time), `tree` (the arena), `states` (what a closed-loop
+//! search keeps per node), `iteration` (the steps of one iteration), `normalize` (the range of
+//! returns seen) and `result` (what a search reports).
 
 mod clock;
 mod config;
@@ -67,6 +72,7 @@ mod iteration;
 mod normalize;
 mod problem;
 mod result;
+mod states;
 mod tree;
 
 #[cfg(feature = "std")]
@@ -77,6 +83,7 @@ pub use crate::search::config::{
 };
 pub use crate::search::problem::{Problem, RolloutPolicy, UniformRollout};
 pub use crate::search::result::{ChildStats, SearchResult};
+pub use crate::search::states::{ClosedLoop, OpenLoop, StateStore, StateStoreFor};
 pub use crate::search::tree::NodeId;
 
 use crate::chooser::ChildChooser;
@@ -116,19 +123,94 @@ use rand_core::RngCore;
 /// // Every root action is Pareto-optimal: the objectives are in direct conflict.
 /// assert_eq!(result.pareto_front.len(), 3);
 /// ```
+///
+/// `N` is what the search keeps of the states its tree path reached: nothing ([`OpenLoop`],
+/// from [`new`](Search::new)), or, for problems whose steps depend on the state and the action
+/// alone, every tried node's state and step reward ([`ClosedLoop`], from
+/// [`closed_loop`](Search::closed_loop)).
 #[derive(Clone, Debug)]
-pub struct Search<A> {
+pub struct Search<A, N = OpenLoop> {
     config: SearchConfig,
     tree: Tree<A>,
     /// The returns seen, for normalisation and the non-finite rule.
     returns: ReturnRange,
     scratch: Scratch<A>,
+    /// The states kept per node (none in an open-loop search).
+    states: N,
 }
 
 impl<A: Clone> Search<A> {
     /// A search for problems with `n_objectives` objectives; fails if the configuration is
     /// invalid. Once built, a search never fails.
+    ///
+    /// The search is open loop: every iteration steps the problem from the root along its whole
+    /// tree path, so a problem's rewards may depend on the whole trajectory.
     pub fn new(config: SearchConfig, n_objectives: usize) -> Result<Self, ConfigError> {
+        Self::with_states(config, n_objectives, OpenLoop)
+    }
+}
+
+impl<A: Clone, S: Clone> Search<A, ClosedLoop<S>> {
+    /// A search that keeps, for every node its tree path has stepped into, the state, step
+    /// rewards and step cost the step reached, and steps the problem only from the first node
+    /// of a tree path it has not stepped into before (the new node of an expansion) and along
+    /// the rollout; fails as [`new`](Search::new) does.
+    ///
+    /// For a problem whose [`step`](Problem::step) and [`step_cost`](Problem::step_cost) give
+    /// the same next state, rewards and cost for the same state and action, whatever came
+    /// before in the trajectory (so [`begin_trajectory`](Problem::begin_trajectory) resets
+    /// nothing they read), its results are bit for bit those of the open-loop search of
+    /// [`new`](Search::new), with fewer steps. For a problem whose rewards depend on the path
+    /// (information gain along a path: a place observed earlier is worth less later) they are
+    /// not: such a problem needs the open-loop search.
+    ///
+    /// [`advance`](Search::advance) keeps the subtree but forgets its states: the next search
+    /// steps from the root it is given, as an open-loop search would.
+    ///
+    /// ```
+    /// use pmcts_core::search::{Budget, Problem, Search, SearchConfig};
+    /// use rand_chacha::ChaCha8Rng;
+    /// use rand_core::SeedableRng;
+    ///
+    /// /// A walk on a line: each step's rewards depend on the position and the step alone.
+    /// struct Line;
+    /// impl Problem for Line {
+    ///     type State = i32;
+    ///     type Action = i32;
+    ///     fn n_objectives(&self) -> usize { 2 }
+    ///     fn actions(&self, _: &i32, actions: &mut Vec<i32>) { actions.extend([-1, 1]); }
+    ///     fn step(&mut self, x: &i32, step: &i32, reward: &mut [f64]) -> i32 {
+    ///         reward[0] = f64::from(x + step);
+    ///         reward[1] = -f64::from((x + step).abs());
+    ///         x + step
+    ///     }
+    /// }
+    ///
+    /// let config = SearchConfig { budget: Budget::iterations(300), ..SearchConfig::default() };
+    /// let mut closed = Search::closed_loop(config, 2)?;
+    /// let mut open = Search::new(config, 2)?;
+    /// let closed = closed.run(&mut Line, &0, &mut ChaCha8Rng::seed_from_u64(3));
+    /// let open = open.run(&mut Line, &0, &mut ChaCha8Rng::seed_from_u64(3));
+    /// assert_eq!(closed, open);
+    /// # Ok::<(), pmcts_core::search::ConfigError>(())
+    /// ```
+    pub fn closed_loop(config: SearchConfig, n_objectives: usize) -> Result<Self, ConfigError> {
+        Self::with_states(config, n_objectives, ClosedLoop::new())
+    }
+
+    /// The number of nodes whose state the search keeps.
+    pub fn n_states_kept(&self) -> usize {
+        self.states.n_kept()
+    }
+}
+
+impl<A: Clone, N: StateStore> Search<A, N> {
+    /// A search keeping states in `states`; fails as [`new`](Search::new) does.
+    fn with_states(
+        config: SearchConfig,
+        n_objectives: usize,
+        states: N,
+    ) -> Result<Self, ConfigError> {
         config.validate()?;
         if n_objectives == 0 {
             return Err(ConfigError::ZeroObjectives);
@@ -138,6 +220,7 @@ impl<A: Clone> Search<A> {
             tree: Tree::new(n_objectives),
             returns: ReturnRange::new(n_objectives),
             scratch: Scratch::new(n_objectives),
+            states,
         })
     }
 
@@ -195,10 +278,12 @@ impl<A: Clone> Search<A> {
         self.tree.n_visits(node)
     }
 
-    /// Empties the tree (keeping its allocations) and forgets the normalisation range.
+    /// Empties the tree (keeping its allocations) and forgets the normalisation range (and,
+    /// in a closed-loop search, the states).
     pub fn reset(&mut self) {
         self.tree.clear();
         self.returns.forget();
+        self.states.forget();
     }
 
     /// Runs a search from `root` with the default policies: uniform child chooser, uniformly
@@ -207,6 +292,7 @@ impl<A: Clone> Search<A> {
     pub fn run<P, R>(&mut self, problem: &mut P, root: &P::State, rng: &mut R) -> SearchResult<A>
     where
         P: Problem<Action = A>,
+        N: StateStoreFor<P::State>,
         R: RngCore,
     {
         self.run_with(
@@ -238,6 +324,7 @@ impl<A: Clone> Search<A> {
     ) -> SearchResult<A>
     where
         P: Problem<Action = A>,
+        N: StateStoreFor<P::State>,
         C: ChildChooser,
         Ro: RolloutPolicy<P>,
         K: Clock,
@@ -270,6 +357,7 @@ impl<A: Clone> Search<A> {
     ) -> (u64, u64, u64)
     where
         P: Problem<Action = A>,
+        N: StateStoreFor<P::State>,
         C: ChildChooser,
         Ro: RolloutPolicy<P>,
         K: Clock,
@@ -306,6 +394,7 @@ impl<A: Clone> Search<A> {
             return false;
         }
         self.tree.keep_subtree(root.child(child_index as u32));
+        self.states.forget();
         true
     }
 }
