@@ -2,7 +2,8 @@
 //! one run (`cargo bench -p pmcts-benches --bench limits`, or `cargo xtask bench limits`):
 //!
 //! - **the core search** on the fixed-map hotspot problem (1000 iterations, as
-//!   `benches/core.rs`): every point of a trajectory needs the heading and position of the point
+//!   `benches/core.rs`, open loop and closed loop, which keeps the tree nodes' poses and steps
+//!   fewer primitives): every point of a trajectory needs the heading and position of the point
 //!   before, so the search takes at least (points stepped) x (the latency of one step of that
 //!   recurrence, measured here alone: a rotation and an addition on a turning primitive, the
 //!   addition alone on a straight one, which skips the identity rotation);
@@ -31,7 +32,7 @@ use pmcts_benches::machine::{
     straight_step_ns,
 };
 use pmcts_core::chooser::Uniform;
-use pmcts_core::search::{NoClock, Problem, Search};
+use pmcts_core::search::{NoClock, Problem, Search, SearchConfig, StateStore, StateStoreFor};
 use pmcts_motion::Pose2;
 use pmcts_sim::config::{ParetoChooser, PlannerConfig};
 use pmcts_sim::planner::Decider;
@@ -108,9 +109,13 @@ impl Problem for Counting {
     }
 }
 
-fn core_search(machine: &Machine) {
+/// The core search of [`benchmark_case`] with `new_search` (open or closed loop, named `loop_kind`).
+fn core_search<N>(machine: &Machine, loop_kind: &str, new_search: fn(SearchConfig) -> Search<u8, N>)
+where
+    N: StateStore + StateStoreFor<Pose>,
+{
     let (mut problem, root, config) = benchmark_case(1000);
-    let mut search = Search::new(config, 2).expect("valid search");
+    let mut search = new_search(config);
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let mut run = |problem: &mut FixedMapHotspot| {
         search.reset();
@@ -133,8 +138,7 @@ fn core_search(machine: &Machine) {
         turning: 0,
         straight: 0,
     };
-    let mut count_search = Search::new(config, 2).expect("valid search");
-    let _ = count_search.run_with(
+    let _ = new_search(config).run_with(
         &mut counting,
         &root,
         &mut Uniform,
@@ -149,9 +153,9 @@ fn core_search(machine: &Machine) {
         * (turning as f64 * machine.step_ns + straight as f64 * machine.straight_ns)
         * 1e-9;
     println!(
-        "core search, fixed-map hotspot, 1000 iterations: {:.3} ms (median of {REPEATS}); \
-         {points} points stepped ({turning} turning and {straight} straight primitives), bound \
-         {:.3} ms: {:.0}% of the bound",
+        "core search, fixed-map hotspot, 1000 iterations, {loop_kind}: {:.3} ms (median of \
+         {REPEATS}); {points} points stepped ({turning} turning and {straight} straight \
+         primitives), bound {:.3} ms: {:.0}% of the bound",
         measured * 1e3,
         bound * 1e3,
         100.0 * bound / measured
@@ -213,16 +217,25 @@ fn informative_decision(machine: &Machine) {
 /// One part of the run, given the machine's figures.
 type Part = fn(&Machine);
 
-/// Runs the parts whose name (`limits/core_search`, `limits/informative_decision`) contains the
-/// filter, the first argument that is not a flag (as `cargo bench -- FILTER` passes it), or
-/// both without one.
+/// Runs the parts whose name (`limits/core_search/open_loop`, `limits/core_search/closed_loop`,
+/// `limits/informative_decision`) contains the filter, the first argument that is not a flag
+/// (as `cargo bench -- FILTER` passes it), or all of them without one.
 fn main() {
     let filter = std::env::args()
         .skip(1)
         .find(|argument| !argument.starts_with('-'))
         .unwrap_or_default();
-    let parts: [(&str, Part); 2] = [
-        ("limits/core_search", core_search),
+    let parts: [(&str, Part); 3] = [
+        ("limits/core_search/open_loop", |machine| {
+            core_search(machine, "open loop", |config| {
+                Search::new(config, 2).expect("valid search")
+            })
+        }),
+        ("limits/core_search/closed_loop", |machine| {
+            core_search(machine, "closed loop", |config| {
+                Search::closed_loop(config, 2).expect("valid search")
+            })
+        }),
         ("limits/informative_decision", informative_decision),
     ];
     let chosen: Vec<_> = parts

@@ -162,7 +162,10 @@ where
     P: Problem<State = SubmarineState, Action = pmcts_core::testbeds::Move>,
 {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut search = Search::new(config, n_objectives).expect("valid configuration");
+    // The submarine's moves and rewards depend on its state and the move alone, so the search
+    // keeps its tree nodes' states and steps only into new nodes: the results of `Search::new`,
+    // with fewer steps.
+    let mut search = Search::closed_loop(config, n_objectives).expect("valid configuration");
     let mut state = DeepSeaTreasure::start();
     let mut reward = vec![0.0; n_objectives];
     while !problem.is_terminal(&state) {
