@@ -17,7 +17,9 @@ use rand_core::RngCore;
 /// from the root always reaches the same node, and the tree path of an iteration extends a path
 /// some earlier iteration took by at most one new edge. A problem whose step is expensive and
 /// deterministic may therefore cache per tree path what its steps computed (bounded in memory)
-/// and reuse it in later iterations; `begin_rollout` tells it where the cacheable part ends.
+/// and reuse it in later iterations; `begin_rollout` tells it where the cacheable part ends. A
+/// problem whose steps depend on the state and the action alone needs no cache of its own:
+/// [`Search::closed_loop`](crate::search::Search::closed_loop) keeps each tree node's state.
 pub trait Problem {
     /// A state of the problem (the search clones it along each trajectory).
     type State: Clone;
