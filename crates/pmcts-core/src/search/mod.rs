@@ -167,6 +167,9 @@ impl<A: Clone, S: Clone> Search<A, ClosedLoop<S>> {
     /// [`advance`](Search::advance) keeps the subtree but forgets its states: the next search
     /// steps from the root it is given, as an open-loop search would.
     ///
+    /// "Closed loop" is meant as in MCTS (each tree node stands for a state), not as a robot's
+    /// loop of planning, acting and observing.
+    ///
     /// ```
     /// use pmcts_core::search::{Budget, Problem, Search, SearchConfig};
     /// use rand_chacha::ChaCha8Rng;
