@@ -2,6 +2,7 @@
 //! and the action alone, its results are bit for bit those of the open-loop search, under every
 //! configuration, across searches and tree reuse, and it steps each tree node once.
 
+use crate::golden::mix;
 use pmcts_core::chooser::Uniform;
 use pmcts_core::search::{
     Budget, ClosedLoop, Horizon, NoClock, Normalization, Problem, ReturnScaling, Search,
@@ -33,10 +34,9 @@ impl Walk {
     }
 }
 
+/// A hash of `x` for each `salt`.
 fn hash(x: i64, salt: u64) -> u64 {
-    let mut h = (x as u64) ^ salt.wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    h = (h ^ (h >> 31)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    h ^ (h >> 29)
+    mix((x as u64) ^ salt.wrapping_mul(0x9e37_79b9_7f4a_7c15))
 }
 
 impl Problem for Walk {
