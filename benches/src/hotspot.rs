@@ -274,10 +274,7 @@ mod tests {
     #[test]
     fn the_benchmark_search_keeps_its_bits() {
         let (_, _, config) = benchmark_case(1000);
-        assert_eq!(
-            benchmark_digest(Search::new(config, 2).unwrap()),
-            0x6869_a75d_6787_41b4
-        );
+        assert_keeps_the_benchmark_bits(Search::new(config, 2).unwrap());
     }
 
     /// The problem's steps depend on the pose and the action alone, so the closed-loop search
@@ -285,14 +282,15 @@ mod tests {
     #[test]
     fn the_closed_loop_benchmark_search_keeps_the_open_loop_bits() {
         let (_, _, config) = benchmark_case(1000);
-        assert_eq!(
-            benchmark_digest(Search::closed_loop(config, 2).unwrap()),
-            0x6869_a75d_6787_41b4
-        );
+        assert_keeps_the_benchmark_bits(Search::closed_loop(config, 2).unwrap());
     }
 
-    /// The digest of [`the_benchmark_search_keeps_its_bits`]'s two searches with `search`.
-    fn benchmark_digest<N: StateStore + StateStoreFor<Pose>>(mut search: Search<u8, N>) -> u64 {
+    /// Asserts the digest of [`the_benchmark_search_keeps_its_bits`]'s two searches with
+    /// `search` against the one first committed; if the results are meant to change, replace it
+    /// by the one the failure prints.
+    fn assert_keeps_the_benchmark_bits<N: StateStore + StateStoreFor<Pose>>(
+        mut search: Search<u8, N>,
+    ) {
         let (mut problem, root, _) = benchmark_case(1000);
         let mut rng = ChaCha8Rng::seed_from_u64(4);
         let mut digest = Digest::new();
@@ -320,7 +318,12 @@ mod tests {
                 digest.word(search.n_visits(NodeId(node as u32)).unwrap_or(u64::MAX));
             }
         }
-        digest.value()
+        assert_eq!(
+            digest.value(),
+            0x6869_a75d_6787_41b4,
+            "new digest: {:#018x}",
+            digest.value()
+        );
     }
 
     #[test]
