@@ -517,81 +517,25 @@ fn accuracy(dir: &Path) {
     );
     println!("| trial | n | exact RMSE | sparse M = 1000 | sparse M = 500 |");
     println!("|---|---:|---:|---:|---:|");
-    let gp = MissionConfig::default().gp;
     let mut totals = [0.0; 3];
     for trial in &trials {
         let outcome = &trial.outcome;
         let inputs: Vec<f64> = outcome.samples.iter().flat_map(|s| [s.x, s.y]).collect();
         let targets: Vec<f64> = outcome.samples.iter().map(|s| s.value).collect();
         let n = targets.len();
-        let subset: Vec<usize> = (0..n.min(1_000)).map(|i| i * n / n.min(1_000)).collect();
-        let sub_inputs: Vec<f64> = subset
-            .iter()
-            .flat_map(|&i| [inputs[2 * i], inputs[2 * i + 1]])
-            .collect();
-        let sub_targets: Vec<f64> = subset.iter().map(|&i| targets[i]).collect();
-        let mut fitted = ExactGp::fit(
-            kernel(),
-            noise(),
-            &sub_inputs,
-            2,
-            &sub_targets,
-            FitOptions::default(),
-        )
-        .expect("exact GP");
-        let search = pmcts_gp::HyperparameterSearch {
-            restarts: gp.refit_restarts,
-            signal_variance_bounds: (gp.signal_variance_bounds[0], gp.signal_variance_bounds[1]),
-            length_scale_bounds: (gp.length_scale_bounds[0], gp.length_scale_bounds[1]),
-            noise_variance_bounds: (gp.noise_variance_bounds[0], gp.noise_variance_bounds[1]),
-            max_iterations: gp.refit_max_iterations,
-            ..pmcts_gp::HyperparameterSearch::default()
-        };
-        let mut rng = ChaCha8Rng::seed_from_u64(trial.spec.trial_seed);
-        let _ = fitted.fit_hyperparameters(&mut rng, &search);
-        let kernel = fitted.kernel().clone();
-        let noise = fitted.noise_variance();
+        let (kernel, noise) = refit(&inputs, &targets, trial.spec.trial_seed);
         let truth = pmcts_eval::GroundTruth::new(&outcome.ground_truth).expect("ground truth");
         let points = outcome.grid.centres();
         let planning = GridSpec::over(30, 30, outcome.grid.x_max, outcome.grid.y_max).centres();
         let mut rmse = [0.0; 3];
         for (slot, inducing) in [(0, 0), (1, 1_000), (2, 500)] {
-            let posterior = if inducing == 0 {
-                let exact = ExactGp::fit(
-                    kernel.clone(),
-                    noise,
-                    &inputs,
-                    2,
-                    &targets,
-                    FitOptions::default(),
-                )
-                .expect("exact GP");
-                GridPosterior::new(&exact, &planning).expect("exact posterior")
-            } else {
-                let mut rng = ChaCha8Rng::seed_from_u64(trial.spec.trial_seed);
-                let chosen = pmcts_gp::select_inducing_points(
-                    &kernel,
-                    &inputs,
-                    2,
-                    inducing,
-                    pmcts_gp::InducingSelection::KMeansPlusPlus {
-                        lloyd_iterations: 0,
-                    },
-                    &mut rng,
-                )
-                .expect("inducing points");
-                let sparse = SparseGp::with_inducing(
-                    kernel.clone(),
-                    noise,
-                    &inputs,
-                    2,
-                    &targets,
-                    &chosen,
-                    FitOptions::default(),
-                )
-                .expect("sparse GP");
-                GridPosterior::from_sparse(&sparse, &planning).expect("sparse posterior")
+            let model = Model {
+                kernel: &kernel,
+                noise,
+                inputs: &inputs,
+                targets: &targets,
             };
+            let posterior = model.posterior(inducing, trial.spec.trial_seed, &planning);
             let mut mean = vec![0.0; outcome.grid.len()];
             posterior_map(&posterior, &points, &mut mean, None).expect("map");
             rmse[slot] = truth
@@ -617,6 +561,84 @@ fn accuracy(dir: &Path) {
         totals[2] / count,
         100.0 * (totals[2] / totals[0] - 1.0)
     );
+}
+
+/// The kernel and noise variance a mission's refit would fit to `inputs` and `targets` (on at
+/// most 1,000 evenly spaced samples, the mission's hyperparameter search, seeded by `seed`).
+fn refit(inputs: &[f64], targets: &[f64], seed: u64) -> (Kernel, f64) {
+    let gp = MissionConfig::default().gp;
+    let n = targets.len();
+    let subset: Vec<usize> = (0..n.min(1_000)).map(|i| i * n / n.min(1_000)).collect();
+    let sub_inputs: Vec<f64> = subset
+        .iter()
+        .flat_map(|&i| [inputs[2 * i], inputs[2 * i + 1]])
+        .collect();
+    let sub_targets: Vec<f64> = subset.iter().map(|&i| targets[i]).collect();
+    let mut fitted = ExactGp::fit(
+        kernel(),
+        noise(),
+        &sub_inputs,
+        2,
+        &sub_targets,
+        FitOptions::default(),
+    )
+    .expect("exact GP");
+    let search = pmcts_gp::HyperparameterSearch {
+        restarts: gp.refit_restarts,
+        signal_variance_bounds: (gp.signal_variance_bounds[0], gp.signal_variance_bounds[1]),
+        length_scale_bounds: (gp.length_scale_bounds[0], gp.length_scale_bounds[1]),
+        noise_variance_bounds: (gp.noise_variance_bounds[0], gp.noise_variance_bounds[1]),
+        max_iterations: gp.refit_max_iterations,
+        ..pmcts_gp::HyperparameterSearch::default()
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let _ = fitted.fit_hyperparameters(&mut rng, &search);
+    (fitted.kernel().clone(), fitted.noise_variance())
+}
+
+/// A GP's hyperparameters and samples, to fit exactly or sparsely.
+struct Model<'a> {
+    kernel: &'a Kernel,
+    noise: f64,
+    inputs: &'a [f64],
+    targets: &'a [f64],
+}
+
+impl Model<'_> {
+    /// The posterior over `planning` of the exact GP (`inducing` = 0) or of the sparse GP with
+    /// `inducing` k-means++ inducing points (chosen from `seed`).
+    fn posterior(&self, inducing: usize, seed: u64, planning: &[f64]) -> GridPosterior {
+        let (kernel, noise, inputs, targets) =
+            (self.kernel.clone(), self.noise, self.inputs, self.targets);
+        if inducing == 0 {
+            let exact = ExactGp::fit(kernel, noise, inputs, 2, targets, FitOptions::default())
+                .expect("exact GP");
+            return GridPosterior::new(&exact, planning).expect("exact posterior");
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let chosen = pmcts_gp::select_inducing_points(
+            &kernel,
+            inputs,
+            2,
+            inducing,
+            pmcts_gp::InducingSelection::KMeansPlusPlus {
+                lloyd_iterations: 0,
+            },
+            &mut rng,
+        )
+        .expect("inducing points");
+        let sparse = SparseGp::with_inducing(
+            kernel,
+            noise,
+            inputs,
+            2,
+            targets,
+            &chosen,
+            FitOptions::default(),
+        )
+        .expect("sparse GP");
+        GridPosterior::from_sparse(&sparse, planning).expect("sparse posterior")
+    }
 }
 
 /// One 10,000-sample Pareto MCTS mission on the `large` experiment's world.

@@ -21,7 +21,7 @@ use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
 use pmcts_benches::machine::cpu_model;
-use pmcts_benches::robot::{Robot, quantile};
+use pmcts_benches::robot::{Robot, Step, quantile};
 use pmcts_core::search::Budget;
 use pmcts_sim::config::MissionConfig;
 
@@ -105,7 +105,24 @@ fn main() {
     }
 }
 
+/// The decisions of a run, in order, and what the summary needs besides.
+struct Run {
+    rows: Vec<(usize, Step)>,
+    wall: Duration,
+    /// Plans that found the robot stuck at the area's edge.
+    stuck: u64,
+}
+
 fn run(options: &Options) -> Result<(), String> {
+    let run = drive(options)?;
+    let budget_ms = options.budget.as_secs_f64() * 1e3;
+    write_csv(&options.out, &run.rows, budget_ms)?;
+    report(options, &run, budget_ms);
+    Ok(())
+}
+
+/// Plans `options.decisions` times while the burners spin.
+fn drive(options: &Options) -> Result<Run, String> {
     let mut mission = MissionConfig {
         sample_budget: 10_000_000,
         ..MissionConfig::default()
@@ -138,35 +155,55 @@ fn run(options: &Options) -> Result<(), String> {
         let _ = burner.kill();
         let _ = burner.wait();
     }
-    if let Some(failure) = failure {
-        return Err(failure);
+    match failure {
+        Some(failure) => Err(failure),
+        None => Ok(Run {
+            rows,
+            wall,
+            stuck: robot.stuck,
+        }),
     }
-    let budget_ms = options.budget.as_secs_f64() * 1e3;
-    let overrun =
-        |step: &pmcts_benches::robot::Step| step.plan_time.as_secs_f64() * 1e3 - budget_ms;
-    let iteration_ms = |step: &pmcts_benches::robot::Step| {
-        step.plan.elapsed.as_secs_f64() * 1e3 / step.plan.iterations.max(1) as f64
-    };
+}
+
+/// How far past the budget the decision's `plan` call returned (ms).
+fn overrun(step: &Step, budget_ms: f64) -> f64 {
+    step.plan_time.as_secs_f64() * 1e3 - budget_ms
+}
+
+/// The decision's mean iteration time (ms).
+fn iteration_ms(step: &Step) -> f64 {
+    step.plan.elapsed.as_secs_f64() * 1e3 / step.plan.iterations.max(1) as f64
+}
+
+/// Every decision to `out`, as CSV.
+fn write_csv(out: &str, rows: &[(usize, Step)], budget_ms: f64) -> Result<(), String> {
     let mut csv = String::from(
         "decision,plan_ms,overrun_ms,iterations,mean_iteration_ms,between_ms,samples\n",
     );
     let mut samples = 0;
-    for (decision, step) in &rows {
+    for (decision, step) in rows {
         samples += step.plan.waypoints.len();
         csv.push_str(&format!(
             "{decision},{:.4},{:.4},{},{:.5},{:.3},{samples}\n",
             step.plan_time.as_secs_f64() * 1e3,
-            overrun(step),
+            overrun(step, budget_ms),
             step.plan.iterations,
             iteration_ms(step),
             step.between.as_secs_f64() * 1e3,
         ));
     }
-    if let Some(parent) = std::path::Path::new(&options.out).parent() {
+    if let Some(parent) = std::path::Path::new(out).parent() {
         std::fs::create_dir_all(parent).map_err(|e| e.to_string())?;
     }
-    std::fs::write(&options.out, csv).map_err(|e| format!("{}: {e}", options.out))?;
-    let mut overruns: Vec<f64> = rows.iter().map(|(_, step)| overrun(step)).collect();
+    std::fs::write(out, csv).map_err(|e| format!("{out}: {e}"))
+}
+
+/// The summary: the overruns' and iteration times' quantiles, the stuck plans and the largest
+/// overruns.
+fn report(options: &Options, run: &Run, budget_ms: f64) {
+    let rows = &run.rows;
+    let samples: usize = rows.iter().map(|(_, step)| step.plan.waypoints.len()).sum();
+    let mut overruns: Vec<f64> = rows.iter().map(|(_, s)| overrun(s, budget_ms)).collect();
     overruns.sort_by(f64::total_cmp);
     let mut iterations: Vec<f64> = rows.iter().map(|(_, step)| iteration_ms(step)).collect();
     iterations.sort_by(f64::total_cmp);
@@ -175,12 +212,12 @@ fn run(options: &Options) -> Result<(), String> {
         "{} decisions at a {budget_ms} ms budget in {:.0} s, {} burners{}, {samples} samples at \
          the end, {} plans found the robot stuck",
         rows.len(),
-        wall.as_secs_f64(),
+        run.wall.as_secs_f64(),
         options.burners,
         options
             .burner_nice
             .map_or_else(String::new, |n| format!(" (nice {n})")),
-        robot.stuck,
+        run.stuck,
     );
     println!(
         "overrun (ms): p50 {:.3}, p99 {:.3}, p99.9 {:.3}, max {:.3}",
@@ -208,17 +245,16 @@ fn run(options: &Options) -> Result<(), String> {
             stuck.iter().copied().fold(0.0, f64::max)
         );
     }
-    let mut worst: Vec<&(usize, pmcts_benches::robot::Step)> = rows.iter().collect();
-    worst.sort_by(|a, b| overrun(&b.1).total_cmp(&overrun(&a.1)));
+    let mut worst: Vec<&(usize, Step)> = rows.iter().collect();
+    worst.sort_by(|a, b| overrun(&b.1, budget_ms).total_cmp(&overrun(&a.1, budget_ms)));
     println!("largest overruns: decision, overrun ms, iterations, mean iteration ms");
     for (decision, step) in worst.iter().take(5) {
         println!(
             "  {decision}, {:.3}, {}, {:.4}",
-            overrun(step),
+            overrun(step, budget_ms),
             step.plan.iterations,
             iteration_ms(step)
         );
     }
     println!("every decision: {}", options.out);
-    Ok(())
 }
