@@ -527,14 +527,14 @@ fn accuracy(dir: &Path) {
         let truth = pmcts_eval::GroundTruth::new(&outcome.ground_truth).expect("ground truth");
         let points = outcome.grid.centres();
         let planning = GridSpec::over(30, 30, outcome.grid.x_max, outcome.grid.y_max).centres();
+        let model = Model {
+            kernel: &kernel,
+            noise,
+            inputs: &inputs,
+            targets: &targets,
+        };
         let mut rmse = [0.0; 3];
         for (slot, inducing) in [(0, 0), (1, 1_000), (2, 500)] {
-            let model = Model {
-                kernel: &kernel,
-                noise,
-                inputs: &inputs,
-                targets: &targets,
-            };
             let posterior = model.posterior(inducing, trial.spec.trial_seed, &planning);
             let mut mean = vec![0.0; outcome.grid.len()];
             posterior_map(&posterior, &points, &mut mean, None).expect("map");
