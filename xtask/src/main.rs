@@ -2,6 +2,7 @@
 //!
 //! Thin by design: it parses arguments and dispatches; algorithms live in the library crates.
 
+mod ab;
 mod ci;
 mod experiment;
 mod fuzz;
@@ -31,6 +32,9 @@ enum Command {
         /// Only run benchmarks matching this criterion filter.
         filter: Option<String>,
     },
+    /// Time one case (the core search, the informative decision) as built from a base revision
+    /// and from the working tree, alternately in one process, and compare their results.
+    Ab(ab::AbArgs),
     /// Run an experiment of the paper (`synthetic`, `real`) and write its tables, figures and report.
     Experiment(experiment::ExperimentArgs),
     /// Join the shard directories of an experiment and write its tables, figures and report.
@@ -70,6 +74,7 @@ fn main() -> Result<()> {
         Command::Ci => ci::run(&root),
         Command::Tidy => tidy::run(&root),
         Command::Bench { filter } => ci::bench(&root, filter.as_deref()),
+        Command::Ab(args) => ab::run(&root, &args),
         Command::Experiment(args) => experiment::run(&root, args),
         Command::Merge(args) => merge::run(&root, &args),
         Command::Fuzz(args) => fuzz::run(&root, &args),
