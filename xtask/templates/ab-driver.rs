@@ -1,13 +1,16 @@
-//! The driver of `cargo xtask ab` (written into `target/ab/driver/src/main.rs` and built there):
-//! one case of work, built from two revisions of the workspace (`base_*`, the base revision's
-//! crates, and `new_*`, the working tree's), timed in short alternating bursts in this one
-//! process, so that a drift of the machine's speed, which lasts seconds, falls on both sides of
-//! every pair alike.
-//!
-//! Arguments: `CASE PAIRS BASE_LABEL NEW_LABEL` (the case is compiled in; its name is for the
-//! report). Prints the machine, each side's median time per unit, the median of the pairs'
-//! ratios (new / base) with their quartiles, and whether every unit gave the same result on
-//! both sides.
+// The driver of `cargo xtask ab` (written into `target/ab/driver/src/main.rs` and built there):
+// one case of work, built from two revisions of the workspace (`base_*`, the base revision's
+// crates, and `new_*`, the working tree's), timed in short alternating bursts in this one
+// process, so that a drift of the machine's speed, which lasts seconds, falls on both sides of
+// every pair alike.
+//
+// Arguments: `CASE PAIRS BASE_LABEL NEW_LABEL` (the case is compiled in; its name is for the
+// report). Prints the machine, each side's median time per unit, the median of the pairs'
+// ratios (new / base) with their quartiles, and whether every unit gave the same result on
+// both sides.
+//
+// Plain comments, not inner doc comments: `benches/tests/ab_driver.rs` includes this file to
+// build it against the workspace on both sides.
 
 use std::time::Instant;
 
@@ -122,22 +125,33 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
 
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let [_, case, pairs, base_label, new_label] = &args[..] else {
-        panic!("usage: CASE PAIRS BASE_LABEL NEW_LABEL");
-    };
-    let pairs: usize = pairs.parse().expect("PAIRS is a count");
-    println!("{}", new_benches::machine::machine_line());
-    let mut base_unit = base::unit();
-    let mut new_unit = new::unit();
+/// What [`compare`] measured.
+struct Comparison {
+    /// Units per burst.
+    reps: usize,
+    /// Median seconds per unit of each side.
+    base_seconds: f64,
+    new_seconds: f64,
+    /// The pairs' ratios (new / base): median and quartiles.
+    ratio: [f64; 3],
+    /// Units each side ran, and how many of them gave the same digest on both.
+    units: usize,
+    same: usize,
+}
+
+/// Times `pairs` pairs of bursts of the two sides, alternately, after `warm_up` pairs.
+fn compare(
+    pairs: usize,
+    warm_up: usize,
+    mut base_unit: Box<dyn FnMut() -> u64>,
+    mut new_unit: Box<dyn FnMut() -> u64>,
+) -> Comparison {
     // Bursts of about 10 ms (the base side's speed decides), at least one unit. Both sides run
     // every unit, this one too, so that their generators stay in step.
     let (mut base_digests, mut new_digests) = (Vec::new(), Vec::new());
     let once = burst(&mut *base_unit, 1, &mut base_digests);
     burst(&mut *new_unit, 1, &mut new_digests);
     let reps = ((0.01 / once) as usize).max(1);
-    let warm_up = 10;
     let (mut base_times, mut new_times, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
     for pair in 0..warm_up + pairs {
         // Alternate which side goes first, so that neither always follows the other.
@@ -157,22 +171,39 @@ fn main() {
     for values in [&mut base_times, &mut new_times, &mut ratios] {
         values.sort_by(f64::total_cmp);
     }
-    let units = base_digests.len();
-    let same = base_digests.iter().zip(&new_digests).filter(|(a, b)| a == b).count();
+    Comparison {
+        reps,
+        base_seconds: quantile(&base_times, 0.5),
+        new_seconds: quantile(&new_times, 0.5),
+        ratio: [0.5, 0.25, 0.75].map(|q| quantile(&ratios, q)),
+        units: base_digests.len(),
+        same: base_digests.iter().zip(&new_digests).filter(|(a, b)| a == b).count(),
+    }
+}
+
+#[allow(dead_code)] // A test includes this file and has a main of its own.
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let [_, case, pairs, base_label, new_label] = &args[..] else {
+        panic!("usage: CASE PAIRS BASE_LABEL NEW_LABEL");
+    };
+    let pairs: usize = pairs.parse().expect("PAIRS is a count");
+    println!("{}", new_benches::machine::machine_line());
+    let warm_up = 10;
+    let c = compare(pairs, warm_up, base::unit(), new::unit());
     println!(
-        "case {case}: {pairs} pairs of bursts of {reps} unit(s), after {warm_up} pairs of warm-up"
+        "case {case}: {pairs} pairs of bursts of {} unit(s), after {warm_up} pairs of warm-up",
+        c.reps
     );
-    println!("base {base_label}: {:.4} ms per unit (median)", 1e3 * quantile(&base_times, 0.5));
-    println!("new  {new_label}: {:.4} ms per unit (median)", 1e3 * quantile(&new_times, 0.5));
+    println!("base {base_label}: {:.4} ms per unit (median)", 1e3 * c.base_seconds);
+    println!("new  {new_label}: {:.4} ms per unit (median)", 1e3 * c.new_seconds);
     println!(
         "new / base: {:.4} (median of the pairs' ratios; quartiles {:.4} and {:.4})",
-        quantile(&ratios, 0.5),
-        quantile(&ratios, 0.25),
-        quantile(&ratios, 0.75)
+        c.ratio[0], c.ratio[1], c.ratio[2]
     );
-    if same == units {
-        println!("results: the same on both sides in all {units} units");
+    if c.same == c.units {
+        println!("results: the same on both sides in all {} units", c.units);
     } else {
-        println!("results: DIFFERENT in {} of {units} units", units - same);
+        println!("results: DIFFERENT in {} of {} units", c.units - c.same, c.units);
     }
 }
