@@ -347,6 +347,35 @@ mod tests {
     }
 
     #[test]
+    fn bad_arguments_are_refused_before_anything_is_checked_out_or_built() {
+        let root = crate::project_root();
+        let args = |base: &str, case, base_open_loop, pairs| AbArgs {
+            base: base.to_owned(),
+            case,
+            base_open_loop,
+            pairs,
+        };
+        let cases = [
+            (
+                args("HEAD", Case::CoreClosed, false, 0),
+                "--pairs must be at least 1",
+            ),
+            (
+                args("HEAD", Case::Decision, true, 10),
+                "--base-open-loop is for --case core-closed",
+            ),
+            (
+                args("no-such-revision-of-pmcts", Case::CoreClosed, false, 10),
+                "no-such-revision-of-pmcts is not a revision of this repository",
+            ),
+        ];
+        for (args, expected) in cases {
+            let error = run(&root, &args).unwrap_err();
+            assert!(format!("{error:#}").contains(expected), "{error:#}");
+        }
+    }
+
+    #[test]
     fn a_manifest_without_a_workspace_version_is_refused() {
         let error = versioned_for_base("[workspace]\nmembers = []\n").unwrap_err();
         assert!(error.to_string().contains("no [workspace.package] version"));
