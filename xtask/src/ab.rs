@@ -117,13 +117,38 @@ pub(crate) fn run(root: &Path, args: &AbArgs) -> Result<()> {
     let text = fs::read_to_string(&manifest)
         .with_context(|| format!("could not read {}", manifest.display()))?;
     fs::write(&manifest, versioned_for_base(&text)?)?;
+    let binary = build_driver(root, &ab, args)?;
+    let case = match (args.case, args.base_open_loop) {
+        (Case::CoreClosed, true) => "core-closed (the base side's open loop)",
+        (case, _) => case.name(),
+    };
+    let driver_args = [
+        case.to_owned(),
+        args.pairs.to_string(),
+        base_label,
+        new_label,
+    ];
+    let quoted: Vec<String> = driver_args.iter().map(|a| format!("'{a}'")).collect();
+    println!("{} {}", binary.display(), quoted.join(" "));
+    let status = Command::new(&binary)
+        .args(&driver_args)
+        .status()
+        .with_context(|| format!("could not start {}", binary.display()))?;
+    if !status.success() {
+        bail!("the driver failed ({status})");
+    }
+    Ok(())
+}
 
+/// Writes the driver of `args`' case into `ab/driver`, against the base revision checked out
+/// in `ab/base` and the working tree `root`, and builds it into `ab/target`; its binary.
+fn build_driver(root: &Path, ab: &Path, args: &AbArgs) -> Result<PathBuf> {
     let driver = ab.join("driver");
     fs::create_dir_all(driver.join("src"))?;
     let root_manifest = fs::read_to_string(root.join("Cargo.toml"))?;
     fs::write(
         driver.join("Cargo.toml"),
-        driver_manifest(&root_manifest, root, &base)?,
+        driver_manifest(&root_manifest, root, &ab.join("base"))?,
     )?;
     fs::write(
         driver.join("src/main.rs"),
@@ -131,7 +156,6 @@ pub(crate) fn run(root: &Path, args: &AbArgs) -> Result<()> {
     )?;
     // The working tree's versions of every other crate, so that both sides build with them.
     fs::copy(root.join("Cargo.lock"), driver.join("Cargo.lock"))?;
-
     let target = ab.join("target");
     let status = Command::new(cargo())
         .args(["build", "--release", "--quiet", "--manifest-path"])
@@ -145,34 +169,7 @@ pub(crate) fn run(root: &Path, args: &AbArgs) -> Result<()> {
              driver uses cannot be compared (`Search::closed_loop` for the closed loop)"
         );
     }
-    let binary = target.join("release/pmcts-ab");
-    let case = match (args.case, args.base_open_loop) {
-        (Case::CoreClosed, true) => "core-closed (the base side's open loop)",
-        (case, _) => case.name(),
-    };
-    let driver_args = [
-        case.to_owned(),
-        args.pairs.to_string(),
-        base_label,
-        new_label,
-    ];
-    println!(
-        "{} {}",
-        binary.display(),
-        driver_args
-            .iter()
-            .map(|a| format!("'{a}'"))
-            .collect::<Vec<_>>()
-            .join(" ")
-    );
-    let status = Command::new(&binary)
-        .args(&driver_args)
-        .status()
-        .with_context(|| format!("could not start {}", binary.display()))?;
-    if !status.success() {
-        bail!("the driver failed ({status})");
-    }
-    Ok(())
+    Ok(target.join("release/pmcts-ab"))
 }
 
 /// Makes `dir` a detached worktree of `commit`, replacing whatever was there.
