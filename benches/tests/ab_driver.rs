@@ -1,4 +1,4 @@
-//! The driver of `cargo xtask ab` (`xtask/templates/ab-driver.rs`) builds against the workspace,
+//! The driver of `cargo xtask ab` (`xtask/templates/ab-driver.rs.in`) builds against the workspace,
 //! with both of its sides the working tree's crates, and says the results are the same where
 //! they are: the closed and the open loop of the core search give the same bits, and so do two
 //! deciders of one fixture.
@@ -12,7 +12,7 @@ extern crate pmcts_motion as new_motion;
 extern crate pmcts_sim as base_sim;
 extern crate pmcts_sim as new_sim;
 
-include!("../../xtask/templates/ab-driver.rs");
+include!("../../xtask/templates/ab-driver.rs.in");
 
 core!(base, base_benches, base_core, closed_loop);
 core!(new, new_benches, new_core, new);

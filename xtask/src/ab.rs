@@ -5,7 +5,7 @@
 //! virtual machine's did by a third within minutes, `docs/performance.md`). Here both versions
 //! are linked into one driver: the base revision is checked out into `target/ab/base` (a git
 //! worktree) with its crates' versions renamed so that cargo can link them beside the working
-//! tree's, the driver (`xtask/templates/ab-driver.rs`) is built in the release profile into
+//! tree's, the driver (`xtask/templates/ab-driver.rs.in`) is built in the release profile into
 //! `target/ab/target`, and it times the two sides in bursts of about 10 ms, alternately, and
 //! reports the median of the pairs' ratios: a drift that lasts seconds falls on both sides of a
 //! pair alike.
@@ -87,7 +87,7 @@ fn driver_source(case: Case, base_open_loop: bool) -> String {
 }
 
 /// The driver's source.
-const DRIVER: &str = include_str!("../templates/ab-driver.rs");
+const DRIVER: &str = include_str!("../templates/ab-driver.rs.in");
 
 pub(crate) fn run(root: &Path, args: &AbArgs) -> Result<()> {
     if args.pairs == 0 {
