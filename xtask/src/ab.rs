@@ -291,6 +291,11 @@ fn driver_manifest(root_manifest: &str, root: &Path, base: &Path) -> Result<Stri
             ));
         }
     }
+    // The digest of the results, the one the test suites use.
+    let support = toml_path(&root.join("crates/pmcts-test-support"));
+    text.push_str(&format!(
+        "pmcts-test-support = {{ path = \"{support}\" }}\n"
+    ));
     for name in ["rand_chacha", "rand_core"] {
         text.push_str(dependency(name)?);
         text.push('\n');
@@ -301,8 +306,7 @@ fn driver_manifest(root_manifest: &str, root: &Path, base: &Path) -> Result<Stri
 
 /// `path` for a TOML basic string.
 fn toml_path(path: &Path) -> String {
-    PathBuf::from(path)
-        .to_string_lossy()
+    path.to_string_lossy()
         .replace('\\', "\\\\")
         .replace('"', "\\\"")
 }
@@ -393,6 +397,7 @@ mod tests {
             }
         }
         assert!(text.contains("\nrand_chacha = ") && text.contains("\nrand_core = "));
+        assert!(text.contains("\npmcts-test-support = { path = "));
         assert!(
             text.contains("\n[workspace]\n"),
             "kept out of the project's workspace"
