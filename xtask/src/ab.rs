@@ -157,7 +157,7 @@ fn build_driver(root: &Path, ab: &Path, args: &AbArgs) -> Result<PathBuf> {
     // The working tree's versions of every other crate, so that both sides build with them.
     fs::copy(root.join("Cargo.lock"), driver.join("Cargo.lock"))?;
     let target = ab.join("target");
-    let status = Command::new(cargo())
+    let status = Command::new(crate::ci::cargo())
         .args(["build", "--release", "--quiet", "--manifest-path"])
         .arg(driver.join("Cargo.toml"))
         .env("CARGO_TARGET_DIR", &target)
@@ -212,10 +212,6 @@ fn git(root: &Path, args: &[&str]) -> Result<String> {
         );
     }
     Ok(String::from_utf8(output.stdout)?.trim().to_owned())
-}
-
-fn cargo() -> String {
-    std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned())
 }
 
 /// The workspace manifest `manifest` with the version of its crates, `X` (that of

@@ -66,7 +66,8 @@ pub(crate) fn bench(root: &Path, filter: Option<&str>) -> Result<()> {
     Ok(())
 }
 
-fn cargo() -> String {
+/// The cargo that runs this xtask (`$CARGO`), or `cargo` from the path.
+pub(crate) fn cargo() -> String {
     std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned())
 }
 
