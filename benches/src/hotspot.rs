@@ -142,10 +142,37 @@ impl Problem for FixedMapHotspot {
 
     #[inline]
     fn step(&mut self, pose: &Pose, action: &u8, reward: &mut [f64]) -> Pose {
-        let [cos_steer, minus_sin_steer, sin_steer] = self.rotations[usize::from(*action)];
+        let (next, [first, second]) = self.primitive(pose, *action);
+        reward[0] = first;
+        reward[1] = second;
+        next
+    }
+}
+
+impl FixedMapHotspot {
+    /// The end pose of `action`'s primitive from `pose` and its reward vector: on x86-64 with
+    /// the position and the heading as pairs in SSE2 registers ([`packed`]), elsewhere one
+    /// coordinate at a time ([`primitive_scalar`](Self::primitive_scalar)). Both do the same
+    /// operations in the same order on each coordinate, so they give the same bits.
+    #[inline]
+    fn primitive(&self, pose: &Pose, action: u8) -> (Pose, [f64; 2]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            packed::primitive(self, pose, action)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self.primitive_scalar(pose, action)
+        }
+    }
+
+    /// [`primitive`](Self::primitive) one coordinate at a time.
+    #[inline]
+    fn primitive_scalar(&self, pose: &Pose, action: u8) -> (Pose, [f64; 2]) {
+        let [cos_steer, minus_sin_steer, sin_steer] = self.rotations[usize::from(action)];
         let mut next = *pose;
         let (mut first, mut second) = (0.0, 0.0);
-        if self.goes_straight_on(pose, *action) {
+        if self.goes_straight_on(pose, action) {
             for _ in 0..STEPS_PER_PRIMITIVE {
                 next.x += next.cos_heading;
                 next.y += next.sin_heading;
@@ -153,15 +180,13 @@ impl Problem for FixedMapHotspot {
                 first += value_first;
                 second += value_second;
             }
-            reward[0] = first;
-            reward[1] = second;
-            return next;
+            return (next, [first, second]);
         }
         for _ in 0..STEPS_PER_PRIMITIVE {
             // `cos * cos_steer - sin * sin_steer`, bit for bit: IEEE 754 defines `a - b` as
             // `a + (-b)`, and `sin * -sin_steer` is exactly `-(sin * sin_steer)`. Written as a sum
-            // it has the shape of the sine's line, so that the compiler computes the two as one
-            // pair of products and one addition.
+            // it has the shape of the sine's line, so that the two are one pair of products and
+            // one addition.
             let cos_heading = next.cos_heading * cos_steer + next.sin_heading * minus_sin_steer;
             let sin_heading = next.sin_heading * cos_steer + next.cos_heading * sin_steer;
             next.cos_heading = cos_heading;
@@ -172,9 +197,96 @@ impl Problem for FixedMapHotspot {
             first += value_first;
             second += value_second;
         }
-        reward[0] = first;
-        reward[1] = second;
-        next
+        (next, [first, second])
+    }
+}
+
+/// The primitive with `(x, y)`, `(cos, sin)` and the two maps' sums each as the two lanes of an
+/// SSE2 register (part of every x86-64 processor): a step is one vector addition for the
+/// position, two products and an addition for the rotation, and one addition for the rewards,
+/// each lane doing what [`FixedMapHotspot::primitive_scalar`] does to its coordinate. A point
+/// inside the grid is found with two comparisons and one truncation of the pair; any other
+/// point (off the grid, NaN) takes [`FixedMapHotspot::values`] itself.
+#[cfg(target_arch = "x86_64")]
+mod packed {
+    use super::{FixedMapHotspot, Pose, SIZE, STEPS_PER_PRIMITIVE};
+    use core::arch::x86_64::__m128d;
+    use pulp::core_arch::x86::Sse2;
+
+    /// `[lane 0, lane 1]` of `pair`.
+    #[inline(always)]
+    fn lanes(sse2: Sse2, pair: __m128d) -> [f64; 2] {
+        let high = sse2._mm_unpackhi_pd(pair, pair);
+        [sse2._mm_cvtsd_f64(pair), sse2._mm_cvtsd_f64(high)]
+    }
+
+    /// Both maps' values at the position `(x, y)` in `position`, as [`FixedMapHotspot::values`]
+    /// gives them.
+    #[inline(always)]
+    fn values(sse2: Sse2, problem: &FixedMapHotspot, position: __m128d) -> __m128d {
+        // Ordered comparisons: false for NaN, which takes the scalar path.
+        let inside = sse2._mm_and_pd(
+            sse2._mm_cmpge_pd(position, sse2._mm_setzero_pd()),
+            sse2._mm_cmplt_pd(position, sse2._mm_set1_pd(SIZE as f64)),
+        );
+        let [first, second] = if sse2._mm_movemask_pd(inside) == 0b11 {
+            // Both in [0, SIZE): truncated to 32-bit integers `[col, row, 0, 0]`, as `as u32`
+            // truncates them.
+            let cell = sse2._mm_cvttpd_epi32(position);
+            let col = sse2._mm_cvtsi128_si32(cell) as u32 as usize;
+            let row = sse2._mm_cvtsi128_si32(sse2._mm_srli_si128::<4>(cell)) as u32 as usize;
+            problem.cells[row * SIZE + col]
+        } else {
+            let [x, y] = lanes(sse2, position);
+            problem.values(x, y)
+        };
+        sse2._mm_set_pd(second, first)
+    }
+
+    /// [`FixedMapHotspot::primitive`] on x86-64.
+    #[inline]
+    pub(super) fn primitive(
+        problem: &FixedMapHotspot,
+        pose: &Pose,
+        action: u8,
+    ) -> (Pose, [f64; 2]) {
+        // SSE2 is part of x86-64, so this is known at compile time.
+        let Some(sse2) = Sse2::try_new() else {
+            return problem.primitive_scalar(pose, action);
+        };
+        let mut position = sse2._mm_set_pd(pose.y, pose.x);
+        let mut heading = sse2._mm_set_pd(pose.sin_heading, pose.cos_heading);
+        let mut sums = sse2._mm_setzero_pd();
+        if problem.goes_straight_on(pose, action) {
+            for _ in 0..STEPS_PER_PRIMITIVE {
+                position = sse2._mm_add_pd(position, heading);
+                sums = sse2._mm_add_pd(sums, values(sse2, problem, position));
+            }
+        } else {
+            let [cos_steer, minus_sin_steer, sin_steer] = problem.rotations[usize::from(action)];
+            let cos_steer = sse2._mm_set1_pd(cos_steer);
+            let sin_steer = sse2._mm_set_pd(sin_steer, minus_sin_steer);
+            for _ in 0..STEPS_PER_PRIMITIVE {
+                // Lane 0: `cos * cos_steer + sin * -sin_steer`; lane 1: `sin * cos_steer +
+                // cos * sin_steer`.
+                let swapped = sse2._mm_shuffle_pd::<0b01>(heading, heading);
+                heading = sse2._mm_add_pd(
+                    sse2._mm_mul_pd(heading, cos_steer),
+                    sse2._mm_mul_pd(swapped, sin_steer),
+                );
+                position = sse2._mm_add_pd(position, heading);
+                sums = sse2._mm_add_pd(sums, values(sse2, problem, position));
+            }
+        }
+        let [x, y] = lanes(sse2, position);
+        let [cos_heading, sin_heading] = lanes(sse2, heading);
+        let next = Pose {
+            x,
+            y,
+            cos_heading,
+            sin_heading,
+        };
+        (next, lanes(sse2, sums))
     }
 }
 
@@ -266,6 +378,78 @@ mod tests {
             "new digest: {:#018x}",
             digest.value()
         );
+    }
+
+    /// The packed primitive (x86-64) against the scalar one, bit for bit, from poses inside, on
+    /// the edges of, outside and far outside the grid, at NaN and infinite coordinates and at
+    /// headings with zero components of either sign, for every action.
+    #[test]
+    fn the_packed_primitive_gives_the_scalar_bits() {
+        let problem = FixedMapHotspot::new(7, 6);
+        let coordinates = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            -1.0,
+            1e-300,
+            42.7,
+            99.0,
+            99.999,
+            100.0,
+            100.5,
+            -7.0,
+            105.0,
+            4e9,
+            -4e9,
+            1e300,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let headings = [
+            (1.0, 0.0),
+            (1.0, -0.0),
+            (-0.0, -1.0),
+            (0.0, 1.0),
+            (-1.0, 0.0),
+            (0.3f64.cos(), 0.3f64.sin()),
+            (2.9f64.cos(), 2.9f64.sin()),
+            (f64::NAN, 0.5),
+        ];
+        let bits = |(pose, reward): (Pose, [f64; 2])| {
+            [
+                pose.x,
+                pose.y,
+                pose.cos_heading,
+                pose.sin_heading,
+                reward[0],
+                reward[1],
+            ]
+            .map(f64::to_bits)
+        };
+        let mut compared = 0;
+        for &x in &coordinates {
+            for &y in &coordinates {
+                for &(cos_heading, sin_heading) in &headings {
+                    let pose = Pose {
+                        x,
+                        y,
+                        cos_heading,
+                        sin_heading,
+                    };
+                    for action in 0..STEERING.len() as u8 {
+                        assert_eq!(
+                            bits(problem.primitive(&pose, action)),
+                            bits(problem.primitive_scalar(&pose, action)),
+                            "{pose:?}, action {action}"
+                        );
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(compared, 19 * 19 * 8 * 5);
     }
 
     /// Two consecutive searches of the benchmark's case with one generator (as the benchmark
