@@ -205,8 +205,9 @@ impl FixedMapHotspot {
 /// SSE2 register (part of every x86-64 processor): a step is one vector addition for the
 /// position, two products and an addition for the rotation, and one addition for the rewards,
 /// each lane doing what [`FixedMapHotspot::primitive_scalar`] does to its coordinate. A point
-/// inside the grid is found with two comparisons and one truncation of the pair; any other
-/// point (off the grid, NaN) takes [`FixedMapHotspot::values`] itself.
+/// inside the grid is found with two comparisons and one truncation of the pair, and one off the
+/// grid with two more comparisons; a point with a NaN coordinate takes
+/// [`FixedMapHotspot::values`] itself.
 #[cfg(target_arch = "x86_64")]
 mod packed {
     use super::{FixedMapHotspot, Pose, SIZE, STEPS_PER_PRIMITIVE};
@@ -224,22 +225,32 @@ mod packed {
     /// gives them.
     #[inline(always)]
     fn values(sse2: Sse2, problem: &FixedMapHotspot, position: __m128d) -> __m128d {
-        // Ordered comparisons: false for NaN, which takes the scalar path.
+        // Ordered comparisons: false for NaN.
+        let (zero, side) = (sse2._mm_setzero_pd(), sse2._mm_set1_pd(SIZE as f64));
         let inside = sse2._mm_and_pd(
-            sse2._mm_cmpge_pd(position, sse2._mm_setzero_pd()),
-            sse2._mm_cmplt_pd(position, sse2._mm_set1_pd(SIZE as f64)),
+            sse2._mm_cmpge_pd(position, zero),
+            sse2._mm_cmplt_pd(position, side),
         );
-        let [first, second] = if sse2._mm_movemask_pd(inside) == 0b11 {
+        if sse2._mm_movemask_pd(inside) == 0b11 {
             // Both in [0, SIZE): truncated to 32-bit integers `[col, row, 0, 0]`, as `as u32`
             // truncates them.
             let cell = sse2._mm_cvttpd_epi32(position);
             let col = sse2._mm_cvtsi128_si32(cell) as u32 as usize;
             let row = sse2._mm_cvtsi128_si32(sse2._mm_srli_si128::<4>(cell)) as u32 as usize;
-            problem.cells[row * SIZE + col]
-        } else {
-            let [x, y] = lanes(sse2, position);
-            problem.values(x, y)
-        };
+            let [first, second] = problem.cells[row * SIZE + col];
+            return sse2._mm_set_pd(second, first);
+        }
+        let outside = sse2._mm_or_pd(
+            sse2._mm_cmplt_pd(position, zero),
+            sse2._mm_cmpge_pd(position, side),
+        );
+        if sse2._mm_movemask_pd(outside) != 0 {
+            // Below 0, or at least `SIZE` once truncated (`as u32` saturates), in x or y.
+            return zero;
+        }
+        // A NaN coordinate, which `values` truncates to 0.
+        let [x, y] = lanes(sse2, position);
+        let [first, second] = problem.values(x, y);
         sse2._mm_set_pd(second, first)
     }
 
