@@ -142,13 +142,17 @@ mod tests {
     use pmcts_sim::planner::Decider;
     use pmcts_test_support::Digest;
 
-    /// The digests of the decisions below as first committed, on the instruction set they were
-    /// recorded on: `(all the bits, the discrete parts only)`. faer and the conditioner pick
+    /// The digests of the decisions below, `(instruction set, all the bits, the discrete parts
+    /// only)`, one line per instruction set they were recorded on. faer and the conditioner pick
     /// their vector kernels at run time, and the width of a reduction can change the last bits
-    /// of a gain (docs/architecture.md, "Randomness and determinism"), so the full digest is
-    /// compared where it was recorded and the discrete one everywhere.
-    const RECORDED_ON: &str = "AVX-512";
-    const EXPECTED: (u64, u64) = (0xbe0f_5678_b344_919d, 0x41ed_b020_a10f_3e38);
+    /// of a gain (docs/architecture.md, "Randomness and determinism"); over 1000 iterations a
+    /// last bit can decide a selection, so the visits and choices differ between instruction
+    /// sets too, not only the mean returns. AVX-512: as first committed (`0d5270b`). AVX2 + FMA:
+    /// recorded with the code of `0d5270b` as well, on an AMD EPYC (Zen 3).
+    const EXPECTED: [(&str, u64, u64); 2] = [
+        ("AVX-512", 0xbe0f_5678_b344_919d, 0x41ed_b020_a10f_3e38),
+        ("AVX2 + FMA", 0xeae3_c65e_ca33_920c, 0x52e6_ffb5_3526_28e7),
+    ];
 
     /// Three decisions of each MCTS planner on the benchmark fixture (1000 samples in the GP,
     /// the default 20-sample horizon, 1000 iterations), their choices folded into two digests:
@@ -201,23 +205,30 @@ mod tests {
     /// The decisions keep their results: a change of the planner's or the conditioner's code
     /// that is meant to be faster must give the same bits. If results are meant to change,
     /// replace [`EXPECTED`] by the values the failure prints, in the commit that explains why.
+    /// On an instruction set with no recorded line, the decisions must at least repeat their
+    /// bits from the same seeds.
     #[test]
     fn decisions_keep_their_bits() {
         let (bits, discrete) = decision_digests();
-        assert_eq!(
-            discrete, EXPECTED.1,
-            "the decisions' discrete parts changed: {discrete:#018x}"
-        );
-        if instruction_set() == RECORDED_ON {
+        let here = instruction_set();
+        if let Some(&(_, expected_bits, expected_discrete)) =
+            EXPECTED.iter().find(|(set, ..)| *set == here)
+        {
             assert_eq!(
-                bits, EXPECTED.0,
-                "the decisions' bits changed: {bits:#018x}"
+                (discrete, bits),
+                (expected_discrete, expected_bits),
+                "the decisions changed on {here}: discrete parts {discrete:#018x}, \
+                 bits {bits:#018x}"
             );
         } else {
             eprintln!(
-                "notice: the full digest was recorded on {RECORDED_ON}, this machine has {}; \
-                 compared the discrete parts only",
-                instruction_set()
+                "notice: no digest recorded for {here}; checked only that the decisions repeat \
+                 their bits"
+            );
+            assert_eq!(
+                decision_digests(),
+                (bits, discrete),
+                "the decisions did not repeat"
             );
         }
     }
