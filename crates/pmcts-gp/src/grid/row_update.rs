@@ -198,20 +198,27 @@ pub(crate) const MAX_CHUNK: usize = 2;
 /// above half its length, head plus tail. So the head is a power of two of leaves, added in
 /// balanced pairs, and the tail splits again: the sum is `h_1 + (h_2 + (.. + last))`. Done
 /// without recursion, since it runs once per candidate.
+///
+/// Each head is at most half the one before it (the tail left after a head of `2^p` values
+/// is at most `2^p`, and it splits at most at half of that), so the heads' sizes in leaves are
+/// distinct powers of two and are held as the bits of one integer, `heads`: the first leaf of
+/// a head is the sum of the larger heads, the bits above its own, and the last leaf is
+/// `heads` itself. No array of heads is built (a zeroed one cost a `memset` per candidate).
 fn pairwise(leaves: &mut [f64], len: usize) -> f64 {
-    // Heads as (first leaf, leaves); fewer than 64 for any length that fits in memory.
-    let mut heads = [(0usize, 0usize); 64];
-    let (mut n_heads, mut start, mut remaining) = (0, 0, len);
+    let (mut heads, mut remaining) = (0usize, len);
     while remaining > LEAF {
         let split = remaining.div_ceil(2).next_power_of_two();
-        heads[n_heads] = (start / LEAF, split / LEAF);
-        n_heads += 1;
-        start += split;
+        debug_assert_eq!(heads & (split / LEAF), 0, "heads of distinct sizes");
+        heads |= split / LEAF;
         remaining -= split;
     }
-    let mut total = leaves[start / LEAF];
-    for &(first, count) in heads[..n_heads].iter().rev() {
-        let head = &mut leaves[first..first + count];
+    let mut total = leaves[heads];
+    // The heads from the last (the smallest) to the first.
+    let mut larger = heads;
+    while larger != 0 {
+        let count = larger & larger.wrapping_neg();
+        larger ^= count;
+        let head = &mut leaves[larger..larger + count];
         let mut width = 1;
         while width < count {
             for i in (0..count).step_by(2 * width) {
