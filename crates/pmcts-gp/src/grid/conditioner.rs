@@ -7,7 +7,8 @@ use alloc::vec::Vec;
 use crate::error::GpError;
 use crate::exact::{check_noise, check_points};
 use crate::grid::row_update::{
-    MAX_CHUNK, NewRow, condition_row, condition_row_squared_norm, condition_rows_squared_norms,
+    MAX_CHUNK, NewRow, RowScratch, condition_row, condition_row_squared_norm,
+    condition_rows_squared_norms,
 };
 use crate::grid::{ConditionedCovariance, GridPosterior};
 
@@ -79,8 +80,8 @@ pub struct SequentialConditioner<'a> {
     point_coords: Vec<f64>,
     n_points: usize,
     solve: Vec<f64>,
-    /// Scratch of the row update: the sums of squares of the new rows' leaves.
-    leaves: Vec<f64>,
+    /// Scratch of the row update.
+    scratch: RowScratch,
     /// Scratch of [`add_grid_points`](Self::add_grid_points): the grid index, pivot and
     /// position in the call of each candidate it adds.
     accepted: Vec<(usize, f64, usize)>,
@@ -197,7 +198,7 @@ impl<'a> SequentialConditioner<'a> {
             point_coords: Vec::new(),
             n_points: 0,
             solve: Vec::with_capacity(capacity),
-            leaves: Vec::new(),
+            scratch: RowScratch::default(),
             accepted: Vec::new(),
             total: 0.0,
             totals: Vec::with_capacity(capacity),
@@ -585,7 +586,7 @@ impl<'a> SequentialConditioner<'a> {
                 before,
                 &new[..size],
                 &mut norms[..size],
-                &mut self.leaves,
+                &mut self.scratch,
             );
             for (t, &(_, _, position)) in chunk.iter().enumerate() {
                 self.work.candidates += 1;
@@ -634,7 +635,7 @@ impl<'a> SequentialConditioner<'a> {
                 &self.solve,
                 inverse,
                 new_row,
-                &mut self.leaves,
+                &mut self.scratch,
             ),
             Some(points) => {
                 condition_row(column, previous, &self.solve, inverse, new_row);

@@ -33,6 +33,7 @@ pub(crate) fn condition_row(
     let m = out.len();
     pulp::Arch::new().dispatch(Chunk {
         earlier: rows,
+        coefficients,
         out,
         m,
         new: &new,
@@ -42,8 +43,7 @@ pub(crate) fn condition_row(
 
 /// [`condition_row`], returning the sum of the squares of the new row as well, with the bits
 /// of faer's `squared_norm_l2` of it: the squares are summed while the row is still in
-/// registers instead of in a second pass over it. `leaves` is scratch (its values on entry
-/// are not read, and it is never shortened).
+/// registers instead of in a second pass over it. `scratch`'s values on entry are not read.
 ///
 /// faer sums a column in leaves of [`LEAF`] values (a pairwise recursion whose split points
 /// are powers of two, so every leaf but the last starts at a multiple of [`LEAF`] and is full);
@@ -61,13 +61,25 @@ pub(crate) fn condition_row_squared_norm(
     coefficients: &[f64],
     inverse: f64,
     out: &mut [f64],
-    leaves: &mut Vec<f64>,
+    scratch: &mut RowScratch,
 ) -> f64 {
     let new = [one_row(column, rows, coefficients, inverse, out)];
     let m = out.len();
     let mut norms = [0.0];
-    condition_chunk(rows, out, m, &new, &mut norms, leaves);
+    condition_chunk(rows, out, m, &new, &mut norms, scratch);
     norms[0]
+}
+
+/// The scratch of the row updates that return squared norms; it only grows, and its values on
+/// entry are never read.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct RowScratch {
+    /// The sums of squares of the new rows' leaves.
+    leaves: Vec<f64>,
+    /// The coefficients of a chunk's new rows on the earlier rows, interleaved: the `B` rows'
+    /// coefficients on earlier row `k` at `k B..(k + 1) B`, so that a block's pass over the
+    /// earlier rows reads them from one slice, without bounds checks.
+    coefficients: Vec<f64>,
 }
 
 /// A new row of a batch ([`condition_rows_squared_norms`]).
@@ -96,7 +108,7 @@ pub(crate) fn condition_rows_squared_norms(
     earlier: usize,
     new: &[NewRow<'_>],
     norms: &mut [f64],
-    leaves: &mut Vec<f64>,
+    scratch: &mut RowScratch,
 ) {
     assert_eq!(norms.len(), new.len(), "one norm per new row");
     assert!(
@@ -125,7 +137,7 @@ pub(crate) fn condition_rows_squared_norms(
             m,
             chunk,
             &mut norms[done..done + size],
-            leaves,
+            scratch,
         );
         done += size;
     }
@@ -138,8 +150,12 @@ fn condition_chunk(
     m: usize,
     new: &[NewRow<'_>],
     norms: &mut [f64],
-    leaves: &mut Vec<f64>,
+    scratch: &mut RowScratch,
 ) {
+    let RowScratch {
+        leaves,
+        coefficients,
+    } = scratch;
     let n_leaves = m.div_ceil(LEAF);
     // Every leaf's sum is written by the kernel, so the scratch only grows, never refilled.
     let needed = new.len() * n_leaves;
@@ -147,8 +163,20 @@ fn condition_chunk(
         leaves.resize(needed, 0.0);
     }
     let leaves = &mut leaves[..needed];
+    let before = new.first().map_or(0, |row| row.coefficients.len());
+    let coefficients = match new {
+        [row] => row.coefficients,
+        _ => {
+            coefficients.clear();
+            for k in 0..before {
+                coefficients.extend(new.iter().map(|row| row.coefficients[k]));
+            }
+            &coefficients[..]
+        }
+    };
     pulp::Arch::new().dispatch(Chunk {
         earlier,
+        coefficients,
         out,
         m,
         new,
@@ -236,6 +264,8 @@ fn pairwise(leaves: &mut [f64], len: usize) -> f64 {
 /// new row `t`'s leaves are written at `leaves[t n_leaves..]`.
 struct Chunk<'a> {
     earlier: &'a [f64],
+    /// The new rows' coefficients on the `earlier` rows, interleaved as in [`RowScratch`].
+    coefficients: &'a [f64],
     out: &'a mut [f64],
     m: usize,
     new: &'a [NewRow<'a>],
@@ -250,26 +280,28 @@ struct Squares<S: Simd> {
     in_leaf: usize,
     /// Vectors in a full leaf.
     per_leaf: usize,
-    /// Leaves finished.
+    /// Where the row's leaves start in the chunk's `leaves`, plus the leaves finished.
     leaf: usize,
 }
 
 impl<S: Simd> Squares<S> {
     #[inline(always)]
-    fn new(simd: S, lanes: usize) -> Self {
+    /// A row's sums; its first leaf is at `leaves[first_leaf]`.
+    fn new(simd: S, lanes: usize, first_leaf: usize) -> Self {
         Self {
             acc: [simd.splat_f64s(0.0); 4],
             in_leaf: 0,
             per_leaf: LEAF / lanes,
-            leaf: 0,
+            leaf: first_leaf,
         }
     }
 
     /// Adds the `V` vectors of a block into the leaf (a leaf is a whole number of blocks, so
-    /// a block never straddles two) and writes the leaf's sum at `leaves[leaf]` when the block
-    /// ends it. For `V` a multiple of 4 the block starts at a multiple of 4 vectors, and every
-    /// accumulator is known at compile time; otherwise it is picked by a `match`, not an
-    /// index, so that the four stay in registers.
+    /// a block never straddles two) and writes the leaf's sum at `leaves[leaf]` (the chunk's
+    /// leaves: this row's from its first) when the block ends it. For `V` a multiple of 4 the
+    /// block starts at a multiple of 4 vectors, and every accumulator is known at compile
+    /// time; otherwise it is picked by a `match`, not an index, so that the four stay in
+    /// registers.
     #[inline(always)]
     fn add<const V: usize>(&mut self, simd: S, block: &[S::f64s; V], leaves: &mut [f64]) {
         if V.is_multiple_of(4) {
@@ -341,6 +373,7 @@ impl WithSimd for Chunk<'_> {
 fn chunk<S: Simd, const B: usize, const V: usize>(simd: S, chunk: Chunk<'_>) {
     let Chunk {
         earlier,
+        coefficients,
         out,
         m,
         new,
@@ -351,19 +384,34 @@ fn chunk<S: Simd, const B: usize, const V: usize>(simd: S, chunk: Chunk<'_>) {
     }
     let new: &[NewRow<'_>; B] = new.try_into().expect("B new rows");
     let lanes = size_of::<S::f64s>() / size_of::<f64>();
+    let before = new[0].coefficients.len();
+    assert_eq!(
+        coefficients.len(),
+        before * B,
+        "B coefficients per earlier row"
+    );
+    assert_eq!(
+        earlier.len(),
+        before * m,
+        "the earlier rows, `m` values each"
+    );
     let mut kernel = Kernel {
         simd,
         earlier,
+        coefficients,
         m,
         new,
-        before: new[0].coefficients.len(),
         lanes,
-        n_leaves: m.div_ceil(LEAF),
         inverses: [simd.splat_f64s(0.0); B],
-        squares: [Squares::new(simd, lanes); B],
+        within: [[simd.splat_f64s(0.0); B]; B],
+        squares: [Squares::new(simd, lanes, 0); B],
     };
     for t in 0..B {
         kernel.inverses[t] = simd.splat_f64s(new[t].inverse);
+        kernel.squares[t] = Squares::new(simd, lanes, t * m.div_ceil(LEAF));
+        for s in 0..t {
+            kernel.within[t][s] = simd.splat_f64s(-new[t].coefficients[before + s]);
+        }
     }
     let n_vectors = m / lanes;
     let n_blocks = n_vectors / V;
@@ -382,8 +430,7 @@ fn chunk<S: Simd, const B: usize, const V: usize>(simd: S, chunk: Chunk<'_>) {
     if let Some(leaves) = leaves {
         for t in 0..B {
             if kernel.squares[t].in_leaf > 0 {
-                let n_leaves = kernel.n_leaves;
-                kernel.squares[t].end_leaf(simd, &mut leaves[t * n_leaves..(t + 1) * n_leaves]);
+                kernel.squares[t].end_leaf(simd, leaves);
             }
         }
     }
@@ -393,13 +440,14 @@ fn chunk<S: Simd, const B: usize, const V: usize>(simd: S, chunk: Chunk<'_>) {
 struct Kernel<'a, S: Simd, const B: usize> {
     simd: S,
     earlier: &'a [f64],
+    /// The coefficients on the earlier rows, `B` per row ([`RowScratch`]).
+    coefficients: &'a [f64],
     m: usize,
     new: &'a [NewRow<'a>; B],
-    /// Rows before the chunk.
-    before: usize,
     lanes: usize,
-    n_leaves: usize,
     inverses: [S::f64s; B],
+    /// `within[t][s]`: the negated coefficient of new row `t` on the chunk's row `s < t`.
+    within: [[S::f64s; B]; B],
     squares: [Squares<S>; B],
 }
 
@@ -430,11 +478,17 @@ impl<S: Simd, const B: usize> Kernel<'_, S, B> {
         let (m, lanes) = (self.m, self.lanes);
         let mut acc = [[simd.splat_f64s(0.0); W]; B];
         for t in 0..B {
-            for v in 0..W {
-                acc[t][v] = self.load(&self.new[t].column[start + v * lanes..], partial);
+            let column = &self.new[t].column[start..];
+            if partial == 0 {
+                // One slice for the block's vectors: one bounds check, not one per vector.
+                acc[t].copy_from_slice(S::as_simd_f64s(&column[..W * lanes]).0);
+            } else {
+                acc[t][0] = self.load(column, partial);
             }
         }
-        for (k, row) in self.earlier.chunks_exact(m).enumerate().take(self.before) {
+        // Both iterators index by one counter (no `take`, which would stop that).
+        let earlier = self.earlier.chunks_exact(m);
+        for (row, coefficients) in earlier.zip(self.coefficients.chunks_exact(B)) {
             let mut values = [simd.splat_f64s(0.0); W];
             if partial == 0 {
                 values.copy_from_slice(S::as_simd_f64s(&row[start..start + W * lanes]).0);
@@ -442,7 +496,7 @@ impl<S: Simd, const B: usize> Kernel<'_, S, B> {
                 values[0] = self.load(&row[start..], partial);
             }
             for t in 0..B {
-                let negated = simd.splat_f64s(-self.new[t].coefficients[k]);
+                let negated = simd.splat_f64s(-coefficients[t]);
                 for v in 0..W {
                     acc[t][v] = simd.mul_add_f64s(values[v], negated, acc[t][v]);
                 }
@@ -451,9 +505,8 @@ impl<S: Simd, const B: usize> Kernel<'_, S, B> {
         let mut done = [[simd.splat_f64s(0.0); W]; B];
         for t in 0..B {
             for s in 0..t {
-                let negated = simd.splat_f64s(-self.new[t].coefficients[self.before + s]);
                 for v in 0..W {
-                    acc[t][v] = simd.mul_add_f64s(done[s][v], negated, acc[t][v]);
+                    acc[t][v] = simd.mul_add_f64s(done[s][v], self.within[t][s], acc[t][v]);
                 }
             }
             for v in 0..W {
@@ -470,12 +523,8 @@ impl<S: Simd, const B: usize> Kernel<'_, S, B> {
                 done[t][0] = simd.partial_load_f64s(&target[..partial]);
             }
             if let Some(leaves) = leaves.as_deref_mut() {
-                let n_leaves = self.n_leaves;
-                self.squares[t].add::<W>(
-                    simd,
-                    &done[t],
-                    &mut leaves[t * n_leaves..(t + 1) * n_leaves],
-                );
+                // The whole chunk's leaves: sliced only when a leaf ends.
+                self.squares[t].add::<W>(simd, &done[t], leaves);
             }
         }
     }
@@ -563,9 +612,9 @@ mod tests {
             let coefficients = values(j, seed + 2);
             let inverse = 1.0 / (0.5 + values(1, seed + 3)[0].abs());
             let (mut out, mut expected) = (alloc::vec![f64::NAN; m], alloc::vec![f64::NAN; m]);
-            let mut leaves = Vec::new();
+            let mut scratch = RowScratch::default();
             let norm = condition_row_squared_norm(
-                &column, &rows, &coefficients, inverse, &mut out, &mut leaves,
+                &column, &rows, &coefficients, inverse, &mut out, &mut scratch,
             );
             condition_row(&column, &rows, &coefficients, inverse, &mut expected);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
@@ -595,7 +644,7 @@ mod tests {
             let inverses: Vec<f64> =
                 (0..size).map(|t| 1.0 / (0.5 + values(1, seed + 20 + t as u64)[0].abs())).collect();
             let mut batch = sequential.clone();
-            let mut leaves = Vec::new();
+            let mut scratch = RowScratch::default();
             let mut expected_norms = Vec::new();
             for t in 0..size {
                 let j = earlier + t;
@@ -606,7 +655,7 @@ mod tests {
                     &coefficients[t],
                     inverses[t],
                     &mut rest[..m],
-                    &mut leaves,
+                    &mut scratch,
                 ));
             }
             let new: Vec<NewRow<'_>> = (0..size)
@@ -617,7 +666,7 @@ mod tests {
                 })
                 .collect();
             let mut norms = alloc::vec![f64::NAN; size];
-            condition_rows_squared_norms(&mut batch, m, earlier, &new, &mut norms, &mut leaves);
+            condition_rows_squared_norms(&mut batch, m, earlier, &new, &mut norms, &mut scratch);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             prop_assert_eq!(bits(&batch), bits(&sequential));
             prop_assert_eq!(bits(&norms), bits(&expected_norms));
@@ -632,14 +681,14 @@ mod tests {
         ] {
             let (column, rows, coefficients) = (values(m, 8), values(3 * m, 9), values(3, 10));
             let mut out = alloc::vec![f64::NAN; m];
-            let mut leaves = Vec::new();
+            let mut scratch = RowScratch::default();
             let norm = condition_row_squared_norm(
                 &column,
                 &rows,
                 &coefficients,
                 0.61,
                 &mut out,
-                &mut leaves,
+                &mut scratch,
             );
             let faer = faer::ColRef::from_slice(&out).squared_norm_l2();
             assert_eq!(
@@ -733,6 +782,7 @@ mod tests {
                 }];
                 arch(Chunk {
                     earlier: &rows,
+                    coefficients: &coefficients,
                     out: &mut row,
                     m,
                     new: &new,
