@@ -9,7 +9,9 @@
 //!   addition alone on a straight one, which skips the identity rotation);
 //! - **the informative decision** (Pareto MCTS, the default 20-sample horizon, 1000
 //!   iterations, 1000 samples in the GP, 30 x 30 planning grid, as `benches/sim.rs`): the row
-//!   updates of its sequential conditioning do `sum_j j m` fused multiply-adds, and must read
+//!   updates of its sequential conditioning do `sum_j j m` fused multiply-adds, then `m`
+//!   multiplies (the scaling by `1 / pivot`) and `m` multiply-adds (the squares of the gain)
+//!   per candidate, each taking an FMA unit's slot, and must read
 //!   the earlier rows of each step's candidates at least once per step (a step's cells are
 //!   added together, and the rows among them can stay in registers: `shared_row_reads` of
 //!   `Choice::conditioning`), from the L2 cache (a 20-sample trajectory's rows are about
@@ -192,7 +194,11 @@ fn informative_decision(machine: &Machine) {
     let work = work.expect("decisions ran");
     let m = fixture.posterior.n_points() as f64;
     let multiply_adds = work.row_multiply_adds as f64;
-    let flops = multiply_adds * 2.0 / (machine.peak_gflops * 1e9);
+    // The FMA peak counts two flops a slot; a multiply takes a slot as well.
+    let slot_seconds = 2.0 / (machine.peak_gflops * 1e9);
+    let row_arithmetic = multiply_adds * slot_seconds;
+    let scaling_and_squares = 2.0 * work.candidates as f64 * m * slot_seconds;
+    let flops = row_arithmetic + scaling_and_squares;
     let row_reads = work.shared_row_reads as f64;
     let loads = row_reads * 8.0 / (machine.l2_gbs * 1e9)
         + work.candidates as f64 * m * 8.0 / (machine.covariance_gbs * 1e9);
@@ -201,7 +207,8 @@ fn informative_decision(machine: &Machine) {
         "informative decision, Pareto MCTS, 20-sample horizon, 1000 iterations, n = 1000, \
          {m} cells: {:.2} ms (median of {REPEATS}); {} candidates, {:.1} M row multiply-adds, \
          {:.1} M row values read at least (once per step); bound {:.2} ms ({} bound; \
-         arithmetic {:.2} ms, loads {:.2} ms): {:.0}% of the bound",
+         arithmetic {:.2} ms, of which the rows' scaling and squares {:.2} ms; loads {:.2} ms): \
+         {:.0}% of the bound ({:.0}% of the row multiply-adds' {:.2} ms alone)",
         measured * 1e3,
         work.candidates,
         multiply_adds / 1e6,
@@ -209,8 +216,11 @@ fn informative_decision(machine: &Machine) {
         bound * 1e3,
         if loads >= flops { "load" } else { "arithmetic" },
         flops * 1e3,
+        scaling_and_squares * 1e3,
         loads * 1e3,
-        100.0 * bound / measured
+        100.0 * bound / measured,
+        100.0 * row_arithmetic / measured,
+        row_arithmetic * 1e3,
     );
 }
 

@@ -67,25 +67,40 @@ pub fn print_machine() {
     println!("{}", machine_line());
 }
 
-/// Independent accumulators, enough to cover the multiply-add latency on every common core.
-pub const PEAK_CHAINS: usize = 64;
+/// The multiply-adds of one round of [`fma_chains`] (a multiple of [`PEAK_ACCUMULATORS`] times
+/// the lanes of every instruction set: 1, 2, 4 and 8).
+pub const PEAK_CHAINS: usize = 96;
 
-/// `rounds` fused multiply-adds on each of [`PEAK_CHAINS`] independent accumulators, compiled
-/// for the best instruction set the machine has (AVX-512 or AVX2 + FMA on x86-64).
+/// The vector accumulators of [`fma_chains`]: enough independent chains to cover the
+/// multiply-add latency of two FMA units (4 cycles on common cores: 8 chains), few enough to
+/// stay in registers with the two operands where there are only 16 (AVX2). Sixty-four scalar
+/// chains, as before 25 December 2026, were 16 vectors on AVX2 and spilled, so the peak was
+/// measured low there.
+pub const PEAK_ACCUMULATORS: usize = 12;
+
+/// `rounds` rounds of [`PEAK_CHAINS`] fused multiply-adds on [`PEAK_ACCUMULATORS`] independent
+/// vector accumulators, compiled for the best instruction set the machine has (AVX-512 or
+/// AVX2 + FMA on x86-64).
 pub fn fma_chains(rounds: usize) -> f64 {
     struct Chains(usize);
     impl pulp::WithSimd for Chains {
         type Output = f64;
         #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, _simd: S) -> f64 {
-            let mut accumulators = [1.0f64; PEAK_CHAINS];
-            let (factor, offset) = (black_box(0.999_999_9), black_box(1e-9));
-            for _ in 0..self.0 {
+        fn with_simd<S: pulp::Simd>(self, simd: S) -> f64 {
+            let lanes = size_of::<S::f64s>() / size_of::<f64>();
+            let per_round = PEAK_CHAINS / (lanes * PEAK_ACCUMULATORS);
+            let factor = simd.splat_f64s(black_box(0.999_999_9));
+            let offset = simd.splat_f64s(black_box(1e-9));
+            let mut accumulators = [simd.splat_f64s(1.0); PEAK_ACCUMULATORS];
+            for _ in 0..self.0 * per_round {
                 for value in accumulators.iter_mut() {
-                    *value = value.mul_add(factor, offset);
+                    *value = simd.mul_add_f64s(*value, factor, offset);
                 }
             }
-            accumulators.iter().sum()
+            accumulators
+                .iter()
+                .map(|&value| simd.reduce_sum_f64s(value))
+                .sum()
         }
     }
     pulp::Arch::new().dispatch(Chains(rounds))
