@@ -285,8 +285,8 @@ struct Squares<S: Simd> {
 }
 
 impl<S: Simd> Squares<S> {
-    #[inline(always)]
     /// A row's sums; its first leaf is at `leaves[first_leaf]`.
+    #[inline(always)]
     fn new(simd: S, lanes: usize, first_leaf: usize) -> Self {
         Self {
             acc: [simd.splat_f64s(0.0); 4],
