@@ -17,7 +17,11 @@
 //!   `Choice::conditioning`), from the L2 cache (a 20-sample trajectory's rows are about
 //!   144 KB), and one covariance column of `m` values from the 6.5 MB covariance per
 //!   candidate; the bound is the largest of the times those take at the measured FMA peak and
-//!   read bandwidths.
+//!   read bandwidths;
+//! - **the decision's conditioning taken apart** (`limits/row_update`): the cost of a candidate
+//!   with no earlier rows (its column's scaling and squares) and the cost of each earlier row,
+//!   for one and two new rows a call, each against its own bound, so that a change to the row
+//!   kernel can be judged by the part it changes.
 //!
 //! Each figure is printed with its percent of the bound (bound / measured time): the figure of
 //! merit, comparable across CPUs where milliseconds are not. See `docs/performance.md`.
@@ -35,6 +39,7 @@ use pmcts_benches::machine::{
 };
 use pmcts_core::chooser::Uniform;
 use pmcts_core::search::{NoClock, Problem, Search, SearchConfig, StateStore, StateStoreFor};
+use pmcts_gp::SequentialConditioner;
 use pmcts_motion::Pose2;
 use pmcts_sim::config::{ParetoChooser, PlannerConfig};
 use pmcts_sim::planner::Decider;
@@ -224,18 +229,92 @@ fn informative_decision(machine: &Machine) {
     );
 }
 
+/// Earlier rows before the timed candidates in [`row_update`]'s longer case: about the longest
+/// a default decision's trajectories reach (few of its candidates have more).
+const ROW_UPDATE_EARLIER: usize = 16;
+
+/// Seconds per call of [`SequentialConditioner::add_grid_points`] adding `new` cells after
+/// `earlier` ones (median of [`REPEATS`] bursts; the state rolled back after each call).
+fn add_seconds(conditioner: &mut SequentialConditioner<'_>, earlier: usize, new: usize) -> f64 {
+    const CALLS: usize = 400;
+    // Distinct cells along a diagonal-ish path, as a trajectory's.
+    let cells: Vec<usize> = (0..earlier + new)
+        .map(|k| (3 + k / 2) % 30 * 30 + (5 + k) % 30)
+        .collect();
+    conditioner.reset();
+    for &cell in &cells[..earlier] {
+        conditioner.add_grid_point(cell).expect("positive pivot");
+    }
+    let points: Vec<(usize, f64)> = cells[earlier..].iter().map(|&cell| (cell, 1e-2)).collect();
+    let mut gains = vec![0.0; new];
+    let times = (0..=REPEATS).map(|_| {
+        let start = Instant::now();
+        for _ in 0..CALLS {
+            conditioner
+                .add_grid_points(black_box(&points), &mut gains)
+                .expect("positive pivots");
+            conditioner.truncate(earlier);
+        }
+        start.elapsed().as_secs_f64() / CALLS as f64
+    });
+    median(times.skip(1).collect())
+}
+
+/// The decision's conditioning taken apart (its planning grid, `m` = 900 cells): the cost of a
+/// candidate without earlier rows (the column's scaling and squares, `2 m` FMA slots, plus the
+/// bookkeeping), and the cost of each earlier row (`m` multiply-adds per new row, and the row's
+/// `8 m` bytes from the L2 cache once per call), from one and two new rows at a time, against
+/// their bounds at the measured FMA peak and L2 bandwidth. The columns and rows are in the
+/// cache here (the same cells every call), so the fixed cost is the arithmetic's, not the
+/// covariance's loads.
+fn row_update(machine: &Machine) {
+    let fixture = fixture(1000);
+    let m = fixture.posterior.n_points();
+    let mut conditioner = SequentialConditioner::with_capacity(&fixture.posterior, 64);
+    let slot = 2.0 / (machine.peak_gflops * 1e9);
+    let mf = m as f64;
+    for new in [1, 2] {
+        let alone = add_seconds(&mut conditioner, 0, new);
+        let after = add_seconds(&mut conditioner, ROW_UPDATE_EARLIER, new);
+        let per_candidate = alone / new as f64;
+        let fixed_bound = 2.0 * mf * slot;
+        // Per earlier row and new row: its multiply-adds, or its share of the row's loads.
+        let per_row = (after - alone) / (ROW_UPDATE_EARLIER * new) as f64;
+        let row_flops = mf * slot;
+        let row_loads = mf * 8.0 / new as f64 / (machine.l2_gbs * 1e9);
+        let row_bound = row_flops.max(row_loads);
+        println!(
+            "row update, {new} new row(s) a call, m = {m}: {:.0} ns a candidate without earlier \
+             rows (bound {:.0} ns: {:.0}%); {:.1} ns an earlier row a candidate, from 0 to \
+             {ROW_UPDATE_EARLIER} earlier rows (bound {:.1} ns, {} bound: {:.0}%; it includes \
+             the forward solve's growth)",
+            per_candidate * 1e9,
+            fixed_bound * 1e9,
+            100.0 * fixed_bound / per_candidate,
+            per_row * 1e9,
+            row_bound * 1e9,
+            if row_loads > row_flops {
+                "load"
+            } else {
+                "arithmetic"
+            },
+            100.0 * row_bound / per_row,
+        );
+    }
+}
+
 /// One part of the run, given the machine's figures.
 type Part = fn(&Machine);
 
 /// Runs the parts whose name (`limits/core_search/open_loop`, `limits/core_search/closed_loop`,
-/// `limits/informative_decision`) contains the filter, the first argument that is not a flag
+/// `limits/informative_decision`, `limits/row_update`) contains the filter, the first argument that is not a flag
 /// (as `cargo bench -- FILTER` passes it), or all of them without one.
 fn main() {
     let filter = std::env::args()
         .skip(1)
         .find(|argument| !argument.starts_with('-'))
         .unwrap_or_default();
-    let parts: [(&str, Part); 3] = [
+    let parts: [(&str, Part); 4] = [
         ("limits/core_search/open_loop", |machine| {
             core_search(machine, "open loop", |config| {
                 Search::new(config, 2).expect("valid search")
@@ -247,6 +326,7 @@ fn main() {
             })
         }),
         ("limits/informative_decision", informative_decision),
+        ("limits/row_update", row_update),
     ];
     let chosen: Vec<_> = parts
         .iter()
