@@ -234,12 +234,18 @@ fn informative_decision(machine: &Machine) {
 const ROW_UPDATE_EARLIER: usize = 16;
 
 /// Seconds per call of [`SequentialConditioner::add_grid_points`] adding `new` cells after
-/// `earlier` ones (median of [`REPEATS`] bursts; the state rolled back after each call).
-fn add_seconds(conditioner: &mut SequentialConditioner<'_>, earlier: usize, new: usize) -> f64 {
+/// `earlier` ones of a `side` x `side` planning grid (median of [`REPEATS`] bursts; the state rolled back after each call).
+fn add_seconds(
+    conditioner: &mut SequentialConditioner<'_>,
+    side: usize,
+    earlier: usize,
+    new: usize,
+) -> f64 {
     const CALLS: usize = 400;
-    // Distinct cells along a diagonal-ish path, as a trajectory's.
+    // Distinct cells along a diagonal-ish path of the square planning grid, as a trajectory's.
+    assert!(earlier + new <= side, "one column of the grid a cell");
     let cells: Vec<usize> = (0..earlier + new)
-        .map(|k| (3 + k / 2) % 30 * 30 + (5 + k) % 30)
+        .map(|k| (3 + k / 2) % side * side + (5 + k) % side)
         .collect();
     conditioner.reset();
     for &cell in &cells[..earlier] {
@@ -270,12 +276,14 @@ fn add_seconds(conditioner: &mut SequentialConditioner<'_>, earlier: usize, new:
 fn row_update(machine: &Machine) {
     let fixture = fixture(1000);
     let m = fixture.posterior.n_points();
+    let side = (1..=m).find(|side| side * side >= m).unwrap_or(1);
+    assert_eq!(side * side, m, "a square planning grid");
     let mut conditioner = SequentialConditioner::with_capacity(&fixture.posterior, 64);
     let slot = 2.0 / (machine.peak_gflops * 1e9);
     let mf = m as f64;
     for new in [1, 2] {
-        let alone = add_seconds(&mut conditioner, 0, new);
-        let after = add_seconds(&mut conditioner, ROW_UPDATE_EARLIER, new);
+        let alone = add_seconds(&mut conditioner, side, 0, new);
+        let after = add_seconds(&mut conditioner, side, ROW_UPDATE_EARLIER, new);
         let per_candidate = alone / new as f64;
         let fixed_bound = 2.0 * mf * slot;
         // Per earlier row and new row: its multiply-adds, or its share of the row's loads.
