@@ -272,7 +272,8 @@ struct Chunk<'a> {
     leaves: Option<&'a mut [f64]>,
 }
 
-/// The running sums of squares of one leaf: vector `i` of the leaf into accumulator `i mod 4`.
+/// The running sums of squares of the last leaf of a row when it is not full (the full ones are
+/// summed block by block in [`chunk`]): vector `i` of the leaf into accumulator `i mod 4`.
 #[derive(Clone, Copy)]
 struct Squares<S: Simd> {
     acc: [S::f64s; 4],
@@ -296,38 +297,19 @@ impl<S: Simd> Squares<S> {
         }
     }
 
-    /// Adds the `V` vectors of a block into the leaf (a leaf is a whole number of blocks, so
-    /// a block never straddles two) and writes the leaf's sum at `leaves[leaf]` (the chunk's
-    /// leaves: this row's from its first) when the block ends it. For `V` a multiple of 4 the
-    /// block starts at a multiple of 4 vectors, and every accumulator is known at compile
-    /// time; otherwise it is picked by a `match`, not an index, so that the four stay in
-    /// registers.
+    /// Adds one vector into the leaf and writes the leaf's sum at `leaves[leaf]` (the chunk's
+    /// leaves: this row's from its first) when the vector ends it. Its accumulator is picked
+    /// by a `match`, not an index, so that the four stay in registers.
     #[inline(always)]
-    fn add<const V: usize>(&mut self, simd: S, block: &[S::f64s; V], leaves: &mut [f64]) {
-        if V.is_multiple_of(4) {
-            debug_assert_eq!(self.in_leaf % 4, 0);
-            for (b, &vector) in block.iter().enumerate() {
-                self.acc[b % 4] = simd.mul_add_e_f64s(vector, vector, self.acc[b % 4]);
-            }
-        } else {
-            for (b, &vector) in block.iter().enumerate() {
-                let slot = (self.in_leaf + b) % 4;
-                let acc = match slot {
-                    0 => self.acc[0],
-                    1 => self.acc[1],
-                    2 => self.acc[2],
-                    _ => self.acc[3],
-                };
-                let acc = simd.mul_add_e_f64s(vector, vector, acc);
-                match slot {
-                    0 => self.acc[0] = acc,
-                    1 => self.acc[1] = acc,
-                    2 => self.acc[2] = acc,
-                    _ => self.acc[3] = acc,
-                }
-            }
-        }
-        self.in_leaf += V;
+    fn add(&mut self, simd: S, vector: S::f64s, leaves: &mut [f64]) {
+        let acc = match self.in_leaf % 4 {
+            0 => &mut self.acc[0],
+            1 => &mut self.acc[1],
+            2 => &mut self.acc[2],
+            _ => &mut self.acc[3],
+        };
+        *acc = simd.mul_add_e_f64s(vector, vector, *acc);
+        self.in_leaf += 1;
         if self.in_leaf == self.per_leaf {
             self.end_leaf(simd, leaves);
         }
@@ -335,9 +317,7 @@ impl<S: Simd> Squares<S> {
 
     #[inline(always)]
     fn end_leaf(&mut self, simd: S, leaves: &mut [f64]) {
-        let [a0, a1, a2, a3] = self.acc;
-        let sum = simd.add_f64s(simd.add_f64s(a0, a1), simd.add_f64s(a2, a3));
-        leaves[self.leaf] = simd.reduce_sum_f64s(sum);
+        leaves[self.leaf] = leaf_sum(simd, self.acc);
         self.leaf += 1;
         self.acc = [simd.splat_f64s(0.0); 4];
         self.in_leaf = 0;
@@ -404,36 +384,95 @@ fn chunk<S: Simd, const B: usize, const V: usize>(simd: S, chunk: Chunk<'_>) {
         lanes,
         inverses: [simd.splat_f64s(0.0); B],
         within: [[simd.splat_f64s(0.0); B]; B],
-        squares: [Squares::new(simd, lanes, 0); B],
     };
     for t in 0..B {
         kernel.inverses[t] = simd.splat_f64s(new[t].inverse);
-        kernel.squares[t] = Squares::new(simd, lanes, t * m.div_ceil(LEAF));
         for s in 0..t {
             kernel.within[t][s] = simd.splat_f64s(-new[t].coefficients[before + s]);
         }
     }
+    let mut rows = out.chunks_exact_mut(m);
+    let mut targets: [&mut [f64]; B] = core::array::from_fn(|_| rows.next().expect("B rows"));
     let n_vectors = m / lanes;
-    let n_blocks = n_vectors / V;
-    for index in 0..n_blocks {
-        kernel.block::<V>(index * V * lanes, 0, out, leaves.as_deref_mut());
-    }
-    // The vectors after the last full block, one at a time (a partial vector of `lanes`
-    // values pads nothing, so these are the same bits as full ones).
-    for vector in n_blocks * V..n_vectors {
-        kernel.block::<1>(vector * lanes, lanes, out, leaves.as_deref_mut());
-    }
-    let tail = m % lanes;
-    if tail > 0 {
-        kernel.block::<1>(n_vectors * lanes, tail, out, leaves.as_deref_mut());
-    }
-    if let Some(leaves) = leaves {
-        for t in 0..B {
-            if kernel.squares[t].in_leaf > 0 {
-                kernel.squares[t].end_leaf(simd, leaves);
+    let n_leaves = m.div_ceil(LEAF);
+    // The full leaves first: a leaf's blocks have fixed places in it, so its slices need no
+    // bounds checks and its squares no counters, and its sums are written when it ends.
+    let full_leaves = n_vectors / (LEAF / lanes);
+    let summing = leaves.is_some();
+    for leaf in 0..full_leaves {
+        let base = leaf * LEAF;
+        let columns: [&[f64; LEAF]; B] =
+            core::array::from_fn(|t| new[t].column[base..base + LEAF].try_into().expect("a leaf"));
+        let mut outs: [&mut [f64; LEAF]; B] = targets
+            .each_mut()
+            .map(|row| (&mut row[base..base + LEAF]).try_into().expect("a leaf"));
+        let mut sums = [[simd.splat_f64s(0.0); 4]; B];
+        for block in 0..LEAF / (V * lanes) {
+            let at = block * V * lanes;
+            let done = kernel.block::<V>(
+                base + at,
+                0,
+                core::array::from_fn(|t| &columns[t][at..at + V * lanes]),
+                outs.each_mut().map(|row| &mut row[at..at + V * lanes]),
+            );
+            // A block starts at a multiple of `V` vectors of its leaf, and 4 divides `V`: its
+            // vector `v` is the leaf's vector `i` with `i mod 4 = v mod 4`, whose accumulator
+            // that is.
+            const { assert!(V.is_multiple_of(4), "blocks of a multiple of 4 vectors") };
+            if !summing {
+                continue;
+            }
+            for t in 0..B {
+                for (v, &vector) in done[t].iter().enumerate() {
+                    sums[t][v % 4] = simd.mul_add_e_f64s(vector, vector, sums[t][v % 4]);
+                }
+            }
+        }
+        if let Some(leaves) = leaves.as_deref_mut() {
+            for t in 0..B {
+                leaves[t * n_leaves + leaf] = leaf_sum(simd, sums[t]);
             }
         }
     }
+    // The last leaf, when it is not full (at most one per row), one vector at a time.
+    let mut squares: [Squares<S>; B] =
+        core::array::from_fn(|t| Squares::new(simd, lanes, t * n_leaves + full_leaves));
+    let mut vector = full_leaves * (LEAF / lanes);
+    while vector < n_vectors {
+        // A partial vector of `lanes` values pads nothing: the same bits as a full one.
+        kernel.single(
+            vector,
+            lanes,
+            &mut targets,
+            &mut squares,
+            leaves.as_deref_mut(),
+        );
+        vector += 1;
+    }
+    let tail = m % lanes;
+    if tail > 0 {
+        kernel.single(
+            n_vectors,
+            tail,
+            &mut targets,
+            &mut squares,
+            leaves.as_deref_mut(),
+        );
+    }
+    if let Some(leaves) = leaves {
+        for t in 0..B {
+            if squares[t].in_leaf > 0 {
+                squares[t].end_leaf(simd, leaves);
+            }
+        }
+    }
+}
+
+/// A leaf's sum from its four accumulators: `(a0 + a1) + (a2 + a3)`, then the instruction set's
+/// horizontal sum, as faer adds them.
+#[inline(always)]
+fn leaf_sum<S: Simd>(simd: S, [a0, a1, a2, a3]: [S::f64s; 4]) -> f64 {
+    simd.reduce_sum_f64s(simd.add_f64s(simd.add_f64s(a0, a1), simd.add_f64s(a2, a3)))
 }
 
 /// What every block of a chunk shares.
@@ -448,7 +487,6 @@ struct Kernel<'a, S: Simd, const B: usize> {
     inverses: [S::f64s; B],
     /// `within[t][s]`: the negated coefficient of new row `t` on the chunk's row `s < t`.
     within: [[S::f64s; B]; B],
-    squares: [Squares<S>; B],
 }
 
 impl<S: Simd, const B: usize> Kernel<'_, S, B> {
@@ -463,22 +501,50 @@ impl<S: Simd, const B: usize> Kernel<'_, S, B> {
         }
     }
 
+    /// [`block`](Self::block) of the one vector `vector` (`partial` values of it), its squares
+    /// added to the rows' running sums.
+    #[inline(always)]
+    fn single(
+        &self,
+        vector: usize,
+        partial: usize,
+        targets: &mut [&mut [f64]; B],
+        squares: &mut [Squares<S>; B],
+        leaves: Option<&mut [f64]>,
+    ) {
+        let start = vector * self.lanes;
+        let done = self.block::<1>(
+            start,
+            partial,
+            core::array::from_fn(|t| &self.new[t].column[start..start + partial]),
+            targets
+                .each_mut()
+                .map(|row| &mut row[start..start + partial]),
+        );
+        if let Some(leaves) = leaves {
+            for t in 0..B {
+                squares[t].add(self.simd, done[t][0], leaves);
+            }
+        }
+    }
+
     /// The block of `W` vectors of grid points at value `start` of every new row (`W = 1` and
-    /// `partial` values when `partial > 0`).
+    /// `partial` values when `partial > 0`), from the rows' columns and into their targets,
+    /// each from the block's first value: returns the values stored (a partial vector with
+    /// zeros past its end, as faer reads a column's tail), for their squares.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)] // Loops over the const sizes `B` and `W`, unrolled.
     fn block<const W: usize>(
-        &mut self,
+        &self,
         start: usize,
         partial: usize,
-        out: &mut [f64],
-        mut leaves: Option<&mut [f64]>,
-    ) {
+        columns: [&[f64]; B],
+        targets: [&mut [f64]; B],
+    ) -> [[S::f64s; W]; B] {
         let simd = self.simd;
         let (m, lanes) = (self.m, self.lanes);
         let mut acc = [[simd.splat_f64s(0.0); W]; B];
-        for t in 0..B {
-            let column = &self.new[t].column[start..];
+        for (t, column) in columns.into_iter().enumerate() {
             if partial == 0 {
                 // One slice for the block's vectors: one bounds check, not one per vector.
                 acc[t].copy_from_slice(S::as_simd_f64s(&column[..W * lanes]).0);
@@ -503,7 +569,7 @@ impl<S: Simd, const B: usize> Kernel<'_, S, B> {
             }
         }
         let mut done = [[simd.splat_f64s(0.0); W]; B];
-        for t in 0..B {
+        for (t, target) in targets.into_iter().enumerate() {
             for s in 0..t {
                 for v in 0..W {
                     acc[t][v] = simd.mul_add_f64s(done[s][v], self.within[t][s], acc[t][v]);
@@ -512,7 +578,6 @@ impl<S: Simd, const B: usize> Kernel<'_, S, B> {
             for v in 0..W {
                 done[t][v] = simd.mul_f64s(acc[t][v], self.inverses[t]);
             }
-            let target = &mut out[t * m + start..];
             if partial == 0 {
                 S::as_mut_simd_f64s(&mut target[..W * lanes])
                     .0
@@ -522,11 +587,8 @@ impl<S: Simd, const B: usize> Kernel<'_, S, B> {
                 // Read back as faer reads a column's tail: the lanes past the end are zero.
                 done[t][0] = simd.partial_load_f64s(&target[..partial]);
             }
-            if let Some(leaves) = leaves.as_deref_mut() {
-                // The whole chunk's leaves: sliced only when a leaf ends.
-                self.squares[t].add::<W>(simd, &done[t], leaves);
-            }
         }
+        done
     }
 }
 
