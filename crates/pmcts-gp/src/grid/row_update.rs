@@ -363,34 +363,8 @@ fn chunk<S: Simd, const B: usize, const V: usize>(simd: S, chunk: Chunk<'_>) {
         return;
     }
     let new: &[NewRow<'_>; B] = new.try_into().expect("B new rows");
-    let lanes = size_of::<S::f64s>() / size_of::<f64>();
-    let before = new[0].coefficients.len();
-    assert_eq!(
-        coefficients.len(),
-        before * B,
-        "B coefficients per earlier row"
-    );
-    assert_eq!(
-        earlier.len(),
-        before * m,
-        "the earlier rows, `m` values each"
-    );
-    let mut kernel = Kernel {
-        simd,
-        earlier,
-        coefficients,
-        m,
-        new,
-        lanes,
-        inverses: [simd.splat_f64s(0.0); B],
-        within: [[simd.splat_f64s(0.0); B]; B],
-    };
-    for t in 0..B {
-        kernel.inverses[t] = simd.splat_f64s(new[t].inverse);
-        for s in 0..t {
-            kernel.within[t][s] = simd.splat_f64s(-new[t].coefficients[before + s]);
-        }
-    }
+    let kernel = Kernel::new(simd, earlier, coefficients, m, new);
+    let lanes = kernel.lanes;
     let mut rows = out.chunks_exact_mut(m);
     let mut targets: [&mut [f64]; B] = core::array::from_fn(|_| rows.next().expect("B rows"));
     let n_vectors = m / lanes;
@@ -435,37 +409,7 @@ fn chunk<S: Simd, const B: usize, const V: usize>(simd: S, chunk: Chunk<'_>) {
         }
     }
     // The last leaf, when it is not full (at most one per row), one vector at a time.
-    let mut squares: [Squares<S>; B] =
-        core::array::from_fn(|t| Squares::new(simd, lanes, t * n_leaves + full_leaves));
-    let mut vector = full_leaves * (LEAF / lanes);
-    while vector < n_vectors {
-        // A partial vector of `lanes` values pads nothing: the same bits as a full one.
-        kernel.single(
-            vector,
-            lanes,
-            &mut targets,
-            &mut squares,
-            leaves.as_deref_mut(),
-        );
-        vector += 1;
-    }
-    let tail = m % lanes;
-    if tail > 0 {
-        kernel.single(
-            n_vectors,
-            tail,
-            &mut targets,
-            &mut squares,
-            leaves.as_deref_mut(),
-        );
-    }
-    if let Some(leaves) = leaves {
-        for t in 0..B {
-            if squares[t].in_leaf > 0 {
-                squares[t].end_leaf(simd, leaves);
-            }
-        }
-    }
+    kernel.last_leaf(full_leaves, &mut targets, leaves);
 }
 
 /// A leaf's sum from its four accumulators: `(a0 + a1) + (a2 + a3)`, then the instruction set's
@@ -489,7 +433,47 @@ struct Kernel<'a, S: Simd, const B: usize> {
     within: [[S::f64s; B]; B],
 }
 
-impl<S: Simd, const B: usize> Kernel<'_, S, B> {
+impl<'a, S: Simd, const B: usize> Kernel<'a, S, B> {
+    /// The kernel of `new` over the `earlier` rows, their lengths checked.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // Loops over the const size `B`, as in `block`.
+    fn new(
+        simd: S,
+        earlier: &'a [f64],
+        coefficients: &'a [f64],
+        m: usize,
+        new: &'a [NewRow<'a>; B],
+    ) -> Self {
+        let before = new[0].coefficients.len();
+        assert_eq!(
+            coefficients.len(),
+            before * B,
+            "B coefficients per earlier row"
+        );
+        assert_eq!(
+            earlier.len(),
+            before * m,
+            "the earlier rows, `m` values each"
+        );
+        let mut kernel = Self {
+            simd,
+            earlier,
+            coefficients,
+            m,
+            new,
+            lanes: size_of::<S::f64s>() / size_of::<f64>(),
+            inverses: [simd.splat_f64s(0.0); B],
+            within: [[simd.splat_f64s(0.0); B]; B],
+        };
+        for t in 0..B {
+            kernel.inverses[t] = simd.splat_f64s(new[t].inverse);
+            for s in 0..t {
+                kernel.within[t][s] = simd.splat_f64s(-new[t].coefficients[before + s]);
+            }
+        }
+        kernel
+    }
+
     /// The vector at `values[0..]`: a full load, or (`partial` > 0) the first `partial` values
     /// and zeros.
     #[inline(always)]
@@ -498,6 +482,43 @@ impl<S: Simd, const B: usize> Kernel<'_, S, B> {
             S::as_simd_f64s(&values[..self.lanes]).0[0]
         } else {
             self.simd.partial_load_f64s(&values[..partial])
+        }
+    }
+
+    /// The last leaf of every new row when it is not full (after `full_leaves` full ones), one
+    /// vector at a time, and (with `leaves`) the sums of its squares.
+    #[inline(always)]
+    fn last_leaf(
+        &self,
+        full_leaves: usize,
+        targets: &mut [&mut [f64]; B],
+        mut leaves: Option<&mut [f64]>,
+    ) {
+        let (simd, lanes, m) = (self.simd, self.lanes, self.m);
+        let n_leaves = m.div_ceil(LEAF);
+        let mut squares: [Squares<S>; B] =
+            core::array::from_fn(|t| Squares::new(simd, lanes, t * n_leaves + full_leaves));
+        let n_vectors = m / lanes;
+        for vector in full_leaves * (LEAF / lanes)..n_vectors {
+            // A partial vector of `lanes` values pads nothing: the same bits as a full one.
+            self.single(vector, lanes, targets, &mut squares, leaves.as_deref_mut());
+        }
+        let tail = m % lanes;
+        if tail > 0 {
+            self.single(
+                n_vectors,
+                tail,
+                targets,
+                &mut squares,
+                leaves.as_deref_mut(),
+            );
+        }
+        if let Some(leaves) = leaves {
+            for square in &mut squares {
+                if square.in_leaf > 0 {
+                    square.end_leaf(simd, leaves);
+                }
+            }
         }
     }
 
