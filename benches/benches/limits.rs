@@ -234,7 +234,8 @@ fn informative_decision(machine: &Machine) {
 const ROW_UPDATE_EARLIER: usize = 16;
 
 /// Seconds per call of [`SequentialConditioner::add_grid_points`] adding `new` cells after
-/// `earlier` ones of a `side` x `side` planning grid (median of [`REPEATS`] bursts; the state rolled back after each call).
+/// `earlier` ones of a `side` x `side` planning grid (median of [`REPEATS`] bursts; the state
+/// rolled back after each call).
 fn add_seconds(
     conditioner: &mut SequentialConditioner<'_>,
     side: usize,
@@ -315,8 +316,8 @@ fn row_update(machine: &Machine) {
 type Part = fn(&Machine);
 
 /// Runs the parts whose name (`limits/core_search/open_loop`, `limits/core_search/closed_loop`,
-/// `limits/informative_decision`, `limits/row_update`) contains the filter, the first argument that is not a flag
-/// (as `cargo bench -- FILTER` passes it), or all of them without one.
+/// `limits/informative_decision`, `limits/row_update`) contains the filter, the first argument
+/// that is not a flag (as `cargo bench -- FILTER` passes it), or all of them without one.
 fn main() {
     let filter = std::env::args()
         .skip(1)
