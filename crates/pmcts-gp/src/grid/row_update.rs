@@ -277,50 +277,31 @@ struct Chunk<'a> {
 #[derive(Clone, Copy)]
 struct Squares<S: Simd> {
     acc: [S::f64s; 4],
-    /// Vectors added to the current leaf.
-    in_leaf: usize,
-    /// Vectors in a full leaf.
-    per_leaf: usize,
-    /// Where the row's leaves start in the chunk's `leaves`, plus the leaves finished.
-    leaf: usize,
+    /// Vectors added so far.
+    added: usize,
 }
 
 impl<S: Simd> Squares<S> {
-    /// A row's sums; its first leaf is at `leaves[first_leaf]`.
     #[inline(always)]
-    fn new(simd: S, lanes: usize, first_leaf: usize) -> Self {
+    fn new(simd: S) -> Self {
         Self {
             acc: [simd.splat_f64s(0.0); 4],
-            in_leaf: 0,
-            per_leaf: LEAF / lanes,
-            leaf: first_leaf,
+            added: 0,
         }
     }
 
-    /// Adds one vector into the leaf and writes the leaf's sum at `leaves[leaf]` (the chunk's
-    /// leaves: this row's from its first) when the vector ends it. Its accumulator is picked
-    /// by a `match`, not an index, so that the four stay in registers.
+    /// Adds the leaf's next vector. Its accumulator is picked by a `match`, not an index, so
+    /// that the four stay in registers.
     #[inline(always)]
-    fn add(&mut self, simd: S, vector: S::f64s, leaves: &mut [f64]) {
-        let acc = match self.in_leaf % 4 {
+    fn add(&mut self, simd: S, vector: S::f64s) {
+        let acc = match self.added % 4 {
             0 => &mut self.acc[0],
             1 => &mut self.acc[1],
             2 => &mut self.acc[2],
             _ => &mut self.acc[3],
         };
         *acc = simd.mul_add_e_f64s(vector, vector, *acc);
-        self.in_leaf += 1;
-        if self.in_leaf == self.per_leaf {
-            self.end_leaf(simd, leaves);
-        }
-    }
-
-    #[inline(always)]
-    fn end_leaf(&mut self, simd: S, leaves: &mut [f64]) {
-        leaves[self.leaf] = leaf_sum(simd, self.acc);
-        self.leaf += 1;
-        self.acc = [simd.splat_f64s(0.0); 4];
-        self.in_leaf = 0;
+        self.added += 1;
     }
 }
 
@@ -485,45 +466,40 @@ impl<'a, S: Simd, const B: usize> Kernel<'a, S, B> {
         }
     }
 
-    /// The last leaf of every new row when it is not full (after `full_leaves` full ones), one
-    /// vector at a time, and (with `leaves`) the sums of its squares.
+    /// The last leaf of every new row when it is not full (after `full_leaves` full ones; it has
+    /// at most a leaf's vectors, the partial one included), one vector at a time, and (with
+    /// `leaves`) the sums of its squares.
     #[inline(always)]
     fn last_leaf(
         &self,
         full_leaves: usize,
         targets: &mut [&mut [f64]; B],
-        mut leaves: Option<&mut [f64]>,
+        leaves: Option<&mut [f64]>,
     ) {
         let (simd, lanes, m) = (self.simd, self.lanes, self.m);
-        let n_leaves = m.div_ceil(LEAF);
-        let mut squares: [Squares<S>; B] =
-            core::array::from_fn(|t| Squares::new(simd, lanes, t * n_leaves + full_leaves));
+        let summing = leaves.is_some();
+        let mut squares = [Squares::new(simd); B];
         let n_vectors = m / lanes;
         for vector in full_leaves * (LEAF / lanes)..n_vectors {
             // A partial vector of `lanes` values pads nothing: the same bits as a full one.
-            self.single(vector, lanes, targets, &mut squares, leaves.as_deref_mut());
+            self.single(vector, lanes, targets, &mut squares, summing);
         }
         let tail = m % lanes;
         if tail > 0 {
-            self.single(
-                n_vectors,
-                tail,
-                targets,
-                &mut squares,
-                leaves.as_deref_mut(),
-            );
+            self.single(n_vectors, tail, targets, &mut squares, summing);
         }
         if let Some(leaves) = leaves {
-            for square in &mut squares {
-                if square.in_leaf > 0 {
-                    square.end_leaf(simd, leaves);
+            let n_leaves = m.div_ceil(LEAF);
+            for (t, square) in squares.iter().enumerate() {
+                if square.added > 0 {
+                    leaves[t * n_leaves + full_leaves] = leaf_sum(simd, square.acc);
                 }
             }
         }
     }
 
     /// [`block`](Self::block) of the one vector `vector` (`partial` values of it), its squares
-    /// added to the rows' running sums.
+    /// added to the rows' running sums when `summing`.
     #[inline(always)]
     fn single(
         &self,
@@ -531,7 +507,7 @@ impl<'a, S: Simd, const B: usize> Kernel<'a, S, B> {
         partial: usize,
         targets: &mut [&mut [f64]; B],
         squares: &mut [Squares<S>; B],
-        leaves: Option<&mut [f64]>,
+        summing: bool,
     ) {
         let start = vector * self.lanes;
         let done = self.block::<1>(
@@ -542,9 +518,9 @@ impl<'a, S: Simd, const B: usize> Kernel<'a, S, B> {
                 .each_mut()
                 .map(|row| &mut row[start..start + partial]),
         );
-        if let Some(leaves) = leaves {
+        if summing {
             for t in 0..B {
-                squares[t].add(self.simd, done[t][0], leaves);
+                squares[t].add(self.simd, done[t][0]);
             }
         }
     }
